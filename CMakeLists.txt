@@ -1,0 +1,37 @@
+cmake_minimum_required(VERSION 3.16)
+project(safeqp VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(SAFEQP_BUILD_TESTS "Build the Catch2 test suite" ON)
+option(SAFEQP_BUILD_BENCH "Build the Google Benchmark micro-benchmarks" ON)
+option(SAFEQP_NATIVE "Tune for the build machine (-march=native)" OFF)
+
+add_compile_options(-Wall -Wextra)
+if(SAFEQP_NATIVE)
+  add_compile_options(-march=native)
+endif()
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(CLI11 CONFIG QUIET)
+
+configure_file(lib/core/version.h.in ${CMAKE_BINARY_DIR}/generated/core/version.h @ONLY)
+
+add_subdirectory(lib)
+add_subdirectory(apps)
+if(SAFEQP_BUILD_TESTS)
+  find_package(Catch2 2 REQUIRED)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(SAFEQP_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,39 @@
+// Validation problems: what a Validate pass returns instead of throwing.
+#ifndef SAFEQP_CORE_PROBLEM_H_
+#define SAFEQP_CORE_PROBLEM_H_
+
+#include <string>
+#include <vector>
+
+namespace safeqp {
+
+/// One finding of a validation pass.
+struct Problem {
+  /// Field path relative to the validated object, e.g. "delta" or "basis.n_p".
+  std::string path;
+  /// What is wrong and what is allowed.
+  std::string message;
+  /// Warnings do not stop a run; errors do.
+  bool warning = false;
+};
+
+using Problems = std::vector<Problem>;
+
+/// True when `problems` holds at least one error (not only warnings).
+inline bool HasErrors(const Problems& problems) {
+  for (const Problem& p : problems) {
+    if (!p.warning) return true;
+  }
+  return false;
+}
+
+/// Prefixes every path in `problems` with `prefix` (joined by '.').
+inline void PrefixPaths(const std::string& prefix, Problems* problems) {
+  for (Problem& p : *problems) {
+    p.path = p.path.empty() ? prefix : prefix + "." + p.path;
+  }
+}
+
+}  // namespace safeqp
+
+#endif  // SAFEQP_CORE_PROBLEM_H_

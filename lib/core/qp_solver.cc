@@ -1,0 +1,266 @@
+#include "core/qp_solver.h"
+
+#include <cmath>
+#include <limits>
+
+namespace safeqp {
+
+const char* ToString(QpStatus status) {
+  switch (status) {
+    case QpStatus::kOptimal:
+      return "optimal";
+    case QpStatus::kInfeasible:
+      return "infeasible";
+    case QpStatus::kMaxIterations:
+      return "max_iterations";
+    case QpStatus::kInvalidInput:
+      return "invalid_input";
+  }
+  return "unknown";
+}
+
+namespace {
+
+template <int N>
+inline double Dot(const double* a, const double* b) {
+  double s = 0.0;
+  for (int i = 0; i < N; ++i) s += a[i] * b[i];
+  return s;
+}
+
+// Thin QR of the active normals: N = Q R with orthonormal columns Q[c] and
+// upper-triangular R (R[r][c], r <= c).
+template <int N>
+struct ActiveFactor {
+  double Q[N][N];
+  double R[N][N];
+
+  // Appends column g given w = Q^T g and z = g - Q w (already computed).
+  void Append(int na, const double* w, const double* z, double znorm) {
+    for (int r = 0; r < na; ++r) R[r][na] = w[r];
+    R[na][na] = znorm;
+    const double inv = 1.0 / znorm;
+    for (int i = 0; i < N; ++i) Q[na][i] = z[i] * inv;
+  }
+
+  // Rebuilds the factor of the rows G[act[0..na)] by modified Gram-Schmidt
+  // with one re-orthogonalisation pass.
+  void Rebuild(int na, const int* act, const double* G) {
+    for (int c = 0; c < na; ++c) {
+      double v[N];
+      const double* g = G + static_cast<long>(act[c]) * N;
+      for (int i = 0; i < N; ++i) v[i] = g[i];
+      for (int j = 0; j < c; ++j) {
+        const double s = Dot<N>(Q[j], v);
+        R[j][c] = s;
+        for (int i = 0; i < N; ++i) v[i] -= s * Q[j][i];
+      }
+      for (int j = 0; j < c; ++j) {
+        const double s = Dot<N>(Q[j], v);
+        R[j][c] += s;
+        for (int i = 0; i < N; ++i) v[i] -= s * Q[j][i];
+      }
+      const double nv = std::sqrt(Dot<N>(v, v));
+      R[c][c] = nv;
+      const double inv = 1.0 / nv;
+      for (int i = 0; i < N; ++i) Q[c][i] = v[i] * inv;
+    }
+  }
+};
+
+template <int N>
+void SolveImpl(int m, const double* G, const double* h, const double* q,
+               const ActiveSet* warm, QpResult* res, int max_iterations) {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  res->iterations = 0;
+  res->active.size = 0;
+  res->conflict.size = 0;
+
+  // Scale and a cheap finiteness test (x * 0 is NaN exactly for non-finite x).
+  double scale = 1.0;
+  double poison = 0.0;
+  for (int i = 0; i < N; ++i) {
+    scale = std::fmax(scale, std::fabs(q[i]));
+    poison += q[i] * 0.0;
+  }
+  for (int k = 0; k < m; ++k) {
+    scale = std::fmax(scale, std::fabs(h[k]));
+    poison += h[k] * 0.0;
+  }
+  const long gsize = static_cast<long>(m) * N;
+  for (long k = 0; k < gsize; ++k) poison += G[k] * 0.0;
+  if (poison != 0.0) {  // NaN compares unequal to everything.
+    res->status = QpStatus::kInvalidInput;
+    return;
+  }
+  const double feas_tol = kFeasibilityTol * scale;
+  constexpr double kDep2 = kDependenceTol * kDependenceTol;
+
+  double x[N];
+  for (int i = 0; i < N; ++i) x[i] = q[i];
+  int act[N];
+  double lam[N];
+  int na = 0;
+  ActiveFactor<N> f;
+  int warm_pos = 0;
+  int it = 0;
+  const int max_it = max_iterations > 0 ? max_iterations : 4 * (m + N) + 8;
+
+  auto is_active = [&](int k) {
+    for (int c = 0; c < na; ++c) {
+      if (act[c] == k) return true;
+    }
+    return false;
+  };
+  auto finish = [&](QpStatus status) {
+    res->status = status;
+    for (int i = 0; i < N; ++i) res->x[i] = x[i];
+    res->active.size = na;
+    for (int c = 0; c < na; ++c) {
+      res->active.index[c] = act[c];
+      res->multiplier[c] = lam[c];
+    }
+    res->iterations = it;
+  };
+
+  for (;;) {
+    // Pick a violated row: previous active rows first, else the most violated.
+    int p = -1;
+    double viol = feas_tol;
+    if (warm != nullptr) {
+      while (warm_pos < warm->size) {
+        const int k = warm->index[warm_pos++];
+        if (k < 0 || k >= m || is_active(k)) continue;
+        const double v = Dot<N>(G + static_cast<long>(k) * N, x) - h[k];
+        if (v > feas_tol) {
+          p = k;
+          viol = v;
+          break;
+        }
+      }
+    }
+    if (p < 0) {
+      const double* g = G;
+      for (int k = 0; k < m; ++k, g += N) {
+        const double v = Dot<N>(g, x) - h[k];
+        if (v > viol && !is_active(k)) {
+          p = k;
+          viol = v;
+        }
+      }
+    }
+    if (p < 0) {
+      finish(QpStatus::kOptimal);
+      return;
+    }
+
+    const double* g = G + static_cast<long>(p) * N;
+    const double gg = Dot<N>(g, g);
+    double lam_p = 0.0;
+    for (;;) {
+      if (++it > max_it) {
+        finish(QpStatus::kMaxIterations);
+        return;
+      }
+      // w = Q^T g, z = g - Q w (twice, for orthogonality to working accuracy).
+      double w[N];
+      double z[N];
+      for (int i = 0; i < N; ++i) z[i] = g[i];
+      for (int c = 0; c < na; ++c) w[c] = 0.0;
+      for (int pass = 0; pass < 2; ++pass) {
+        for (int c = 0; c < na; ++c) {
+          const double s = Dot<N>(f.Q[c], z);
+          w[c] += s;
+          for (int i = 0; i < N; ++i) z[i] -= s * f.Q[c][i];
+        }
+      }
+      const double zz = Dot<N>(z, z);
+      const bool dependent = na == N || zz <= kDep2 * gg;
+      // r = R^{-1} w: change of the active multipliers per unit of lam_p.
+      double r[N];
+      for (int c = na - 1; c >= 0; --c) {
+        double s = w[c];
+        for (int j = c + 1; j < na; ++j) s -= f.R[c][j] * r[j];
+        r[c] = s / f.R[c][c];
+      }
+      double t1 = kInf;
+      int l = -1;
+      for (int c = 0; c < na; ++c) {
+        if (r[c] > 0.0) {
+          const double tc = lam[c] / r[c];
+          if (tc < t1) {
+            t1 = tc;
+            l = c;
+          }
+        }
+      }
+      const double t2 = dependent ? kInf : viol / zz;
+      if (l < 0 && dependent) {
+        // g_p = sum_c r_c g_c with every r_c <= 0: rows p and {c : r_c < 0}
+        // have a non-negative combination 0 whose right-hand side is -viol.
+        ConflictSet& cs = res->conflict;
+        cs.size = 0;
+        cs.index[cs.size] = p;
+        cs.weight[cs.size++] = 1.0;
+        for (int c = 0; c < na; ++c) {
+          if (r[c] < 0.0) {
+            cs.index[cs.size] = act[c];
+            cs.weight[cs.size++] = -r[c];
+          }
+        }
+        finish(QpStatus::kInfeasible);
+        return;
+      }
+      const double t = t1 < t2 ? t1 : t2;
+      if (!dependent) {
+        for (int i = 0; i < N; ++i) x[i] -= t * z[i];
+        viol -= t * zz;
+      }
+      for (int c = 0; c < na; ++c) lam[c] -= t * r[c];
+      lam_p += t;
+      if (t2 <= t1) {
+        f.Append(na, w, z, std::sqrt(zz));
+        act[na] = p;
+        lam[na] = lam_p;
+        ++na;
+        break;
+      }
+      // Partial step: row act[l] leaves the active set.
+      for (int c = l; c + 1 < na; ++c) {
+        act[c] = act[c + 1];
+        lam[c] = lam[c + 1];
+      }
+      --na;
+      f.Rebuild(na, act, G);
+    }
+  }
+}
+
+}  // namespace
+
+void SolveQp(int n, int m, const double* G, const double* h, const double* q,
+             const ActiveSet* warm, QpResult* result, int max_iterations) {
+  if (m < 0) {
+    result->status = QpStatus::kInvalidInput;
+    return;
+  }
+  switch (n) {
+    case 1:
+      SolveImpl<1>(m, G, h, q, warm, result, max_iterations);
+      return;
+    case 2:
+      SolveImpl<2>(m, G, h, q, warm, result, max_iterations);
+      return;
+    case 3:
+      SolveImpl<3>(m, G, h, q, warm, result, max_iterations);
+      return;
+    case 4:
+      SolveImpl<4>(m, G, h, q, warm, result, max_iterations);
+      return;
+    default:
+      result->status = QpStatus::kInvalidInput;
+      return;
+  }
+}
+
+}  // namespace safeqp

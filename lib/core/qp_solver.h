@@ -1,0 +1,110 @@
+// Exact dual active-set solver for the tiny projection QPs of the safety filters.
+//
+//   minimise    1/2 |x|^2 - q^T x          x in R^n, 1 <= n <= kMaxQpVars
+//   subject to  G x <= h                   G is m x n, row-major, m >= 0
+//
+// With an identity Hessian this is the Euclidean projection of q onto the
+// polyhedron {x : G x <= h}. The method is Goldfarb & Idnani's dual active-set
+// algorithm (Math. Programming 27, 1983) specialised to H = I: start at the
+// unconstrained minimum x = q, repeatedly pick a violated constraint and move
+// along the projection of its normal onto the null space of the active normals,
+// dropping active constraints whose multiplier would turn negative. The active
+// normals are always linearly independent, so at most n are active. The active
+// set is kept as a thin QR factorisation (modified Gram-Schmidt with one
+// re-orthogonalisation), rebuilt from scratch on a drop (n <= 4 makes that cheap).
+//
+// Infeasibility is detected exactly as in Goldfarb-Idnani: a violated
+// constraint whose normal lies in the span of the active normals with no
+// multiplier left to decrease. The conflicting constraints (a Farkas
+// certificate: a non-negative combination of their rows that is zero while the
+// same combination of right-hand sides is negative) are returned.
+//
+// Warm start: the constraints of a previous active set are offered first when
+// they are violated. This only reorders the choice of violated constraint, which
+// Goldfarb-Idnani leaves free, so the result is the same exact optimum; on a
+// sequence of nearby problems it skips the search for the active set.
+//
+// Tolerances (all relative to scale = max(1, |q|_inf, |h|_inf)):
+//   a row is violated when  g_k^T x - h_k > kFeasibilityTol * scale  (1e-12);
+//   a normal is treated as dependent on the active normals when the norm of
+//   its component orthogonal to them is below kDependenceTol * |g_k| (1e-11).
+// Consequently a returned optimum satisfies G x <= h + 1e-12 * scale, and
+// near-parallel rows closer than 1e-11 in angle are treated as parallel.
+//
+// Thread safety: Solve is a pure function of its arguments; no state, no
+// allocation.
+#ifndef SAFEQP_CORE_QP_SOLVER_H_
+#define SAFEQP_CORE_QP_SOLVER_H_
+
+#include <array>
+#include <cstdint>
+
+namespace safeqp {
+
+/// Largest number of decision variables (3-D velocity + relaxation parameter).
+constexpr int kMaxQpVars = 4;
+
+/// Relative feasibility tolerance of the solver (see file comment).
+constexpr double kFeasibilityTol = 1e-12;
+/// Relative linear-dependence tolerance of the solver (see file comment).
+constexpr double kDependenceTol = 1e-11;
+
+/// Outcome of a solve. Statuses are results, never exceptions.
+enum class QpStatus : std::int8_t {
+  kOptimal = 0,       ///< x is the unique minimiser.
+  kInfeasible = 1,    ///< {G x <= h} is empty; `conflict` names the rows.
+  kMaxIterations = 2, ///< Iteration limit hit (cycling on a degenerate instance).
+  kInvalidInput = 3,  ///< n out of [1, kMaxQpVars], m < 0 or a non-finite entry.
+};
+
+/// Human-readable name of a status ("optimal", "infeasible", ...).
+const char* ToString(QpStatus status);
+
+/// A set of at most kMaxQpVars row indices, in the order they were added.
+struct ActiveSet {
+  int size = 0;
+  std::array<int, kMaxQpVars> index{};
+  /// True when row k is in the set.
+  bool Contains(int k) const {
+    for (int i = 0; i < size; ++i) {
+      if (index[i] == k) return true;
+    }
+    return false;
+  }
+};
+
+/// Rows that together prove infeasibility: at most kMaxQpVars + 1 of them.
+struct ConflictSet {
+  int size = 0;
+  std::array<int, kMaxQpVars + 1> index{};
+  /// Non-negative weights w with sum_k w_k g_k = 0 and sum_k w_k h_k < 0.
+  std::array<double, kMaxQpVars + 1> weight{};
+};
+
+/// Everything a solve returns.
+struct QpResult {
+  QpStatus status = QpStatus::kInvalidInput;
+  /// Solution (first n entries). For kInfeasible / kMaxIterations: last iterate.
+  std::array<double, kMaxQpVars> x{};
+  /// Active rows at the solution, linearly independent.
+  ActiveSet active;
+  /// Lagrange multipliers of the active rows (same order), all >= 0 at optimum.
+  std::array<double, kMaxQpVars> multiplier{};
+  /// Rows proving infeasibility (only for kInfeasible).
+  ConflictSet conflict;
+  /// Number of add and drop steps taken.
+  int iterations = 0;
+};
+
+/// Solves the QP described in the file comment.
+///
+/// `G` is row-major m x n with row stride n; `h` has m entries; `q` has n.
+/// `warm` (may be null) is a previous active set; indices >= m are ignored.
+/// `max_iterations` <= 0 selects the default 4 (m + n) + 8.
+/// Never allocates; never throws.
+void SolveQp(int n, int m, const double* G, const double* h, const double* q,
+             const ActiveSet* warm, QpResult* result, int max_iterations = 0);
+
+}  // namespace safeqp
+
+#endif  // SAFEQP_CORE_QP_SOLVER_H_

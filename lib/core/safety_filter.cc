@@ -1,0 +1,389 @@
+#include "core/safety_filter.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+namespace safeqp {
+
+const char* ToString(FilterType t) {
+  switch (t) {
+    case FilterType::kConventional:
+      return "conventional";
+    case FilterType::kRp:
+      return "rp";
+    case FilterType::kRprf:
+      return "rprf";
+  }
+  return "unknown";
+}
+
+const char* ToString(FilterStatus s) {
+  switch (s) {
+    case FilterStatus::kOk:
+      return "ok";
+    case FilterStatus::kInfeasible:
+      return "infeasible";
+    case FilterStatus::kBraking:
+      return "braking";
+    case FilterStatus::kSingular:
+      return "singular";
+    case FilterStatus::kSolverFailure:
+      return "solver_failure";
+  }
+  return "unknown";
+}
+
+const char* ToString(BasisType t) {
+  switch (t) {
+    case BasisType::kPolygon:
+      return "polygon";
+    case BasisType::kFibonacci:
+      return "fibonacci";
+    case BasisType::kExplicit:
+      return "explicit";
+  }
+  return "unknown";
+}
+
+namespace {
+std::string Num(double v) {
+  std::ostringstream os;
+  os << v;
+  return os.str();
+}
+}  // namespace
+
+PositiveBasis FilterParams::MakeBasis(int dim) const {
+  switch (basis) {
+    case BasisType::kPolygon:
+      return RegularPolygonBasis(n_p);
+    case BasisType::kFibonacci:
+      return FibonacciSphereBasis(n_p);
+    case BasisType::kExplicit: {
+      PositiveBasis b;
+      b.rows = basis_rows;
+      b.c_A = c_A;
+      (void)dim;
+      return b;
+    }
+  }
+  return {};
+}
+
+Problems FilterParams::Validate(int dim) const {
+  Problems out;
+  if (dim != 2 && dim != 3) {
+    out.push_back({"", "position dimension must be 2 or 3 (got " + std::to_string(dim) + ")"});
+    return out;
+  }
+  Problems b = barrier.Validate();
+  out.insert(out.end(), b.begin(), b.end());
+  if (type == FilterType::kConventional) return out;
+  if (!std::isfinite(delta) || delta <= 0) {
+    out.push_back({"delta", "must be a finite number > 0 (got " + Num(delta) + ")"});
+  }
+  if (type != FilterType::kRprf) return out;
+  if (!std::isfinite(c_P) || c_P <= 0) {
+    out.push_back({"c_P", "must be a finite number > 0 (got " + Num(c_P) + ")"});
+  }
+  if (!std::isfinite(c_K) || c_K <= 0) {
+    out.push_back({"c_K", "must be a finite number > 0 (got " + Num(c_K) + ")"});
+  }
+  bool basis_ok = true;
+  switch (basis) {
+    case BasisType::kPolygon:
+      if (dim != 2) {
+        out.push_back({"basis.type", "polygon is a 2-D basis; for 3-D use fibonacci or explicit"});
+        basis_ok = false;
+      } else if (n_p < 5 || n_p % 2 == 0) {
+        out.push_back({"basis.n_p", "must be an odd integer >= 5 (got " + std::to_string(n_p) +
+                                        "); an even polygon has antiparallel rows"});
+        basis_ok = false;
+      }
+      break;
+    case BasisType::kFibonacci:
+      if (dim != 3) {
+        out.push_back({"basis.type", "fibonacci is a 3-D basis; for 2-D use polygon or explicit"});
+        basis_ok = false;
+      } else if (n_p < 13 || n_p > 400) {
+        out.push_back({"basis.n_p", "must be an integer in [13, 400] for fibonacci (got " +
+                                        std::to_string(n_p) + ")"});
+        basis_ok = false;
+      }
+      break;
+    case BasisType::kExplicit:
+      if (basis_rows.cols() != dim) {
+        out.push_back({"basis.rows", "rows must have " + std::to_string(dim) +
+                                         " entries, the position dimension (got " +
+                                         std::to_string(basis_rows.cols()) + ")"});
+        basis_ok = false;
+      }
+      break;
+  }
+  if (!basis_ok) return out;
+  const PositiveBasis pb = MakeBasis(dim);
+  const BasisCheck check = CheckPositiveBasis(pb.rows, pb.c_A);
+  for (const std::string& f : check.failures) out.push_back({"basis", f});
+  if (check.ok && std::isfinite(c_K) && c_K > 0 && c_K < 1.0 / pb.c_A) {
+    out.push_back({"c_K", "c_K = " + Num(c_K) + " is below 1/c_A = " + Num(1.0 / pb.c_A) +
+                              ", which the paper's analysis assumes (its own experiments use c_K = 1)",
+                   true});
+  }
+  return out;
+}
+
+FilterWorkspace::FilterWorkspace(int max_neighbors, int max_basis_rows)
+    : max_neighbors_(std::max(max_neighbors, 0)), max_basis_rows_(std::max(max_basis_rows, 0)) {
+  const int rows = std::max(max_neighbors_, max_basis_rows_) + 2;
+  G.assign(static_cast<size_t>(rows) * (kMaxDim + 1), 0.0);
+  h.assign(rows, 0.0);
+  phat.assign(static_cast<size_t>(max_neighbors_) * kMaxDim, 0.0);
+  a_s.assign(max_neighbors_, 0.0);
+  a_r.assign(max_basis_rows_, 0.0);
+}
+
+SafetyFilter::SafetyFilter(const FilterParams& params, int dim) : params_(params), dim_(dim) {
+  if (params.type == FilterType::kRprf) basis_ = params.MakeBasis(dim);
+}
+
+int SafetyFilter::Geometry(const double* p_i, const double* neighbors, int m, double scale,
+                           FilterWorkspace* ws) const {
+  const int n = dim_;
+  const double inv_scale = 1.0 / scale;
+  for (int j = 0; j < m; ++j) {
+    double pt[kMaxDim];
+    double d2 = 0.0;
+    for (int a = 0; a < n; ++a) {
+      pt[a] = p_i[a] - neighbors[j * n + a];
+      d2 += pt[a] * pt[a];
+    }
+    const double dist = std::sqrt(d2);
+    if (!(dist > kSingularDistance)) return j;
+    const double inv = 1.0 / dist;
+    for (int a = 0; a < n; ++a) ws->phat[j * n + a] = pt[a] * inv;
+    ws->a_s[j] = params_.barrier.Offset(dist) * inv_scale;
+  }
+  return -1;
+}
+
+namespace {
+
+void SetZero(int n, FilterResult* out) {
+  out->v_star.setZero(n);
+  out->d = 0.0;
+  out->active.size = 0;
+  out->conflict.size = 0;
+  out->iterations = 0;
+  out->singular_neighbor = -1;
+}
+
+// Appends the bound rows 0 <= d <= delta for decision [v; d] (nv = n + 1).
+void AppendBounds(int n, double delta, int row, FilterWorkspace* ws) {
+  const int nv = n + 1;
+  double* g = ws->G.data() + row * nv;
+  for (int a = 0; a < nv; ++a) g[a] = 0.0;
+  g[n] = -1.0;
+  ws->h[row] = 0.0;
+  g += nv;
+  for (int a = 0; a < nv; ++a) g[a] = 0.0;
+  g[n] = 1.0;
+  ws->h[row + 1] = delta;
+}
+
+class ConventionalFilter final : public SafetyFilter {
+ public:
+  ConventionalFilter(const FilterParams& p, int dim) : SafetyFilter(p, dim) {}
+
+  void Evaluate(const double* p_i, const double* neighbors, int m, const double* v_c,
+                FilterState* state, FilterWorkspace* ws, FilterResult* out) const override {
+    const int n = dim_;
+    SetZero(n, out);
+    const int sing = Geometry(p_i, neighbors, m, 1.0, ws);
+    if (sing >= 0) {
+      out->status = FilterStatus::kSingular;
+      out->singular_neighbor = sing;
+      return;
+    }
+    for (int j = 0; j < m; ++j) {
+      for (int a = 0; a < n; ++a) ws->G[j * n + a] = -ws->phat[j * n + a];
+      ws->h[j] = -ws->a_s[j];
+    }
+    ws->rows = m;
+    QpResult r;
+    SolveQp(n, m, ws->G.data(), ws->h.data(), v_c, &state->warm, &r);
+    out->iterations = r.iterations;
+    if (r.status == QpStatus::kOptimal) {
+      out->status = FilterStatus::kOk;
+      for (int a = 0; a < n; ++a) out->v_star[a] = r.x[a];
+      out->active = r.active;
+      state->warm = r.active;
+    } else if (r.status == QpStatus::kInfeasible) {
+      out->status = FilterStatus::kInfeasible;
+      out->conflict = r.conflict;
+    } else {
+      out->status = FilterStatus::kSolverFailure;
+    }
+  }
+};
+
+class RpFilter final : public SafetyFilter {
+ public:
+  RpFilter(const FilterParams& p, int dim) : SafetyFilter(p, dim) {}
+
+  void Evaluate(const double* p_i, const double* neighbors, int m, const double* v_c,
+                FilterState* state, FilterWorkspace* ws, FilterResult* out) const override {
+    const int n = dim_;
+    const int nv = n + 1;
+    const double delta = params_.delta;
+    SetZero(n, out);
+    const int sing = Geometry(p_i, neighbors, m, delta, ws);
+    if (sing >= 0) {
+      out->status = FilterStatus::kSingular;
+      out->singular_neighbor = sing;
+      return;
+    }
+    for (int j = 0; j < m; ++j) {
+      double* g = ws->G.data() + j * nv;
+      for (int a = 0; a < n; ++a) g[a] = -ws->phat[j * n + a];
+      g[n] = ws->a_s[j];
+      ws->h[j] = 0.0;
+    }
+    AppendBounds(n, delta, m, ws);
+    ws->rows = m + 2;
+    double q[kMaxQpVars];
+    for (int a = 0; a < n; ++a) q[a] = v_c[a];
+    q[n] = delta;
+    QpResult r;
+    SolveQp(nv, m + 2, ws->G.data(), ws->h.data(), q, &state->warm, &r);
+    out->iterations = r.iterations;
+    if (r.status != QpStatus::kOptimal) {
+      out->status = FilterStatus::kSolverFailure;
+      return;
+    }
+    out->status = FilterStatus::kOk;
+    for (int a = 0; a < n; ++a) out->v_star[a] = r.x[a];
+    out->d = r.x[n];
+    out->active = r.active;
+    state->warm = r.active;
+  }
+};
+
+class RprfFilter final : public SafetyFilter {
+ public:
+  RprfFilter(const FilterParams& p, int dim) : SafetyFilter(p, dim) {
+    c_A_ = basis_.c_A;
+    n_p_ = static_cast<int>(basis_.rows.rows());
+    // Row-major copy for the inner loops.
+    rows_.resize(static_cast<size_t>(n_p_) * dim);
+    for (int k = 0; k < n_p_; ++k) {
+      for (int a = 0; a < dim; ++a) rows_[k * dim + a] = basis_.rows(k, a);
+    }
+  }
+
+  void Evaluate(const double* p_i, const double* neighbors, int m, const double* v_c,
+                FilterState* state, FilterWorkspace* ws, FilterResult* out) const override {
+    const int n = dim_;
+    const int nv = n + 1;
+    const double delta = params_.delta;
+    SetZero(n, out);
+    if (state->braked) {
+      out->status = FilterStatus::kBraking;
+      return;
+    }
+    const int sing = Geometry(p_i, neighbors, m, delta, ws);
+    if (sing >= 0) {
+      out->status = FilterStatus::kSingular;
+      out->singular_neighbor = sing;
+      return;
+    }
+    double q[kMaxQpVars];
+    for (int a = 0; a < n; ++a) q[a] = v_c[a];
+    q[n] = delta;
+    if (m == 0) {
+      // No neighbour: a^r is a maximum over an empty set and imposes nothing.
+      out->status = FilterStatus::kOk;
+      for (int a = 0; a < n; ++a) out->v_star[a] = v_c[a];
+      out->d = delta;
+      ws->rows = 0;
+      return;
+    }
+    // a^r_k = max_j phi_kj with K_kj = A^r_k . (-phat_j).
+    const double cp = params_.c_P / delta;
+    const double ck = params_.c_K;
+    double ar_max_abs = 0.0;
+    for (int k = 0; k < n_p_; ++k) {
+      const double* ak = rows_.data() + k * n;
+      double best = -std::numeric_limits<double>::infinity();
+      for (int j = 0; j < m; ++j) {
+        const double* ph = ws->phat.data() + j * n;
+        double K = 0.0;
+        for (int a = 0; a < n; ++a) K -= ak[a] * ph[a];
+        const double Ka = K * ws->a_s[j];
+        const double sat = std::min(std::max(ck * (c_A_ - K), 0.0), 1.0);
+        const double phi = Ka - sat * (Ka + cp);
+        best = std::max(best, phi);
+      }
+      ws->a_r[k] = best;
+      ar_max_abs = std::max(ar_max_abs, std::fabs(best));
+      double* g = ws->G.data() + k * nv;
+      for (int a = 0; a < n; ++a) g[a] = ak[a];
+      g[n] = best;
+      ws->h[k] = 0.0;
+    }
+    AppendBounds(n, delta, n_p_, ws);
+    ws->rows = n_p_ + 2;
+    QpResult r;
+    SolveQp(nv, n_p_ + 2, ws->G.data(), ws->h.data(), q, &state->warm, &r);
+    out->iterations = r.iterations;
+    if (r.status != QpStatus::kOptimal) {
+      out->status = FilterStatus::kSolverFailure;
+      return;
+    }
+    const double d = r.x[n];
+    bool brake = !(d > kBrakingTol * delta);
+    if (!brake) {
+      // Check w = v*/d against P_w = {A^r w <= -a^r} in its own units.
+      const double inv_d = 1.0 / d;
+      const double tol = kBrakingTol * ar_max_abs;
+      for (int k = 0; k < n_p_ && !brake; ++k) {
+        const double* ak = rows_.data() + k * n;
+        double s = ws->a_r[k];
+        for (int a = 0; a < n; ++a) s += ak[a] * r.x[a] * inv_d;
+        brake = s > tol;
+      }
+    }
+    state->warm = r.active;
+    if (brake) {
+      out->status = FilterStatus::kBraking;
+      state->braked = true;
+      return;
+    }
+    out->status = FilterStatus::kOk;
+    for (int a = 0; a < n; ++a) out->v_star[a] = r.x[a];
+    out->d = d;
+    out->active = r.active;
+  }
+
+ private:
+  double c_A_ = 0.0;
+  int n_p_ = 0;
+  std::vector<double> rows_;
+};
+
+}  // namespace
+
+std::unique_ptr<SafetyFilter> SafetyFilter::Create(const FilterParams& params, int dim) {
+  if (HasErrors(params.Validate(dim))) return nullptr;
+  switch (params.type) {
+    case FilterType::kConventional:
+      return std::make_unique<ConventionalFilter>(params, dim);
+    case FilterType::kRp:
+      return std::make_unique<RpFilter>(params, dim);
+    case FilterType::kRprf:
+      return std::make_unique<RprfFilter>(params, dim);
+  }
+  return nullptr;
+}
+
+}  // namespace safeqp

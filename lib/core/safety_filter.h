@@ -1,0 +1,178 @@
+// The three QP safety filters of SPEC section 3 behind one interface.
+//
+// For agent i at p_i with neighbours j (other agents and obstacles alike),
+// pt_ij = p_i - p_j, phat_ij = pt_ij / |pt_ij|, a^o_j = alpha_V(V(pt_ij) - mu(0)):
+//
+//   Conventional [eq.def.QP.conventional]   decision v* in R^n
+//     min 1/2 |v*|^2 - v^cT v*   s.t.  -phat_ij^T v* + a^o_j <= 0 for all j.
+//     QP rows: j = 0..m-1 (neighbour j).
+//   RP [eq.def.QP.non_Lipschitz]            decision u = [v*; d_i] in R^{n+1}
+//     min 1/2 |u|^2 - [v^c; delta]^T u  s.t.  -phat_ij^T v* + a^s_j d_i <= 0,
+//     0 <= d_i <= delta, a^s = a^o / delta [eq.QP2.domian.ai].
+//     QP rows: j = 0..m-1 (neighbour j), m (d_i >= 0), m+1 (d_i <= delta).
+//   RPRF [eq.def.calP'_i]                   decision u = [v*; d_i] in R^{n+1}
+//     same objective and bounds, rows A^r_k v* + a^r_k d_i <= 0 with
+//     K = A^r (A^s)^T, phi_kj = K_kj a^s_j - sat(c_K (c_A - K_kj)) (K_kj a^s_j + c_P/delta),
+//     a^r_k = max_j phi_kj [eq.chi.A_ia_i, eq.reshapedfeasibleset.api].
+//     QP rows: k = 0..n_p-1 (row k of A^r), n_p (d_i >= 0), n_p+1 (d_i <= delta).
+//     Braking [eq.def.v*_i.controller]: once d_i = 0, v* = 0 for ever after
+//     (latched in FilterState).
+//
+// Exact braking decision (RPRF). The rows are homogeneous in (v*, d_i), so the
+// set of feasible d_i is either {0} or all of [0, delta]: it is [0, delta]
+// exactly when P_w = {w : A^r w <= -a^r} is non-empty. A solver tolerance
+// eps lets d_i ~ eps / dist(P_w-infeasibility) through when P_w is empty by a
+// hair. After the QP, w = v*/d_i is therefore checked against P_w in its own
+// (unscaled) units: if max_k (A^r_k w + a^r_k) > kBrakingTol * max_k |a^r_k|,
+// or d_i <= kBrakingTol * delta, the outcome is braking with v* = 0, d_i = 0.
+//
+// Outcomes are statuses, never exceptions or NaNs:
+//   ok          a solution was found;
+//   infeasible  conventional QP only: v* = 0 and `conflict` names the rows;
+//   braking     RPRF with d_i = 0 now or earlier: v* = 0;
+//   singular    p_i coincides with a neighbour (|pt_ij| <= kSingularDistance):
+//               v* = 0, `singular_neighbor` = j;
+//   solver_failure  the QP hit its iteration limit (not seen in testing).
+//
+// Thread safety: a SafetyFilter is immutable after construction and may be
+// shared by threads; FilterState (per agent) and FilterWorkspace (per thread)
+// are not shared.
+#ifndef SAFEQP_CORE_SAFETY_FILTER_H_
+#define SAFEQP_CORE_SAFETY_FILTER_H_
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/barrier.h"
+#include "core/positive_basis.h"
+#include "core/problem.h"
+#include "core/qp_solver.h"
+
+namespace safeqp {
+
+/// Largest position dimension.
+constexpr int kMaxDim = 3;
+/// Distance below which two positions are treated as coincident, m.
+constexpr double kSingularDistance = 1e-12;
+/// Relative tolerance of the exact braking decision (see file comment).
+constexpr double kBrakingTol = 1e-9;
+
+enum class FilterType : std::int8_t { kConventional, kRp, kRprf };
+enum class FilterStatus : std::int8_t {
+  kOk = 0,
+  kInfeasible = 1,
+  kBraking = 2,
+  kSingular = 3,
+  kSolverFailure = 4,
+};
+/// "conventional", "rp", "rprf".
+const char* ToString(FilterType t);
+/// "ok", "infeasible", "braking", "singular", "solver_failure".
+const char* ToString(FilterStatus s);
+
+/// How A^r is built.
+enum class BasisType : std::int8_t { kPolygon, kFibonacci, kExplicit };
+const char* ToString(BasisType t);
+
+/// Parameters of one filter. Plain value type with the paper's Sec. VI-B defaults.
+struct FilterParams {
+  std::string name = "filter";  ///< Label in outputs.
+  FilterType type = FilterType::kRprf;
+  BarrierParams barrier;
+  double delta = 100.0;  ///< Upper bound of d_i (RP, RPRF); > 0.
+  // RPRF only.
+  BasisType basis = BasisType::kPolygon;
+  int n_p = 11;                 ///< Rows of A^r (polygon: odd >= 5; fibonacci: >= 13).
+  Eigen::MatrixXd basis_rows;   ///< Explicit A^r (n_p x n).
+  double c_A = 0.0;             ///< Explicit basis only; in (0, 1).
+  double c_K = 1.0;             ///< > 0; the paper's theory asks c_K >= 1/c_A.
+  double c_P = 2.0 * 1.4142135623730951;  ///< > 0.
+
+  /// Every problem with the parameters for positions of dimension `dim`
+  /// (paths relative to the filter: "delta", "basis.n_p", ...). For RPRF this
+  /// builds A^r and runs CheckPositiveBasis; c_K < 1/c_A is a warning.
+  Problems Validate(int dim) const;
+  /// A^r and c_A as configured (RPRF); valid only after Validate passed.
+  PositiveBasis MakeBasis(int dim) const;
+};
+
+/// Per-agent mutable state carried between control updates.
+struct FilterState {
+  bool braked = false;  ///< RPRF braking latch.
+  ActiveSet warm;       ///< Active set of the previous solve.
+  void Reset() { *this = FilterState(); }
+};
+
+/// Output of one evaluation.
+struct FilterResult {
+  FilterStatus status = FilterStatus::kOk;
+  Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxDim, 1> v_star;  ///< n entries, m/s.
+  double d = 0.0;            ///< d_i (0 for the conventional filter).
+  ActiveSet active;          ///< Active QP rows (numbering in the file comment).
+  ConflictSet conflict;      ///< Infeasible conventional QP: conflicting rows.
+  int iterations = 0;        ///< QP add/drop steps.
+  int singular_neighbor = -1;
+};
+
+/// Scratch buffers for evaluations; sized once, never reallocated by Evaluate.
+class FilterWorkspace {
+ public:
+  /// Capacity for up to `max_neighbors` neighbours and `max_basis_rows` rows of A^r.
+  FilterWorkspace(int max_neighbors, int max_basis_rows);
+  int max_neighbors() const { return max_neighbors_; }
+  int max_basis_rows() const { return max_basis_rows_; }
+
+  // Filled by the last Evaluate (valid for its m / n_p):
+  std::vector<double> G;      ///< QP rows, row-major, stride n+1 (n for conventional).
+  std::vector<double> h;      ///< QP right-hand sides.
+  std::vector<double> phat;   ///< Unit vectors phat_ij, m x n row-major.
+  std::vector<double> a_s;    ///< a^s_j (RP, RPRF) or a^o_j (conventional).
+  std::vector<double> a_r;    ///< a^r_k (RPRF).
+  int rows = 0;               ///< Number of QP rows used.
+
+ private:
+  int max_neighbors_;
+  int max_basis_rows_;
+};
+
+/// One safety filter. Create with SafetyFilter::Create.
+class SafetyFilter {
+ public:
+  virtual ~SafetyFilter() = default;
+
+  /// Builds the filter for positions of dimension `dim` (2 or 3). `params`
+  /// must have passed Validate(dim); returns null otherwise.
+  static std::unique_ptr<SafetyFilter> Create(const FilterParams& params, int dim);
+
+  /// Evaluates v* for the agent at `p_i` (dim entries) with `m` neighbours at
+  /// `neighbors` (m x dim, row-major) and command `v_c` (dim entries).
+  /// Requires m <= ws->max_neighbors(). Never allocates or throws.
+  virtual void Evaluate(const double* p_i, const double* neighbors, int m, const double* v_c,
+                        FilterState* state, FilterWorkspace* ws, FilterResult* out) const = 0;
+
+  const FilterParams& params() const { return params_; }
+  int dim() const { return dim_; }
+  /// Number of QP decision variables (dim or dim + 1).
+  int num_vars() const { return params_.type == FilterType::kConventional ? dim_ : dim_ + 1; }
+  /// A^r (RPRF; empty otherwise).
+  const PositiveBasis& basis() const { return basis_; }
+
+ protected:
+  SafetyFilter(const FilterParams& params, int dim);
+  /// Fills ws->phat and ws->a_s (scaled by 1/scale); returns the index of a
+  /// coincident neighbour or -1.
+  int Geometry(const double* p_i, const double* neighbors, int m, double scale,
+               FilterWorkspace* ws) const;
+
+  FilterParams params_;
+  int dim_;
+  PositiveBasis basis_;
+};
+
+}  // namespace safeqp
+
+#endif  // SAFEQP_CORE_SAFETY_FILTER_H_

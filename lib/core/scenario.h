@@ -1,0 +1,77 @@
+// Scenario value types: what a scenario file describes, independent of YAML.
+// The YAML reader (io/scenario_loader.h) fills these; Validate() runs the
+// semantic checks that need the whole scenario.
+#ifndef SAFEQP_CORE_SCENARIO_H_
+#define SAFEQP_CORE_SCENARIO_H_
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/barrier.h"
+#include "core/filter_map.h"
+#include "core/problem.h"
+#include "core/safety_filter.h"
+
+namespace safeqp {
+
+/// A static circular obstacle (its disc of radius D is the unsafe set).
+struct ObstacleSpec {
+  std::string name;          ///< Optional label; defaults to "obstacle<k>".
+  Eigen::VectorXd position;  ///< dimension entries, m.
+};
+
+/// The primary controller producing v^c.
+struct CommandSpec {
+  enum class Type { kConstant };
+  Type type = Type::kConstant;
+  Eigen::VectorXd velocity;  ///< Constant command, dimension entries, m/s.
+};
+
+/// One controlled agent.
+struct AgentSpec {
+  std::string name;          ///< Optional label; defaults to "agent<k>".
+  Eigen::VectorXd position;  ///< Initial / evaluated position, m.
+  CommandSpec command;
+};
+
+/// A map of a filter's output over a grid of one agent's positions (2-D only).
+struct MapConfig {
+  bool enabled = false;
+  int agent = 0;  ///< Index of the agent whose position is varied.
+  GridSpec grid;
+  bool has_feasible_point = false;
+  std::array<double, 2> feasible_point{};  ///< Where feasible sets are drawn.
+  double feasible_box = 3.0;               ///< Half-width of the v* window, m/s.
+};
+
+/// A whole scenario.
+struct Scenario {
+  std::string name;
+  std::string description;
+  std::string source_path;  ///< File it was read from ("" for strings).
+  std::string text;         ///< The scenario text as read.
+  int dimension = 2;        ///< 2 or 3.
+  BarrierParams safety;     ///< Shared by every filter (copied into FilterParams::barrier).
+  std::vector<ObstacleSpec> obstacles;
+  std::vector<AgentSpec> agents;
+  std::vector<FilterParams> filters;
+  MapConfig map;
+
+  /// Semantic checks needing the whole scenario: dimensions of every vector,
+  /// finite values, each filter's Validate, positions of agents/obstacles
+  /// coinciding (closer than kSingularDistance), map agent index and grid.
+  /// Paths are absolute field paths such as "agents[1].position" or
+  /// "filters[0].basis.n_p".
+  Problems Validate() const;
+
+  /// Positions of every agent except `agent` followed by every obstacle, as
+  /// an m x dimension row-major array (the neighbours of `agent`).
+  std::vector<double> NeighborsOf(int agent) const;
+};
+
+}  // namespace safeqp
+
+#endif  // SAFEQP_CORE_SCENARIO_H_

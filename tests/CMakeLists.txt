@@ -1,0 +1,15 @@
+# Every tests/test_*.cc is a Catch2 source of one test binary; CTest runs each
+# Catch2 test case separately. Cases tagged [slow] are excluded from the
+# default label set: run them with `ctest -L slow`.
+file(GLOB SAFEQP_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cc)
+add_executable(safeqp_tests main.cc ${SAFEQP_TEST_SOURCES})
+target_link_libraries(safeqp_tests PRIVATE safeqp_io safeqp_core Catch2::Catch2)
+target_compile_definitions(safeqp_tests PRIVATE
+  SAFEQP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  SAFEQP_BINARY="$<TARGET_FILE:safeqp>")
+add_dependencies(safeqp_tests safeqp)
+
+add_test(NAME unit COMMAND safeqp_tests "~[slow]" --order rand --rng-seed 1)
+set_tests_properties(unit PROPERTIES LABELS "fast")
+add_test(NAME slow COMMAND safeqp_tests "[slow]")
+set_tests_properties(slow PROPERTIES LABELS "slow")
