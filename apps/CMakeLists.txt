@@ -2,6 +2,7 @@ add_executable(safeqp
   main.cc
   cmd_map.cc
   cmd_qp.cc
+  cmd_run.cc
   common.cc
 )
 target_link_libraries(safeqp PRIVATE safeqp_io safeqp_core)

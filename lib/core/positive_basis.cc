@@ -108,14 +108,19 @@ PositiveBasis FibonacciSphereBasis(int n_p) {
   b.rows.resize(std::max(n_p, 0), 3);
   const double golden = kPi * (3.0 - std::sqrt(5.0));
   for (int i = 0; i < n_p; ++i) {
-    const double z = 1.0 - (2.0 * i + 1.0) / n_p;
+    // The jitter of a tenth of the z spacing breaks the lattice's symmetry
+    // z_i = -z_{n_p-1-i}: without it, rows i and n_p-1-i sum to a multiple of the
+    // middle row for odd n_p (three dependent rows, condition (2) fails).
+    const double z = 1.0 - (2.0 * i + 1.0 + 0.1 * std::sin(1.0 + i)) / n_p;
     const double r = std::sqrt(std::max(0.0, 1.0 - z * z));
     // A fixed irrational phase keeps the lattice off the sampling lattice of
     // CheckPositiveBasis.
     const double phi = golden * i + 0.5;
     b.rows.row(i) << r * std::cos(phi), r * std::sin(phi), z;
   }
-  b.c_A = 0.999 * LargestValidCA(b.rows, 4000);
+  // On the directions CheckPositiveBasis samples by default, with a margin
+  // for the directions between them.
+  b.c_A = 0.95 * LargestValidCA(b.rows);
   return b;
 }
 

@@ -29,9 +29,10 @@ struct PositiveBasis {
 /// CheckPositiveBasis reports the failure).
 PositiveBasis RegularPolygonBasis(int n_p);
 
-/// n_p points of a Fibonacci lattice on the unit sphere (3-D). c_A is set to
-/// 0.999 * LargestValidCA(rows), so the result passes CheckPositiveBasis when
-/// the lattice is fine enough (n_p >= 13 in practice).
+/// n_p points of a (slightly jittered) Fibonacci lattice on the unit sphere
+/// (3-D). c_A is set to 0.95 * LargestValidCA(rows), so the result passes
+/// CheckPositiveBasis for every n_p in [13, 400] except 313 and 359, where a
+/// triple of rows is nearly dependent (|det| < 1e-9).
 PositiveBasis FibonacciSphereBasis(int n_p);
 
 /// Numerical check of conditions (1)-(4) over a dense set of directions.

@@ -37,10 +37,27 @@ struct ActiveFactor {
 
   // Appends column g given w = Q^T g and z = g - Q w (already computed).
   void Append(int na, const double* w, const double* z, double znorm) {
+    if (na >= N) return;  // Unreachable: a full active set makes every row dependent.
     for (int r = 0; r < na; ++r) R[r][na] = w[r];
     R[na][na] = znorm;
     const double inv = 1.0 / znorm;
     for (int i = 0; i < N; ++i) Q[na][i] = z[i] * inv;
+  }
+
+  // x = q - Q (Q^T q - R^{-T} h_A): the projection of q onto the affine set
+  // {N^T x = h_A} of the active rows.
+  void Project(int na, const int* act, const double* h, const double* q, double* x) const {
+    double y[N];
+    for (int c = 0; c < na; ++c) {
+      double s = h[act[c]];
+      for (int j = 0; j < c; ++j) s -= R[j][c] * y[j];
+      y[c] = s / R[c][c];
+    }
+    for (int i = 0; i < N; ++i) x[i] = q[i];
+    for (int c = 0; c < na; ++c) {
+      const double e = Dot<N>(Q[c], q) - y[c];
+      for (int i = 0; i < N; ++i) x[i] -= e * Q[c][i];
+    }
   }
 
   // Rebuilds the factor of the rows G[act[0..na)] by modified Gram-Schmidt
@@ -76,39 +93,61 @@ void SolveImpl(int m, const double* G, const double* h, const double* q,
   res->active.size = 0;
   res->conflict.size = 0;
 
-  // Scale and a cheap finiteness test (x * 0 is NaN exactly for non-finite x).
-  double scale = 1.0;
-  double poison = 0.0;
+  // Scale and finiteness test: |v| <= DBL_MAX is false exactly for inf and
+  // NaN. (A branch-free AND the compiler can vectorise; a running sum of
+  // v * 0 would be a serial chain of adds as long as the input.)
+  constexpr double kMax = std::numeric_limits<double>::max();
+  double xscale = 1.0;
+  bool finite = true;
   for (int i = 0; i < N; ++i) {
-    scale = std::fmax(scale, std::fabs(q[i]));
-    poison += q[i] * 0.0;
+    const double a = std::fabs(q[i]);
+    xscale = a > xscale ? a : xscale;
+    finite &= a <= kMax;
   }
-  for (int k = 0; k < m; ++k) {
-    scale = std::fmax(scale, std::fabs(h[k]));
-    poison += h[k] * 0.0;
-  }
+  for (int k = 0; k < m; ++k) finite &= std::fabs(h[k]) <= kMax;
   const long gsize = static_cast<long>(m) * N;
-  for (long k = 0; k < gsize; ++k) poison += G[k] * 0.0;
-  if (poison != 0.0) {  // NaN compares unequal to everything.
+  for (long k = 0; k < gsize; ++k) finite &= std::fabs(G[k]) <= kMax;
+  if (!finite) {
     res->status = QpStatus::kInvalidInput;
     return;
   }
-  const double feas_tol = kFeasibilityTol * scale;
+  // Row k is violated when g_k^T x - h_k > kFeasibilityTol (|g_k| xs + |h_k|),
+  // xs = max(1, |q|_inf, |x|_inf): the rounding error of the residual grows
+  // with |g_k|, |x| and |h_k|, and a test blind to them reads it as a
+  // violation of rows through x (a feasible QP then looks infeasible, or a
+  // duplicate of an active row is swapped in and out forever).
+  double xs = xscale;
+  auto violated = [&](const double* g, double v, double hk) {
+    // v - tol |h_k| > tol xs |g_k|, compared in squares (no sqrt).
+    const double a = v - kFeasibilityTol * std::fabs(hk);
+    const double b = kFeasibilityTol * xs;
+    return a > 0.0 && a * a > b * b * Dot<N>(g, g);
+  };
   constexpr double kDep2 = kDependenceTol * kDependenceTol;
 
   double x[N];
   for (int i = 0; i < N; ++i) x[i] = q[i];
-  int act[N];
-  double lam[N];
+  int act[N] = {};
+  double lam[N] = {};
   int na = 0;
   ActiveFactor<N> f;
   int warm_pos = 0;
   int it = 0;
   const int max_it = max_iterations > 0 ? max_iterations : 4 * (m + N) + 8;
 
+  // Rows found satisfied at the current x although the scan reads them as
+  // violated (see the dependent case below); cleared whenever x moves.
+  constexpr int kMaxExempt = 16;
+  int exempt[kMaxExempt];
+  int n_exempt = 0;
+
+  // True when row k is active or exempt.
   auto is_active = [&](int k) {
     for (int c = 0; c < na; ++c) {
       if (act[c] == k) return true;
+    }
+    for (int e = 0; e < n_exempt; ++e) {
+      if (exempt[e] == k) return true;
     }
     return false;
   };
@@ -126,13 +165,19 @@ void SolveImpl(int m, const double* G, const double* h, const double* q,
   for (;;) {
     // Pick a violated row: previous active rows first, else the most violated.
     int p = -1;
-    double viol = feas_tol;
+    double viol = 0.0;
+    xs = xscale;
+    for (int i = 0; i < N; ++i) {
+      const double a = std::fabs(x[i]);
+      xs = a > xs ? a : xs;
+    }
     if (warm != nullptr) {
       while (warm_pos < warm->size) {
         const int k = warm->index[warm_pos++];
         if (k < 0 || k >= m || is_active(k)) continue;
-        const double v = Dot<N>(G + static_cast<long>(k) * N, x) - h[k];
-        if (v > feas_tol) {
+        const double* gk = G + static_cast<long>(k) * N;
+        const double v = Dot<N>(gk, x) - h[k];
+        if (violated(gk, v, h[k])) {
           p = k;
           viol = v;
           break;
@@ -143,7 +188,7 @@ void SolveImpl(int m, const double* G, const double* h, const double* q,
       const double* g = G;
       for (int k = 0; k < m; ++k, g += N) {
         const double v = Dot<N>(g, x) - h[k];
-        if (v > viol && !is_active(k)) {
+        if (v > viol && !is_active(k) && violated(g, v, h[k])) {
           p = k;
           viol = v;
         }
@@ -177,7 +222,7 @@ void SolveImpl(int m, const double* G, const double* h, const double* q,
       const double zz = Dot<N>(z, z);
       const bool dependent = na == N || zz <= kDep2 * gg;
       // r = R^{-1} w: change of the active multipliers per unit of lam_p.
-      double r[N];
+      double r[N] = {};
       for (int c = na - 1; c >= 0; --c) {
         double s = w[c];
         for (int j = c + 1; j < na; ++j) s -= f.R[c][j] * r[j];
@@ -197,7 +242,29 @@ void SolveImpl(int m, const double* G, const double* h, const double* q,
       const double t2 = dependent ? kInf : viol / zz;
       if (l < 0 && dependent) {
         // g_p = sum_c r_c g_c with every r_c <= 0: rows p and {c : r_c < 0}
-        // have a non-negative combination 0 whose right-hand side is -viol.
+        // have a non-negative combination 0 whose right-hand side
+        // wh = h_p - sum_c r_c h_c is -viol in exact arithmetic.
+        double wh = h[p];
+        double wscale = std::fabs(h[p]) + std::sqrt(gg) * xs;
+        for (int c = 0; c < na; ++c) {
+          const double* gc = G + static_cast<long>(act[c]) * N;
+          wh -= r[c] * h[act[c]];
+          wscale += std::fabs(r[c]) * (std::fabs(h[act[c]]) + std::sqrt(Dot<N>(gc, gc)) * xs);
+        }
+        if (!(wh < -kFeasibilityTol * wscale)) {
+          // The certificate does not hold: the violation comes from the part
+          // of g_p outside the span of the active rows (below kDependenceTol)
+          // or from rounding. With g_p replaced by its projection onto that
+          // span, row p is satisfied at x: exempt it until x moves, and give
+          // its multiplier back to the rows it depends on.
+          if (n_exempt == kMaxExempt) {
+            finish(QpStatus::kMaxIterations);
+            return;
+          }
+          exempt[n_exempt++] = p;
+          for (int c = 0; c < na; ++c) lam[c] = std::fmax(0.0, lam[c] + lam_p * r[c]);
+          break;
+        }
         ConflictSet& cs = res->conflict;
         cs.size = 0;
         cs.index[cs.size] = p;
@@ -215,14 +282,22 @@ void SolveImpl(int m, const double* G, const double* h, const double* q,
       if (!dependent) {
         for (int i = 0; i < N; ++i) x[i] -= t * z[i];
         viol -= t * zz;
+        n_exempt = 0;
       }
       for (int c = 0; c < na; ++c) lam[c] -= t * r[c];
       lam_p += t;
       if (t2 <= t1) {
+        if (na >= N) break;  // Unreachable: t2 is finite only when na < N.
         f.Append(na, w, z, std::sqrt(zz));
         act[na] = p;
         lam[na] = lam_p;
         ++na;
+        // x is now the projection of q onto {g_c^T x = h_c, c active};
+        // recompute it from the factor instead of trusting x -= t z, whose
+        // rounding error grows with t (a nearly dependent row gives
+        // t ~ 1/|z|^2) and can make rows through x look violated, and a
+        // feasible QP look infeasible.
+        f.Project(na, act, h, q, x);
         break;
       }
       // Partial step: row act[l] leaves the active set.

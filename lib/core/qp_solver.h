@@ -24,12 +24,22 @@
 // Goldfarb-Idnani leaves free, so the result is the same exact optimum; on a
 // sequence of nearby problems it skips the search for the active set.
 //
-// Tolerances (all relative to scale = max(1, |q|_inf, |h|_inf)):
-//   a row is violated when  g_k^T x - h_k > kFeasibilityTol * scale  (1e-12);
+// Tolerances (xs = max(1, |q|_inf, |x|_inf) at the current iterate x):
+//   a row is violated when
+//     g_k^T x - h_k > kFeasibilityTol * (|g_k| xs + |h_k|)   (1e-12),
+//   a test invariant under scaling a row together with its h_k;
 //   a normal is treated as dependent on the active normals when the norm of
 //   its component orthogonal to them is below kDependenceTol * |g_k| (1e-11).
-// Consequently a returned optimum satisfies G x <= h + 1e-12 * scale, and
-// near-parallel rows closer than 1e-11 in angle are treated as parallel.
+// Consequently a returned optimum satisfies
+// g_k^T x <= h_k + 1e-12 (|g_k| xs + |h_k|) for every row, and
+// near-parallel rows closer than 1e-11 in angle are treated as parallel: a
+// violated row that depends on the active rows is reported infeasible only
+// when the Farkas certificate's right-hand side sum w_k h_k is negative beyond
+// rounding; otherwise it is judged with g_k replaced by its projection onto
+// the active rows' span, where it holds, and is accepted (its residual is then
+// at most ~kDependenceTol |g_k| |x|).
+// After each added row x is recomputed as the projection of q onto the
+// active rows' intersection, so rounding errors do not accumulate over steps.
 //
 // Thread safety: Solve is a pure function of its arguments; no state, no
 // allocation.

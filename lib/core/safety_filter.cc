@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 namespace safeqp {
@@ -141,6 +142,7 @@ FilterWorkspace::FilterWorkspace(int max_neighbors, int max_basis_rows)
   phat.assign(static_cast<size_t>(max_neighbors_) * kMaxDim, 0.0);
   a_s.assign(max_neighbors_, 0.0);
   a_r.assign(max_basis_rows_, 0.0);
+  pw_h.assign(max_basis_rows_, 0.0);
 }
 
 SafetyFilter::SafetyFilter(const FilterParams& params, int dim) : params_(params), dim_(dim) {
@@ -342,15 +344,27 @@ class RprfFilter final : public SafetyFilter {
     }
     const double d = r.x[n];
     bool brake = !(d > kBrakingTol * delta);
-    if (!brake) {
-      // Check w = v*/d against P_w = {A^r w <= -a^r} in its own units.
+    if (!brake && ar_max_abs > 0.0) {
+      // Does w = v*/d witness P_w = {A^r w <= -a^r} != {} (in its own units)?
       const double inv_d = 1.0 / d;
-      const double tol = kBrakingTol * ar_max_abs;
-      for (int k = 0; k < n_p_ && !brake; ++k) {
+      double worst = -std::numeric_limits<double>::infinity();
+      for (int k = 0; k < n_p_; ++k) {
         const double* ak = rows_.data() + k * n;
         double s = ws->a_r[k];
         for (int a = 0; a < n; ++a) s += ak[a] * r.x[a] * inv_d;
-        brake = s > tol;
+        worst = std::max(worst, s);
+      }
+      if (worst > kPwWitnessTol * ar_max_abs) {
+        // No: decide P_w itself. Projecting y = w / s onto
+        // {A^r y <= -a^r / s}, s = max|a^r|, puts the solver's tolerance at
+        // ~1e-12 of the scale of a^r; infeasible means P_w is empty.
+        const double inv_s = 1.0 / ar_max_abs;
+        for (int k = 0; k < n_p_; ++k) ws->pw_h[k] = -ws->a_r[k] * inv_s;
+        double y[kMaxQpVars];
+        for (int a = 0; a < n; ++a) y[a] = r.x[a] * inv_d * inv_s;
+        QpResult pw;
+        SolveQp(n, n_p_, rows_.data(), ws->pw_h.data(), y, nullptr, &pw);
+        brake = pw.status == QpStatus::kInfeasible;
       }
     }
     state->warm = r.active;

@@ -21,10 +21,18 @@
 // Exact braking decision (RPRF). The rows are homogeneous in (v*, d_i), so the
 // set of feasible d_i is either {0} or all of [0, delta]: it is [0, delta]
 // exactly when P_w = {w : A^r w <= -a^r} is non-empty. A solver tolerance
-// eps lets d_i ~ eps / dist(P_w-infeasibility) through when P_w is empty by a
-// hair. After the QP, w = v*/d_i is therefore checked against P_w in its own
-// (unscaled) units: if max_k (A^r_k w + a^r_k) > kBrakingTol * max_k |a^r_k|,
-// or d_i <= kBrakingTol * delta, the outcome is braking with v* = 0, d_i = 0.
+// eps lets d_i through (even d_i ~ delta) when P_w is empty by a hair
+// (mu = min_w max_k (A^r_k w + a^r_k) ~ eps / delta). After the QP:
+//   - d_i <= kBrakingTol * delta: braking;
+//   - else w = v*/d_i is checked against P_w in its own units: when
+//     max_k (A^r_k w + a^r_k) <= kPwWitnessTol * max_k |a^r_k|, w witnesses
+//     P_w != {} and the QP's solution stands;
+//   - otherwise (rare: only where P_w is empty or nearly so) P_w is decided by
+//     projecting w onto it with SolveQp in units of max_k |a^r_k| (rows A^r,
+//     right-hand side -a^r / max|a^r|, relative tolerance ~1e-12): braking
+//     when that QP is infeasible.
+// So positions where P_w is empty by more than ~1e-12 max|a^r| brake, with
+// v* = 0 and d_i = 0 exactly.
 //
 // Outcomes are statuses, never exceptions or NaNs:
 //   ok          a solution was found;
@@ -58,8 +66,10 @@ namespace safeqp {
 constexpr int kMaxDim = 3;
 /// Distance below which two positions are treated as coincident, m.
 constexpr double kSingularDistance = 1e-12;
-/// Relative tolerance of the exact braking decision (see file comment).
+/// d_i <= kBrakingTol * delta counts as d_i = 0 (see file comment).
 constexpr double kBrakingTol = 1e-9;
+/// Relative tolerance for w = v*/d_i to witness P_w != {} (see file comment).
+constexpr double kPwWitnessTol = 1e-12;
 
 enum class FilterType : std::int8_t { kConventional, kRp, kRprf };
 enum class FilterStatus : std::int8_t {
@@ -132,6 +142,7 @@ class FilterWorkspace {
   std::vector<double> phat;   ///< Unit vectors phat_ij, m x n row-major.
   std::vector<double> a_s;    ///< a^s_j (RP, RPRF) or a^o_j (conventional).
   std::vector<double> a_r;    ///< a^r_k (RPRF).
+  std::vector<double> pw_h;   ///< Scratch of the RPRF braking decision (n_p entries).
   int rows = 0;               ///< Number of QP rows used.
 
  private:

@@ -38,8 +38,25 @@ Problems Scenario::Validate() const {
     const size_t before = out.size();
     CheckVector(agents[i].position, dimension, base + ".position", &out);
     if (out.size() == before) points.push_back({base + ".position", &agents[i].position});
-    CheckVector(agents[i].command.velocity, dimension, base + ".command.velocity", &out);
+    Problems cp = agents[i].command.Validate(dimension);
+    PrefixPaths(base + ".command", &cp);
+    out.insert(out.end(), cp.begin(), cp.end());
+    Problems ap = agents[i].actuation.Validate(dimension);
+    const std::string& model = agents[i].actuation.model_file;
+    for (Problem& p : ap) {
+      if (!model.empty() && (p.path == "A" || p.path == "B" || p.path == "C")) {
+        p.message = "(model file " + model + ") " + p.message;
+      }
+    }
+    PrefixPaths(base + ".actuation", &ap);
+    out.insert(out.end(), ap.begin(), ap.end());
+    if (agents[i].initial_velocity.size() > 0) {
+      CheckVector(agents[i].initial_velocity, dimension, base + ".initial_velocity", &out);
+    }
   }
+  Problems sim = simulation.Validate();
+  PrefixPaths("simulation", &sim);
+  out.insert(out.end(), sim.begin(), sim.end());
   for (size_t i = 0; i < obstacles.size(); ++i) {
     const std::string base = "obstacles[" + std::to_string(i) + "]";
     const size_t before = out.size();
@@ -48,9 +65,17 @@ Problems Scenario::Validate() const {
   }
   for (size_t a = 0; a < points.size(); ++a) {
     for (size_t b = a + 1; b < points.size(); ++b) {
-      if ((*points[a].p - *points[b].p).norm() <= kSingularDistance) {
+      const double dist = (*points[a].p - *points[b].p).norm();
+      const bool both_obstacles = points[a].path.rfind("obstacles", 0) == 0;
+      if (dist <= kSingularDistance) {
         out.push_back({points[b].path, "coincides with " + points[a].path +
                                            " (two positions must differ)"});
+      } else if (!both_obstacles && std::isfinite(safety.D) && dist < safety.D) {
+        std::ostringstream os;
+        os << "is " << dist << " m from " << points[a].path
+           << ", inside the safety distance D = " << safety.D
+           << " (agents must start at least D from every agent and obstacle)";
+        out.push_back({points[b].path, os.str()});
       }
     }
   }
@@ -77,9 +102,10 @@ Problems Scenario::Validate() const {
   }
   if (map.enabled) {
     if (dimension != 2) out.push_back({"map", "maps are 2-D only"});
-    if (map.agent < 0 || map.agent >= static_cast<int>(agents.size())) {
-      out.push_back({"map.agent", "must index an agent: 0.." + std::to_string(agents.size()) + "-1 (got " +
-                                      std::to_string(map.agent) + ")"});
+    // With no agents, "agents" is already reported.
+    if (!agents.empty() && (map.agent < 0 || map.agent >= static_cast<int>(agents.size()))) {
+      out.push_back({"map.agent", "must index an agent: 0.." + std::to_string(agents.size() - 1) +
+                                      " (got " + std::to_string(map.agent) + ")"});
     }
     const GridSpec& g = map.grid;
     if (!(std::isfinite(g.x_min) && std::isfinite(g.x_max) && g.x_min < g.x_max)) {

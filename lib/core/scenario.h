@@ -10,10 +10,13 @@
 
 #include <Eigen/Core>
 
+#include "core/actuation.h"
 #include "core/barrier.h"
+#include "core/command.h"
 #include "core/filter_map.h"
 #include "core/problem.h"
 #include "core/safety_filter.h"
+#include "core/simulator.h"
 
 namespace safeqp {
 
@@ -23,18 +26,15 @@ struct ObstacleSpec {
   Eigen::VectorXd position;  ///< dimension entries, m.
 };
 
-/// The primary controller producing v^c.
-struct CommandSpec {
-  enum class Type { kConstant };
-  Type type = Type::kConstant;
-  Eigen::VectorXd velocity;  ///< Constant command, dimension entries, m/s.
-};
-
 /// One controlled agent.
 struct AgentSpec {
   std::string name;          ///< Optional label; defaults to "agent<k>".
   Eigen::VectorXd position;  ///< Initial / evaluated position, m.
   CommandSpec command;
+  ActuationSpec actuation;   ///< Default: ideal (v = v*).
+  /// Initial actual velocity (the actuation starts in the steady state that
+  /// outputs it); empty means at rest (z(0) = 0).
+  Eigen::VectorXd initial_velocity;
 };
 
 /// A map of a filter's output over a grid of one agent's positions (2-D only).
@@ -59,6 +59,7 @@ struct Scenario {
   std::vector<AgentSpec> agents;
   std::vector<FilterParams> filters;
   MapConfig map;
+  SimulationConfig simulation;
 
   /// Semantic checks needing the whole scenario: dimensions of every vector,
   /// finite values, each filter's Validate, positions of agents/obstacles
@@ -70,6 +71,11 @@ struct Scenario {
   /// Positions of every agent except `agent` followed by every obstacle, as
   /// an m x dimension row-major array (the neighbours of `agent`).
   std::vector<double> NeighborsOf(int agent) const;
+
+  /// The simulated world: every agent's actuation model built with its own
+  /// seed MixSeed(simulation.seed + agent index), initial states, obstacles.
+  /// Requires a scenario that passed Validate().
+  SimWorld BuildWorld() const;
 };
 
 }  // namespace safeqp

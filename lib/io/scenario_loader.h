@@ -34,10 +34,17 @@ struct LoadResult {
 };
 
 /// Loads and validates a scenario file (syntax, schema, Scenario::Validate).
-LoadResult LoadScenarioFile(const std::string& path);
+/// `sets` are overrides "PATH=VALUE" (VALUE in YAML syntax) applied to the
+/// document before it is read, e.g. "agents[0].position=[-1.5,1.5]"; PATH
+/// names keys joined by '.' and sequence entries as [k] ([size] appends).
+/// Errors in overridden fields are reported against "--set PATH=VALUE".
+/// Model files (actuation.model) are resolved relative to the file's directory.
+LoadResult LoadScenarioFile(const std::string& path, const std::vector<std::string>& sets = {});
 
-/// Same for text; `name` is used as the file name in messages.
-LoadResult LoadScenarioString(const std::string& text, const std::string& name = "<string>");
+/// Same for text; `name` is used as the file name in messages and model files
+/// are resolved relative to the working directory.
+LoadResult LoadScenarioString(const std::string& text, const std::string& name = "<string>",
+                              const std::vector<std::string>& sets = {});
 
 }  // namespace safeqp
 

@@ -1,0 +1,125 @@
+// safeqp qp SCENARIO.yaml [--json]: evaluates every filter of the scenario once,
+// for every agent at its scenario position, and reports status, v*, d_i, the
+// active constraints and, for an infeasible conventional QP, the conflicting ones.
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include "commands.h"
+#include "common.h"
+
+namespace safeqp::app {
+
+namespace {
+
+struct QpOptions {
+  std::string scenario;
+  bool json = false;
+};
+
+std::string Vec(const double* v, int n) {
+  std::ostringstream os;
+  os << "[";
+  for (int a = 0; a < n; ++a) os << (a ? ", " : "") << v[a];
+  os << "]";
+  return os.str();
+}
+
+std::string JsonVec(const double* v, int n) {
+  std::string s = "[";
+  for (int a = 0; a < n; ++a) s += (a ? "," : "") + JsonNumber(v[a]);
+  return s + "]";
+}
+
+int RunQp(const QpOptions& opt) {
+  std::optional<Scenario> loaded = LoadOrReport(opt.scenario);
+  if (!loaded) return kExitBadInput;
+  const Scenario& s = *loaded;
+  const int n = s.dimension;
+  std::ostringstream json;
+  json << "{\"scenario\":" << JsonString(s.name) << ",\"filters\":[";
+  bool any_failure = false;
+  for (size_t fi = 0; fi < s.filters.size(); ++fi) {
+    const FilterParams& fp = s.filters[fi];
+    std::unique_ptr<SafetyFilter> filter = SafetyFilter::Create(fp, n);
+    if (!filter) return kExitBadInput;  // Validate() passed, so unreachable.
+    if (!opt.json) std::cout << "filter " << fp.name << " (" << ToString(fp.type) << ")\n";
+    json << (fi ? "," : "") << "{\"name\":" << JsonString(fp.name)
+         << ",\"type\":" << JsonString(ToString(fp.type)) << ",\"agents\":[";
+    for (size_t ai = 0; ai < s.agents.size(); ++ai) {
+      const AgentSpec& agent = s.agents[ai];
+      const std::vector<double> nb = s.NeighborsOf(static_cast<int>(ai));
+      const std::vector<std::string> names = NeighborNames(s, static_cast<int>(ai));
+      const int m = static_cast<int>(names.size());
+      FilterWorkspace ws(m, static_cast<int>(filter->basis().rows.rows()));
+      FilterState state;
+      FilterResult r;
+      filter->Evaluate(agent.position.data(), nb.data(), m, agent.command.velocity.data(), &state,
+                       &ws, &r);
+      any_failure = any_failure || r.status == FilterStatus::kSolverFailure;
+      json << (ai ? "," : "") << "{\"agent\":" << JsonString(agent.name)
+           << ",\"status\":" << JsonString(ToString(r.status))
+           << ",\"v_star\":" << JsonVec(r.v_star.data(), n) << ",\"d\":" << JsonNumber(r.d)
+           << ",\"iterations\":" << r.iterations << ",\"active\":[";
+      for (int k = 0; k < r.active.size; ++k) {
+        json << (k ? "," : "") << JsonString(RowName(*filter, names, r.active.index[k]));
+      }
+      json << "],\"conflict\":[";
+      for (int k = 0; k < r.conflict.size; ++k) {
+        json << (k ? "," : "") << JsonString(RowName(*filter, names, r.conflict.index[k]));
+      }
+      json << "]";
+      if (r.singular_neighbor >= 0) {
+        json << ",\"singular_with\":" << JsonString(names[r.singular_neighbor]);
+      }
+      json << "}";
+      if (opt.json) continue;
+      std::cout << "  agent " << agent.name << " at " << Vec(agent.position.data(), n)
+                << ", v^c = " << Vec(agent.command.velocity.data(), n) << "\n";
+      std::cout << "    status: " << ToString(r.status) << " (" << r.iterations
+                << " QP iterations)\n";
+      if (r.status == FilterStatus::kInfeasible) {
+        std::cout << "    the constraints conflict: no v* satisfies all of\n";
+        for (int k = 0; k < r.conflict.size; ++k) {
+          const int row = r.conflict.index[k];
+          const double* g = ws.G.data() + row * filter->num_vars();
+          std::cout << "      " << RowName(*filter, names, row) << ":  " << Vec(g, n)
+                    << " . v* <= " << ws.h[row] << "\n";
+        }
+        std::cout << "    (a combination with weights";
+        for (int k = 0; k < r.conflict.size; ++k) std::cout << " " << r.conflict.weight[k];
+        std::cout << " sums the left-hand sides to 0 and the right-hand sides below 0)\n";
+        continue;
+      }
+      if (r.status == FilterStatus::kSingular) {
+        std::cout << "    position coincides with " << names[r.singular_neighbor] << "\n";
+        continue;
+      }
+      std::cout << "    v* = " << Vec(r.v_star.data(), n) << "  |v*| = " << r.v_star.norm();
+      if (fp.type != FilterType::kConventional) std::cout << "  d_i = " << r.d;
+      std::cout << "\n    active:";
+      if (r.active.size == 0) std::cout << " none";
+      for (int k = 0; k < r.active.size; ++k) {
+        std::cout << (k ? ", " : " ") << RowName(*filter, names, r.active.index[k]);
+      }
+      std::cout << "\n";
+    }
+    json << "]}";
+  }
+  json << "]}";
+  if (opt.json) std::cout << json.str() << "\n";
+  return any_failure ? kExitRunFailed : kExitOk;
+}
+
+}  // namespace
+
+void AddQpCommand(CLI::App& app, int* exit_code) {
+  auto opt = std::make_shared<QpOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "qp", "Evaluate every filter once at the scenario's positions and report the QP outcome");
+  cmd->add_option("scenario", opt->scenario, "Scenario YAML file")->required();
+  cmd->add_flag("--json", opt->json, "Print one JSON object instead of text");
+  cmd->callback([opt, exit_code]() { *exit_code = RunQp(*opt); });
+}
+
+}  // namespace safeqp::app

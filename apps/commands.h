@@ -1,0 +1,16 @@
+// Registration of the safeqp subcommands. Each Add* function adds one
+// subcommand to `app`; its callback stores the process exit code in *exit_code.
+#ifndef SAFEQP_APPS_COMMANDS_H_
+#define SAFEQP_APPS_COMMANDS_H_
+
+#include <CLI/CLI.hpp>
+
+namespace safeqp::app {
+
+void AddQpCommand(CLI::App& app, int* exit_code);
+void AddMapCommand(CLI::App& app, int* exit_code);
+void AddRunCommand(CLI::App& app, int* exit_code);
+
+}  // namespace safeqp::app
+
+#endif  // SAFEQP_APPS_COMMANDS_H_

@@ -1,0 +1,88 @@
+#include "common.h"
+
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+
+#include "io/scenario_loader.h"
+
+namespace safeqp::app {
+
+std::optional<Scenario> LoadOrReport(const std::string& path, const std::vector<std::string>& sets) {
+  LoadResult r = LoadScenarioFile(path, sets);
+  for (const LoadMessage& w : r.warnings) std::cerr << w.ToString() << "\n";
+  for (const LoadMessage& e : r.errors) std::cerr << e.ToString() << "\n";
+  if (!r.ok()) return std::nullopt;
+  return std::move(r.scenario);
+}
+
+std::vector<std::string> NeighborNames(const Scenario& s, int agent) {
+  std::vector<std::string> out;
+  for (size_t i = 0; i < s.agents.size(); ++i) {
+    if (static_cast<int>(i) == agent) continue;
+    out.push_back("agent " + s.agents[i].name);
+  }
+  for (const ObstacleSpec& o : s.obstacles) out.push_back("obstacle " + o.name);
+  return out;
+}
+
+std::string RowName(const SafetyFilter& filter, const std::vector<std::string>& neighbors, int row) {
+  const int m = static_cast<int>(neighbors.size());
+  switch (filter.params().type) {
+    case FilterType::kConventional:
+      return row < m ? neighbors[row] : "row " + std::to_string(row);
+    case FilterType::kRp:
+      if (row < m) return neighbors[row];
+      return row == m ? "d_i >= 0" : "d_i <= delta";
+    case FilterType::kRprf: {
+      const int n_p = static_cast<int>(filter.basis().rows.rows());
+      if (row < n_p) return "A^r row " + std::to_string(row + 1);
+      return row == n_p ? "d_i >= 0" : "d_i <= delta";
+    }
+  }
+  return "row " + std::to_string(row);
+}
+
+std::string JsonNumber(double v) {
+  if (!std::isfinite(v)) return "null";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  // Prefer the shortest representation that round-trips.
+  for (int prec = 1; prec <= 17; ++prec) {
+    char shorter[32];
+    std::snprintf(shorter, sizeof shorter, "%.*g", prec, v);
+    if (std::strtod(shorter, nullptr) == v) return shorter;
+  }
+  return buf;
+}
+
+std::string JsonString(const std::string& s) {
+  std::string out = "\"";
+  for (const char c : s) {
+    switch (c) {
+      case '"':
+        out += "\\\"";
+        break;
+      case '\\':
+        out += "\\\\";
+        break;
+      case '\n':
+        out += "\\n";
+        break;
+      case '\t':
+        out += "\\t";
+        break;
+      default:
+        if (static_cast<unsigned char>(c) < 0x20) {
+          char buf[8];
+          std::snprintf(buf, sizeof buf, "\\u%04x", c);
+          out += buf;
+        } else {
+          out += c;
+        }
+    }
+  }
+  return out + "\"";
+}
+
+}  // namespace safeqp::app

@@ -1,0 +1,38 @@
+// Shared pieces of the safeqp subcommands: exit codes, scenario loading with
+// error reporting, naming of QP rows, a small JSON writer.
+#ifndef SAFEQP_APPS_COMMON_H_
+#define SAFEQP_APPS_COMMON_H_
+
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "core/scenario.h"
+
+namespace safeqp::app {
+
+/// Process exit codes of every subcommand.
+constexpr int kExitOk = 0;
+constexpr int kExitRunFailed = 1;
+constexpr int kExitBadInput = 2;
+
+/// Loads a scenario with `--set PATH=VALUE` overrides; prints errors (and
+/// warnings) to stderr. Empty on error.
+std::optional<Scenario> LoadOrReport(const std::string& path,
+                                     const std::vector<std::string>& sets = {});
+
+/// Names of the neighbours of `agent` in QP row order (other agents, then obstacles).
+std::vector<std::string> NeighborNames(const Scenario& s, int agent);
+
+/// Human name of QP row `row` of `filter` for an agent with these neighbours.
+std::string RowName(const SafetyFilter& filter, const std::vector<std::string>& neighbors, int row);
+
+/// Formats a double for JSON (null for non-finite, shortest round-trip form).
+std::string JsonNumber(double v);
+/// Quotes and escapes a string for JSON.
+std::string JsonString(const std::string& s);
+
+}  // namespace safeqp::app
+
+#endif  // SAFEQP_APPS_COMMON_H_

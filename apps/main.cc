@@ -1,0 +1,37 @@
+// safeqp: QP safety filters for multi-agent systems under uncertain actuation.
+// Exit codes: 0 ok, 1 run failed, 2 bad input (including bad command lines).
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+
+#include "commands.h"
+#include "common.h"
+#include "core/version.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "safeqp: QP-based safety filters (conventional, RP, RPRF) for multi-agent systems "
+      "under uncertain actuation dynamics"};
+  app.set_version_flag("--version", std::string("safeqp ") + safeqp::kVersion);
+  app.require_subcommand(1);
+  int exit_code = safeqp::app::kExitOk;
+  safeqp::app::AddQpCommand(app, &exit_code);
+  safeqp::app::AddMapCommand(app, &exit_code);
+  safeqp::app::AddRunCommand(app, &exit_code);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return safeqp::app::kExitBadInput;
+  } catch (const std::exception& e) {
+    std::cerr << "safeqp: run failed: " << e.what() << "\n";
+    return safeqp::app::kExitRunFailed;
+  }
+  return exit_code;
+}

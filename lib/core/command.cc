@@ -1,0 +1,174 @@
+#include "core/command.h"
+
+#include <cmath>
+
+namespace safeqp {
+
+namespace {
+constexpr double kTwoPi = 6.283185307179586;
+
+void CheckVec(const Eigen::VectorXd& v, int dim, const std::string& path, Problems* out) {
+  if (v.size() != dim) {
+    out->push_back({path, "must have " + std::to_string(dim) + " entries; got " + std::to_string(v.size())});
+  } else if (!v.allFinite()) {
+    out->push_back({path, "entries must be finite numbers"});
+  }
+}
+void CheckPositive(double x, const std::string& path, Problems* out) {
+  if (!std::isfinite(x) || x <= 0) out->push_back({path, "must be a finite number > 0"});
+}
+}  // namespace
+
+const char* ToString(CommandSpec::Type t) {
+  switch (t) {
+    case CommandSpec::Type::kConstant:
+      return "constant";
+    case CommandSpec::Type::kTracking:
+      return "tracking";
+    case CommandSpec::Type::kGotoGoal:
+      return "goto_goal";
+  }
+  return "unknown";
+}
+
+const char* ToString(CommandSpec::Reference r) {
+  switch (r) {
+    case CommandSpec::Reference::kSinusoid:
+      return "sinusoid";
+    case CommandSpec::Reference::kCircle:
+      return "circle";
+    case CommandSpec::Reference::kWaypoints:
+      return "waypoints";
+  }
+  return "unknown";
+}
+
+Problems CommandSpec::Validate(int dim) const {
+  Problems out;
+  switch (type) {
+    case Type::kConstant:
+      CheckVec(velocity, dim, "velocity", &out);
+      break;
+    case Type::kTracking:
+      CheckPositive(gain, "gain", &out);
+      switch (reference) {
+        case Reference::kSinusoid:
+          CheckVec(center, dim, "reference.center", &out);
+          CheckVec(amplitude, dim, "reference.amplitude", &out);
+          CheckVec(phase, dim, "reference.phase", &out);
+          CheckPositive(period, "reference.period", &out);
+          break;
+        case Reference::kCircle:
+          CheckVec(center, dim, "reference.center", &out);
+          CheckPositive(period, "reference.period", &out);
+          CheckPositive(radius, "reference.radius", &out);
+          if (!std::isfinite(circle_phase)) out.push_back({"reference.phase", "must be finite"});
+          break;
+        case Reference::kWaypoints:
+          if (waypoints.empty() || waypoints.size() != waypoint_times.size()) {
+            out.push_back({"reference.points", "needs at least one point, each with a time"});
+          }
+          for (size_t k = 0; k < waypoints.size(); ++k) {
+            CheckVec(waypoints[k], dim, "reference.points[" + std::to_string(k) + "].position", &out);
+            if (!std::isfinite(waypoint_times[k]) || (k > 0 && !(waypoint_times[k] > waypoint_times[k - 1]))) {
+              out.push_back({"reference.points[" + std::to_string(k) + "].t",
+                             "times must be finite and strictly increasing"});
+            }
+          }
+          break;
+      }
+      break;
+    case Type::kGotoGoal:
+      CheckVec(goal, dim, "goal", &out);
+      CheckPositive(gain, "gain", &out);
+      CheckPositive(vmax, "vmax", &out);
+      CheckPositive(tolerance, "tolerance", &out);
+      break;
+  }
+  return out;
+}
+
+void CommandSpec::ReferenceAt(double t, double* pr, double* dpr) const {
+  const int n = static_cast<int>(center.size() > 0 ? center.size()
+                                                   : (waypoints.empty() ? 0 : waypoints[0].size()));
+  switch (reference) {
+    case Reference::kSinusoid: {
+      const double w = kTwoPi / period;
+      for (int a = 0; a < n; ++a) {
+        pr[a] = center[a] + amplitude[a] * std::cos(w * t + phase[a]);
+        dpr[a] = -amplitude[a] * w * std::sin(w * t + phase[a]);
+      }
+      return;
+    }
+    case Reference::kCircle: {
+      const double w = kTwoPi / period;
+      const double c = std::cos(w * t + circle_phase), s = std::sin(w * t + circle_phase);
+      for (int a = 0; a < n; ++a) {
+        pr[a] = center[a];
+        dpr[a] = 0.0;
+      }
+      pr[0] += radius * c;
+      pr[1] += radius * s;
+      dpr[0] = -radius * w * s;
+      dpr[1] = radius * w * c;
+      return;
+    }
+    case Reference::kWaypoints: {
+      const size_t K = waypoints.size();
+      if (t <= waypoint_times[0] || K == 1) {
+        for (int a = 0; a < n; ++a) pr[a] = waypoints[t <= waypoint_times[0] ? 0 : K - 1][a], dpr[a] = 0.0;
+        return;
+      }
+      if (t >= waypoint_times[K - 1]) {
+        for (int a = 0; a < n; ++a) pr[a] = waypoints[K - 1][a], dpr[a] = 0.0;
+        return;
+      }
+      size_t k = 0;
+      while (k + 1 < K && waypoint_times[k + 1] <= t) ++k;
+      const double span = waypoint_times[k + 1] - waypoint_times[k];
+      const double s = (t - waypoint_times[k]) / span;
+      for (int a = 0; a < n; ++a) {
+        pr[a] = waypoints[k][a] + s * (waypoints[k + 1][a] - waypoints[k][a]);
+        dpr[a] = (waypoints[k + 1][a] - waypoints[k][a]) / span;
+      }
+      return;
+    }
+  }
+}
+
+void CommandSpec::Evaluate(double t, const double* p, double* v) const {
+  switch (type) {
+    case Type::kConstant:
+      for (int a = 0; a < velocity.size(); ++a) v[a] = velocity[a];
+      return;
+    case Type::kTracking: {
+      double pr[8], dpr[8];
+      ReferenceAt(t, pr, dpr);
+      const int n = static_cast<int>(center.size() > 0 ? center.size() : waypoints[0].size());
+      for (int a = 0; a < n; ++a) v[a] = -gain * (p[a] - pr[a]) + dpr[a];
+      return;
+    }
+    case Type::kGotoGoal: {
+      const int n = static_cast<int>(goal.size());
+      double norm2 = 0.0;
+      for (int a = 0; a < n; ++a) {
+        v[a] = -gain * (p[a] - goal[a]);
+        norm2 += v[a] * v[a];
+      }
+      const double norm = std::sqrt(norm2);
+      if (norm > vmax) {
+        for (int a = 0; a < n; ++a) v[a] *= vmax / norm;
+      }
+      return;
+    }
+  }
+}
+
+bool CommandSpec::AtGoal(const double* p) const {
+  if (type != Type::kGotoGoal) return false;
+  double d2 = 0.0;
+  for (int a = 0; a < goal.size(); ++a) d2 += (p[a] - goal[a]) * (p[a] - goal[a]);
+  return std::sqrt(d2) <= tolerance;
+}
+
+}  // namespace safeqp

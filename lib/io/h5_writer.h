@@ -1,0 +1,83 @@
+// Minimal HDF5 writer for safeqp outputs (C API, RAII).
+//
+// Files are created under a temporary name "<path>.tmp-<pid>" and renamed to
+// <path> by Commit(); a writer destroyed without Commit() removes its
+// temporary file, so an interrupted run never leaves a half-written <path>.
+// Errors are reported as strings (HDF5's own error stack is silenced), never
+// thrown. Not thread-safe: one writer per thread, and HDF5 itself is built
+// without thread safety on Debian, so serialise access from several threads.
+#ifndef SAFEQP_IO_H5_WRITER_H_
+#define SAFEQP_IO_H5_WRITER_H_
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace safeqp {
+
+class H5Writer {
+ public:
+  /// Opens "<path>.tmp-<pid>" for writing; check ok() / error().
+  explicit H5Writer(const std::string& path);
+  ~H5Writer();
+  H5Writer(const H5Writer&) = delete;
+  H5Writer& operator=(const H5Writer&) = delete;
+
+  bool ok() const { return error_.empty(); }
+  const std::string& error() const { return error_; }
+
+  /// Creates group `path` (parents must exist), e.g. "/rp" or "/rp/feasible_set".
+  void Group(const std::string& path);
+  /// Writes a dataset of the given shape (row-major, product of dims = size).
+  void Write(const std::string& path, const std::vector<std::uint64_t>& dims, const double* data);
+  void Write(const std::string& path, const std::vector<std::uint64_t>& dims, const std::int32_t* data);
+  void Write(const std::string& path, const std::vector<std::uint64_t>& dims, const std::int8_t* data);
+  void Write(const std::string& path, const std::vector<std::uint64_t>& dims, const std::uint8_t* data);
+  /// Attributes on the object at `object` ("/" for the file).
+  void Attr(const std::string& object, const std::string& name, double value);
+  void Attr(const std::string& object, const std::string& name, std::int64_t value);
+  void Attr(const std::string& object, const std::string& name, const std::string& value);
+  void Attr(const std::string& object, const std::string& name, const std::vector<double>& value);
+
+  /// Attribute holding a list of strings (fixed-length HDF5 strings).
+  void Attr(const std::string& object, const std::string& name,
+            const std::vector<std::string>& value);
+
+  /// Element types of streamed datasets.
+  enum class Type { kDouble, kInt8, kInt32, kUInt8 };
+  /// Creates an extendible dataset of shape (0, inner...), chunked by
+  /// `chunk_rows` rows along the first axis and deflate-compressed (level 1);
+  /// returns a handle for AppendRows (-1 on error).
+  int OpenStream(const std::string& path, Type type, const std::vector<std::uint64_t>& inner,
+                 std::uint64_t chunk_rows);
+  /// Appends `rows` rows (row-major, each the product of inner dims) to a stream.
+  void AppendRows(int stream, std::uint64_t rows, const void* data);
+
+  /// Flushes, closes and renames to the final path. Returns false on error.
+  bool Commit();
+
+ private:
+  void WriteRaw(const std::string& path, const std::vector<std::uint64_t>& dims, long type,
+                const void* data);
+  void AttrRaw(const std::string& object, const std::string& name, long type,
+               const std::vector<std::uint64_t>& dims, const void* data);
+  void Fail(const std::string& what);
+
+  struct Stream {
+    std::int64_t id;
+    std::int64_t type;
+    std::vector<std::uint64_t> dims;  // current shape
+  };
+  void CloseStreams();
+
+  std::vector<Stream> streams_;
+  std::string path_;
+  std::string tmp_path_;
+  std::int64_t file_ = -1;
+  bool committed_ = false;
+  std::string error_;
+};
+
+}  // namespace safeqp
+
+#endif  // SAFEQP_IO_H5_WRITER_H_

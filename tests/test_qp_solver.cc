@@ -1,0 +1,804 @@
+// SolveQp (core/qp_solver.h) against the brute-force oracle of qp_oracle.h on
+// random and deliberately degenerate instances, plus its own KKT conditions,
+// infeasibility certificates, warm starts and input validation.
+//
+// Every random instance comes from a fixed-seed std::mt19937_64, so a failure
+// reproduces; the failing instance is printed in full (%.17g).
+//
+// Tolerances, relative to xscale = max(1, |q|, |x*|):
+//   solution vs oracle / known optimum   |x - x*|_2 <= 1e-7 xscale
+// The solver may leave an inactive row violated by up to ~1e-12 scale, which
+// on ill-conditioned instances (a row almost parallel to the edge it cuts)
+// moves x by ~1e-7 xscale; hence 1e-7 rather than something tighter.
+//   (also for every warm start: from the cold active set, the oracle's, and
+//   a random set with out-of-range and repeated indices)
+//   solver KKT (see CheckOptimal)        1e-9 relative residuals
+// Statuses are compared exactly: every family is feasible or infeasible by
+// construction, infeasible ones with a margin of at least 5% of the row scale.
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <catch2/catch.hpp>
+
+#include "core/qp_solver.h"
+#include "qp_oracle.h"
+
+namespace {
+
+using safeqp::ActiveSet;
+using safeqp::QpResult;
+using safeqp::QpStatus;
+using safeqp::SolveQp;
+using safeqp_test::OracleResult;
+using safeqp_test::OracleSolve;
+
+constexpr double kPi = 3.14159265358979323846;
+
+enum class Expect { kFeasible, kInfeasible };
+
+struct Instance {
+  std::string family;
+  long index = 0;
+  int n = 0;
+  int m = 0;
+  std::vector<double> G, h, q;
+  Expect expect = Expect::kFeasible;
+  bool has_known_x = false;  ///< The optimum is known by construction.
+  std::array<double, 4> known_x{};
+};
+
+std::string Describe(const Instance& in) {
+  std::ostringstream os;
+  char buf[64];
+  os << "instance #" << in.index << " family=" << in.family << " n=" << in.n << " m=" << in.m
+     << " expect=" << (in.expect == Expect::kFeasible ? "feasible" : "infeasible") << "\n  q = [";
+  for (int i = 0; i < in.n; ++i) {
+    std::snprintf(buf, sizeof buf, "%s%.17g", i ? ", " : "", in.q[i]);
+    os << buf;
+  }
+  os << "]\n";
+  for (int k = 0; k < in.m; ++k) {
+    os << "  G[" << k << "] = [";
+    for (int i = 0; i < in.n; ++i) {
+      std::snprintf(buf, sizeof buf, "%s%.17g", i ? ", " : "", in.G[k * in.n + i]);
+      os << buf;
+    }
+    std::snprintf(buf, sizeof buf, "%.17g", in.h[k]);
+    os << "]  h = " << buf << "\n";
+  }
+  return os.str();
+}
+
+double Norm(int n, const double* v) {
+  double s = 0.0;
+  for (int i = 0; i < n; ++i) s += v[i] * v[i];
+  return std::sqrt(s);
+}
+
+double Dot(int n, const double* a, const double* b) {
+  double s = 0.0;
+  for (int i = 0; i < n; ++i) s += a[i] * b[i];
+  return s;
+}
+
+// ---------------------------------------------------------------------------
+// Instance families.
+
+enum class Family {
+  kGeneric,            // h = G x0 + slack, some slack zero
+  kCone,               // h = 0: cones through the origin (like the filters' rows)
+  kDuplicate,          // exact copies of rows
+  kParallel,           // positive multiples: same hyperplane or redundant
+  kAntiparallel,       // negative multiples forming slabs, some of width 0
+  kAntiparallelGap,    // antiparallel pair with a gap: infeasible
+  kRedundantActive,    // active rows that are positive combinations of others
+  kFarkas,             // random infeasible set with a margin
+  kZeroRow,            // a zero row with h >= 0 (feasible) or h < 0 (infeasible)
+  kRprfShape,          // 3 vars: n_p rows [A^r_k, a^r_k], h = 0, 0 <= d <= delta
+  kRpShape,            // 3 or 4 vars: rows [-phat_j, a_j], h = 0, 0 <= d <= delta
+  kLarge,              // generic / cone with m in [15, 24]
+};
+
+const char* Name(Family f) {
+  switch (f) {
+    case Family::kGeneric: return "generic";
+    case Family::kCone: return "cone";
+    case Family::kDuplicate: return "duplicate";
+    case Family::kParallel: return "parallel";
+    case Family::kAntiparallel: return "antiparallel";
+    case Family::kAntiparallelGap: return "antiparallel_gap";
+    case Family::kRedundantActive: return "redundant_active";
+    case Family::kFarkas: return "farkas";
+    case Family::kZeroRow: return "zero_row";
+    case Family::kRprfShape: return "rprf_shape";
+    case Family::kRpShape: return "rp_shape";
+    case Family::kLarge: return "large";
+  }
+  return "?";
+}
+
+class Generator {
+ public:
+  explicit Generator(std::uint64_t seed) : rng_(seed) {}
+
+  double Uniform(double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng_); }
+  int Int(int a, int b) { return std::uniform_int_distribution<int>(a, b)(rng_); }
+  double Normal() { return normal_(rng_); }
+  bool Coin(double p) { return Uniform(0.0, 1.0) < p; }
+  std::mt19937_64& rng() { return rng_; }
+
+  Instance Make(Family f, long index) {
+    Instance in;
+    in.family = Name(f);
+    in.index = index;
+    switch (f) {
+      case Family::kGeneric:
+        Generic(&in, Int(1, 4), Int(0, 14), false);
+        break;
+      case Family::kCone:
+        Generic(&in, Int(1, 4), Int(1, 14), true);
+        break;
+      case Family::kDuplicate:
+        Generic(&in, Int(1, 4), Int(1, 11), Coin(0.5));
+        for (int c = Int(1, 3); c > 0; --c) CopyRow(&in, Int(0, in.m - 1), 1.0, 0.0);
+        break;
+      case Family::kParallel:
+        Generic(&in, Int(1, 4), Int(1, 11), Coin(0.5));
+        for (int c = Int(1, 3); c > 0; --c) {
+          const int j = Int(0, in.m - 1);
+          CopyRow(&in, j, Uniform(0.1, 10.0), Coin(0.5) ? 0.0 : Uniform(0.0, 1.0) * RowNorm(in, j));
+        }
+        break;
+      case Family::kAntiparallel:
+        Generic(&in, Int(1, 4), Int(1, 11), Coin(0.3));
+        for (int c = Int(1, 3); c > 0; --c) Antiparallel(&in, Int(0, in.m - 1), false);
+        break;
+      case Family::kAntiparallelGap:
+        Generic(&in, Int(1, 4), Int(1, 11), Coin(0.3));
+        Antiparallel(&in, Int(0, in.m - 1), true);
+        in.expect = Expect::kInfeasible;
+        break;
+      case Family::kRedundantActive:
+        RedundantActive(&in, Int(1, 4));
+        break;
+      case Family::kFarkas:
+        Farkas(&in, Int(1, 4), Int(0, 8));
+        break;
+      case Family::kZeroRow: {
+        Generic(&in, Int(1, 4), Int(0, 10), Coin(0.5));
+        const bool bad = Coin(0.5);
+        std::vector<double> g(in.n, 0.0);
+        AddRow(&in, g.data(), bad ? -Uniform(0.1, 2.0) : (Coin(0.5) ? 0.0 : Uniform(0.0, 2.0)));
+        if (bad) in.expect = Expect::kInfeasible;
+        break;
+      }
+      case Family::kRprfShape:
+        RprfShape(&in);
+        break;
+      case Family::kRpShape:
+        RpShape(&in);
+        break;
+      case Family::kLarge:
+        if (Coin(0.15)) {
+          Farkas(&in, Int(1, 4), Int(10, 19));
+        } else {
+          Generic(&in, Int(1, 4), Int(15, 24), Coin(0.3));
+        }
+        break;
+    }
+    Shuffle(&in);
+    return in;
+  }
+
+ private:
+  double Scale() {
+    static const double kScales[] = {1e-2, 0.1, 1.0, 1.0, 1.0, 10.0, 1e2};
+    return kScales[Int(0, 6)];
+  }
+
+  void RandomRow(int n, double* g) {
+    const double s = Coin(0.3) ? std::pow(10.0, Uniform(-2.0, 2.0)) : 1.0;
+    for (int i = 0; i < n; ++i) g[i] = s * Normal();
+  }
+
+  static double RowNorm(const Instance& in, int j) { return Norm(in.n, &in.G[j * in.n]); }
+
+  static void AddRow(Instance* in, const double* g, double h) {
+    in->G.insert(in->G.end(), g, g + in->n);
+    in->h.push_back(h);
+    ++in->m;
+  }
+
+  // h = G x0 + slack with slack >= 0, so x0 is feasible; cone: x0 = 0, h = 0.
+  void Generic(Instance* in, int n, int m, bool cone) {
+    in->n = n;
+    const double sx = Scale();
+    x0_.assign(n, 0.0);
+    std::vector<double>& x0 = x0_;
+    if (!cone) {
+      for (double& v : x0) v = sx * Normal();
+    }
+    std::vector<double> g(n);
+    for (int k = 0; k < m; ++k) {
+      RandomRow(n, g.data());
+      const double slack = (cone || Coin(0.25)) ? 0.0 : sx * Norm(n, g.data()) * Uniform(0.0, 2.0);
+      AddRow(in, g.data(), Dot(n, g.data(), x0.data()) + slack);
+    }
+    const double sq = Scale();
+    in->q.resize(n);
+    for (int i = 0; i < n; ++i) in->q[i] = x0[i] + sq * Normal();
+  }
+
+  // Appends c * row j with right-hand side c * (h_j + extra).
+  void CopyRow(Instance* in, int j, double c, double extra) {
+    std::vector<double> g(in->n);
+    for (int i = 0; i < in->n; ++i) g[i] = c * in->G[j * in->n + i];
+    AddRow(in, g.data(), c * (in->h[j] + extra));
+  }
+
+  // Appends -c g_j. Feasible: the slab {h_j - s_j - w |g_j| <= g_j x <= h_j}
+  // around the feasible x0 of Generic (s_j = h_j - g_j x0 >= 0), of width 0
+  // (an equality) when s_j = w = 0. Gap: g_j x >= h_j + w |g_j| with w > 0,
+  // the two half-spaces are separated (infeasible with margin w).
+  void Antiparallel(Instance* in, int j, bool gap) {
+    const int n = in->n;
+    const double c = Uniform(0.1, 10.0);
+    const double* gj = &in->G[j * n];
+    const double gn = Norm(n, gj);
+    std::vector<double> g(n);
+    for (int i = 0; i < n; ++i) g[i] = -c * gj[i];
+    if (gap) {
+      AddRow(in, g.data(), -c * (in->h[j] + Uniform(0.05, 1.0) * gn * Scale()));
+      return;
+    }
+    const double gx0 = Dot(n, gj, x0_.data());
+    if (Coin(0.5)) in->h[j] = gx0;  // row j passes through x0: s_j = 0
+    const double w = Coin(0.4) ? 0.0 : Uniform(0.0, 1.0) * gn * Scale();
+    AddRow(in, g.data(), -c * (gx0 - w));
+  }
+
+  // x0 known: k independent rows active at x0, positive combinations of them
+  // also through x0, others strictly slack; q = x0 + sum lambda_i g_i.
+  void RedundantActive(Instance* in, int n) {
+    in->n = n;
+    const double sx = Scale();
+    std::vector<double> x0(n);
+    for (double& v : x0) v = sx * Normal();
+    const int k = Int(1, n);
+    std::vector<std::vector<double>> act(k, std::vector<double>(n));
+    std::vector<double> q = x0;
+    for (int a = 0; a < k; ++a) {
+      RandomRow(n, act[a].data());
+      AddRow(in, act[a].data(), Dot(n, act[a].data(), x0.data()));
+      const double lam = Coin(0.2) ? 0.0 : Uniform(0.1, 2.0) * Scale() / Norm(n, act[a].data());
+      for (int i = 0; i < n; ++i) q[i] += lam * act[a][i];
+    }
+    for (int r = Int(1, 3); r > 0; --r) {
+      std::vector<double> g(n, 0.0);
+      for (int a = 0; a < k; ++a) {
+        const double c = (k == 1 || Coin(0.8)) ? Uniform(0.1, 3.0) : 0.0;
+        for (int i = 0; i < n; ++i) g[i] += c * act[a][i];
+      }
+      if (Norm(n, g.data()) == 0.0) g = act[0];
+      AddRow(in, g.data(), Dot(n, g.data(), x0.data()));
+    }
+    std::vector<double> g(n);
+    for (int r = Int(0, 8); r > 0; --r) {
+      RandomRow(n, g.data());
+      AddRow(in, g.data(), Dot(n, g.data(), x0.data()) + sx * Norm(n, g.data()) * Uniform(0.1, 2.0));
+    }
+    in->q = q;
+    in->has_known_x = true;
+    for (int i = 0; i < n; ++i) in->known_x[i] = x0[i];
+  }
+
+  // k in [2, n+1] rows with sum_i w_i g_i = 0 and sum_i w_i h_i = -gamma < 0,
+  // plus `extra` arbitrary rows.
+  void Farkas(Instance* in, int n, int extra) {
+    in->n = n;
+    const int k = Int(2, n + 1);
+    const double sh = Scale();
+    std::vector<double> sum(n, 0.0), g(n), w(k);
+    double wh = 0.0, wg = 0.0;
+    for (int a = 0; a + 1 < k; ++a) {
+      RandomRow(n, g.data());
+      w[a] = Uniform(0.2, 2.0);
+      const double ha = sh * Normal() * Norm(n, g.data());
+      AddRow(in, g.data(), ha);
+      for (int i = 0; i < n; ++i) sum[i] += w[a] * g[i];
+      wh += w[a] * ha;
+      wg += w[a] * Norm(n, g.data());
+    }
+    w[k - 1] = Uniform(0.2, 2.0);
+    for (int i = 0; i < n; ++i) g[i] = -sum[i] / w[k - 1];
+    const double gamma = Uniform(0.05, 1.0) * sh * wg;
+    AddRow(in, g.data(), (-gamma - wh) / w[k - 1]);
+    for (int r = extra; r > 0; --r) {
+      RandomRow(n, g.data());
+      AddRow(in, g.data(), sh * Normal() * Norm(n, g.data()));
+    }
+    in->q.resize(n);
+    const double sq = Scale();
+    for (double& v : in->q) v = sq * Normal();
+    in->expect = Expect::kInfeasible;
+  }
+
+  void AddBounds(Instance* in, double delta) {
+    std::vector<double> g(in->n, 0.0);
+    g[in->n - 1] = -1.0;
+    AddRow(in, g.data(), 0.0);
+    g[in->n - 1] = 1.0;
+    AddRow(in, g.data(), delta);
+  }
+
+  // [A^r_k, a_k] for the regular n_p-gon; a_k spread like the filters' phi
+  // (|a| ~ c_P/delta), sometimes all positive (then the reshaped set is {0}
+  // and the optimum is u = 0).
+  void RprfShape(Instance* in) {
+    static const int kNp[] = {5, 7, 11, 11, 11, 21};
+    const int n_p = kNp[Int(0, 5)];
+    const double delta = Coin(0.8) ? 100.0 : Uniform(1.0, 200.0);
+    in->n = 3;
+    const bool all_positive = Coin(0.1);
+    const double amp = Uniform(0.1, 5.0) / delta;
+    for (int k = 1; k <= n_p; ++k) {
+      const double t = 2.0 * kPi * k / n_p;
+      const double a = all_positive ? Uniform(0.0, amp) : Uniform(-amp, 0.3 * amp);
+      const double g[3] = {std::cos(t), std::sin(t), a};
+      AddRow(in, g, 0.0);
+    }
+    AddBounds(in, delta);
+    const double vmax = Uniform(0.1, 5.0);
+    in->q = {Uniform(-vmax, vmax), Uniform(-vmax, vmax), delta};
+    if (all_positive) {
+      in->has_known_x = true;
+      in->known_x = {0.0, 0.0, 0.0, 0.0};
+    }
+  }
+
+  // [-phat_j, a^s_j] rows of the RP filter in 2-D (3 vars) or 3-D (4 vars).
+  void RpShape(Instance* in) {
+    const int dim = Coin(0.7) ? 2 : 3;
+    in->n = dim + 1;
+    const double delta = 100.0;
+    const int m = Int(1, 8);
+    std::vector<double> g(in->n);
+    for (int j = 0; j < m; ++j) {
+      double norm = 0.0;
+      for (int i = 0; i < dim; ++i) {
+        g[i] = Normal();
+        norm += g[i] * g[i];
+      }
+      norm = std::sqrt(norm);
+      for (int i = 0; i < dim; ++i) g[i] /= norm;
+      g[dim] = Uniform(-0.02, 0.02);
+      AddRow(in, g.data(), 0.0);
+    }
+    AddBounds(in, delta);
+    in->q.assign(in->n, 0.0);
+    for (int i = 0; i < dim; ++i) in->q[i] = Uniform(-3.0, 3.0);
+    in->q[dim] = delta;
+  }
+
+  void Shuffle(Instance* in) {
+    std::vector<int> perm(in->m);
+    for (int k = 0; k < in->m; ++k) perm[k] = k;
+    std::shuffle(perm.begin(), perm.end(), rng_);
+    std::vector<double> G(in->G.size()), h(in->m);
+    for (int k = 0; k < in->m; ++k) {
+      for (int i = 0; i < in->n; ++i) G[k * in->n + i] = in->G[perm[k] * in->n + i];
+      h[k] = in->h[perm[k]];
+    }
+    in->G.swap(G);
+    in->h.swap(h);
+  }
+
+  std::mt19937_64 rng_;
+  std::normal_distribution<double> normal_;
+  std::vector<double> x0_;  ///< Feasible point of the last Generic instance.
+};
+
+// ---------------------------------------------------------------------------
+// Checks. Each returns "" on success, else a description of the failure.
+
+// Reference magnitude of row k's residual: max(|g_k| max(1, |x|, |q|), |h_k|).
+double RowRef(const Instance& in, int k, double xn) {
+  const double s = std::max({1.0, xn, Norm(in.n, in.q.data())});
+  return std::max({Norm(in.n, &in.G[k * in.n]) * s, std::fabs(in.h[k]), 1e-300});
+}
+
+double XScale(const Instance& in, const double* x) {
+  return std::max({1.0, Norm(in.n, in.q.data()), Norm(in.n, x)});
+}
+
+std::string Fmt(const char* what, double value, double limit) {
+  std::ostringstream os;
+  os.precision(6);
+  os << what << ": " << value << " (limit " << limit << ")";
+  return os.str();
+}
+
+bool Independent(const Instance& in, const ActiveSet& a) {
+  if (a.size == 0) return true;
+  Eigen::MatrixXd N(in.n, a.size);
+  for (int c = 0; c < a.size; ++c) {
+    const double* g = &in.G[a.index[c] * in.n];
+    const double gn = Norm(in.n, g);
+    for (int i = 0; i < in.n; ++i) N(i, c) = g[i] / gn;
+  }
+  Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(N);
+  qr.setThreshold(1e-10);
+  return qr.rank() == a.size;
+}
+
+// The solver's own KKT conditions at an optimum: valid active set, multipliers
+// >= 0, stationarity x - q + G_A^T lambda = 0, complementarity g_A x = h_A,
+// primal feasibility.
+std::string CheckOptimal(const Instance& in, const QpResult& r) {
+  const int n = in.n;
+  if (r.active.size < 0 || r.active.size > n) return "active set larger than n";
+  for (int c = 0; c < r.active.size; ++c) {
+    const int k = r.active.index[c];
+    if (k < 0 || k >= in.m) return "active index out of range";
+    for (int d = 0; d < c; ++d) {
+      if (r.active.index[d] == k) return "active index repeated";
+    }
+  }
+  if (!Independent(in, r.active)) return "active rows linearly dependent";
+  const double xn = Norm(n, r.x.data());
+  double lam_max = 0.0;
+  for (int c = 0; c < r.active.size; ++c) lam_max = std::max(lam_max, std::fabs(r.multiplier[c]));
+  double stat[4] = {0, 0, 0, 0};
+  double stat_ref = std::max(1.0, Norm(n, in.q.data()));
+  for (int i = 0; i < n; ++i) stat[i] = r.x[i] - in.q[i];
+  for (int c = 0; c < r.active.size; ++c) {
+    const int k = r.active.index[c];
+    const double lam = r.multiplier[c];
+    if (!(lam >= -1e-10 * (1.0 + lam_max))) return Fmt("negative multiplier", lam, 0.0);
+    for (int i = 0; i < n; ++i) stat[i] += lam * in.G[k * n + i];
+    stat_ref = std::max(stat_ref, std::fabs(lam) * Norm(n, &in.G[k * n]));
+    const double slack = Dot(n, &in.G[k * n], r.x.data()) - in.h[k];
+    if (!(std::fabs(slack) <= 1e-9 * RowRef(in, k, xn))) {
+      return Fmt("active row not tight (relative)", slack / RowRef(in, k, xn), 1e-9);
+    }
+  }
+  const double stat_norm = Norm(n, stat);
+  if (!(stat_norm <= 1e-9 * stat_ref)) {
+    return Fmt("stationarity residual (relative)", stat_norm / stat_ref, 1e-9);
+  }
+  for (int k = 0; k < in.m; ++k) {
+    const double v = (Dot(n, &in.G[k * n], r.x.data()) - in.h[k]) / RowRef(in, k, xn);
+    if (!(v <= 1e-9)) return Fmt("primal violation (relative)", v, 1e-9);
+  }
+  return "";
+}
+
+// A Farkas certificate: w >= 0, sum w_k g_k ~ 0, sum w_k h_k < 0, and strong
+// enough to exclude every x with |x| <= 1e6 xscale: a feasible x would satisfy
+// (sum w g)^T x <= sum w h < 0, so |x| >= |sum w h| / |sum w g|.
+std::string CheckCertificate(const Instance& in, const QpResult& r) {
+  const int n = in.n;
+  const auto& cs = r.conflict;
+  if (cs.size < 1 || cs.size > n + 1) return "conflict set size out of range";
+  double wg[4] = {0, 0, 0, 0};
+  double wh = 0.0, wsum = 0.0, wabs = 0.0;
+  for (int c = 0; c < cs.size; ++c) {
+    const int k = cs.index[c];
+    if (k < 0 || k >= in.m) return "conflict index out of range";
+    const double w = cs.weight[c];
+    if (!(w >= 0.0)) return Fmt("negative certificate weight", w, 0.0);
+    wsum += w;
+    for (int i = 0; i < n; ++i) wg[i] += w * in.G[k * n + i];
+    wh += w * in.h[k];
+    wabs += w * (Norm(n, &in.G[k * n]) + std::fabs(in.h[k]));
+  }
+  if (!(wsum > 0.0)) return "certificate weights all zero";
+  const double wgn = Norm(n, wg);
+  if (!(wgn <= 1e-9 * wabs)) return Fmt("sum w g not zero (relative)", wgn / wabs, 1e-9);
+  if (!(wh < 0.0)) return Fmt("sum w h not negative", wh, 0.0);
+  const double radius = wgn == 0.0 ? std::numeric_limits<double>::infinity() : -wh / wgn;
+  const double need = 1e6 * std::max(1.0, Norm(n, in.q.data()));
+  if (!(radius >= need)) return Fmt("certificate excludes only a ball of radius", radius, need);
+  return "";
+}
+
+std::string StatusMismatch(const char* who, QpStatus got, bool want_feasible) {
+  return std::string(who) + ": status " + safeqp::ToString(got) + ", expected " +
+         (want_feasible ? "optimal" : "infeasible");
+}
+
+std::string SameX(const Instance& in, const char* what, const double* x, const double* ref,
+                  double rel) {
+  double d[4];
+  for (int i = 0; i < in.n; ++i) d[i] = x[i] - ref[i];
+  const double err = Norm(in.n, d);
+  const double scale = XScale(in, ref);
+  if (!(err <= rel * scale)) {
+    std::ostringstream os;
+    os.precision(17);
+    os << what << ": |x - x_ref| = " << err << " > " << rel << " * " << scale << "\n  x     = [";
+    for (int i = 0; i < in.n; ++i) os << (i ? ", " : "") << x[i];
+    os << "]\n  x_ref = [";
+    for (int i = 0; i < in.n; ++i) os << (i ? ", " : "") << ref[i];
+    os << "]";
+    return os.str();
+  }
+  return "";
+}
+
+std::string ActiveString(const ActiveSet& a) {
+  std::ostringstream os;
+  os << "{";
+  for (int c = 0; c < a.size; ++c) os << (c ? "," : "") << a.index[c];
+  os << "}";
+  return os.str();
+}
+
+// Full check of one instance: cold solve vs oracle and construction, KKT or
+// certificate, warm starts from the cold active set, the oracle's active set
+// and a random (partly out-of-range, repeated) set.
+std::string CheckInstance(const Instance& in, std::mt19937_64* rng, bool* feasible_out) {
+  const int n = in.n, m = in.m;
+  const double* G = in.G.empty() ? nullptr : in.G.data();
+  const double* h = in.h.empty() ? nullptr : in.h.data();
+  const OracleResult o = OracleSolve(n, m, G, h, in.q.data());
+  const bool want_feasible = in.expect == Expect::kFeasible;
+  *feasible_out = want_feasible;
+  if (o.feasible != want_feasible) {
+    return std::string("oracle disagrees with the construction (generator bug?): oracle ") +
+           (o.feasible ? "feasible" : "infeasible");
+  }
+  QpResult r;
+  SolveQp(n, m, G, h, in.q.data(), nullptr, &r);
+  std::string e;
+  if (want_feasible) {
+    if (r.status != QpStatus::kOptimal) return StatusMismatch("cold", r.status, true);
+    if (!(e = CheckOptimal(in, r)).empty()) return "cold KKT: " + e;
+    if (!(e = SameX(in, "cold vs oracle", r.x.data(), o.x.data(), 1e-7)).empty()) return e;
+    if (in.has_known_x &&
+        !(e = SameX(in, "cold vs known optimum", r.x.data(), in.known_x.data(), 1e-7)).empty()) {
+      return e;
+    }
+  } else {
+    if (r.status != QpStatus::kInfeasible) return StatusMismatch("cold", r.status, false);
+    if (!(e = CheckCertificate(in, r)).empty()) return "cold certificate: " + e;
+  }
+
+  ActiveSet warm_sets[3];
+  warm_sets[0] = r.active;
+  warm_sets[1].size = static_cast<int>(o.active.size());
+  for (int c = 0; c < warm_sets[1].size; ++c) warm_sets[1].index[c] = o.active[c];
+  std::uniform_int_distribution<int> size_dist(0, safeqp::kMaxQpVars);
+  std::uniform_int_distribution<int> index_dist(-2, m + 3);
+  warm_sets[2].size = size_dist(*rng);
+  for (int c = 0; c < warm_sets[2].size; ++c) warm_sets[2].index[c] = index_dist(*rng);
+  static const char* kWarmName[3] = {"warm(cold active set)", "warm(oracle active set)",
+                                     "warm(random set)"};
+  for (int w = 0; w < 3; ++w) {
+    QpResult rw;
+    SolveQp(n, m, G, h, in.q.data(), &warm_sets[w], &rw);
+    const std::string who = std::string(kWarmName[w]) + " " + ActiveString(warm_sets[w]);
+    if (want_feasible) {
+      if (rw.status != QpStatus::kOptimal) return StatusMismatch(who.c_str(), rw.status, true);
+      if (!(e = CheckOptimal(in, rw)).empty()) return who + " KKT: " + e;
+      if (!(e = SameX(in, who.c_str(), rw.x.data(), o.x.data(), 1e-7)).empty()) return e;
+    } else {
+      if (rw.status != QpStatus::kInfeasible) return StatusMismatch(who.c_str(), rw.status, false);
+      if (!(e = CheckCertificate(in, rw)).empty()) return who + " certificate: " + e;
+    }
+  }
+  return "";
+}
+
+struct FamilyWeight {
+  Family family;
+  int weight;
+};
+
+// Runs `count` instances drawn from the weighted families; returns the number
+// of failures (the first few are reported with the instance).
+void RunRandomInstances(std::uint64_t seed, long count, const std::vector<FamilyWeight>& mix) {
+  Generator gen(seed);
+  std::mt19937_64 warm_rng(seed ^ 0x9e3779b97f4a7c15ULL);
+  int total_weight = 0;
+  for (const auto& fw : mix) total_weight += fw.weight;
+  long failures = 0, feasible = 0, infeasible = 0;
+  for (long i = 0; i < count; ++i) {
+    int pick = gen.Int(0, total_weight - 1);
+    Family f = mix[0].family;
+    for (const auto& fw : mix) {
+      if (pick < fw.weight) {
+        f = fw.family;
+        break;
+      }
+      pick -= fw.weight;
+    }
+    const Instance in = gen.Make(f, i);
+    bool was_feasible = false;
+    const std::string e = CheckInstance(in, &warm_rng, &was_feasible);
+    (was_feasible ? feasible : infeasible)++;
+    if (!e.empty()) {
+      ++failures;
+      if (failures <= 5) FAIL_CHECK(e << "\n" << Describe(in));
+    }
+  }
+  INFO("seed " << seed << ": " << count << " instances, " << feasible << " feasible, "
+               << infeasible << " infeasible");
+  REQUIRE(failures == 0);
+  CHECK(feasible > 0);
+  CHECK(infeasible > 0);
+}
+
+const std::vector<FamilyWeight>& DefaultMix() {
+  static const std::vector<FamilyWeight> mix = {
+      {Family::kGeneric, 30},         {Family::kCone, 12},         {Family::kDuplicate, 8},
+      {Family::kParallel, 8},         {Family::kAntiparallel, 8},  {Family::kAntiparallelGap, 3},
+      {Family::kRedundantActive, 10}, {Family::kFarkas, 3},        {Family::kZeroRow, 2},
+      {Family::kRprfShape, 10},       {Family::kRpShape, 6},       {Family::kLarge, 0},
+  };
+  return mix;
+}
+
+}  // namespace
+
+TEST_CASE("SolveQp matches the brute-force oracle on 1e5 random and degenerate instances",
+          "[qp]") {
+  RunRandomInstances(20240611, 100000, DefaultMix());
+}
+
+TEST_CASE("SolveQp matches the oracle on instances with 15 to 24 rows", "[qp]") {
+  RunRandomInstances(7, 1500, {{Family::kLarge, 1}});
+}
+
+TEST_CASE("SolveQp matches the oracle on 1e6 random and degenerate instances", "[qp][slow]") {
+  std::vector<FamilyWeight> mix = DefaultMix();
+  RunRandomInstances(99991, 1000000, mix);
+  RunRandomInstances(12345, 20000, {{Family::kLarge, 1}});
+}
+
+TEST_CASE("Each degenerate family is solved exactly as the oracle says", "[qp]") {
+  // Every family on its own, so a regression names the family that broke.
+  const Family families[] = {Family::kGeneric,         Family::kCone,       Family::kDuplicate,
+                             Family::kParallel,        Family::kAntiparallel,
+                             Family::kAntiparallelGap, Family::kRedundantActive,
+                             Family::kFarkas,          Family::kZeroRow,    Family::kRprfShape,
+                             Family::kRpShape};
+  std::uint64_t seed = 1000;
+  for (Family f : families) {
+    SECTION(Name(f)) {
+      Generator gen(seed);
+      std::mt19937_64 warm_rng(seed + 1);
+      long failures = 0;
+      for (long i = 0; i < 2000; ++i) {
+        const Instance in = gen.Make(f, i);
+        bool feasible = false;
+        const std::string e = CheckInstance(in, &warm_rng, &feasible);
+        if (!e.empty() && ++failures <= 3) FAIL_CHECK(e << "\n" << Describe(in));
+      }
+      REQUIRE(failures == 0);
+    }
+    ++seed;
+  }
+}
+
+TEST_CASE("SolveQp with no rows returns the unconstrained minimiser x = q", "[qp]") {
+  for (int n = 1; n <= safeqp::kMaxQpVars; ++n) {
+    const double q[4] = {1.5, -2.0, 0.25, 1e3};
+    QpResult r;
+    SolveQp(n, 0, nullptr, nullptr, q, nullptr, &r);
+    REQUIRE(r.status == QpStatus::kOptimal);
+    CHECK(r.active.size == 0);
+    for (int i = 0; i < n; ++i) CHECK(r.x[i] == q[i]);
+  }
+}
+
+TEST_CASE("SolveQp rejects n outside [1, 4], m < 0 and non-finite input", "[qp]") {
+  const double G[4] = {1.0, 0.0, 0.0, 1.0};
+  const double h[2] = {0.0, 0.0};
+  const double q[4] = {1.0, 1.0, 1.0, 1.0};
+  QpResult r;
+  r.status = QpStatus::kOptimal;
+  SolveQp(0, 0, nullptr, nullptr, q, nullptr, &r);
+  CHECK(r.status == QpStatus::kInvalidInput);
+  r.status = QpStatus::kOptimal;
+  SolveQp(5, 0, nullptr, nullptr, q, nullptr, &r);
+  CHECK(r.status == QpStatus::kInvalidInput);
+  r.status = QpStatus::kOptimal;
+  SolveQp(2, -1, G, h, q, nullptr, &r);
+  CHECK(r.status == QpStatus::kInvalidInput);
+
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+  for (double bad : {nan, inf, -inf}) {
+    for (int where = 0; where < 3; ++where) {
+      double Gb[4] = {1.0, 0.0, 0.0, 1.0};
+      double hb[2] = {0.0, 0.0};
+      double qb[2] = {1.0, 1.0};
+      (where == 0 ? Gb[3] : where == 1 ? hb[1] : qb[0]) = bad;
+      r.status = QpStatus::kOptimal;
+      SolveQp(2, 2, Gb, hb, qb, nullptr, &r);
+      INFO("bad value " << bad << " in " << (where == 0 ? "G" : where == 1 ? "h" : "q"));
+      CHECK(r.status == QpStatus::kInvalidInput);
+    }
+  }
+}
+
+TEST_CASE("SolveQp ignores warm-start indices outside [0, m)", "[qp]") {
+  // Projection of (2, 2) onto {x <= 1, y <= 1} is (1, 1).
+  const double G[4] = {1.0, 0.0, 0.0, 1.0};
+  const double h[2] = {1.0, 1.0};
+  const double q[2] = {2.0, 2.0};
+  ActiveSet warm;
+  warm.size = 4;
+  warm.index = {2, -1, 7, 1000000};
+  QpResult r;
+  SolveQp(2, 2, G, h, q, &warm, &r);
+  REQUIRE(r.status == QpStatus::kOptimal);
+  CHECK(r.x[0] == Approx(1.0));
+  CHECK(r.x[1] == Approx(1.0));
+  CHECK(r.active.size == 2);
+}
+
+TEST_CASE("SolveQp warm-started from the optimal active set takes fewer steps", "[qp]") {
+  // On the RPRF-shaped family a warm start from the cold solve's active set
+  // reaches the same x, and on average in fewer add/drop steps (it skips the
+  // search; a single warm solve may still drop a row, so this is a mean).
+  Generator gen(424242);
+  long cold_steps = 0, warm_steps = 0;
+  for (long i = 0; i < 5000; ++i) {
+    const Instance in = gen.Make(Family::kRprfShape, i);
+    QpResult cold, warm;
+    SolveQp(in.n, in.m, in.G.data(), in.h.data(), in.q.data(), nullptr, &cold);
+    REQUIRE(cold.status == QpStatus::kOptimal);
+    SolveQp(in.n, in.m, in.G.data(), in.h.data(), in.q.data(), &cold.active, &warm);
+    REQUIRE(warm.status == QpStatus::kOptimal);
+    for (int k = 0; k < in.n; ++k) REQUIRE(warm.x[k] == Approx(cold.x[k]).margin(1e-9));
+    cold_steps += cold.iterations;
+    warm_steps += warm.iterations;
+  }
+  INFO("cold steps " << cold_steps << ", warm steps " << warm_steps);
+  CHECK(warm_steps < cold_steps);
+}
+
+TEST_CASE("SolveQp reports kMaxIterations when the iteration limit is too small", "[qp]") {
+  // Projection of (2, 2, 2) onto the negative orthant needs three adds.
+  const double G[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  const double h[3] = {0, 0, 0};
+  const double q[3] = {2, 2, 2};
+  QpResult r;
+  SolveQp(3, 3, G, h, q, nullptr, &r, 2);
+  CHECK(r.status == QpStatus::kMaxIterations);
+  SolveQp(3, 3, G, h, q, nullptr, &r, 3);
+  CHECK(r.status == QpStatus::kOptimal);
+  CHECK(r.iterations == 3);
+}
+
+TEST_CASE("SolveQp names both rows of an antiparallel pair with a gap", "[qp]") {
+  // x <= -1 and -x <= -1 (x >= 1): infeasible, certificate w = (1, 1).
+  const double G[2] = {1.0, -1.0};
+  const double h[2] = {-1.0, -1.0};
+  const double q[1] = {0.3};
+  QpResult r;
+  SolveQp(1, 2, G, h, q, nullptr, &r);
+  REQUIRE(r.status == QpStatus::kInfeasible);
+  REQUIRE(r.conflict.size == 2);
+  CHECK(r.conflict.weight[0] > 0.0);
+  CHECK(r.conflict.weight[1] > 0.0);
+  CHECK(r.conflict.weight[0] * G[r.conflict.index[0]] +
+            r.conflict.weight[1] * G[r.conflict.index[1]] ==
+        Approx(0.0).margin(1e-15));
+}
+
+TEST_CASE("ToString names every QpStatus", "[qp]") {
+  CHECK(std::string(safeqp::ToString(QpStatus::kOptimal)) == "optimal");
+  CHECK(std::string(safeqp::ToString(QpStatus::kInfeasible)) == "infeasible");
+  CHECK(std::string(safeqp::ToString(QpStatus::kMaxIterations)) == "max_iterations");
+  CHECK(std::string(safeqp::ToString(QpStatus::kInvalidInput)) == "invalid_input");
+}
