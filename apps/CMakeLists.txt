@@ -1,11 +1,14 @@
 add_executable(safeqp
   main.cc
+  actions.cc
   cmd_map.cc
   cmd_qp.cc
+  cmd_reproduce.cc
   cmd_run.cc
   common.cc
 )
 target_link_libraries(safeqp PRIVATE safeqp_io safeqp_core)
+target_compile_definitions(safeqp PRIVATE SAFEQP_DEFAULT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 if(TARGET CLI11::CLI11)
   target_link_libraries(safeqp PRIVATE CLI11::CLI11)
 endif()

@@ -9,14 +9,14 @@
 // Exit code 0 when every run completed (a collision is an outcome, not a
 // failure), 1 when a run ended non-finite, interrupted or the file failed, 2
 // for bad input.
+#include <cmath>
 #include <csignal>
 #include <iostream>
 #include <memory>
 
 #include "commands.h"
 #include "common.h"
-#include "io/h5_writer.h"
-#include "io/trace_writer.h"
+#include "actions.h"
 
 namespace safeqp::app {
 
@@ -34,25 +34,6 @@ struct RunOptions {
 std::atomic<bool> g_cancel{false};
 extern "C" void OnSignal(int) { g_cancel.store(true); }
 
-class JsonVisitor final : public MetricVisitor {
- public:
-  std::string out;
-  void Scalar(const char* name, double value) override { Add(name, JsonNumber(value)); }
-  void Integer(const char* name, long value) override { Add(name, std::to_string(value)); }
-  void Boolean(const char* name, bool value) override { Add(name, value ? "true" : "false"); }
-  void Text(const char* name, const std::string& value) override { Add(name, JsonString(value)); }
-  void PerAgent(const char* name, const std::vector<double>& value) override {
-    std::string s = "[";
-    for (size_t i = 0; i < value.size(); ++i) s += (i ? "," : "") + JsonNumber(value[i]);
-    Add(name, s + "]");
-  }
-
- private:
-  void Add(const char* name, const std::string& v) {
-    out += (out.empty() ? "" : ",") + JsonString(name) + ":" + v;
-  }
-};
-
 void PrintText(const Scenario& s, const RunSummary& r) {
   std::cout << r.run_name << ": " << r.status;
   if (!r.message.empty()) std::cout << " (" << r.message << ")";
@@ -65,7 +46,7 @@ void PrintText(const Scenario& s, const RunSummary& r) {
   std::cout << "\n  max |dv*|/dt_control " << r.max_vstar_rate << " m/s^2 (dt_control "
             << r.dt_control << " s), max |v - v*| " << r.max_tracking_error
             << " m/s, mean |v* - v^c| " << r.mean_command_deviation << " m/s\n";
-  for (size_t i = 0; i < s.agents.size(); ++i) {
+  for (size_t i = 0; i < s.agents.size() && i < r.agent_max_vstar_rate.size(); ++i) {
     std::cout << "  " << s.agents[i].name << ": max |dv*|/dt " << r.agent_max_vstar_rate[i]
               << ", TV(v*) " << r.vstar_total_variation[i] << ", stall " << r.stall_time[i] << " s";
     if (!std::isnan(r.braking_time[i])) std::cout << ", braking from t = " << r.braking_time[i];
@@ -85,61 +66,38 @@ int RunRun(const RunOptions& opt) {
     return kExitBadInput;
   }
   if (opt.record_every > 0) s.simulation.record_every = opt.record_every;
-  std::vector<const FilterParams*> runs;
-  for (const std::string& want : opt.filters) {
-    bool found = false;
-    for (const FilterParams& f : s.filters) found = found || f.name == want;
-    if (!found) {
-      std::cerr << opt.scenario << ": --filter " << want << ": no filter of that name; choose from";
-      for (const FilterParams& f : s.filters) std::cerr << " " << f.name;
-      std::cerr << "\n";
-      return kExitBadInput;
-    }
+  std::vector<const FilterParams*> filters;
+  std::string error;
+  if (!SelectFilters(s, opt.filters, &filters, &error)) {
+    std::cerr << opt.scenario << ": " << error << "\n";
+    return kExitBadInput;
   }
-  std::vector<std::string> names;
-  for (const FilterParams& f : s.filters) {
-    bool wanted = opt.filters.empty();
-    for (const std::string& w : opt.filters) wanted = wanted || w == f.name;
-    if (wanted) {
-      runs.push_back(&f);
-      names.push_back(f.name);
-    }
-  }
-  const SimWorld world = s.BuildWorld();
-  H5Writer out(opt.output);
-  if (!out.ok()) {
-    std::cerr << out.error() << "\n";
-    return kExitRunFailed;
-  }
-  WriteTraceHeader(&out, s.name, s.text, s.source_path, names, world);
   g_cancel.store(false);
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
+  std::vector<RunSummary> runs;
+  const bool written = RunScenario(s, filters, opt.output, &g_cancel, &runs, &error);
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+  if (!written) {
+    std::cerr << error << "\n";
+    return kExitRunFailed;
+  }
   bool failed = false;
   std::string json = "{\"scenario\":" + JsonString(s.name) + ",\"output\":" +
                      JsonString(opt.output) + ",\"agents\":[";
   for (size_t i = 0; i < s.agents.size(); ++i) json += (i ? "," : "") + JsonString(s.agents[i].name);
   json += "],\"runs\":[";
   for (size_t k = 0; k < runs.size(); ++k) {
-    std::unique_ptr<SafetyFilter> filter = SafetyFilter::Create(*runs[k], s.dimension);
-    H5TraceSink sink(&out, *runs[k]);
-    const RunSummary r = Simulate(world, *filter, s.simulation, &sink, &g_cancel);
+    const RunSummary& r = runs[k];
     failed = failed || r.status != "completed";
-    JsonVisitor jv;
-    VisitMetrics(r, &jv);
     json += std::string(k ? "," : "") + "{\"name\":" + JsonString(r.run_name) +
-            ",\"filter_type\":" + JsonString(ToString(runs[k]->type)) + "," + jv.out + "}";
+            ",\"filter_type\":" + JsonString(ToString(filters[k]->type)) + "," + MetricsJson(r) +
+            "}";
     if (!opt.json) PrintText(s, r);
-    if (r.status == "interrupted") break;
+    if (r.status != "completed") std::cerr << r.run_name << ": " << r.message << "\n";
   }
-  json += "]}";
-  std::signal(SIGINT, SIG_DFL);
-  std::signal(SIGTERM, SIG_DFL);
-  if (!out.Commit()) {
-    std::cerr << out.error() << "\n";
-    return kExitRunFailed;
-  }
-  if (opt.json) std::cout << json << "\n";
+  if (opt.json) std::cout << json << "]}\n";
   return failed ? kExitRunFailed : kExitOk;
 }
 

@@ -10,6 +10,7 @@ namespace safeqp::app {
 void AddQpCommand(CLI::App& app, int* exit_code);
 void AddMapCommand(CLI::App& app, int* exit_code);
 void AddRunCommand(CLI::App& app, int* exit_code);
+void AddReproduceCommand(CLI::App& app, int* exit_code);
 
 }  // namespace safeqp::app
 

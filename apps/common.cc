@@ -45,6 +45,7 @@ std::string RowName(const SafetyFilter& filter, const std::vector<std::string>& 
 
 std::string JsonNumber(double v) {
   if (!std::isfinite(v)) return "null";
+  if (v == std::floor(v) && std::fabs(v) < 1e15) return std::to_string(static_cast<long long>(v));
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.17g", v);
   // Prefer the shortest representation that round-trips.

@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   safeqp::app::AddQpCommand(app, &exit_code);
   safeqp::app::AddMapCommand(app, &exit_code);
   safeqp::app::AddRunCommand(app, &exit_code);
+  safeqp::app::AddReproduceCommand(app, &exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

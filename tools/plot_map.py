@@ -18,6 +18,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 
+def attr_str(v):
+    return v.decode() if isinstance(v, bytes) else str(v)
+
+
 def filter_groups(f):
     return [k for k in f.keys() if isinstance(f[k], h5py.Group) and "speed" in f[k]]
 
@@ -42,7 +46,7 @@ def plot_speed(f, name, neighbors, path):
     ax.set_xlabel(r"$p_{1,x}$ (m)")
     ax.set_ylabel(r"$p_{1,y}$ (m)")
     ax.legend(loc="lower left", fontsize=8)
-    ax.set_title(f"{name} ({g.attrs['type']}): max |dv*|/|dp| = {lip:.3g} 1/s, h = {h:.3g} m",
+    ax.set_title(f"{name} ({attr_str(g.attrs['type'])}): max |dv*|/|dp| = {lip:.3g} 1/s, h = {h:.3g} m",
                  fontsize=9)
     ax3 = fig.add_subplot(1, 2, 2, projection="3d")
     X, Y = np.meshgrid(x, y)
@@ -69,7 +73,7 @@ def plot_feasible(f, names, path):
         fs = g["feasible_set"]
         point = fs["point"][...]
         verts = fs["vertices"][...]
-        kind = str(g.attrs["type"])
+        kind = attr_str(g.attrs["type"])
         c = colors.get(kind, "k")
         label = f"{name}: d = {float(fs.attrs['d']):.4g}"
         if len(verts):

@@ -39,7 +39,8 @@ def main():
         obstacles = f["obstacles"][...] if "obstacles" in f else np.zeros((0, 2))
         D = float(f[names[0]].attrs["D"])
         # Trajectories: one panel per run.
-        fig, axes = plt.subplots(1, len(names), figsize=(5.2 * len(names), 5), squeeze=False)
+        fig, axes = plt.subplots(1, len(names), figsize=(5.2 * len(names), 5), squeeze=False,
+                                 sharex=True, sharey=True)
         for ax, name in zip(axes[0], names):
             g = f[name]
             p = g["p"][...]

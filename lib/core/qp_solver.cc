@@ -1,6 +1,8 @@
 #include "core/qp_solver.h"
 
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <limits>
 
 namespace safeqp {
@@ -20,6 +22,22 @@ const char* ToString(QpStatus status) {
 }
 
 namespace {
+
+// True when v[0..n) has no inf or NaN. A value is non-finite exactly when its
+// exponent bits are all ones, and then adding 1 to the exponent field carries
+// into the sign bit: integer adds and ORs the compiler vectorises (a running
+// floating-point sum would be a serial chain as long as the input).
+inline bool AllFinite(const double* v, long n) {
+  constexpr std::uint64_t kExp = 0x7ff0000000000000ULL;
+  constexpr std::uint64_t kOne = 0x0010000000000000ULL;
+  std::uint64_t carry = 0;
+  for (long k = 0; k < n; ++k) {
+    std::uint64_t b;
+    std::memcpy(&b, v + k, sizeof b);
+    carry |= (b & kExp) + kOne;
+  }
+  return (carry >> 63) == 0;
+}
 
 template <int N>
 inline double Dot(const double* a, const double* b) {
@@ -93,21 +111,13 @@ void SolveImpl(int m, const double* G, const double* h, const double* q,
   res->active.size = 0;
   res->conflict.size = 0;
 
-  // Scale and finiteness test: |v| <= DBL_MAX is false exactly for inf and
-  // NaN. (A branch-free AND the compiler can vectorise; a running sum of
-  // v * 0 would be a serial chain of adds as long as the input.)
-  constexpr double kMax = std::numeric_limits<double>::max();
+  // Scale and finiteness test.
   double xscale = 1.0;
-  bool finite = true;
   for (int i = 0; i < N; ++i) {
     const double a = std::fabs(q[i]);
     xscale = a > xscale ? a : xscale;
-    finite &= a <= kMax;
   }
-  for (int k = 0; k < m; ++k) finite &= std::fabs(h[k]) <= kMax;
-  const long gsize = static_cast<long>(m) * N;
-  for (long k = 0; k < gsize; ++k) finite &= std::fabs(G[k]) <= kMax;
-  if (!finite) {
+  if (!AllFinite(q, N) || !AllFinite(h, m) || !AllFinite(G, static_cast<long>(m) * N)) {
     res->status = QpStatus::kInvalidInput;
     return;
   }

@@ -271,6 +271,39 @@ class RpFilter final : public SafetyFilter {
   }
 };
 
+// a^r_k = max_j phi_kj with K_kj = A^r_k . (-phat_j) for k = 0..n_p-1
+// [eq.chi.A_ia_i, eq.reshapedfeasibleset.api]; writes ws->a_r and the QP rows
+// [A^r_k, a^r_k] (h = 0) and returns max_k |a^r_k|. Dim is a template
+// parameter so the inner products unroll.
+template <int Dim>
+double BuildReshapedRows(int n_p, int m, const double* rows, double c_A, double ck, double cp,
+                         FilterWorkspace* ws) {
+  constexpr int nv = Dim + 1;
+  const double* phat = ws->phat.data();
+  const double* a_s = ws->a_s.data();
+  double ar_max_abs = 0.0;
+  for (int k = 0; k < n_p; ++k) {
+    const double* ak = rows + k * Dim;
+    double best = -std::numeric_limits<double>::infinity();
+    for (int j = 0; j < m; ++j) {
+      const double* ph = phat + j * Dim;
+      double K = 0.0;
+      for (int a = 0; a < Dim; ++a) K -= ak[a] * ph[a];
+      const double Ka = K * a_s[j];
+      const double sat = std::min(std::max(ck * (c_A - K), 0.0), 1.0);
+      const double phi = Ka - sat * (Ka + cp);
+      best = std::max(best, phi);
+    }
+    ws->a_r[k] = best;
+    ar_max_abs = std::max(ar_max_abs, std::fabs(best));
+    double* g = ws->G.data() + k * nv;
+    for (int a = 0; a < Dim; ++a) g[a] = ak[a];
+    g[Dim] = best;
+    ws->h[k] = 0.0;
+  }
+  return ar_max_abs;
+}
+
 class RprfFilter final : public SafetyFilter {
  public:
   RprfFilter(const FilterParams& p, int dim) : SafetyFilter(p, dim) {
@@ -310,29 +343,10 @@ class RprfFilter final : public SafetyFilter {
       ws->rows = 0;
       return;
     }
-    // a^r_k = max_j phi_kj with K_kj = A^r_k . (-phat_j).
     const double cp = params_.c_P / delta;
-    const double ck = params_.c_K;
-    double ar_max_abs = 0.0;
-    for (int k = 0; k < n_p_; ++k) {
-      const double* ak = rows_.data() + k * n;
-      double best = -std::numeric_limits<double>::infinity();
-      for (int j = 0; j < m; ++j) {
-        const double* ph = ws->phat.data() + j * n;
-        double K = 0.0;
-        for (int a = 0; a < n; ++a) K -= ak[a] * ph[a];
-        const double Ka = K * ws->a_s[j];
-        const double sat = std::min(std::max(ck * (c_A_ - K), 0.0), 1.0);
-        const double phi = Ka - sat * (Ka + cp);
-        best = std::max(best, phi);
-      }
-      ws->a_r[k] = best;
-      ar_max_abs = std::max(ar_max_abs, std::fabs(best));
-      double* g = ws->G.data() + k * nv;
-      for (int a = 0; a < n; ++a) g[a] = ak[a];
-      g[n] = best;
-      ws->h[k] = 0.0;
-    }
+    const double ar_max_abs =
+        n == 2 ? BuildReshapedRows<2>(n_p_, m, rows_.data(), c_A_, params_.c_K, cp, ws)
+               : BuildReshapedRows<3>(n_p_, m, rows_.data(), c_A_, params_.c_K, cp, ws);
     AppendBounds(n, delta, n_p_, ws);
     ws->rows = n_p_ + 2;
     QpResult r;

@@ -54,6 +54,8 @@ void VisitMetrics(const RunSummary& s, MetricVisitor* v) {
   v->Scalar("max_tracking_error", s.max_tracking_error);
   v->Scalar("mean_command_deviation", s.mean_command_deviation);
   v->PerAgent("agent_max_vstar_rate", s.agent_max_vstar_rate);
+  v->PerAgent("vstar_rate_peak_time", s.vstar_rate_peak_time);
+  v->PerAgent("final_position", s.final_position);
   v->PerAgent("vstar_total_variation", s.vstar_total_variation);
   v->PerAgent("braking_times", s.braking_time);
   v->PerAgent("stall_time", s.stall_time);
@@ -102,6 +104,7 @@ RunSummary Simulate(const SimWorld& world, const SafetyFilter& filter,
   sum.dt = dt;
   sum.dt_control = dtc;
   sum.agent_max_vstar_rate.assign(na, 0.0);
+  sum.vstar_rate_peak_time.assign(na, kNaN);
   sum.vstar_total_variation.assign(na, 0.0);
   sum.braking_time.assign(na, kNaN);
   sum.stall_time.assign(na, 0.0);
@@ -191,7 +194,10 @@ RunSummary Simulate(const SimWorld& world, const SafetyFilter& filter,
         if (updates > 0) {
           const double jump = std::sqrt(dv2);
           sum.vstar_total_variation[i] += jump;
-          sum.agent_max_vstar_rate[i] = std::max(sum.agent_max_vstar_rate[i], jump / dtc);
+          if (jump / dtc > sum.agent_max_vstar_rate[i]) {
+            sum.agent_max_vstar_rate[i] = jump / dtc;
+            sum.vstar_rate_peak_time[i] = t;
+          }
         }
         deviation_sum += std::sqrt(dev2);
         if (vc2 > 0.0 && std::sqrt(vs2) < 0.05 * std::sqrt(vc2)) sum.stall_time[i] += dtc;
@@ -281,6 +287,7 @@ RunSummary Simulate(const SimWorld& world, const SafetyFilter& filter,
       break;
     }
   }
+  sum.final_position = p;
   sum.qp_mean_iterations =
       sum.qp_evaluations > 0 ? static_cast<double>(iterations_sum) / sum.qp_evaluations : 0.0;
   sum.mean_command_deviation = updates > 0 && na > 0 ? deviation_sum / (updates * na) : 0.0;

@@ -117,6 +117,8 @@ struct RunSummary {
   double max_tracking_error = 0;     ///< max |v - v*|, m/s.
   double mean_command_deviation = 0; ///< mean |v* - v^c| over agents and updates, m/s.
   std::vector<double> agent_max_vstar_rate;   ///< Per agent, m/s^2.
+  std::vector<double> vstar_rate_peak_time;   ///< Per agent: control time t_k of that peak, s.
+  std::vector<double> final_position;         ///< agents x dim at end_time, m.
   std::vector<double> vstar_total_variation;  ///< Per agent, m/s.
   std::vector<double> braking_time;           ///< Per agent, s; NaN when never braking.
   std::vector<double> stall_time;             ///< Per agent, s.
@@ -136,7 +138,7 @@ class MetricVisitor {
   virtual void Integer(const char* name, long value) = 0;
   virtual void Boolean(const char* name, bool value) = 0;
   virtual void Text(const char* name, const std::string& value) = 0;
-  /// One value per agent.
+  /// One value per agent (or, for final_position, dim values per agent, agent-major).
   virtual void PerAgent(const char* name, const std::vector<double>& value) = 0;
 };
 void VisitMetrics(const RunSummary& s, MetricVisitor* v);

@@ -44,7 +44,10 @@ void H5Writer::WriteRaw(const std::string& path, const std::vector<std::uint64_t
   const hid_t space = H5Screate_simple(static_cast<int>(d.size()), d.data(), nullptr);
   const hid_t set = H5Dcreate2(file_, path.c_str(), static_cast<hid_t>(type), space, H5P_DEFAULT,
                                H5P_DEFAULT, H5P_DEFAULT);
-  if (set < 0 || H5Dwrite(set, static_cast<hid_t>(type), H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0) {
+  hsize_t count = 1;
+  for (hsize_t x : d) count *= x;
+  if (set < 0 || (count > 0 && H5Dwrite(set, static_cast<hid_t>(type), H5S_ALL, H5S_ALL,
+                                        H5P_DEFAULT, data) < 0)) {
     Fail("cannot write dataset " + path);
   }
   if (set >= 0) H5Dclose(set);
@@ -72,11 +75,15 @@ void H5Writer::AttrRaw(const std::string& object, const std::string& name, long 
                        const std::vector<std::uint64_t>& dims, const void* data) {
   if (!ok()) return;
   std::vector<hsize_t> d(dims.begin(), dims.end());
-  const hid_t space = d.empty() ? H5Screate(H5S_SCALAR)
-                                : H5Screate_simple(static_cast<int>(d.size()), d.data(), nullptr);
+  bool empty = false;
+  for (hsize_t x : d) empty = empty || x == 0;
+  // An empty list is stored with a null dataspace (h5py reads it as an empty array).
+  const hid_t space = empty       ? H5Screate(H5S_NULL)
+                      : d.empty() ? H5Screate(H5S_SCALAR)
+                                  : H5Screate_simple(static_cast<int>(d.size()), d.data(), nullptr);
   const hid_t attr = H5Acreate_by_name(file_, object.c_str(), name.c_str(), static_cast<hid_t>(type),
                                        space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-  if (attr < 0 || H5Awrite(attr, static_cast<hid_t>(type), data) < 0) {
+  if (attr < 0 || (!empty && H5Awrite(attr, static_cast<hid_t>(type), data) < 0)) {
     Fail("cannot write attribute " + object + "@" + name);
   }
   if (attr >= 0) H5Aclose(attr);
@@ -148,7 +155,6 @@ int H5Writer::OpenStream(const std::string& path, Type type, const std::vector<s
   const hid_t space = H5Screate_simple(static_cast<int>(dims.size()), dims.data(), maxdims.data());
   const hid_t plist = H5Pcreate(H5P_DATASET_CREATE);
   H5Pset_chunk(plist, static_cast<int>(chunk.size()), chunk.data());
-  H5Pset_deflate(plist, 1);
   const hid_t set = H5Dcreate2(file_, path.c_str(), NativeType(type), space, H5P_DEFAULT, plist,
                                H5P_DEFAULT);
   H5Pclose(plist);

@@ -46,8 +46,8 @@ class H5Writer {
   /// Element types of streamed datasets.
   enum class Type { kDouble, kInt8, kInt32, kUInt8 };
   /// Creates an extendible dataset of shape (0, inner...), chunked by
-  /// `chunk_rows` rows along the first axis and deflate-compressed (level 1);
-  /// returns a handle for AppendRows (-1 on error).
+  /// `chunk_rows` rows along the first axis (uncompressed: compression costs
+  /// more than the simulation); returns a handle for AppendRows (-1 on error).
   int OpenStream(const std::string& path, Type type, const std::vector<std::uint64_t>& inner,
                  std::uint64_t chunk_rows);
   /// Appends `rows` rows (row-major, each the product of inner dims) to a stream.

@@ -248,6 +248,14 @@ Loc LocOfOffset(const std::string& text, std::size_t offset) {
   return loc;
 }
 
+/// The message for a byte found by FindNonText.
+std::string NotText(char byte) {
+  char hex[8];
+  std::snprintf(hex, sizeof(hex), "0x%02x", static_cast<unsigned char>(byte));
+  return std::string("not a YAML text file: byte ") + hex +
+         " is neither printable text nor UTF-8 (binary data?)";
+}
+
 std::string TooLarge() {
   return "larger than " + std::to_string(kMaxFileBytes >> 20) + " MiB; not a scenario file";
 }
@@ -350,14 +358,18 @@ class Loader {
   using Fields = std::map<std::string, Value>;
 
   void Error(const Loc& loc, const std::string& path, const std::string& message) {
-    // A field that came from --set is reported against the command line.
+    errors_.push_back(At(loc, path, message, false));
+  }
+  /// A message at `loc` of the file, or against the command line for a field
+  /// that came from --set.
+  LoadMessage At(const Loc& loc, const std::string& path, const std::string& message,
+                 bool warning) const {
     for (const auto& o : overridden_) {
       if (path == o.first || IsPathPrefix(o.first, path)) {
-        errors_.push_back({"--set " + o.second, 0, 0, path, message, false});
-        return;
+        return {"--set " + o.second, 0, 0, path, message, warning};
       }
     }
-    errors_.push_back({file_, loc.line, loc.column, path, message, false});
+    return {file_, loc.line, loc.column, path, message, warning};
   }
   void Record(const Value& v) { locs_.emplace(v.path, v.loc); }
 
@@ -999,10 +1011,15 @@ void Loader::ReadModelFile(const Value& v, ActuationSpec* a) {
   // Errors inside the model file name the model file and its own lines.
   Loader sub(path, "");
   YAML::Node doc;
-  try {
-    doc = YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    sub.Error(ToLoc(e.mark), "", "YAML syntax error: " + e.msg);
+  const std::size_t bad = FindNonText(text);
+  if (bad != std::string::npos) {
+    sub.Error(LocOfOffset(text, bad), "", NotText(text[bad]));
+  } else {
+    try {
+      doc = YAML::Load(text);
+    } catch (const YAML::Exception& e) {
+      sub.Error(ToLoc(e.mark), "", "YAML syntax error: " + e.msg);
+    }
   }
   if (sub.errors_.empty()) {
     Value root{doc, "", ToLoc(doc.Mark()), {}};
@@ -1031,7 +1048,12 @@ void Loader::ReadSimulation(const Value& v, SimulationConfig* c) {
   }
   OptionalNumber(fields, "dt", &c->dt);
   c->dt_control = c->dt;
-  OptionalNumber(fields, "dt_control", &c->dt_control);
+  if (Find(fields, "dt_control") != nullptr) {
+    OptionalNumber(fields, "dt_control", &c->dt_control);
+  } else {
+    // The default copies dt: its only possible problem is dt's, reported there.
+    suppressed_.push_back(Join(v.path, "dt_control"));
+  }
   OptionalNumber(fields, "duration", &c->duration);
   if (const Value* x = Find(fields, "seed")) {
     int seed = 0;
@@ -1128,7 +1150,9 @@ bool Loader::ApplyOverrides(YAML::Node root) {
             node[sg.index] = value;
           }
         } else {
-          node = node[sg.index];
+          // reset, not operator=: assigning a Node overwrites the node it refers to
+          // (here the document root) instead of rebinding the handle.
+          node.reset(node[sg.index]);
         }
         walked = here;
       } else {
@@ -1142,8 +1166,12 @@ bool Loader::ApplyOverrides(YAML::Node root) {
           node[sg.key] = value;
         } else {
           const YAML::Node& cnode = node;
-          if (!cnode[sg.key]) node[sg.key] = YAML::Node(YAML::NodeType::Map);
-          node = node[sg.key];
+          if (!cnode[sg.key]) {
+            // A missing key is created as what the next segment indexes.
+            node[sg.key] = YAML::Node(segs[k + 1].index >= 0 ? YAML::NodeType::Sequence
+                                                             : YAML::NodeType::Map);
+          }
+          node.reset(node[sg.key]);
         }
         walked = here;
       }
@@ -1348,8 +1376,7 @@ void Loader::AddValidation(const Scenario& s) {
   for (const Problem& p : s.Validate()) {
     // A problem on a field that already has an error is a consequence of it.
     if (Suppressed(p.path)) continue;
-    const Loc loc = LocOfPath(p.path);
-    found.push_back({file_, loc.line, loc.column, p.path, p.message, p.warning});
+    found.push_back(At(LocOfPath(p.path), p.path, p.message, p.warning));
   }
   for (LoadMessage& m : found) (m.warning ? warnings_ : errors_).push_back(std::move(m));
 }
@@ -1373,11 +1400,7 @@ void Loader::Run(const std::string& text, LoadResult* result) {
   result->scenario.text = text;
   const std::size_t bad = FindNonText(text);
   if (bad != std::string::npos) {
-    char hex[8];
-    std::snprintf(hex, sizeof(hex), "0x%02x", static_cast<unsigned char>(text[bad]));
-    Error(LocOfOffset(text, bad), "",
-          std::string("not a YAML text file: byte ") + hex +
-              " is neither printable text nor UTF-8 (binary data?)");
+    Error(LocOfOffset(text, bad), "", NotText(text[bad]));
     Finish(result);
     return;
   }

@@ -1,0 +1,53 @@
+// The work behind `map`, `run` and `reproduce`, shared so that every
+// subcommand writes the same files and reports the same figures.
+#ifndef SAFEQP_APPS_ACTIONS_H_
+#define SAFEQP_APPS_ACTIONS_H_
+
+#include <atomic>
+#include <string>
+#include <vector>
+
+#include "core/filter_map.h"
+#include "core/scenario.h"
+#include "core/simulator.h"
+
+namespace safeqp::app {
+
+/// Figures of one filter's map.
+struct MapSummary {
+  std::string name;
+  FilterType type = FilterType::kRp;
+  double lipschitz = 0;
+  std::array<double, 2> lipschitz_p{}, lipschitz_q{};
+  double spacing = 0;
+  int braking_outside = 0;
+  bool has_feasible_set = false;
+  double feasible_d = 0;
+  int feasible_vertices = 0;
+};
+
+/// Selects filters by name (all when `names` is empty); false with a message
+/// naming the valid choices when a name is unknown.
+bool SelectFilters(const Scenario& s, const std::vector<std::string>& names,
+                   std::vector<const FilterParams*>* out, std::string* error);
+
+/// Evaluates the maps of `filters` on the scenario's grid and writes the HDF5
+/// layout of cmd_map.cc to `path` (temporary name, renamed when complete).
+bool WriteMaps(const Scenario& s, const std::vector<const FilterParams*>& filters,
+               const std::string& path, std::vector<MapSummary>* out, std::string* error);
+
+/// Simulates the scenario once per filter into the trace layout of
+/// io/trace_writer.h at `path`. The file is kept (renamed) even when a run
+/// ends early; false only when the file itself failed.
+bool RunScenario(const Scenario& s, const std::vector<const FilterParams*>& filters,
+                 const std::string& path, const std::atomic<bool>* cancel,
+                 std::vector<RunSummary>* out, std::string* error);
+
+/// JSON object members (no braces) with every metric of a run.
+std::string MetricsJson(const RunSummary& r);
+/// JSON object for a map summary.
+std::string MapJson(const MapSummary& m);
+
+}  // namespace safeqp::app
+
+#endif  // SAFEQP_APPS_ACTIONS_H_
