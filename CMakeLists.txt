@@ -21,10 +21,12 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(CLI11 CONFIG QUIET)
+find_package(Ceres REQUIRED)
 
 configure_file(lib/core/version.h.in ${CMAKE_BINARY_DIR}/generated/core/version.h @ONLY)
 
 add_subdirectory(lib)
+add_subdirectory(identification)
 add_subdirectory(apps)
 if(SAFEQP_BUILD_TESTS)
   find_package(Catch2 2 REQUIRED)
