@@ -75,7 +75,8 @@ void AddMapCommand(CLI::App& app, int* exit_code) {
       "map", "Evaluate filters on a grid of one agent's positions and write an HDF5 map");
   cmd->add_option("scenario", opt->scenario, "Scenario YAML file with a 'map' section")->required();
   cmd->add_option("-o,--output", opt->output, "Output HDF5 file")->required();
-  cmd->add_option("--filter", opt->filters, "Only these filters (by name; repeatable)");
+  cmd->add_option("--filter", opt->filters, "Only these filters (by name; repeatable)")
+      ->allow_extra_args(false);  // One value per --filter: a later positional is the scenario.
   cmd->add_option("--grid", opt->grid,
                   "Points per axis, overriding the scenario's map.x/map.y counts (2..4001)");
   cmd->add_flag("--json", opt->json, "Print a JSON summary instead of text");

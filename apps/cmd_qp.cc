@@ -54,8 +54,11 @@ int RunQp(const QpOptions& opt) {
       FilterWorkspace ws(m, static_cast<int>(filter->basis().rows.rows()));
       FilterState state;
       FilterResult r;
-      filter->Evaluate(agent.position.data(), nb.data(), m, agent.command.velocity.data(), &state,
-                       &ws, &r);
+      // v^c at t = 0 and the scenario position (command.velocity exists only
+      // for constant commands).
+      Eigen::VectorXd v_c(n);
+      agent.command.Evaluate(0.0, agent.position.data(), v_c.data());
+      filter->Evaluate(agent.position.data(), nb.data(), m, v_c.data(), &state, &ws, &r);
       any_failure = any_failure || r.status == FilterStatus::kSolverFailure;
       json << (ai ? "," : "") << "{\"agent\":" << JsonString(agent.name)
            << ",\"status\":" << JsonString(ToString(r.status))
@@ -75,7 +78,7 @@ int RunQp(const QpOptions& opt) {
       json << "}";
       if (opt.json) continue;
       std::cout << "  agent " << agent.name << " at " << Vec(agent.position.data(), n)
-                << ", v^c = " << Vec(agent.command.velocity.data(), n) << "\n";
+                << ", v^c = " << Vec(v_c.data(), n) << "\n";
       std::cout << "    status: " << ToString(r.status) << " (" << r.iterations
                 << " QP iterations)\n";
       if (r.status == FilterStatus::kInfeasible) {

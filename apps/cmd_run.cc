@@ -111,8 +111,10 @@ void AddRunCommand(CLI::App& app, int* exit_code) {
   cmd->add_option("-o,--output", opt->output, "Output HDF5 trace")->required();
   cmd->add_option("--set", opt->sets,
                   "Override a scenario field, PATH=VALUE with VALUE in YAML syntax, e.g. "
-                  "--set agents[0].position=[-1.5,1.5] --set simulation.dt=0.0005 (repeatable)");
-  cmd->add_option("--filter", opt->filters, "Only run these filters (by name; repeatable)");
+                  "--set agents[0].position=[-1.5,1.5] --set simulation.dt=0.0005 (repeatable)")
+      ->allow_extra_args(false);  // One value per --set: a later positional is the scenario.
+  cmd->add_option("--filter", opt->filters, "Only run these filters (by name; repeatable)")
+      ->allow_extra_args(false);
   cmd->add_option("--record-every", opt->record_every,
                   "Record every K-th step (overrides simulation.record_every)");
   cmd->add_flag("--json", opt->json, "Print a JSON summary of every run instead of text");

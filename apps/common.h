@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "core/json.h"
 #include "core/scenario.h"
 
 namespace safeqp::app {
@@ -28,10 +29,8 @@ std::vector<std::string> NeighborNames(const Scenario& s, int agent);
 /// Human name of QP row `row` of `filter` for an agent with these neighbours.
 std::string RowName(const SafetyFilter& filter, const std::vector<std::string>& neighbors, int row);
 
-/// Formats a double for JSON (null for non-finite, shortest round-trip form).
-std::string JsonNumber(double v);
-/// Quotes and escapes a string for JSON.
-std::string JsonString(const std::string& s);
+using safeqp::JsonNumber;
+using safeqp::JsonString;
 
 }  // namespace safeqp::app
 

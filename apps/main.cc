@@ -19,6 +19,9 @@ int main(int argc, char** argv) {
   safeqp::app::AddMapCommand(app, &exit_code);
   safeqp::app::AddRunCommand(app, &exit_code);
   safeqp::app::AddReproduceCommand(app, &exit_code);
+  safeqp::app::AddVerifyCommand(app, &exit_code);
+  safeqp::app::AddIdentifyCommand(app, &exit_code);
+  safeqp::app::AddSweepCommand(app, &exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

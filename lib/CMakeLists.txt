@@ -4,12 +4,14 @@ add_library(safeqp_core
   core/barrier.cc
   core/command.cc
   core/filter_map.cc
+  core/json.cc
   core/positive_basis.cc
   core/qp_solver.cc
   core/safety_filter.cc
   core/scenario.cc
   core/scenario_world.cc
   core/simulator.cc
+  core/sweep.cc
 )
 target_include_directories(safeqp_core PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR}
@@ -21,6 +23,8 @@ add_library(safeqp_io
   io/scenario_loader.cc
   io/h5_writer.cc
   io/trace_writer.cc
+  io/sweep_loader.cc
+  io/results_table.cc
 )
 target_include_directories(safeqp_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${HDF5_INCLUDE_DIRS})
 target_link_libraries(safeqp_io PUBLIC safeqp_core PRIVATE yaml-cpp ${HDF5_C_LIBRARIES})

@@ -71,6 +71,20 @@ void H5Writer::Write(const std::string& path, const std::vector<std::uint64_t>& 
   WriteRaw(path, dims, H5T_NATIVE_UINT8, data);
 }
 
+void H5Writer::Write(const std::string& path, const std::vector<std::string>& data) {
+  if (!ok()) return;
+  size_t width = 1;
+  for (const std::string& v : data) width = std::max(width, v.size());
+  std::vector<char> buf(width * data.size(), '\0');
+  for (size_t i = 0; i < data.size(); ++i) std::memcpy(&buf[i * width], data[i].data(), data[i].size());
+  const hid_t type = H5Tcopy(H5T_C_S1);
+  H5Tset_size(type, width);
+  H5Tset_strpad(type, H5T_STR_NULLPAD);
+  H5Tset_cset(type, H5T_CSET_UTF8);
+  WriteRaw(path, {data.size()}, type, buf.data());
+  H5Tclose(type);
+}
+
 void H5Writer::AttrRaw(const std::string& object, const std::string& name, long type,
                        const std::vector<std::uint64_t>& dims, const void* data) {
   if (!ok()) return;

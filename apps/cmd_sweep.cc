@@ -1,0 +1,438 @@
+// safeqp sweep SWEEP.yaml -o OUT.h5 [-j N] [--shard K/N] [--csv FILE] [--traces DIR]
+//              [--decimate K] [--quiet]
+// safeqp merge SHARD.h5... -o OUT.h5 [--csv FILE]
+//
+// sweep: runs every point of the sweep (core/sweep.h) once per filter, in
+// parallel, and writes the results table of io/results_table.h. Each finished
+// run is appended to OUT.h5.journal at once; a rerun of the same command
+// resumes from it, and a finished OUT.h5 of the same sweep is never
+// recomputed. Runs are independent (own scenario load, own seed), so the table
+// is the same for any -j and any completion order. Exit code 0 when every run
+// completed, 1 when some did not (their status and message are in the table),
+// 2 for bad input.
+// merge: combines the shard files of one sweep into the table a single run
+// produces (rows sorted by run index); shards of different sweeps are refused.
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <csignal>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <mutex>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include "actions.h"
+#include "commands.h"
+#include "common.h"
+#include "core/sweep.h"
+#include "io/h5_writer.h"
+#include "io/results_table.h"
+#include "io/scenario_loader.h"
+#include "io/sweep_loader.h"
+#include "io/trace_writer.h"
+
+namespace safeqp::app {
+
+namespace {
+
+struct SweepOptions {
+  std::string sweep;
+  std::string output;
+  int jobs = 0;
+  std::string shard;
+  std::string csv;
+  std::string traces;
+  int decimate = 1;
+  bool quiet = false;
+};
+
+std::atomic<bool> g_stop{false};
+extern "C" void OnSweepSignal(int) { g_stop.store(true); }
+
+bool ParseShard(const std::string& s, Shard* out, std::string* error) {
+  if (s.empty()) return true;
+  int k = 0, n = 0;
+  char tail = 0;
+  if (std::sscanf(s.c_str(), "%d/%d%c", &k, &n, &tail) != 2 || n < 1 || k < 1 || k > n) {
+    *error = "--shard " + s + ": expected K/N with 1 <= K <= N (e.g. 1/4 for the first of four parts)";
+    return false;
+  }
+  out->k = k;
+  out->n = n;
+  return true;
+}
+
+std::string Hex(std::uint64_t v) {
+  char buf[20];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(v));
+  return buf;
+}
+
+bool FileExists(const std::string& p) { return ::access(p.c_str(), F_OK) == 0; }
+
+std::string ReadAll(const std::string& p) {
+  std::ifstream f(p, std::ios::binary);
+  std::ostringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+/// Runs one sweep run; never throws.
+RunRecord ExecuteRun(const SweepSpec& spec, const std::vector<std::string>& filters, long run,
+                     const SweepOptions& opt) {
+  RunRecord rec;
+  rec.run = run;
+  rec.point = run / static_cast<long>(filters.size());
+  rec.filter = static_cast<int>(run % static_cast<long>(filters.size()));
+  rec.seed = PointSeed(spec.seed, rec.point);
+  std::vector<std::string> sets = spec.Overrides(rec.point);
+  for (const std::string& s : sets) rec.params.push_back(s.substr(s.find('=') + 1));
+  sets.push_back("simulation.seed=" + std::to_string(rec.seed));
+  LoadResult loaded = LoadScenarioFile(spec.base_path, sets);
+  if (!loaded.ok()) {
+    rec.status = "bad_input";
+    rec.message = loaded.errors[0].ToString();
+    return rec;
+  }
+  const Scenario& s = loaded.scenario;
+  const FilterParams* fp = nullptr;
+  for (const FilterParams& f : s.filters) {
+    if (f.name == filters[rec.filter]) fp = &f;
+  }
+  if (fp == nullptr) {
+    rec.status = "bad_input";
+    rec.message = "no filter '" + filters[rec.filter] + "' in the scenario";
+    return rec;
+  }
+  std::unique_ptr<SafetyFilter> filter = SafetyFilter::Create(*fp, s.dimension);
+  const SimWorld world = s.BuildWorld();
+  SimulationConfig cfg = s.simulation;
+  RunSummary sum;
+  if (opt.traces.empty()) {
+    sum = Simulate(world, *filter, cfg, nullptr, &g_stop);
+  } else {
+    // Keep the trace in memory, then write it under the HDF5 lock.
+    cfg.record_every = std::max(1, opt.decimate);
+    MemorySink mem;
+    sum = Simulate(world, *filter, cfg, &mem, &g_stop);
+    static std::mutex h5_mutex;
+    std::lock_guard<std::mutex> lock(h5_mutex);
+    H5Writer out(opt.traces + "/run_" + std::to_string(run) + ".h5");
+    WriteTraceHeader(&out, s.name, s.text, s.source_path, {fp->name}, world);
+    H5TraceSink sink(&out, *fp);
+    sink.Begin(mem.info);
+    const int na = mem.info.num_agents, n = mem.info.dim;
+    for (std::size_t k = 0; k < mem.t.size(); ++k) {
+      TraceFrame f;
+      f.t = mem.t[k];
+      f.p = &mem.p[k * na * n];
+      f.v = &mem.v[k * na * n];
+      f.v_star = &mem.v_star[k * na * n];
+      f.v_c = &mem.v_c[k * na * n];
+      f.d = &mem.d[k * na];
+      f.status = &mem.status[k * na];
+      f.active = &mem.active[k * na * kMaxQpVars];
+      f.z = mem.z.data() + k * mem.info.total_state;
+      f.min_distance = mem.min_distance[k];
+      sink.Record(f);
+    }
+    sink.End(sum);
+    out.Commit();
+  }
+  FillMetrics(sum, &rec);
+  return rec;
+}
+
+void PrintSummary(const SweepHeader& h, const std::vector<RunRecord>& records) {
+  std::cout << "per filter: runs, completed, collision rate, min_distance [min q05 median q95 max], "
+               "max_vstar_rate [median q95 max]\n";
+  for (std::size_t f = 0; f < h.filters.size(); ++f) {
+    std::vector<double> md, rate;
+    long runs = 0, done = 0, coll = 0;
+    for (const RunRecord& r : records) {
+      if (r.filter != static_cast<int>(f)) continue;
+      ++runs;
+      if (r.status != "completed") continue;
+      ++done;
+      for (const auto& x : r.numbers) {
+        if (x.first == "min_distance") md.push_back(x.second);
+        if (x.first == "max_vstar_rate") rate.push_back(x.second);
+        if (x.first == "collision" && x.second > 0.5) ++coll;
+      }
+    }
+    std::printf("  %-12s %6ld %6ld  %5.1f %%  [%.4g %.4g %.4g %.4g %.4g]  [%.4g %.4g %.4g]\n",
+                h.filters[f].c_str(), runs, done, done ? 100.0 * coll / done : 0.0,
+                Quantile(md, 0), Quantile(md, 0.05), Quantile(md, 0.5), Quantile(md, 0.95),
+                Quantile(md, 1), Quantile(rate, 0.5), Quantile(rate, 0.95), Quantile(rate, 1));
+  }
+}
+
+int Finish(const SweepHeader& h, std::vector<RunRecord>* records, const std::string& output,
+           const std::string& csv, bool complete, bool quiet) {
+  std::sort(records->begin(), records->end(),
+            [](const RunRecord& a, const RunRecord& b) { return a.run < b.run; });
+  std::string error;
+  if (!WriteResults(output, h, *records, complete, &error)) {
+    std::cerr << error << "\n";
+    return kExitRunFailed;
+  }
+  if (!csv.empty() && !WriteCsv(csv, h, *records, &error)) {
+    std::cerr << error << "\n";
+    return kExitRunFailed;
+  }
+  if (!quiet) PrintSummary(h, *records);
+  long failed = 0;
+  for (const RunRecord& r : *records) failed += r.status != "completed" ? 1 : 0;
+  if (failed > 0) std::cerr << failed << " run(s) did not complete; see status and message in " << output << "\n";
+  return failed > 0 || !complete ? kExitRunFailed : kExitOk;
+}
+
+int RunSweep(const SweepOptions& opt) {
+  SweepLoadResult loaded = LoadSweepFile(opt.sweep);
+  for (const LoadMessage& e : loaded.errors) std::cerr << e.ToString() << "\n";
+  if (!loaded.ok()) return kExitBadInput;
+  const SweepSpec& spec = loaded.spec;
+  Shard shard;
+  std::string error;
+  if (!ParseShard(opt.shard, &shard, &error)) {
+    std::cerr << error << "\n";
+    return kExitBadInput;
+  }
+  if (opt.jobs < 0 || opt.decimate < 1) {
+    std::cerr << (opt.jobs < 0 ? "-j: must be >= 1" : "--decimate: must be >= 1") << "\n";
+    return kExitBadInput;
+  }
+  // Filters: those named by the sweep, else every filter of the base scenario.
+  std::vector<std::string> filters = spec.filters;
+  if (filters.empty()) {
+    const LoadResult base = LoadScenarioFile(spec.base_path, spec.Overrides(0));
+    for (const FilterParams& f : base.scenario.filters) filters.push_back(f.name);
+  }
+  SweepHeader h;
+  h.fingerprint = Hex(spec.Fingerprint());
+  h.shard_k = shard.k;
+  h.shard_n = shard.n;
+  h.runs_total = spec.NumPoints() * static_cast<long>(filters.size());
+  h.filters = filters;
+  h.parameters = spec.ParameterPaths();
+  h.sweep_text = spec.text;
+  h.base_text = spec.base_text;
+  const std::string journal_path = opt.output + ".journal";
+
+  // A finished sweep is never recomputed.
+  std::vector<RunRecord> records;
+  if (FileExists(opt.output)) {
+    std::string journal;
+    bool complete = false;
+    SweepHeader old;
+    std::size_t good = 0;
+    if (!ReadResultsJournal(opt.output, &journal, &complete, &error) ||
+        !ParseJournal(journal, &old, &records, &good, &error)) {
+      std::cerr << opt.output << ": exists and is not a results file of safeqp sweep (" << error
+                << "); remove it or choose another -o\n";
+      return kExitBadInput;
+    }
+    if (old.fingerprint != h.fingerprint || old.shard_k != h.shard_k || old.shard_n != h.shard_n) {
+      std::cerr << opt.output << ": holds results of a different sweep or shard; remove it or choose another -o\n";
+      return kExitBadInput;
+    }
+    if (complete) {
+      std::remove(journal_path.c_str());
+      if (!opt.quiet) std::cout << opt.output << ": finished sweep, nothing to compute\n";
+      return Finish(h, &records, opt.output, opt.csv, true, opt.quiet);
+    }
+  }
+  // Resume from the journal (its well-formed prefix).
+  if (FileExists(journal_path)) {
+    const std::string text = ReadAll(journal_path);
+    SweepHeader old;
+    std::vector<RunRecord> done;
+    std::size_t good = 0;
+    if (!ParseJournal(text, &old, &done, &good, &error)) {
+      std::cerr << journal_path << ": " << error << "; remove it to start over\n";
+      return kExitBadInput;
+    }
+    if (old.fingerprint != h.fingerprint || old.shard_k != h.shard_k || old.shard_n != h.shard_n) {
+      std::cerr << journal_path << ": belongs to a different sweep or shard; remove it or choose another -o\n";
+      return kExitBadInput;
+    }
+    for (RunRecord& r : done) records.push_back(std::move(r));
+    if (good < text.size()) {
+      // Drop a torn last line before appending.
+      std::ofstream f(journal_path + ".tmp", std::ios::binary);
+      f.write(text.data(), static_cast<std::streamsize>(good));
+      f.close();
+      std::rename((journal_path + ".tmp").c_str(), journal_path.c_str());
+    }
+  } else {
+    std::ofstream f(journal_path, std::ios::binary);
+    f << HeaderLine(h) << "\n";
+    if (!f) {
+      std::cerr << journal_path << ": cannot write the journal\n";
+      return kExitRunFailed;
+    }
+  }
+  std::set<long> finished;
+  for (const RunRecord& r : records) finished.insert(r.run);
+  std::vector<long> todo;
+  for (long r = 0; r < h.runs_total; ++r) {
+    if (shard.Contains(r) && !finished.count(r)) todo.push_back(r);
+  }
+  long shard_total = 0;
+  for (long r = 0; r < h.runs_total; ++r) shard_total += shard.Contains(r) ? 1 : 0;
+  if (!opt.traces.empty() && ::access(opt.traces.c_str(), W_OK) != 0) {
+    std::cerr << "--traces " << opt.traces << ": not a writable directory\n";
+    return kExitBadInput;
+  }
+
+  std::FILE* journal = std::fopen(journal_path.c_str(), "ab");
+  if (journal == nullptr) {
+    std::cerr << journal_path << ": cannot append to the journal\n";
+    return kExitRunFailed;
+  }
+  const int jobs = opt.jobs > 0 ? opt.jobs : std::max(1u, std::thread::hardware_concurrency());
+  std::atomic<std::size_t> next{0};
+  std::mutex mu;
+  std::condition_variable cv;
+  long completed_now = 0;
+  g_stop.store(false);
+  std::signal(SIGINT, OnSweepSignal);
+  std::signal(SIGTERM, OnSweepSignal);
+  auto worker = [&]() {
+    for (;;) {
+      if (g_stop.load()) return;
+      const std::size_t i = next.fetch_add(1);
+      if (i >= todo.size()) return;
+      RunRecord rec = ExecuteRun(spec, filters, todo[i], opt);
+      if (rec.status == "interrupted") return;  // Not finished: rerun on resume.
+      const std::string line = RecordLine(rec) + "\n";
+      std::lock_guard<std::mutex> lock(mu);
+      std::fwrite(line.data(), 1, line.size(), journal);
+      std::fflush(journal);
+      records.push_back(std::move(rec));
+      ++completed_now;
+      cv.notify_all();
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int k = 0; k < jobs; ++k) pool.emplace_back(worker);
+  const bool tty = !opt.quiet && ::isatty(STDERR_FILENO);
+  const auto start = std::chrono::steady_clock::now();
+  {
+    std::unique_lock<std::mutex> lock(mu);
+    while (completed_now < static_cast<long>(todo.size()) && !g_stop.load()) {
+      cv.wait_for(lock, std::chrono::milliseconds(200));
+      if (!tty) continue;
+      const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      const double rate = el > 0 ? completed_now / el : 0.0;
+      const long done = static_cast<long>(records.size());
+      const double eta = rate > 0 ? (todo.size() - completed_now) / rate : 0.0;
+      const int width = 30;
+      const int fill = shard_total ? static_cast<int>(width * done / shard_total) : width;
+      std::fprintf(stderr, "\r[%s%s] %ld/%ld runs, %.1f runs/s, ETA %.0f s ",
+                   std::string(fill, '#').c_str(), std::string(width - fill, ' ').c_str(), done,
+                   shard_total, rate, eta);
+    }
+  }
+  for (std::thread& t : pool) t.join();
+  std::fclose(journal);
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+  if (tty) std::fprintf(stderr, "\n");
+  const bool complete = static_cast<long>(records.size()) == shard_total;
+  if (!complete) {
+    std::cerr << "interrupted: " << records.size() << " of " << shard_total
+              << " runs are in " << journal_path << "; rerun the same command to resume\n";
+    return kExitRunFailed;
+  }
+  const int code = Finish(h, &records, opt.output, opt.csv, true, opt.quiet);
+  std::remove(journal_path.c_str());
+  return code;
+}
+
+struct MergeOptions {
+  std::vector<std::string> inputs;
+  std::string output;
+  std::string csv;
+};
+
+int RunMerge(const MergeOptions& opt) {
+  SweepHeader h;
+  std::vector<RunRecord> all;
+  std::set<int> shards;
+  for (std::size_t i = 0; i < opt.inputs.size(); ++i) {
+    std::string journal, error;
+    bool complete = false;
+    SweepHeader sh;
+    std::vector<RunRecord> recs;
+    std::size_t good = 0;
+    if (!ReadResultsJournal(opt.inputs[i], &journal, &complete, &error) ||
+        !ParseJournal(journal, &sh, &recs, &good, &error)) {
+      std::cerr << opt.inputs[i] << ": " << error << "\n";
+      return kExitBadInput;
+    }
+    if (!complete) {
+      std::cerr << opt.inputs[i] << ": the shard is not finished; rerun its sweep command first\n";
+      return kExitBadInput;
+    }
+    if (i == 0) {
+      h = sh;
+    } else if (sh.fingerprint != h.fingerprint) {
+      std::cerr << opt.inputs[i] << ": belongs to a different sweep than " << opt.inputs[0]
+                << " (fingerprint " << sh.fingerprint << " vs " << h.fingerprint << ")\n";
+      return kExitBadInput;
+    } else if (sh.shard_n != h.shard_n) {
+      std::cerr << opt.inputs[i] << ": is shard " << sh.shard_k << "/" << sh.shard_n << " but "
+                << opt.inputs[0] << " is shard " << h.shard_k << "/" << h.shard_n
+                << " (shards of one split have the same N)\n";
+      return kExitBadInput;
+    }
+    if (!shards.insert(sh.shard_k).second) {
+      std::cerr << opt.inputs[i] << ": shard " << sh.shard_k << "/" << sh.shard_n << " given twice\n";
+      return kExitBadInput;
+    }
+    for (RunRecord& r : recs) all.push_back(std::move(r));
+  }
+  const bool complete = static_cast<int>(shards.size()) == h.shard_n;
+  if (!complete) {
+    std::cerr << "merge: " << shards.size() << " of " << h.shard_n
+              << " shards given; the table is written but marked incomplete\n";
+  }
+  h.shard_k = h.shard_n = 1;
+  return Finish(h, &all, opt.output, opt.csv, complete, false);
+}
+
+}  // namespace
+
+void AddSweepCommand(CLI::App& app, int* exit_code) {
+  auto opt = std::make_shared<SweepOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "sweep", "Run a parameter sweep in parallel into an HDF5 results table (resumable)");
+  cmd->add_option("sweep", opt->sweep, "Sweep YAML file (schema: scenarios/README.md)")->required();
+  cmd->add_option("-o,--output", opt->output, "Output HDF5 results table")->required();
+  cmd->add_option("-j,--jobs", opt->jobs, "Parallel runs (default: all cores)");
+  cmd->add_option("--shard", opt->shard, "Run only part K of N (K/N, 1 <= K <= N); combine with merge");
+  cmd->add_option("--csv", opt->csv, "Also write the table as CSV");
+  cmd->add_option("--traces", opt->traces, "Write a trace per run into this directory (off by default)");
+  cmd->add_option("--decimate", opt->decimate, "Record every K-th step in --traces files");
+  cmd->add_flag("-q,--quiet", opt->quiet, "No progress bar and no summary");
+  cmd->callback([opt, exit_code]() { *exit_code = RunSweep(*opt); });
+
+  auto mopt = std::make_shared<MergeOptions>();
+  CLI::App* merge = app.add_subcommand(
+      "merge", "Combine the shard files of one sweep into the table a single run produces");
+  merge->add_option("shards", mopt->inputs, "Shard result files (from sweep --shard K/N)")
+      ->required();
+  merge->add_option("-o,--output", mopt->output, "Output HDF5 results table")->required();
+  merge->add_option("--csv", mopt->csv, "Also write the table as CSV");
+  merge->callback([mopt, exit_code]() { *exit_code = RunMerge(*mopt); });
+}
+
+}  // namespace safeqp::app
