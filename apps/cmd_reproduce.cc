@@ -20,7 +20,9 @@
 #include "commands.h"
 #include "common.h"
 #include "core/version.h"
+#include "io/results_table.h"
 #include "io/scenario_loader.h"
+#include "sweep_command.h"
 
 #ifndef SAFEQP_DEFAULT_SOURCE_DIR
 #define SAFEQP_DEFAULT_SOURCE_DIR "."
@@ -227,6 +229,51 @@ int RunReproduce(const ReproduceOptions& opt) {
     }
   }
 
+  // A small sweep of Sec. VI-B start positions (5 x 5), RP vs RPRF.
+  {
+    SweepOptions so;
+    so.sweep = opt.scenarios + "/sweeps/sec6b_start_small.yaml";
+    so.output = opt.out + "/sec6b_start_small.h5";
+    so.quiet = true;
+    std::remove(so.output.c_str());
+    std::remove((so.output + ".journal").c_str());
+    const int code = RunSweep(so);
+    std::string journal, error;
+    bool complete = false;
+    SweepHeader h;
+    std::vector<RunRecord> recs;
+    std::size_t good = 0;
+    if (code != kExitOk || !ReadResultsJournal(so.output, &journal, &complete, &error) ||
+        !ParseJournal(journal, &h, &recs, &good, &error)) {
+      claim("Sec. VI-B start-position sweep ran", "exit code " + std::to_string(code), false);
+    } else {
+      md << "## Sec. VI-B from 25 start positions (x in [-3, -1], y in [1, 3])\n\n"
+         << "| filter | runs | collisions | smallest min distance (m) |\n|---|---|---|---|\n";
+      std::vector<long> coll(h.filters.size(), 0), runs(h.filters.size(), 0);
+      std::vector<double> worst(h.filters.size(), 1e300);
+      for (const RunRecord& r : recs) {
+        ++runs[r.filter];
+        for (const auto& x : r.numbers) {
+          if (x.first == "collision" && x.second > 0.5) ++coll[r.filter];
+          if (x.first == "min_distance") worst[r.filter] = std::min(worst[r.filter], x.second);
+        }
+      }
+      for (std::size_t f = 0; f < h.filters.size(); ++f) {
+        md << "| " << h.filters[f] << " | " << runs[f] << " | " << coll[f] << " | " << Fmt(worst[f])
+           << " |\n";
+        if (h.filters[f] == "rprf") {
+          claim("Sec. VI-B sweep: RPRF never collides from 25 start positions",
+                std::to_string(coll[f]) + " of " + std::to_string(runs[f]) + " collide", coll[f] == 0);
+        }
+        if (h.filters[f] == "rp") {
+          claim("Sec. VI-B sweep: RP collides from many start positions",
+                std::to_string(coll[f]) + " of " + std::to_string(runs[f]) + " collide", coll[f] > 0);
+        }
+      }
+      md << "\n";
+    }
+  }
+
   md << "## Claims\n\n| claim | evidence | holds |\n|---|---|---|\n";
   for (const std::string& c : claims) md << c << "\n";
   md << "\n";
@@ -245,9 +292,11 @@ int RunReproduce(const ReproduceOptions& opt) {
     run("plot_map.py", "example3.h5");
     run("plot_trace.py", "sec6b.h5");
     run("plot_trace.py", "sec6c.h5");
+    run("plot_sweep.py", "sec6b_start_small.h5");
     md << "Figures: example2_rp.png (Example 2), example3_rprf.png and example3_feasible_sets.png "
           "(Example 3), sec6b_trajectories.png, sec6b_vstar.png, sec6b_min_distance.png "
-          "(Sec. VI-B), sec6c_trajectories.png, sec6c_vstar.png, sec6c_min_distance.png (Sec. VI-C).\n";
+          "(Sec. VI-B), sec6c_trajectories.png, sec6c_vstar.png, sec6c_min_distance.png (Sec. VI-C), "
+          "sec6b_start_small_heatmap.png (start-position sweep).\n";
   }
   WriteFile(opt.out + "/summary.md", md.str());
   std::cout << md.str();

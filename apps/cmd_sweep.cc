@@ -29,6 +29,7 @@
 #include <thread>
 
 #include "actions.h"
+#include "sweep_command.h"
 #include "commands.h"
 #include "common.h"
 #include "core/sweep.h"
@@ -41,17 +42,6 @@
 namespace safeqp::app {
 
 namespace {
-
-struct SweepOptions {
-  std::string sweep;
-  std::string output;
-  int jobs = 0;
-  std::string shard;
-  std::string csv;
-  std::string traces;
-  int decimate = 1;
-  bool quiet = false;
-};
 
 std::atomic<bool> g_stop{false};
 extern "C" void OnSweepSignal(int) { g_stop.store(true); }
@@ -193,6 +183,8 @@ int Finish(const SweepHeader& h, std::vector<RunRecord>* records, const std::str
   if (failed > 0) std::cerr << failed << " run(s) did not complete; see status and message in " << output << "\n";
   return failed > 0 || !complete ? kExitRunFailed : kExitOk;
 }
+
+}  // namespace
 
 int RunSweep(const SweepOptions& opt) {
   SweepLoadResult loaded = LoadSweepFile(opt.sweep);
@@ -356,6 +348,8 @@ int RunSweep(const SweepOptions& opt) {
   std::remove(journal_path.c_str());
   return code;
 }
+
+namespace {
 
 struct MergeOptions {
   std::vector<std::string> inputs;

@@ -1,0 +1,25 @@
+// `safeqp sweep` as a function, for `reproduce` (see cmd_sweep.cc).
+#ifndef SAFEQP_APPS_SWEEP_COMMAND_H_
+#define SAFEQP_APPS_SWEEP_COMMAND_H_
+
+#include <string>
+
+namespace safeqp::app {
+
+struct SweepOptions {
+  std::string sweep;
+  std::string output;
+  int jobs = 0;        ///< 0: all cores.
+  std::string shard;   ///< "K/N" or "".
+  std::string csv;
+  std::string traces;  ///< Directory for per-run traces, "" for none.
+  int decimate = 1;
+  bool quiet = false;
+};
+
+/// Runs (or resumes) a sweep; returns the process exit code.
+int RunSweep(const SweepOptions& opt);
+
+}  // namespace safeqp::app
+
+#endif  // SAFEQP_APPS_SWEEP_COMMAND_H_
