@@ -1,6 +1,7 @@
 add_executable(safeqp
   main.cc
   actions.cc
+  cmd_bench.cc
   cmd_map.cc
   cmd_qp.cc
   cmd_reproduce.cc

@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
   safeqp::app::AddVerifyCommand(app, &exit_code);
   safeqp::app::AddIdentifyCommand(app, &exit_code);
   safeqp::app::AddSweepCommand(app, &exit_code);
+  safeqp::app::AddBenchCommand(app, &exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
