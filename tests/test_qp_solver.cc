@@ -839,6 +839,13 @@ TEST_CASE("SolveQp ignores warm-start indices outside [0, m)", "[qp]") {
   CHECK(r.x[0] == Approx(1.0));
   CHECK(r.x[1] == Approx(1.0));
   CHECK(r.active.size == 2);
+  // A corrupt size is clamped to the array, not read past it.
+  for (int size : {-3, 5, 1000}) {
+    warm.size = size;
+    SolveQp(2, 2, G, h, q, &warm, &r);
+    REQUIRE(r.status == QpStatus::kOptimal);
+    CHECK(r.x[0] == Approx(1.0));
+  }
 }
 
 TEST_CASE("SolveQp warm-started from the optimal active set takes fewer steps", "[qp]") {

@@ -182,7 +182,8 @@ void SolveImpl(int m, const double* G, const double* h, const double* q,
       xs = a > xs ? a : xs;
     }
     if (warm != nullptr) {
-      while (warm_pos < warm->size) {
+      const int warm_size = warm->size < kMaxQpVars ? warm->size : kMaxQpVars;
+      while (warm_pos < warm_size) {
         const int k = warm->index[warm_pos++];
         if (k < 0 || k >= m || is_active(k)) continue;
         const double* gk = G + static_cast<long>(k) * N;
@@ -241,6 +242,14 @@ void SolveImpl(int m, const double* G, const double* h, const double* q,
       double t1 = kInf;
       int l = -1;
       for (int c = 0; c < na; ++c) {
+        if (dependent && r[c] > 0.0) {
+          // g_p = sum_c r_c g_c: a term with |r_c g_c| <= kDependenceTol |g_p|
+          // is below the dependence tolerance (or rounding); taking it for a
+          // positive coefficient would start a dual step of size lam_c / r_c
+          // on noise.
+          const double* gc = G + static_cast<long>(act[c]) * N;
+          if (r[c] * r[c] * Dot<N>(gc, gc) <= kDep2 * gg) r[c] = 0.0;
+        }
         if (r[c] > 0.0) {
           const double tc = lam[c] / r[c];
           if (tc < t1) {

@@ -109,7 +109,8 @@ struct QpResult {
 /// Solves the QP described in the file comment.
 ///
 /// `G` is row-major m x n with row stride n; `h` has m entries; `q` has n.
-/// `warm` (may be null) is a previous active set; indices >= m are ignored.
+/// `warm` (may be null) is a previous active set; indices outside [0, m) are
+/// ignored and at most kMaxQpVars entries are read.
 /// `max_iterations` <= 0 selects the default 4 (m + n) + 8.
 /// Never allocates; never throws.
 void SolveQp(int n, int m, const double* G, const double* h, const double* q,
