@@ -1,4 +1,76 @@
+// safeqp identify CONFIG.yaml -o MODEL.yaml [--json] [--report REPORT.h5]:
+// identifies a linear actuation model from logged data (identification/README.md)
+// and writes it as a model file that scenarios load with
+// `actuation: {type: linear, model: MODEL.yaml}`. Exit 0 on success, 1 when the
+// fit did not converge (model and report are still written, marked so), 2 for
+// bad input (config, data, too few samples, non-exciting input).
+#include <iostream>
+#include <memory>
+
 #include "commands.h"
+#include "common.h"
+#include "ident/identify.h"
+
 namespace safeqp::app {
-void AddIdentifyCommand(CLI::App&, int*) {}
+
+namespace {
+
+struct IdentifyCmdOptions {
+  std::string config;
+  std::string output;
+  std::string report;
+  bool json = false;
+};
+
+int RunIdentify(const IdentifyCmdOptions& opt) {
+  ident::IdentConfig config;
+  std::vector<LoadMessage> errors, warnings;
+  if (!ident::ReadIdentConfig(opt.config, &config, &errors, &warnings)) {
+    for (const LoadMessage& w : warnings) std::cerr << w.ToString() << "\n";
+    for (const LoadMessage& e : errors) std::cerr << e.ToString() << "\n";
+    return kExitBadInput;
+  }
+  ident::IdentifyReport report;
+  const int rc = ident::Identify(config, &report, &errors);
+  for (const LoadMessage& w : warnings) std::cerr << w.ToString() << "\n";
+  for (const LoadMessage& w : report.warnings) std::cerr << w.ToString() << "\n";
+  if (rc == 2) {
+    for (const LoadMessage& e : errors) std::cerr << e.ToString() << "\n";
+    return kExitBadInput;
+  }
+  std::string why;
+  if (!ident::WriteIdentifiedModel(opt.output, report, &why)) {
+    std::cerr << opt.output << ": " << why << "\n";
+    return kExitRunFailed;
+  }
+  if (!opt.report.empty() && !ident::WriteIdentifyH5(opt.report, report, &why)) {
+    std::cerr << opt.report << ": " << why << "\n";
+    return kExitRunFailed;
+  }
+  if (opt.json) {
+    std::cout << ident::IdentifyJson(report) << "\n";
+  } else {
+    std::cout << ident::IdentifyText(report) << "model written to " << opt.output << "\n";
+    if (!opt.report.empty()) std::cout << "report written to " << opt.report << "\n";
+  }
+  if (rc != 0) std::cerr << "warning: the fit did not converge (" << report.best().fit.termination << ")\n";
+  return rc == 0 ? kExitOk : kExitRunFailed;
+}
+
+}  // namespace
+
+void AddIdentifyCommand(CLI::App& app, int* exit_code) {
+  auto opt = std::make_shared<IdentifyCmdOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "identify",
+      "Identify a linear actuation model (v* -> v) from logged data: subspace initialisation, stable modal "
+      "form, Ceres output-error fit; writes a model file scenarios can load");
+  cmd->add_option("config", opt->config, "Identification config YAML (identification/README.md)")->required();
+  cmd->add_option("-o,--output", opt->output, "Model file to write (YAML: name, description, A, B, C)")
+      ->required();
+  cmd->add_option("--report", opt->report, "Also write an HDF5 report with measured and simulated signals");
+  cmd->add_flag("--json", opt->json, "Print one JSON object instead of text");
+  cmd->callback([opt, exit_code]() { *exit_code = RunIdentify(*opt); });
+}
+
 }  // namespace safeqp::app

@@ -111,7 +111,7 @@ int RunReproduce(const ReproduceOptions& opt) {
      << "A jump in v*(p) makes the figure grow like 1/spacing; a Lipschitz map keeps it bounded. "
         "RP's steep ridge runs through the gap next to the origin; its exact singular configuration "
         "(parallel active normals) lies just inside an obstacle's D-disc, so over the safe set its "
-        "figure levels off (near 110 1/s) under further refinement.\n\n"
+        "figure levels off (near 100 1/s) under further refinement.\n\n"
      << "| scenario | filter | spacing (m) | max dv*/dp | between |\n|---|---|---|---|---|\n";
   struct Growth {
     std::string filter;

@@ -3,7 +3,7 @@
 # default label set: run them with `ctest -L slow`.
 file(GLOB SAFEQP_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cc)
 add_executable(safeqp_tests main.cc alloc_counter.cc ${SAFEQP_TEST_SOURCES})
-target_link_libraries(safeqp_tests PRIVATE safeqp_io safeqp_core Catch2::Catch2)
+target_link_libraries(safeqp_tests PRIVATE safeqp_ident safeqp_io safeqp_core Catch2::Catch2)
 target_compile_definitions(safeqp_tests PRIVATE
   SAFEQP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   SAFEQP_BINARY="$<TARGET_FILE:safeqp>")

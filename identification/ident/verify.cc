@@ -233,38 +233,68 @@ Integral ImpulseL1Norm(const MatrixXd& A, const MatrixXd& N, const MatrixXd& M, 
     left.push_back(left[k] * phi_H);
     tail = SigmaMax(left[k + 1]) * tail_factor;
     out.horizon = (k + 1) * H;
-    if (tail <= 0.1 * rel_tol * total || total == 0.0 && tail == 0.0) break;
+    if (tail <= 0.1 * rel_tol * total || (total == 0.0 && tail == 0.0)) break;
     if (k + 1 >= kMaxPanels) break;
   }
   const double abs_floor = std::numeric_limits<double>::min();
+  // G7K15 on [a, b] inside top-level panel `panel`.
+  auto rule = [&](double a, double b, int panel) {
+    const double h = 0.5 * (b - a), c = 0.5 * (a + b) - panel * H;
+    for (int j = 0; j < 15; ++j) f[j] = SigmaMax(MatrixXd(left[panel] * (A * (c + h * x[j])).exp() * N));
+    out.evaluations += 15;
+    Segment s{a, b, panel, 0.0, 0.0};
+    double g7;
+    Gk15(f, h, &s.k15, &g7);
+    s.err = std::fabs(s.k15 - g7);
+    return s;
+  };
+  // |K15 - G7| underestimates the error on panels with a kink of |.| (a sign
+  // change of a SISO response, a crossing of singular values), so refinement
+  // aims at a tenth of the tolerance, and the error reported is the change of
+  // the total when every panel is bisected once more (the refined total is
+  // reported); a check that fails tightens the target and refines again.
   const int kMaxSplits = 20000;
-  for (int split = 0; split < kMaxSplits && total_err > std::max(rel_tol * total, abs_floor) &&
-                      !queue.empty();
-       ++split) {
-    const Segment s = queue.top();
-    queue.pop();
-    total -= s.k15;
-    total_err -= s.err;
-    const double mid = 0.5 * (s.a + s.b);
-    for (const auto& [a, b] : {std::pair<double, double>{s.a, mid}, {mid, s.b}}) {
-      const double h = 0.5 * (b - a), c = 0.5 * (a + b) - s.panel * H;
-      for (int j = 0; j < 15; ++j) {
-        f[j] = SigmaMax(MatrixXd(left[s.panel] * (A * (c + h * x[j])).exp() * N));
+  double target = 0.1 * rel_tol;
+  double refined = total, check = 0.0;
+  for (int pass = 0; pass < 6; ++pass) {
+    for (int split = 0; split < kMaxSplits && total_err > std::max(target * total, abs_floor) && !queue.empty();
+         ++split) {
+      const Segment s = queue.top();
+      queue.pop();
+      total -= s.k15;
+      total_err -= s.err;
+      const double mid = 0.5 * (s.a + s.b);
+      for (const Segment& child : {rule(s.a, mid, s.panel), rule(mid, s.b, s.panel)}) {
+        total += child.k15;
+        total_err += child.err;
+        queue.push(child);
       }
-      out.evaluations += 15;
-      Segment child{a, b, s.panel, 0.0, 0.0};
-      double g7;
-      Gk15(f, h, &child.k15, &g7);
-      child.err = std::fabs(child.k15 - g7);
-      total += child.k15;
-      total_err += child.err;
-      queue.push(child);
     }
+    // Bisect every panel once: the refined total and the check.
+    std::priority_queue<Segment> finer;
+    refined = 0.0;
+    double refined_err = 0.0;
+    while (!queue.empty()) {
+      const Segment s = queue.top();
+      queue.pop();
+      const double mid = 0.5 * (s.a + s.b);
+      for (const Segment& child : {rule(s.a, mid, s.panel), rule(mid, s.b, s.panel)}) {
+        refined += child.k15;
+        refined_err += child.err;
+        finer.push(child);
+      }
+    }
+    check = std::fabs(refined - total);
+    queue = std::move(finer);
+    total = refined;
+    total_err = refined_err;
+    if (check + tail <= rel_tol * std::max(refined, abs_floor) || (refined == 0.0 && tail == 0.0)) break;
+    target *= 0.1;
   }
-  out.value = total;
-  out.error_estimate = std::max(total_err, 0.0) + tail;
-  out.converged = out.error_estimate <= 2.0 * rel_tol * std::max(total, abs_floor) ||
-                  (total == 0.0 && out.error_estimate == 0.0);
+  out.value = refined;
+  out.error_estimate = check + tail;
+  out.converged = out.error_estimate <= rel_tol * std::max(refined, abs_floor) ||
+                  (refined == 0.0 && out.error_estimate == 0.0);
   return out;
 }
 
@@ -405,14 +435,14 @@ std::string VerifyText(const VerifyReport& r, const std::string& ind) {
      << ", margin max Re(lambda) = " << Fmt(r.stability_margin) << " 1/s\n";
   os << ind << "poles (natural frequency wn, damping ratio):\n";
   for (const Pole& p : r.poles) {
-    char buf[160];
+    char z[64], buf[160];
     if (p.im > 0) {
-      std::snprintf(buf, sizeof buf, "%10.4g +/- %-9.4gi  wn %9.4g rad/s  damping %.4g", p.re, p.im,
-                    p.natural_frequency, p.damping);
+      std::snprintf(z, sizeof z, "%.4g +/- %.4gi", p.re, p.im);
     } else {
-      std::snprintf(buf, sizeof buf, "%10.4g %-14s wn %9.4g rad/s  damping %.4g", p.re, "",
-                    p.natural_frequency, p.damping);
+      std::snprintf(z, sizeof z, "%.4g", p.re);
     }
+    std::snprintf(buf, sizeof buf, "%-22s wn %9.4g rad/s  damping %.4g", z, p.natural_frequency,
+                  p.damping);
     os << ind << "  " << buf << "\n";
   }
   os << ind << "unit DC gain: |I + C A^-1 B| = " << Fmt(r.dc_residual)

@@ -70,6 +70,7 @@ Problems CommandSpec::Validate(int dim) const {
           }
           for (size_t k = 0; k < waypoints.size(); ++k) {
             CheckVec(waypoints[k], dim, "reference.points[" + std::to_string(k) + "].position", &out);
+            if (k >= waypoint_times.size()) continue;  // reported above: a point without a time
             if (!std::isfinite(waypoint_times[k]) || (k > 0 && !(waypoint_times[k] > waypoint_times[k - 1]))) {
               out.push_back({"reference.points[" + std::to_string(k) + "].t",
                              "times must be finite and strictly increasing"});

@@ -106,6 +106,11 @@ Problems Scenario::Validate() const {
     if (!agents.empty() && (map.agent < 0 || map.agent >= static_cast<int>(agents.size()))) {
       out.push_back({"map.agent", "must index an agent: 0.." + std::to_string(agents.size() - 1) +
                                       " (got " + std::to_string(map.agent) + ")"});
+    } else if (!agents.empty() && agents[map.agent].command.type != CommandSpec::Type::kConstant) {
+      // The map holds v^c fixed while it moves the agent over the grid.
+      out.push_back({"map.agent", "the mapped agent needs a constant command (its v^c is held "
+                                  "fixed over the grid); agents[" + std::to_string(map.agent) +
+                                  "].command is " + ToString(agents[map.agent].command.type)});
     }
     const GridSpec& g = map.grid;
     if (!(std::isfinite(g.x_min) && std::isfinite(g.x_max) && g.x_min < g.x_max)) {
