@@ -1,7 +1,7 @@
 # The identified Crazyflie 2.0 velocity loop of the paper (Sec. VI-A, SPEC section 4):
 # input v* (m/s, x and y), output the actual velocity v = C z (m/s), 8 states in four
 # damped oscillatory modes. With these rounded coefficients C A^-1 B = -I holds to
-# about 1e-3 (|I + C A^-1 B| = 9.9e-4), inside the default dc_gain_tolerance 5e-3.
+# about 1e-3 (spectral norm |I + C A^-1 B| = 1.06e-3), inside the default dc_gain_tolerance 5e-3.
 name: crazyflie
 A:
   - [-1.58,  2.92,  0,     0,     0,     0,     0,     0   ]

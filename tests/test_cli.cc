@@ -1,0 +1,372 @@
+// The `safeqp` executable (apps/): exit codes (0 ok, 1 run failed, 2 bad
+// input), what it prints, and the files it leaves behind. Each case runs the
+// built binary (SAFEQP_BINARY) through the shell in a fresh temporary working
+// directory; stdout and stderr are captured to files outside it, so that the
+// directory listing shows exactly what the command wrote.
+#include <hdf5.h>
+#include <sys/wait.h>
+
+#include <catch2/catch.hpp>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "core/version.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using Catch::Matchers::Contains;
+using Catch::Matchers::StartsWith;
+
+std::string SourcePath(const std::string& relative) {
+  return std::string(SAFEQP_SOURCE_DIR) + "/" + relative;
+}
+
+std::string ReadText(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream out;
+  out << in.rdbuf();
+  return out.str();
+}
+
+/// Single-quotes `s` for the shell.
+std::string Quote(const std::string& s) {
+  std::string out = "'";
+  for (const char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
+struct Result {
+  int code = -1;  ///< Exit code; -1 when the process did not exit normally.
+  std::string out, err;
+};
+
+/// A temporary directory: `work` is the command's working directory, `logs`
+/// holds the captured output. Removed on destruction.
+class Sandbox {
+ public:
+  Sandbox() {
+    std::string pattern = (fs::temp_directory_path() / "safeqp_cli_XXXXXX").string();
+    REQUIRE(mkdtemp(pattern.data()) != nullptr);
+    root_ = pattern;
+    fs::create_directory(work());
+    fs::create_directory(root_ / "logs");
+  }
+  ~Sandbox() {
+    std::error_code ec;
+    fs::remove_all(root_, ec);
+  }
+  Sandbox(const Sandbox&) = delete;
+  Sandbox& operator=(const Sandbox&) = delete;
+
+  fs::path work() const { return root_ / "work"; }
+
+  /// Runs `safeqp ARGS...` in work().
+  Result Run(const std::vector<std::string>& args) const {
+    INFO("the safeqp executable is built by the safeqp target");
+    REQUIRE(fs::exists(SAFEQP_BINARY));
+    const fs::path out = root_ / "logs" / "stdout", err = root_ / "logs" / "stderr";
+    std::string cmd = "cd " + Quote(work().string()) + " && " + Quote(SAFEQP_BINARY);
+    for (const std::string& a : args) cmd += " " + Quote(a);
+    cmd += " >" + Quote(out.string()) + " 2>" + Quote(err.string()) + " </dev/null";
+    const int status = std::system(cmd.c_str());
+    Result r;
+    if (status != -1 && WIFEXITED(status)) r.code = WEXITSTATUS(status);
+    r.out = ReadText(out);
+    r.err = ReadText(err);
+    return r;
+  }
+
+  /// Names of the files in work().
+  std::set<std::string> Files() const {
+    std::set<std::string> names;
+    for (const auto& e : fs::directory_iterator(work())) names.insert(e.path().filename().string());
+    return names;
+  }
+
+ private:
+  fs::path root_;
+};
+
+std::string Show(const Result& r) {
+  return "exit " + std::to_string(r.code) + "\n--- stdout\n" + r.out + "--- stderr\n" + r.err;
+}
+
+/// The JSON object of run `name` in `run --json` output (up to the next run).
+std::string RunObject(const std::string& json, const std::string& name) {
+  const std::string key = "{\"name\":\"" + name + "\"";
+  const std::size_t begin = json.find(key);
+  if (begin == std::string::npos) return "";
+  const std::size_t end = json.find("{\"name\":", begin + key.size());
+  return json.substr(begin, end == std::string::npos ? std::string::npos : end - begin);
+}
+
+/// Dimensions of dataset `name` in HDF5 file `path` (empty when it cannot be read).
+std::vector<hsize_t> DatasetShape(const fs::path& path, const std::string& name) {
+  std::vector<hsize_t> dims;
+  H5E_BEGIN_TRY {
+    const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    if (file >= 0) {
+      const hid_t set = H5Dopen2(file, name.c_str(), H5P_DEFAULT);
+      if (set >= 0) {
+        const hid_t space = H5Dget_space(set);
+        const int rank = H5Sget_simple_extent_ndims(space);
+        if (rank >= 0) {
+          dims.resize(static_cast<std::size_t>(rank));
+          H5Sget_simple_extent_dims(space, dims.data(), nullptr);
+        }
+        H5Sclose(space);
+        H5Dclose(set);
+      }
+      H5Fclose(file);
+    }
+  }
+  H5E_END_TRY;
+  return dims;
+}
+
+/// True when HDF5 file `path` has attribute `name` on its root group.
+bool HasRootAttribute(const fs::path& path, const std::string& name) {
+  bool found = false;
+  H5E_BEGIN_TRY {
+    const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    if (file >= 0) {
+      found = H5Aexists_by_name(file, "/", name.c_str(), H5P_DEFAULT) > 0;
+      H5Fclose(file);
+    }
+  }
+  H5E_END_TRY;
+  return found;
+}
+
+const std::string kExample1 = SourcePath("scenarios/paper/example1.yaml");
+const std::string kExample2 = SourcePath("scenarios/paper/example2.yaml");
+const std::string kSec6b = SourcePath("scenarios/paper/sec6b.yaml");
+const std::string kSec6c = SourcePath("scenarios/paper/sec6c.yaml");
+/// One defect: simulation.dt = 0 at line 15, column 7.
+const std::string kBad = SourcePath("tests/fixtures/bad_sim/dt_zero.yaml");
+
+// --- Version, help, command-line errors -------------------------------------------
+
+TEST_CASE("--version prints the version and exits 0", "[cli]") {
+  Sandbox box;
+  const Result r = box.Run({"--version"});
+  INFO(Show(r));
+  CHECK(r.code == 0);
+  CHECK(r.out == std::string("safeqp ") + safeqp::kVersion + "\n");
+}
+
+TEST_CASE("--help and every subcommand's --help exit 0", "[cli]") {
+  Sandbox box;
+  const Result top = box.Run({"--help"});
+  INFO(Show(top));
+  REQUIRE(top.code == 0);
+  CHECK_THAT(top.out, Contains("Usage") && Contains("Subcommands"));
+  // Every subcommand listed by --help (at least qp, map and run).
+  std::set<std::string> commands;
+  const std::size_t list = top.out.find("Subcommands:");
+  REQUIRE(list != std::string::npos);
+  std::istringstream lines(top.out.substr(list));
+  std::string line;
+  std::getline(lines, line);
+  const std::regex entry("^  ([a-z_-]+)\\s.*");
+  std::smatch m;
+  while (std::getline(lines, line) && std::regex_match(line, m, entry)) commands.insert(m[1]);
+  for (const char* c : {"qp", "map", "run"}) CHECK(commands.count(c) == 1);
+  for (const std::string& c : commands) {
+    const Result r = box.Run({c, "--help"});
+    INFO(c << "\n" << Show(r));
+    CHECK(r.code == 0);
+    CHECK_THAT(r.out, Contains("Usage") && Contains(c));
+  }
+  CHECK(box.Files().empty());
+}
+
+TEST_CASE("Command-line errors exit 2 with a message", "[cli]") {
+  Sandbox box;
+  const std::vector<std::vector<std::string>> cases = {
+      {},                                                 // no subcommand
+      {"frobnicate"},                                     // unknown subcommand
+      {"--bogus"},                                        // unknown option
+      {"qp", "--bogus", kExample1},                       // unknown subcommand option
+      {"qp"},                                             // missing scenario
+      {"run", kSec6b},                                    // missing -o
+      {"map", kExample2, "-o", "X.h5", "--grid", "ten"},  // option value of the wrong type
+      {"map", kExample2, "-o", "X.h5", "--grid", "1"},    // option value out of range
+      {"qp", kExample1, "extra"},                         // extra positional
+  };
+  for (const auto& args : cases) {
+    const Result r = box.Run(args);
+    std::string joined;
+    for (const std::string& a : args) joined += a + " ";
+    INFO(joined << "\n" << Show(r));
+    CHECK(r.code == 2);
+    CHECK_FALSE(r.err.empty());
+  }
+  CHECK(box.Files().empty());
+}
+
+// --- qp -------------------------------------------------------------------------
+
+TEST_CASE("qp reports Example 1 infeasible and names both obstacles", "[cli]") {
+  Sandbox box;
+  const Result r = box.Run({"qp", kExample1});
+  INFO(Show(r));
+  CHECK(r.code == 0);
+  CHECK_THAT(r.out, Contains("infeasible") && Contains("obstacle p2") && Contains("obstacle p3"));
+  CHECK(r.err.empty());
+
+  const Result j = box.Run({"qp", "--json", kExample1});
+  INFO(Show(j));
+  CHECK(j.code == 0);
+  CHECK_THAT(j.out, StartsWith("{") && Contains("\"status\":\"infeasible\"") &&
+                        Contains("\"obstacle p2\"") && Contains("\"obstacle p3\""));
+  CHECK(box.Files().empty());
+}
+
+TEST_CASE("qp evaluates tracking and goto_goal commands at t = 0", "[cli]") {
+  // v^c of a tracking command is -k (p - p^r(0)) + dp^r/dt(0), not a stored velocity.
+  Sandbox box;
+  const Result r = box.Run({"qp", "--json", kSec6c});
+  INFO(Show(r));
+  CHECK(r.code == 0);
+  CHECK_THAT(r.out, Contains("\"agent\":\"q3\""));
+  const Result g = box.Run({"qp", SourcePath("tests/fixtures/good_sim/every_sim_key.yaml")});
+  INFO(Show(g));
+  CHECK(g.code == 0);
+  CHECK_THAT(g.out, Contains("agent sat at [3, 0]"));
+}
+
+// --- map ------------------------------------------------------------------------
+
+TEST_CASE("map writes the HDF5 map and leaves no temporary file", "[cli]") {
+  Sandbox box;
+  const Result r = box.Run({"map", kExample2, "-o", "X.h5", "--grid", "61", "--json"});
+  INFO(Show(r));
+  CHECK(r.code == 0);
+  CHECK_THAT(r.out, Contains("\"name\":\"rp\"") && Contains("\"spacing\":0.05"));
+  CHECK(box.Files() == std::set<std::string>{"X.h5"});
+  CHECK(DatasetShape(box.work() / "X.h5", "/rp/speed") == std::vector<hsize_t>{61, 61});
+  CHECK(DatasetShape(box.work() / "X.h5", "/rp/v_star") == std::vector<hsize_t>{61, 61, 2});
+  CHECK(HasRootAttribute(box.work() / "X.h5", "scenario"));
+}
+
+TEST_CASE("map of a scenario without a map section is bad input", "[cli]") {
+  Sandbox box;
+  const Result r = box.Run({"map", kExample1, "-o", "X.h5"});
+  INFO(Show(r));
+  CHECK(r.code == 2);
+  CHECK_THAT(r.err, Contains("map"));
+  CHECK(box.Files().empty());
+}
+
+// --- run ------------------------------------------------------------------------
+
+TEST_CASE("run of Sec. VI-B: RP collides, RPRF does not", "[cli]") {
+  Sandbox box;
+  const Result r = box.Run({"run", kSec6b, "-o", "T.h5", "--json"});
+  INFO(Show(r));
+  CHECK(r.code == 0);
+  const std::string rp = RunObject(r.out, "rp"), rprf = RunObject(r.out, "rprf");
+  INFO("rp: " << rp << "\nrprf: " << rprf);
+  CHECK_THAT(rp, Contains("\"status\":\"completed\"") && Contains("\"collision\":true"));
+  CHECK_THAT(rprf, Contains("\"status\":\"completed\"") && Contains("\"collision\":false"));
+  CHECK(box.Files() == std::set<std::string>{"T.h5"});
+  // 12 s at dt = 1 ms, one agent in the plane.
+  const std::vector<hsize_t> p = DatasetShape(box.work() / "T.h5", "/rprf/p");
+  REQUIRE(p.size() == 3);
+  CHECK(p[0] >= 12000);
+  CHECK(p[1] == 1);
+  CHECK(p[2] == 2);
+  CHECK(DatasetShape(box.work() / "T.h5", "/rp/p") == p);
+  CHECK(HasRootAttribute(box.work() / "T.h5", "scenario"));
+}
+
+TEST_CASE("run applies --set overrides, before or after the scenario", "[cli]") {
+  Sandbox box;
+  const Result r = box.Run({"run", "--set", "simulation.duration=0.5", "--set",
+                            "simulation.dt=0.0005", kSec6b, "-o", "T.h5", "--json"});
+  INFO(Show(r));
+  CHECK(r.code == 0);
+  CHECK_THAT(RunObject(r.out, "rp"), Contains("\"dt\":0.0005") && Contains("\"steps\":1000"));
+  const Result f = box.Run({"run", kSec6b, "-o", "U.h5", "--filter", "rprf", "--set",
+                            "simulation.duration=0.2", "--json"});
+  INFO(Show(f));
+  CHECK(f.code == 0);
+  CHECK(RunObject(f.out, "rp").empty());
+  CHECK_THAT(RunObject(f.out, "rprf"), Contains("\"end_time\":0.2"));
+  CHECK(box.Files() == std::set<std::string>{"T.h5", "U.h5"});
+}
+
+// --- Bad input and failed output ---------------------------------------------------
+
+TEST_CASE("A bad scenario exits 2 with file:line:col: path: message and writes nothing", "[cli]") {
+  Sandbox box;
+  const std::vector<std::vector<std::string>> cases = {
+      {"qp", kBad}, {"run", kBad, "-o", "T.h5"}, {"run", kBad, "-o", "T.h5", "--json"}};
+  for (const auto& args : cases) {
+    const Result r = box.Run(args);
+    INFO(args[0] << "\n" << Show(r));
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, StartsWith(kBad + ":15:7: simulation.dt: must be a finite number > 0"));
+    CHECK(r.out.empty());
+  }
+  // map checks the file before it looks for a map section.
+  const Result m = box.Run({"map", SourcePath("tests/fixtures/bad/n_p_even.yaml"), "-o", "X.h5"});
+  INFO(Show(m));
+  CHECK(m.code == 2);
+  CHECK(std::regex_search(m.err, std::regex("n_p_even\\.yaml:[0-9]+:[0-9]+: filters\\[[0-9]+\\]"
+                                            "\\.basis\\.n_p: ")));
+  CHECK(box.Files().empty());
+}
+
+TEST_CASE("A missing scenario file exits 2 naming the file", "[cli]") {
+  Sandbox box;
+  const Result r = box.Run({"run", "no_such.yaml", "-o", "T.h5"});
+  INFO(Show(r));
+  CHECK(r.code == 2);
+  CHECK_THAT(r.err, StartsWith("no_such.yaml: cannot open scenario file"));
+  CHECK(box.Files().empty());
+}
+
+TEST_CASE("run --set simulation.dt=-1 exits 2, reported against the --set", "[cli]") {
+  Sandbox box;
+  const Result r = box.Run({"run", kSec6b, "-o", "T.h5", "--set", "simulation.dt=-1"});
+  INFO(Show(r));
+  CHECK(r.code == 2);
+  CHECK_THAT(r.err, Contains("--set simulation.dt=-1: simulation.dt: must be a finite number > 0"));
+  const Result bad = box.Run({"run", kSec6b, "-o", "T.h5", "--set", "nosuchkey=1"});
+  INFO(Show(bad));
+  CHECK(bad.code == 2);
+  CHECK_THAT(bad.err, Contains("--set nosuchkey=1: nosuchkey: unknown key"));
+  CHECK(box.Files().empty());
+}
+
+TEST_CASE("An unwritable output path exits 1 with a clear message", "[cli]") {
+  Sandbox box;
+  const std::string target = "/nonexistent/dir/x.h5";
+  const Result run = box.Run({"run", kSec6b, "-o", target, "--set", "simulation.duration=0.1"});
+  INFO(Show(run));
+  CHECK(run.code == 1);
+  CHECK_THAT(run.err, Contains(target) && Contains("No such file or directory"));
+  const Result map = box.Run({"map", kExample2, "-o", target, "--grid", "11"});
+  INFO(Show(map));
+  CHECK(map.code == 1);
+  CHECK_THAT(map.err, Contains(target) && Contains("No such file or directory"));
+  // An existing directory where the file should go: the rename fails.
+  fs::create_directory(box.work() / "taken.h5");
+  const Result dir = box.Run({"map", kExample2, "-o", "taken.h5", "--grid", "11"});
+  INFO(Show(dir));
+  CHECK(dir.code == 1);
+  CHECK_THAT(dir.err, Contains("taken.h5"));
+  CHECK(box.Files() == std::set<std::string>{"taken.h5"});
+  CHECK(fs::is_empty(box.work() / "taken.h5"));
+}
+
+}  // namespace
