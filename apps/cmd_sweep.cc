@@ -241,8 +241,10 @@ int RunSweep(const SweepOptions& opt) {
       return Finish(h, &records, opt.output, opt.csv, true, opt.quiet);
     }
   }
-  // Resume from the journal (its well-formed prefix).
-  if (FileExists(journal_path)) {
+  // Resume from the journal (its well-formed prefix). A journal without one
+  // complete line was killed while writing its header: it holds no run.
+  const bool resume = FileExists(journal_path) && ReadAll(journal_path).find('\n') != std::string::npos;
+  if (resume) {
     const std::string text = ReadAll(journal_path);
     SweepHeader old;
     std::vector<RunRecord> done;

@@ -5,8 +5,10 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <chrono>
+#include <iterator>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -192,33 +194,41 @@ TEST_CASE("sweep gives the same table for any -j, and merged shards equal a sing
 
 TEST_CASE("sweep resumes after SIGKILL and never recomputes a finished sweep", "[sweep][cli]") {
   const std::string d = TempDir();
-  REQUIRE(Safeqp("sweep " + kDir + "grid.yaml -q -o " + d + "/full.h5") == 0);
+  REQUIRE(Safeqp("sweep " + kDir + "resume.yaml -q -o " + d + "/full.h5") == 0);
   // Kill a run part-way through; keep the journal it left.
   const pid_t pid = ::fork();
   REQUIRE(pid >= 0);
   if (pid == 0) {
     const std::string out = d + "/r.h5";
-    const std::string sweep = kDir + "grid.yaml";
+    const std::string sweep = kDir + "resume.yaml";
     ::execl(SAFEQP_BINARY, SAFEQP_BINARY, "sweep", sweep.c_str(), "-q", "-j", "1", "-o",
             out.c_str(), static_cast<char*>(nullptr));
     ::_exit(127);
   }
-  std::this_thread::sleep_for(std::chrono::milliseconds(150));
+  // Wait until some runs are in the journal (header + at least 3 records), then kill.
+  for (int waited = 0; waited < 20000; waited += 5) {
+    std::ifstream j(d + "/r.h5.journal");
+    const std::string text((std::istreambuf_iterator<char>(j)), std::istreambuf_iterator<char>());
+    if (std::count(text.begin(), text.end(), '\n') >= 4) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
   ::kill(pid, SIGKILL);
   int status = 0;
   ::waitpid(pid, &status, 0);
+  REQUIRE(WIFSIGNALED(status));
+  REQUIRE(::access((d + "/r.h5").c_str(), F_OK) != 0);  // Killed before it finished.
   // Simulate a torn last line as well: a partial record without newline.
   {
     std::ofstream j(d + "/r.h5.journal", std::ios::app);
     j << "{\"run\":3,\"point\":1,\"fil";
   }
-  REQUIRE(Safeqp("sweep " + kDir + "grid.yaml -q -o " + d + "/r.h5") == 0);
+  REQUIRE(Safeqp("sweep " + kDir + "resume.yaml -q -o " + d + "/r.h5") == 0);
   CHECK(Journal(d + "/r.h5") == Journal(d + "/full.h5"));
   CHECK(::access((d + "/r.h5.journal").c_str(), F_OK) != 0);
   // A finished sweep: nothing is recomputed, the file is left as it is.
   std::string err;
   const std::string before = Journal(d + "/r.h5");
-  REQUIRE(Safeqp("sweep " + kDir + "grid.yaml -o " + d + "/r.h5", &err) == 0);
+  REQUIRE(Safeqp("sweep " + kDir + "resume.yaml -o " + d + "/r.h5", &err) == 0);
   CHECK(Journal(d + "/r.h5") == before);
   // Another sweep may not reuse the file.
   CHECK(Safeqp("sweep " + kDir + "other.yaml -q -o " + d + "/r.h5", &err) == 2);

@@ -1,0 +1,343 @@
+#include "ident/dataset.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <sstream>
+
+namespace safeqp::ident {
+
+namespace {
+
+bool Eval(const RowFilter::Cond& c, double x) {
+  using Op = RowFilter::Cond::Op;
+  switch (c.op) {
+    case Op::kEq:
+      return x == c.value;
+    case Op::kNe:
+      return x != c.value;
+    case Op::kLt:
+      return x < c.value;
+    case Op::kLe:
+      return x <= c.value;
+    case Op::kGt:
+      return x > c.value;
+    case Op::kGe:
+      return x >= c.value;
+  }
+  return false;
+}
+
+int ColumnIndex(const LogTable& t, const std::string& name) {
+  const auto it = std::find(t.columns.begin(), t.columns.end(), name);
+  return it == t.columns.end() ? -1 : static_cast<int>(it - t.columns.begin());
+}
+
+bool Passes(const RowFilter& f, const LogTable& t, int row) {
+  if (f.empty()) return true;
+  for (const auto& conj : f.any_of) {
+    bool all = true;
+    for (const RowFilter::Cond& c : conj) {
+      all = all && Eval(c, t.at(row, ColumnIndex(t, c.column)));
+    }
+    if (all) return true;
+  }
+  return false;
+}
+
+std::string Num(double v) {
+  std::ostringstream os;
+  os.precision(10);
+  os << v;
+  return os.str();
+}
+
+void Append(std::vector<std::string>* v, const std::vector<std::string>& more) {
+  for (const std::string& s : more) {
+    if (!s.empty() && std::find(v->begin(), v->end(), s) == v->end()) v->push_back(s);
+  }
+}
+
+}  // namespace
+
+int Dataset::Samples(bool validation) const {
+  int n = 0;
+  for (const Segment& s : segments) n += s.validation == validation ? s.samples() : 0;
+  return n;
+}
+
+int Dataset::Segments(bool validation) const {
+  int n = 0;
+  for (const Segment& s : segments) n += s.validation == validation ? 1 : 0;
+  return n;
+}
+
+std::string Dataset::RecordName(int record) const {
+  if (record_column.empty()) return "all";
+  return record_column + " = " + Num(record_keys[record]);
+}
+
+std::vector<std::string> NeededColumns(const IdentConfig& config) {
+  const DataConfig& d = config.data;
+  std::vector<std::string> cols;
+  Append(&cols, {d.time});
+  Append(&cols, d.inputs);
+  Append(&cols, d.outputs);
+  Append(&cols, {d.record});
+  Append(&cols, d.filter.Columns());
+  Append(&cols, config.split.estimation.Columns());
+  Append(&cols, config.split.validation.Columns());
+  return cols;
+}
+
+bool LoadDataset(const IdentConfig& config, Dataset* out, std::vector<LoadMessage>* errors,
+                 std::vector<LoadMessage>* warnings) {
+  LogTable table;
+  const std::vector<std::string> cols = NeededColumns(config);
+  const bool ok = config.data.format == DataConfig::Format::kHdf5
+                      ? ReadTraceTable(config.data.file, config.data.run, cols, &table, errors)
+                      : ReadTextTable(config.data.file, config.data.delimiter, cols, &table, errors);
+  if (!ok) return false;
+  return BuildDataset(config, table, out, errors, warnings);
+}
+
+bool BuildDataset(const IdentConfig& config, const LogTable& table, Dataset* out,
+                  std::vector<LoadMessage>* errors, std::vector<LoadMessage>* warnings) {
+  const DataConfig& d = config.data;
+  const SplitConfig& split = config.split;
+  *out = Dataset();
+  out->file = table.file;
+  out->m = static_cast<int>(d.inputs.size());
+  out->p = static_cast<int>(d.outputs.size());
+  out->position = d.output_kind == DataConfig::OutputKind::kPosition;
+  out->input_names = d.inputs;
+  out->output_names = d.outputs;
+  out->record_column = d.record;
+  const int m = out->m, p = out->p;
+  const int c_time = d.time.empty() ? -1 : ColumnIndex(table, d.time);
+  const int c_record = d.record.empty() ? -1 : ColumnIndex(table, d.record);
+  std::vector<int> c_in, c_out;
+  for (const std::string& s : d.inputs) c_in.push_back(ColumnIndex(table, s));
+  for (const std::string& s : d.outputs) c_out.push_back(ColumnIndex(table, s));
+  const std::size_t errors_before = errors->size();
+
+  // Per record: its rows in order, with time and set (0 estimation, 1 validation, -1 cut).
+  struct Row {
+    int row;
+    double t;
+    int set;
+  };
+  std::map<double, int> record_of_key;
+  std::vector<std::vector<Row>> records;
+  std::vector<int> rows_seen;  // all rows of the record (for rate-based time)
+  int nan_rows = 0;
+  LoadMessage first_nan;
+  for (int r = 0; r < table.rows(); ++r) {
+    const double key = c_record >= 0 ? table.at(r, c_record) : 0.0;
+    // A NaN anywhere in a used column: the row is unusable.
+    int nan_col = -1;
+    for (int c = 0; c < static_cast<int>(table.columns.size()); ++c) {
+      if (std::isnan(table.at(r, c))) {
+        nan_col = c;
+        break;
+      }
+    }
+    if (nan_col >= 0 && nan_col == c_record) {
+      errors->push_back(table.Where(r, nan_col, "the record column is empty or NaN"));
+      continue;
+    }
+    auto it = record_of_key.find(key);
+    if (it == record_of_key.end()) {
+      it = record_of_key.emplace(key, static_cast<int>(records.size())).first;
+      records.emplace_back();
+      rows_seen.push_back(0);
+      out->record_keys.push_back(key);
+    }
+    const int rec = it->second;
+    const int index_in_record = rows_seen[rec]++;
+    if (nan_col >= 0) {
+      if (d.on_nan == DataConfig::OnNan::kError) {
+        errors->push_back(table.Where(r, nan_col, "empty or NaN value (data.on_nan: error)"));
+        if (errors->size() - errors_before >= 20) return false;
+        continue;
+      }
+      if (nan_rows++ == 0) first_nan = table.Where(r, nan_col, "");
+      records[rec].push_back({r, std::numeric_limits<double>::quiet_NaN(), -1});
+      continue;
+    }
+    const double t = c_time >= 0 ? table.at(r, c_time) : index_in_record / d.rate;
+    int set = Passes(d.filter, table, r) ? 0 : -1;
+    if (set == 0) {
+      switch (split.by) {
+        case SplitConfig::By::kNone:
+        case SplitConfig::By::kTime:
+          break;
+        case SplitConfig::By::kRecord:
+          set = std::find(split.validation_records.begin(), split.validation_records.end(), key) !=
+                        split.validation_records.end()
+                    ? 1
+                    : 0;
+          break;
+        case SplitConfig::By::kFilter: {
+          const bool e = Passes(split.estimation, table, r), v = Passes(split.validation, table, r);
+          if (e && v) {
+            errors->push_back(table.Where(r, -1,
+                                          "row matches both split.estimation (" + split.estimation.text +
+                                              ") and split.validation (" + split.validation.text + ")"));
+            if (errors->size() - errors_before >= 20) return false;
+          }
+          set = e ? 0 : v ? 1 : -1;
+          break;
+        }
+      }
+    }
+    records[rec].push_back({r, t, set});
+  }
+  if (nan_rows > 0) {
+    LoadMessage w = first_nan;
+    w.warning = true;
+    w.message = std::to_string(nan_rows) + " row(s) with an empty or NaN value in a used column were dropped "
+                "(first here); each cuts its segment (data.on_nan: error makes this an error)";
+    warnings->push_back(w);
+  }
+  if (errors->size() > errors_before) return false;
+
+  // Time strictly increasing within each record (over its usable rows).
+  for (const auto& rows : records) {
+    const Row* prev = nullptr;
+    for (const Row& row : rows) {
+      if (std::isnan(row.t)) continue;
+      if (prev && !(row.t > prev->t)) {
+        std::string hint;
+        if (d.record.empty()) hint = "; if several records are interleaved, name their column in data.record";
+        errors->push_back(table.Where(row.row, c_time,
+                                      "time is not increasing: " + Num(row.t) + " s after " + Num(prev->t) +
+                                          " s (line " + std::to_string(table.line[prev->row]) + ")" + hint));
+        break;
+      }
+      prev = &row;
+    }
+  }
+  if (errors->size() > errors_before) return false;
+
+  // by: time: the first fraction of each record's kept duration is estimation.
+  if (split.by == SplitConfig::By::kTime) {
+    for (auto& rows : records) {
+      double t0 = INFINITY, t1 = -INFINITY;
+      for (const Row& row : rows) {
+        if (row.set >= 0) t0 = std::min(t0, row.t), t1 = std::max(t1, row.t);
+      }
+      const double cut = t0 + split.estimation_fraction * (t1 - t0);
+      for (Row& row : rows) {
+        if (row.set >= 0) row.set = row.t < cut ? 0 : 1;
+      }
+    }
+  }
+
+  // Segments: maximal runs of consecutive rows of one record with one set.
+  std::vector<double> steps;
+  int dropped_short = 0;
+  LoadMessage first_short;
+  for (int rec = 0; rec < static_cast<int>(records.size()); ++rec) {
+    const auto& rows = records[rec];
+    std::size_t i = 0;
+    while (i < rows.size()) {
+      if (rows[i].set < 0) {
+        ++i;
+        continue;
+      }
+      std::size_t j = i;
+      while (j + 1 < rows.size() && rows[j + 1].set == rows[i].set) ++j;
+      const int T = static_cast<int>(j - i + 1);
+      if (T < d.min_segment_samples) {
+        if (dropped_short++ == 0) first_short = table.Where(rows[i].row, -1, "");
+      } else {
+        Segment s;
+        s.record = rec;
+        s.validation = rows[i].set == 1;
+        s.t.resize(T);
+        s.u.resize(T, m);
+        s.y.resize(T, p);
+        for (int k = 0; k < T; ++k) {
+          const int r = rows[i + k].row;
+          s.t[k] = rows[i + k].t;
+          for (int a = 0; a < m; ++a) s.u(k, a) = table.at(r, c_in[a]);
+          for (int a = 0; a < p; ++a) s.y(k, a) = table.at(r, c_out[a]);
+          if (k > 0) steps.push_back(s.t[k] - s.t[k - 1]);
+        }
+        s.first_line = table.line[rows[i].row];
+        s.last_line = table.line[rows[j].row];
+        out->segments.push_back(std::move(s));
+      }
+      i = j + 1;
+    }
+  }
+  if (dropped_short > 0) {
+    LoadMessage w = first_short;
+    w.warning = true;
+    w.message = std::to_string(dropped_short) + " segment(s) shorter than data.min_segment_samples = " +
+                std::to_string(d.min_segment_samples) + " samples were dropped (first starts here)";
+    warnings->push_back(w);
+  }
+  if (out->Segments(false) == 0) {
+    std::string what = "no estimation data: no segment of at least " + std::to_string(d.min_segment_samples) +
+                       " samples";
+    if (!d.filter.empty()) what += " passes data.filter (" + d.filter.text + ")";
+    if (split.by == SplitConfig::By::kFilter) what += " and split.estimation (" + split.estimation.text + ")";
+    errors->push_back({table.file, 0, 0, "", what});
+    return false;
+  }
+  if (split.by != SplitConfig::By::kNone && out->Segments(true) == 0) {
+    warnings->push_back({table.file, 0, 0, "", "no validation data: the split selects no validation segment",
+                         true});
+  }
+  if (!steps.empty()) {
+    std::vector<double> sorted = steps;
+    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+    out->median_step = sorted[sorted.size() / 2];
+  }
+  // Long steps: exact under ZOH, but worth a warning.
+  for (const Segment& s : out->segments) {
+    for (int k = 1; k < s.samples(); ++k) {
+      if (s.t[k] - s.t[k - 1] > d.gap_warning_factor * out->median_step) {
+        std::ostringstream os;
+        os << "a step of " << s.t[k] - s.t[k - 1] << " s (median " << out->median_step
+           << " s) inside a segment starting at line " << s.first_line
+           << ": the input is assumed held over it (data.gap_warning_factor)";
+        warnings->push_back({table.file, 0, 0, "", os.str(), true});
+        break;
+      }
+    }
+  }
+  // Excitation: every input must vary over the estimation data.
+  for (int a = 0; a < m; ++a) {
+    double lo = INFINITY, hi = -INFINITY;
+    for (const Segment& s : out->segments) {
+      if (s.validation) continue;
+      lo = std::min(lo, s.u.col(a).minCoeff());
+      hi = std::max(hi, s.u.col(a).maxCoeff());
+    }
+    if (!(hi - lo > 1e-12 * std::max(1.0, std::max(std::fabs(lo), std::fabs(hi))))) {
+      LoadMessage e{table.file, 0, c_in[a] >= 0 ? table.source_column[c_in[a]] : 0,
+                    "column '" + d.inputs[a] + "'",
+                    "input is constant (" + Num(lo) + ") over the estimation data: it does not excite the "
+                    "system, so its dynamics cannot be identified"};
+      errors->push_back(e);
+    }
+  }
+  for (int a = 0; a < p; ++a) {
+    double lo = INFINITY, hi = -INFINITY;
+    for (const Segment& s : out->segments) {
+      if (s.validation) continue;
+      lo = std::min(lo, s.y.col(a).minCoeff());
+      hi = std::max(hi, s.y.col(a).maxCoeff());
+    }
+    if (!(hi > lo)) {
+      warnings->push_back({table.file, 0, 0, "column '" + d.outputs[a] + "'",
+                           "output is constant over the estimation data: its fit % is undefined", true});
+    }
+  }
+  return errors->size() == errors_before;
+}
+
+}  // namespace safeqp::ident

@@ -1,0 +1,128 @@
+#include "ident/evaluate.h"
+
+#include <cmath>
+#include <limits>
+
+#include <Eigen/Dense>
+
+namespace safeqp::ident {
+
+void ChannelStats::Add(double y, double yhat) {
+  sse += (y - yhat) * (y - yhat);
+  sum += y;
+  sumsq += y * y;
+  ++n;
+}
+
+double ChannelStats::Fit() const {
+  if (n == 0) return std::numeric_limits<double>::quiet_NaN();
+  const double var = sumsq - sum * sum / n;
+  if (!(var > 1e-300)) return std::numeric_limits<double>::quiet_NaN();
+  return 100.0 * (1.0 - std::sqrt(sse) / std::sqrt(var));
+}
+
+double ChannelStats::Rmse() const { return n ? std::sqrt(sse / n) : std::numeric_limits<double>::quiet_NaN(); }
+
+double GroupFit::MeanFit(bool velocity_signal) const {
+  const auto& v = velocity_signal ? velocity : output;
+  double s = 0.0;
+  for (const ChannelStats& c : v) s += c.Fit();
+  return v.empty() ? std::numeric_limits<double>::quiet_NaN() : s / v.size();
+}
+
+LinearSimulator::LinearSimulator(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& C,
+                                 bool position)
+    : model_(MakeLinearModel(A, B, C)),
+      nz_(static_cast<int>(A.rows())),
+      p_(static_cast<int>(C.rows())),
+      m_(static_cast<int>(B.cols())),
+      position_(position) {}
+
+const ActuationStepper& LinearSimulator::StepperFor(double h) {
+  const long long key = std::llround(h * 1e9);
+  auto it = steppers_.find(key);
+  if (it == steppers_.end()) it = steppers_.emplace(key, model_->Discretize(h)).first;
+  return *it->second;
+}
+
+Eigen::MatrixXd LinearSimulator::Simulate(const Segment& s, const Eigen::VectorXd& x0, bool with_input) {
+  const int T = s.samples();
+  Eigen::MatrixXd y(T, p_);
+  Eigen::VectorXd pos = position_ ? Eigen::VectorXd(x0.head(p_)) : Eigen::VectorXd::Zero(p_);
+  Eigen::VectorXd z = x0.tail(nz_);
+  Eigen::VectorXd u = Eigen::VectorXd::Zero(m_), v(p_);
+  for (int k = 0; k < T; ++k) {
+    if (position_) {
+      y.row(k) = pos.transpose();
+    } else {
+      model_->Output(z.data(), u.data(), v.data());
+      y.row(k) = v.transpose();
+    }
+    if (k + 1 == T) break;
+    if (with_input) u = s.u.row(k).transpose();
+    StepperFor(s.t[k + 1] - s.t[k]).Step(pos.data(), z.data(), u.data());
+  }
+  return y;
+}
+
+Eigen::MatrixXd LinearSimulator::SimulateFitted(const Segment& s, Eigen::VectorXd* x0) {
+  const int T = s.samples(), nx = x0_size();
+  // y = y_u + O x0: y_u from the input with x0 = 0, column j of O from x0 = e_j without input.
+  const Eigen::MatrixXd yu = Simulate(s, Eigen::VectorXd::Zero(nx), true);
+  Eigen::MatrixXd O(T * p_, nx);
+  for (int j = 0; j < nx; ++j) {
+    const Eigen::MatrixXd yj = Simulate(s, Eigen::VectorXd::Unit(nx, j), false);
+    for (int k = 0; k < T; ++k) O.block(k * p_, j, p_, 1) = yj.row(k).transpose();
+  }
+  Eigen::VectorXd r(T * p_);
+  for (int k = 0; k < T; ++k) r.segment(k * p_, p_) = (s.y.row(k) - yu.row(k)).transpose();
+  *x0 = O.completeOrthogonalDecomposition().solve(r);
+  Eigen::MatrixXd y = yu;
+  for (int k = 0; k < T; ++k) y.row(k) += (O.block(k * p_, 0, p_, nx) * *x0).transpose();
+  return y;
+}
+
+Evaluation EvaluateModel(const std::string& name, const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
+                         const Eigen::MatrixXd& C, const Dataset& data) {
+  Evaluation e;
+  e.model_name = name;
+  LinearSimulator sim(A, B, C, data.position);
+  const int p = data.p;
+  auto init = [&](GroupFit* g) {
+    if (g->output.empty()) {
+      g->output.assign(p, ChannelStats());
+      g->velocity.assign(p, ChannelStats());
+    }
+  };
+  init(&e.set[0]);
+  init(&e.set[1]);
+  for (const Segment& s : data.segments) {
+    Eigen::VectorXd x0;
+    Eigen::MatrixXd yh = sim.SimulateFitted(s, &x0);
+    const int set = s.validation ? 1 : 0;
+    GroupFit* groups[2] = {&e.set[set], &e.record[set][s.record]};
+    init(groups[1]);
+    for (GroupFit* g : groups) {
+      g->samples += s.samples();
+      for (int k = 0; k < s.samples(); ++k) {
+        for (int a = 0; a < p; ++a) {
+          g->output[a].Add(s.y(k, a), yh(k, a));
+          if (!data.position) g->velocity[a].Add(s.y(k, a), yh(k, a));
+        }
+      }
+      if (data.position) {
+        for (int k = 0; k + 1 < s.samples(); ++k) {
+          const double h = s.t[k + 1] - s.t[k];
+          for (int a = 0; a < p; ++a) {
+            g->velocity[a].Add((s.y(k + 1, a) - s.y(k, a)) / h, (yh(k + 1, a) - yh(k, a)) / h);
+          }
+        }
+      }
+    }
+    e.y_hat.push_back(std::move(yh));
+    e.x0.push_back(std::move(x0));
+  }
+  return e;
+}
+
+}  // namespace safeqp::ident

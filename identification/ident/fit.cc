@@ -1,0 +1,495 @@
+#include "ident/fit.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <complex>
+#include <numeric>
+#include <sstream>
+
+#include <ceres/ceres.h>
+#include <Eigen/Dense>
+
+namespace safeqp::ident {
+
+namespace {
+
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+
+// The signal the subspace step sees: (u_k, y_k), k < N. Position data: the
+// step-mean velocity (p_k+1 - p_k) / h_k with u_k (N = T - 1).
+void InitSignals(const Segment& s, bool position, MatrixXd* u, MatrixXd* y) {
+  if (!position) {
+    *u = s.u;
+    *y = s.y;
+    return;
+  }
+  const int N = s.samples() - 1;
+  *u = s.u.topRows(N);
+  y->resize(N, s.y.cols());
+  for (int k = 0; k < N; ++k) y->row(k) = (s.y.row(k + 1) - s.y.row(k)) / (s.t[k + 1] - s.t[k]);
+}
+
+// Per-segment precomputation shared by the LS steps and Ceres.
+struct SegData {
+  const Segment* seg;
+  StepPlan plan;
+  std::vector<double> u;  // T x m row-major
+  std::vector<double> y;  // T x p row-major
+  std::vector<double> zero_u;
+  int T;
+};
+
+std::vector<SegData> Prepare(const Dataset& data) {
+  std::vector<SegData> out;
+  for (const Segment& s : data.segments) {
+    if (s.validation) continue;
+    SegData d;
+    d.seg = &s;
+    d.plan = MakeStepPlan(s.t);
+    d.T = s.samples();
+    d.u.resize(d.T * data.m);
+    d.y.resize(d.T * data.p);
+    for (int k = 0; k < d.T; ++k) {
+      for (int a = 0; a < data.m; ++a) d.u[k * data.m + a] = s.u(k, a);
+      for (int a = 0; a < data.p; ++a) d.y[k * data.p + a] = s.y(k, a);
+    }
+    d.zero_u.assign(d.T * data.m, 0.0);
+    out.push_back(std::move(d));
+  }
+  return out;
+}
+
+// theta layout helpers.
+double* BPart(const ModalStructure& s, std::vector<double>& th) { return th.data() + s.num_mode_params(); }
+double* CPart(const ModalStructure& s, std::vector<double>& th) {
+  return th.data() + s.num_mode_params() + s.nz() * s.m;
+}
+
+// Continuous poles -> modal structure and mode parameters.
+void SetModes(const std::vector<std::complex<double>>& poles, double sigma_min, ModalStructure* s,
+              std::vector<double>* modes) {
+  s->blocks.clear();
+  modes->clear();
+  for (const auto& lam : poles) {
+    const double sig = std::max(-lam.real() - sigma_min, 1e-6);
+    if (lam.imag() > 0) {
+      s->blocks.push_back(2);
+      modes->push_back(std::log(sig));
+      modes->push_back(lam.imag());
+    } else {
+      s->blocks.push_back(1);
+      modes->push_back(std::log(sig));
+    }
+  }
+}
+
+MatrixXd SimOut(const ModalStructure& s, const std::vector<double>& theta, const VectorXd& x0,
+                const SegData& d, bool with_input) {
+  std::vector<double> y(d.T * s.p);
+  SimulateModal(s, theta.data(), x0.data(), d.plan, with_input ? d.u.data() : d.zero_u.data(), d.T, y.data());
+  MatrixXd out(d.T, s.p);
+  for (int k = 0; k < d.T; ++k) {
+    for (int a = 0; a < s.p; ++a) out(k, a) = y[k * s.p + a];
+  }
+  return out;
+}
+
+// B and every x0 by least squares for fixed modes and C (unit_dc off).
+void SolveBAndX0(const ModalStructure& s, std::vector<double>* theta, const std::vector<SegData>& segs,
+                 std::vector<VectorXd>* x0) {
+  const int nz = s.nz(), m = s.m, p = s.p, nx = s.x0_size();
+  const int nseg = static_cast<int>(segs.size());
+  int rows = 0;
+  for (const SegData& d : segs) rows += d.T * p;
+  const int nb = nz * m;
+  MatrixXd X = MatrixXd::Zero(rows, nb + nseg * nx);
+  VectorXd r(rows);
+  std::vector<double> th = *theta;
+  double* B = BPart(s, th);
+  int row0 = 0;
+  for (int i = 0; i < nseg; ++i) {
+    const SegData& d = segs[i];
+    for (int j = 0; j < nb; ++j) {
+      std::fill(B, B + nb, 0.0);
+      B[j] = 1.0;
+      const MatrixXd yj = SimOut(s, th, VectorXd::Zero(nx), d, true);
+      for (int k = 0; k < d.T; ++k) X.block(row0 + k * p, j, p, 1) = yj.row(k).transpose();
+    }
+    std::fill(B, B + nb, 0.0);
+    for (int j = 0; j < nx; ++j) {
+      const MatrixXd yj = SimOut(s, th, VectorXd::Unit(nx, j), d, false);
+      for (int k = 0; k < d.T; ++k) X.block(row0 + k * p, nb + i * nx + j, p, 1) = yj.row(k).transpose();
+    }
+    for (int k = 0; k < d.T; ++k) {
+      for (int a = 0; a < p; ++a) r(row0 + k * p + a) = d.y[k * p + a];
+    }
+    row0 += d.T * p;
+  }
+  const VectorXd sol = X.colPivHouseholderQr().solve(r);
+  double* Bt = BPart(s, *theta);
+  for (int j = 0; j < nb; ++j) Bt[j] = sol(j);
+  x0->assign(nseg, VectorXd());
+  for (int i = 0; i < nseg; ++i) (*x0)[i] = sol.segment(nb + i * nx, nx);
+}
+
+// C (and p0 for position data) by least squares for fixed modes, B and z0.
+void SolveC(const ModalStructure& s, std::vector<double>* theta, const std::vector<SegData>& segs,
+            std::vector<VectorXd>* x0) {
+  const int nz = s.nz(), p = s.p, nseg = static_cast<int>(segs.size());
+  // States (velocity) or integrated states (position): the model with C = I.
+  ModalStructure sz = s;
+  sz.p = nz;
+  sz.unit_dc = false;
+  std::vector<double> thz(sz.num_params());
+  std::copy(theta->begin(), theta->begin() + s.num_mode_params() + nz * s.m, thz.begin());
+  double* Cz = CPart(sz, thz);
+  for (int i = 0; i < nz; ++i) Cz[i * nz + i] = 1.0;
+  int rows = 0;
+  for (const SegData& d : segs) rows += d.T;
+  const int extra = s.position ? nseg : 0;
+  MatrixXd Z = MatrixXd::Zero(rows, nz + extra);
+  MatrixXd Y(rows, p);
+  int row0 = 0;
+  for (int i = 0; i < nseg; ++i) {
+    const SegData& d = segs[i];
+    VectorXd xz = VectorXd::Zero(sz.x0_size());
+    xz.tail(nz) = (*x0)[i].tail(nz);
+    const MatrixXd z = SimOut(sz, thz, xz, d, true);
+    Z.block(row0, 0, d.T, nz) = z;
+    if (s.position) Z.block(row0, nz + i, d.T, 1).setOnes();
+    for (int k = 0; k < d.T; ++k) {
+      for (int a = 0; a < p; ++a) Y(row0 + k, a) = d.y[k * p + a];
+    }
+    row0 += d.T;
+  }
+  const MatrixXd sol = Z.colPivHouseholderQr().solve(Y);  // (nz + extra) x p
+  double* C = CPart(s, *theta);
+  for (int a = 0; a < p; ++a) {
+    for (int j = 0; j < nz; ++j) C[a * nz + j] = sol(j, a);
+  }
+  if (s.position) {
+    for (int i = 0; i < nseg; ++i) (*x0)[i].head(p) = sol.row(nz + i).transpose();
+  }
+}
+
+double Cost(const ModalStructure& s, const std::vector<double>& theta, const std::vector<SegData>& segs,
+            const std::vector<VectorXd>& x0) {
+  double c = 0.0;
+  for (size_t i = 0; i < segs.size(); ++i) {
+    const MatrixXd y = SimOut(s, theta, x0[i], segs[i], true);
+    for (int k = 0; k < segs[i].T; ++k) {
+      for (int a = 0; a < s.p; ++a) {
+        const double e = y(k, a) - segs[i].y[k * s.p + a];
+        c += 0.5 * e * e;
+      }
+    }
+  }
+  return c;
+}
+
+struct SegmentCost {
+  const ModalStructure* s;
+  const SegData* d;
+  template <typename T>
+  bool operator()(T const* const* params, T* residuals) const {
+    std::vector<T> y(d->T * s->p);
+    SimulateModal(*s, params[0], params[1], d->plan, d->u.data(), d->T, y.data());
+    for (int i = 0; i < d->T * s->p; ++i) residuals[i] = y[i] - T(d->y[i]);
+    return true;
+  }
+};
+
+// Poles of the subspace model of `order`, continuous time, and C in modal coordinates.
+bool SubspaceInit(const SubspaceData& sub, const Dataset& data, int order, double sigma_min,
+                  std::vector<std::complex<double>>* poles, MatrixXd* C) {
+  const int p = data.p, s = sub.horizon;
+  if (!sub.ok || order > sub.U.cols() || order > (s - 1) * p) return false;
+  const MatrixXd Gam = sub.U.leftCols(order) * sub.singular_values.head(order).cwiseSqrt().asDiagonal();
+  const MatrixXd Cd = Gam.topRows(p);
+  const MatrixXd Ad = Gam.topRows((s - 1) * p).completeOrthogonalDecomposition().solve(Gam.bottomRows((s - 1) * p));
+  Eigen::EigenSolver<MatrixXd> es(Ad);
+  if (es.info() != Eigen::Success) return false;
+  const Eigen::VectorXcd mu = es.eigenvalues();
+  const Eigen::MatrixXcd V = es.eigenvectors();
+  const double h = sub.h;
+  // Real modal coordinates: [Re v, Im v] per pair (Im mu > 0), v per real mode.
+  MatrixXd Tm(order, order);
+  std::vector<std::complex<double>> lam;
+  std::vector<std::complex<double>> muv;
+  int col = 0;
+  std::vector<int> order_idx(order);
+  std::iota(order_idx.begin(), order_idx.end(), 0);
+  std::sort(order_idx.begin(), order_idx.end(), [&](int a, int b) { return std::abs(mu[a]) > std::abs(mu[b]); });
+  const double tol = 1e-9;
+  for (int idx : order_idx) {
+    const std::complex<double> z = mu[idx];
+    if (z.imag() < -tol) continue;
+    if (z.imag() > tol) {
+      if (col + 2 > order) return false;
+      Tm.col(col) = V.col(idx).real();
+      Tm.col(col + 1) = V.col(idx).imag();
+      col += 2;
+    } else {
+      if (col + 1 > order) return false;
+      Tm.col(col) = V.col(idx).real();
+      col += 1;
+    }
+    // Continuous pole: log(mu)/h, reflected into the stable half-plane.
+    double r = std::abs(z);
+    double sig = -std::log(std::max(r, 1e-300)) / h;
+    const double floor = std::max(2.0 * sigma_min, 0.01 / h);
+    if (!(sig > floor)) sig = std::max(std::fabs(sig), floor);
+    const double w = z.imag() > tol ? std::arg(z) / h : 0.0;
+    lam.push_back({-sig, w});
+    muv.push_back(z);
+  }
+  if (col != order) return false;
+  if (std::fabs(Tm.determinant()) < 1e-300) return false;
+  MatrixXd Cm = Cd * Tm;
+  // Position data: C_d = C M(phi1(lambda h)) per mode, so C = C_d M(1/phi1).
+  if (data.position) {
+    int row = 0;
+    for (const auto& l : lam) {
+      const std::complex<double> x = l * h;
+      const std::complex<double> phi1 = std::abs(x) < 1e-8 ? std::complex<double>(1.0) : (std::exp(x) - 1.0) / x;
+      const std::complex<double> g = 1.0 / phi1;
+      if (l.imag() > 0) {
+        // z -> g z as a real 2x2 map on (re, im): [gr -gi; gi gr].
+        for (int a = 0; a < p; ++a) {
+          const double c1 = Cm(a, row), c2 = Cm(a, row + 1);
+          Cm(a, row) = c1 * g.real() + c2 * g.imag();
+          Cm(a, row + 1) = -c1 * g.imag() + c2 * g.real();
+        }
+        row += 2;
+      } else {
+        Cm.col(row) *= g.real();
+        row += 1;
+      }
+    }
+  }
+  *poles = lam;
+  *C = Cm;
+  return true;
+}
+
+// Fallback: damped pairs (and one real pole for odd orders) with natural
+// frequencies log-spaced over the resolvable band.
+void FallbackPoles(const Dataset& data, int order, std::vector<std::complex<double>>* poles) {
+  double dur = 0.0;
+  int n = 0;
+  for (const Segment& s : data.segments) {
+    if (s.validation) continue;
+    dur += s.t[s.samples() - 1] - s.t[0];
+    ++n;
+  }
+  dur /= std::max(n, 1);
+  const double lo = 2.0 * M_PI / std::max(dur, 1e-9), hi = 0.2 * M_PI / std::max(data.median_step, 1e-12);
+  const int pairs = order / 2;
+  poles->clear();
+  for (int j = 0; j < pairs; ++j) {
+    const double wn = pairs == 1 ? std::sqrt(lo * hi) : lo * std::pow(hi / lo, (j + 0.5) / pairs);
+    poles->push_back(std::polar(wn, M_PI - std::acos(0.5)));
+  }
+  if (order % 2) poles->push_back({-std::sqrt(lo * hi), 0.0});
+}
+
+}  // namespace
+
+SubspaceData Moesp(const Dataset& data, int horizon) {
+  SubspaceData out;
+  out.horizon = horizon;
+  out.h = data.median_step;
+  const int m = data.m, p = data.p, s = horizon;
+  std::vector<MatrixXd> us, ys;
+  int cols = 0;
+  for (const Segment& seg : data.segments) {
+    if (seg.validation) continue;
+    MatrixXd u, y;
+    InitSignals(seg, data.position, &u, &y);
+    const int N = static_cast<int>(u.rows());
+    if (N < 2 * s + 1) continue;
+    cols += N - 2 * s + 1;
+    us.push_back(u);
+    ys.push_back(y);
+  }
+  const int rows = 2 * s * m + 2 * s * p;
+  out.columns = cols;
+  if (cols < rows) {
+    out.why = "too few samples for a subspace initialisation with " + std::to_string(s) + " block rows (" +
+              std::to_string(cols) + " Hankel columns, need " + std::to_string(rows) + ")";
+    return out;
+  }
+  // W^T (cols x rows): per column j, [u_f; u_p; y_p; y_f] with u_p = u_j..u_j+s-1, u_f = u_j+s..u_j+2s-1.
+  MatrixXd Wt(cols, rows);
+  int c = 0;
+  for (size_t i = 0; i < us.size(); ++i) {
+    const MatrixXd& u = us[i];
+    const MatrixXd& y = ys[i];
+    const int N = static_cast<int>(u.rows());
+    for (int j = 0; j + 2 * s <= N; ++j, ++c) {
+      int r = 0;
+      for (int k = 0; k < s; ++k, r += m) Wt.block(c, r, 1, m) = u.row(j + s + k);
+      for (int k = 0; k < s; ++k, r += m) Wt.block(c, r, 1, m) = u.row(j + k);
+      for (int k = 0; k < s; ++k, r += p) Wt.block(c, r, 1, p) = y.row(j + k);
+      for (int k = 0; k < s; ++k, r += p) Wt.block(c, r, 1, p) = y.row(j + s + k);
+    }
+  }
+  // W = L Q with L = R^T from the QR factorisation of W^T.
+  const Eigen::HouseholderQR<MatrixXd> qr(Wt);
+  const MatrixXd R = qr.matrixQR().topRows(rows).triangularView<Eigen::Upper>();
+  const MatrixXd L = R.transpose();
+  const int r1 = s * m, r2 = s * (m + p), r3 = s * p;
+  const MatrixXd L32 = L.block(r1 + r2, r1, r3, r2);
+  const Eigen::JacobiSVD<MatrixXd> svd(L32, Eigen::ComputeFullU);
+  out.singular_values = svd.singularValues();
+  out.U = svd.matrixU();
+  out.ok = true;
+  return out;
+}
+
+bool FitModel(const Dataset& data, const SubspaceData& sub, const FitOptions& opt, FitResult* out,
+              std::string* why) {
+  const auto t_start = std::chrono::steady_clock::now();
+  *out = FitResult();
+  const std::vector<SegData> segs = Prepare(data);
+  ModalStructure s;
+  s.m = data.m;
+  s.p = data.p;
+  s.position = data.position;
+  s.unit_dc = false;
+  s.sigma_min = opt.sigma_min;
+  // Too few samples for the order: demand 5 scalar residuals per free parameter.
+  int residuals = 0;
+  for (const SegData& d : segs) residuals += d.T * data.p;
+  {
+    ModalStructure probe = s;
+    probe.blocks.assign(opt.order, 1);
+    probe.unit_dc = opt.unit_dc;
+    const int k = probe.num_params() - probe.gauge() + static_cast<int>(segs.size()) * probe.x0_size();
+    if (residuals < 5 * k) {
+      std::ostringstream os;
+      os << "too few samples for order " << opt.order << ": " << residuals << " scalar measurements ("
+         << data.Samples(false) << " samples x " << data.p << " outputs in " << segs.size()
+         << " estimation segments) for " << k << " free parameters (model and initial states); need at least "
+         << 5 * k << " (5 per parameter)";
+      *why = os.str();
+      return false;
+    }
+  }
+  std::vector<std::complex<double>> poles;
+  MatrixXd Cm;
+  if (SubspaceInit(sub, data, opt.order, opt.sigma_min, &poles, &Cm)) {
+    out->init_method = "PO-MOESP";
+  } else {
+    FallbackPoles(data, opt.order, &poles);
+    Cm = MatrixXd::Zero(data.p, opt.order);
+    out->init_method = "fallback poles (subspace step unavailable: " +
+                       (sub.ok ? std::string("order too high for the horizon") : sub.why) + ")";
+  }
+  std::vector<double> modes;
+  SetModes(poles, opt.sigma_min, &s, &modes);
+  const int nz = s.nz();
+  std::vector<double> theta(s.num_params(), 0.0);
+  std::copy(modes.begin(), modes.end(), theta.begin());
+  {
+    double* C = CPart(s, theta);
+    // Cm columns follow the modal coordinates in the order of `poles` (as SetModes).
+    for (int a = 0; a < s.p; ++a) {
+      for (int j = 0; j < nz; ++j) C[a * nz + j] = Cm.cols() == nz ? Cm(a, j) : 0.0;
+    }
+    if (Cm.isZero()) {
+      for (int j = 0; j < nz; ++j) C[(j % s.p) * nz + j] = 1.0;
+    }
+  }
+  std::vector<VectorXd> x0;
+  for (int round = 0; round < 4; ++round) {
+    SolveBAndX0(s, &theta, segs, &x0);
+    SolveC(s, &theta, segs, &x0);
+  }
+  SolveBAndX0(s, &theta, segs, &x0);
+  s.unit_dc = opt.unit_dc;
+  if (s.unit_dc) {
+    // Start from the projected C and refresh B and x0 for it (the model applies
+    // the projection for the new B itself).
+    std::vector<double> Cp(s.p * nz);
+    EffectiveC(s, theta.data(), Cp.data());
+    std::copy(Cp.begin(), Cp.end(), CPart(s, theta));
+    ModalStructure free = s;
+    free.unit_dc = false;
+    SolveBAndX0(free, &theta, segs, &x0);
+  }
+  ModalToMatrices(s, theta.data(), &out->A0, &out->B0, &out->C0);
+  out->initial_cost = Cost(s, theta, segs, x0);
+
+  ceres::Problem problem;
+  for (size_t i = 0; i < segs.size(); ++i) {
+    auto* cost = new ceres::DynamicAutoDiffCostFunction<SegmentCost, 10>(new SegmentCost{&s, &segs[i]});
+    cost->AddParameterBlock(static_cast<int>(theta.size()));
+    cost->AddParameterBlock(s.x0_size());
+    cost->SetNumResiduals(segs[i].T * s.p);
+    problem.AddResidualBlock(cost, nullptr, {theta.data(), x0[i].data()});
+  }
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_QR;
+  so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+  so.max_num_iterations = opt.max_iterations;
+  so.num_threads = opt.threads;
+  so.function_tolerance = opt.function_tolerance;
+  so.parameter_tolerance = 1e-12;
+  so.gradient_tolerance = 1e-14;
+  so.logging_type = ceres::SILENT;
+  std::string invalid;
+  if (!so.IsValid(&invalid)) {
+    *why = "invalid solver options: " + invalid;
+    return false;
+  }
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+  out->iterations = static_cast<int>(summary.iterations.size()) - 1;
+  out->final_cost = summary.final_cost;
+  out->converged = summary.termination_type == ceres::CONVERGENCE;
+  out->termination = summary.message;
+  out->ceres_brief = summary.BriefReport();
+  out->ceres_full = summary.FullReport();
+  out->structure = s;
+  out->theta = theta;
+  out->residuals = residuals;
+  out->free_parameters = s.num_params() - s.gauge() + static_cast<int>(segs.size()) * s.x0_size();
+
+  // Output form: modes sorted by natural frequency, each block balanced so that
+  // its rows of B and columns of C have equal norms (a state scaling).
+  MatrixXd A, B, C;
+  ModalToMatrices(s, theta.data(), &A, &B, &C);
+  std::vector<int> starts;
+  {
+    int row = 0;
+    for (int b : s.blocks) starts.push_back(row), row += b;
+  }
+  std::vector<int> perm(s.blocks.size());
+  std::iota(perm.begin(), perm.end(), 0);
+  auto wn = [&](int j) {
+    const int r = starts[j];
+    return s.blocks[j] == 2 ? std::hypot(A(r, r), A(r, r + 1)) : std::fabs(A(r, r));
+  };
+  std::stable_sort(perm.begin(), perm.end(), [&](int a, int b) { return wn(a) < wn(b); });
+  MatrixXd As = MatrixXd::Zero(nz, nz), Bs(nz, s.m), Cs(s.p, nz);
+  int row = 0;
+  for (int j : perm) {
+    const int b = s.blocks[j], r = starts[j];
+    const double nb = B.middleRows(r, b).norm(), nc = C.middleCols(r, b).norm();
+    const double alpha = (nb > 0 && nc > 0) ? std::sqrt(nc / nb) : 1.0;
+    As.block(row, row, b, b) = A.block(r, r, b, b);
+    Bs.middleRows(row, b) = alpha * B.middleRows(r, b);
+    Cs.middleCols(row, b) = C.middleCols(r, b) / alpha;
+    row += b;
+  }
+  out->A = As;
+  out->B = Bs;
+  out->C = Cs;
+  out->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  return true;
+}
+
+}  // namespace safeqp::ident

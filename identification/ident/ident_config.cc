@@ -1,0 +1,349 @@
+#include "ident/ident_config.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cstdlib>
+
+#include "ident/yaml_reader.h"
+
+namespace safeqp::ident {
+
+std::vector<std::string> RowFilter::Columns() const {
+  std::vector<std::string> out;
+  for (const auto& conj : any_of) {
+    for (const Cond& c : conj) {
+      if (std::find(out.begin(), out.end(), c.column) == out.end()) out.push_back(c.column);
+    }
+  }
+  return out;
+}
+
+bool ParseRowFilter(const std::string& text, RowFilter* out, std::string* why) {
+  *out = RowFilter();
+  out->text = text;
+  std::size_t i = 0;
+  auto skip = [&] {
+    while (i < text.size() && std::isspace(static_cast<unsigned char>(text[i]))) ++i;
+  };
+  auto fail = [&](const std::string& what) {
+    *why = "at character " + std::to_string(i + 1) + " of \"" + text + "\": " + what +
+           " (a filter is 'COLUMN OP NUMBER' terms, OP one of == != < <= > >=, joined by 'and' / 'or')";
+    return false;
+  };
+  auto word = [&](const char* w1, const char* w2) {
+    skip();
+    for (const char* w : {w1, w2}) {
+      const std::size_t n = std::char_traits<char>::length(w);
+      if (text.compare(i, n, w) == 0) {
+        const bool alpha = std::isalpha(static_cast<unsigned char>(w[0]));
+        if (alpha && i + n < text.size() &&
+            (std::isalnum(static_cast<unsigned char>(text[i + n])) || text[i + n] == '_')) {
+          continue;
+        }
+        i += n;
+        return true;
+      }
+    }
+    return false;
+  };
+  std::vector<RowFilter::Cond> conj;
+  for (;;) {
+    skip();
+    const std::size_t start = i;
+    while (i < text.size() && (std::isalnum(static_cast<unsigned char>(text[i])) || text[i] == '_' ||
+                               text[i] == '.' || text[i] == '[' || text[i] == ']')) {
+      ++i;
+    }
+    if (i == start) return fail("expected a column name");
+    RowFilter::Cond c;
+    c.column = text.substr(start, i - start);
+    skip();
+    using Op = RowFilter::Cond::Op;
+    const std::pair<const char*, Op> ops[] = {{"==", Op::kEq}, {"!=", Op::kNe}, {"<=", Op::kLe},
+                                              {">=", Op::kGe}, {"<", Op::kLt},  {">", Op::kGt}};
+    bool found = false;
+    for (const auto& [s, op] : ops) {
+      const std::size_t n = std::char_traits<char>::length(s);
+      if (text.compare(i, n, s) == 0) {
+        c.op = op;
+        i += n;
+        found = true;
+        break;
+      }
+    }
+    if (!found) return fail("expected a comparison operator");
+    skip();
+    const char* b = text.c_str() + i;
+    char* e = nullptr;
+    c.value = std::strtod(b, &e);
+    if (e == b) return fail("expected a number");
+    i += static_cast<std::size_t>(e - b);
+    conj.push_back(c);
+    skip();
+    if (i >= text.size()) break;
+    if (word("and", "&&")) continue;
+    if (word("or", "||")) {
+      out->any_of.push_back(conj);
+      conj.clear();
+      continue;
+    }
+    return fail("expected 'and', 'or' or the end");
+  }
+  out->any_of.push_back(conj);
+  return true;
+}
+
+namespace {
+
+std::string DirOf(const std::string& path) {
+  const auto slash = path.rfind('/');
+  return slash == std::string::npos ? "" : path.substr(0, slash);
+}
+
+std::string Resolve(const std::string& dir, const std::string& name) {
+  return (name.empty() || name[0] == '/' || dir.empty()) ? name : dir + "/" + name;
+}
+
+bool Filter(YamlReader& r, const YamlValue& v, RowFilter* out) {
+  std::string s, why;
+  if (!r.String(v, &s)) return false;
+  if (!ParseRowFilter(s, out, &why)) {
+    r.Error(v, why);
+    return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+bool ReadIdentConfig(const std::string& path, IdentConfig* out, std::vector<LoadMessage>* errors,
+                     std::vector<LoadMessage>* warnings) {
+  *out = IdentConfig();
+  out->config_file = path;
+  const std::string dir = DirOf(path);
+  YamlReader r(path);
+  YamlValue root;
+  YamlFields top;
+  if (!r.LoadFile(path, &root) ||
+      !r.Mapping(root, {"data", "split", "model", "compare", "dc_gain_tolerance"}, &top)) {
+    *errors = r.errors();
+    return false;
+  }
+  // data
+  if (const YamlValue* dv = r.Required(top, root, "data")) {
+    YamlFields f;
+    if (r.Mapping(*dv, {"file", "format", "delimiter", "run", "time", "rate", "inputs", "outputs",
+                        "output_kind", "record", "filter", "on_nan", "gap_warning_factor",
+                        "min_segment_samples"},
+                  &f)) {
+      DataConfig& d = out->data;
+      if (const YamlValue* v = r.Required(f, *dv, "file")) {
+        if (r.String(*v, &d.file)) d.file = Resolve(dir, d.file);
+      }
+      std::string format = "auto";
+      if (const YamlValue* v = r.Find(f, "format")) r.Enum(*v, {"auto", "text", "hdf5"}, &format);
+      if (format == "auto") {
+        const std::string& fn = d.file;
+        auto ends = [&](const std::string& s) {
+          return fn.size() >= s.size() && fn.compare(fn.size() - s.size(), s.size(), s) == 0;
+        };
+        format = ends(".h5") || ends(".hdf5") || ends(".he5") ? "hdf5" : "text";
+      }
+      d.format = format == "hdf5" ? DataConfig::Format::kHdf5 : DataConfig::Format::kText;
+      if (const YamlValue* v = r.Find(f, "delimiter")) {
+        std::string s;
+        if (r.Enum(*v, {"auto", "whitespace", "comma", "semicolon", "tab"}, &s)) {
+          d.delimiter = s == "whitespace" ? Delimiter::kWhitespace
+                        : s == "comma"    ? Delimiter::kComma
+                        : s == "semicolon" ? Delimiter::kSemicolon
+                        : s == "tab"      ? Delimiter::kTab
+                                          : Delimiter::kAuto;
+        }
+        if (d.format == DataConfig::Format::kHdf5) r.Error(*v, "delimiter applies to text data only");
+      }
+      if (const YamlValue* v = r.Find(f, "run")) {
+        r.String(*v, &d.run);
+        if (d.format != DataConfig::Format::kHdf5) r.Error(*v, "run applies to hdf5 traces only");
+      }
+      const YamlValue* vt = r.Find(f, "time");
+      const YamlValue* vr = r.Find(f, "rate");
+      if (vt && vr) r.Error(*vr, "give either time (a column) or rate (Hz), not both");
+      if (!vt && !vr) {
+        if (d.format == DataConfig::Format::kHdf5) {
+          d.time = "t";
+        } else {
+          r.Error(dv->line, dv->column, "data.time", "missing required key 'time' (a time column, s) or 'rate' (Hz)");
+        }
+      }
+      if (vt) r.String(*vt, &d.time);
+      if (vr && r.Number(*vr, &d.rate) && !(d.rate > 0)) r.Error(*vr, "must be > 0 (Hz)");
+      if (const YamlValue* v = r.Required(f, *dv, "inputs")) r.StringList(*v, &d.inputs);
+      if (const YamlValue* v = r.Required(f, *dv, "outputs")) r.StringList(*v, &d.outputs);
+      if (!d.inputs.empty() && !d.outputs.empty() && d.inputs.size() != d.outputs.size()) {
+        r.Error(*r.Find(f, "outputs"), "needs one output per input (v* and v have the same dimension); got " +
+                                           std::to_string(d.inputs.size()) + " inputs and " +
+                                           std::to_string(d.outputs.size()) + " outputs");
+      }
+      if (const YamlValue* v = r.Find(f, "output_kind")) {
+        std::string s;
+        if (r.Enum(*v, {"velocity", "position"}, &s)) {
+          d.output_kind = s == "position" ? DataConfig::OutputKind::kPosition : DataConfig::OutputKind::kVelocity;
+        }
+      }
+      if (const YamlValue* v = r.Find(f, "record")) r.String(*v, &d.record);
+      if (const YamlValue* v = r.Find(f, "filter")) Filter(r, *v, &d.filter);
+      if (const YamlValue* v = r.Find(f, "on_nan")) {
+        std::string s;
+        if (r.Enum(*v, {"drop", "error"}, &s)) {
+          d.on_nan = s == "error" ? DataConfig::OnNan::kError : DataConfig::OnNan::kDrop;
+        }
+      }
+      if (const YamlValue* v = r.Find(f, "gap_warning_factor")) {
+        if (r.Number(*v, &d.gap_warning_factor) && !(d.gap_warning_factor > 1)) r.Error(*v, "must be > 1");
+      }
+      if (const YamlValue* v = r.Find(f, "min_segment_samples")) {
+        long n;
+        if (r.Int(*v, &n)) {
+          if (n < 3 || n > 1000000) {
+            r.Error(*v, "must be an integer in [3, 1000000]");
+          } else {
+            d.min_segment_samples = static_cast<int>(n);
+          }
+        }
+      }
+    }
+  }
+  // split
+  if (const YamlValue* sv = r.Find(top, "split")) {
+    YamlFields f;
+    if (r.Mapping(*sv, {"by", "estimation", "validation", "validation_records", "estimation_fraction"}, &f)) {
+      SplitConfig& s = out->split;
+      std::string by = "none";
+      if (const YamlValue* v = r.Required(f, *sv, "by")) r.Enum(*v, {"none", "filter", "record", "time"}, &by);
+      s.by = by == "filter"   ? SplitConfig::By::kFilter
+             : by == "record" ? SplitConfig::By::kRecord
+             : by == "time"   ? SplitConfig::By::kTime
+                              : SplitConfig::By::kNone;
+      auto only = [&](const char* key, SplitConfig::By want, const char* for_by) {
+        const YamlValue* v = r.Find(f, key);
+        if (v && s.by != want) r.Error(*v, std::string(key) + " applies to split.by: " + for_by + " only");
+        return s.by == want ? v : nullptr;
+      };
+      if (s.by == SplitConfig::By::kFilter) {
+        if (const YamlValue* v = r.Required(f, *sv, "estimation")) Filter(r, *v, &s.estimation);
+        if (const YamlValue* v = r.Required(f, *sv, "validation")) Filter(r, *v, &s.validation);
+      } else {
+        only("estimation", SplitConfig::By::kFilter, "filter");
+        only("validation", SplitConfig::By::kFilter, "filter");
+      }
+      if (s.by == SplitConfig::By::kRecord) {
+        if (const YamlValue* v = r.Required(f, *sv, "validation_records")) {
+          std::vector<YamlValue> items;
+          if (v->node.IsScalar()) items.push_back(*v);
+          else r.Sequence(*v, &items);
+          for (const YamlValue& it : items) {
+            double x;
+            if (r.Number(it, &x)) s.validation_records.push_back(x);
+          }
+        }
+        if (out->data.record.empty()) {
+          r.Error(sv->line, sv->column, "split.by", "split by record needs data.record (the record column)");
+        }
+      } else {
+        only("validation_records", SplitConfig::By::kRecord, "record");
+      }
+      if (const YamlValue* v = only("estimation_fraction", SplitConfig::By::kTime, "time")) {
+        if (r.Number(*v, &s.estimation_fraction) &&
+            !(s.estimation_fraction > 0 && s.estimation_fraction < 1)) {
+          r.Error(*v, "must be in (0, 1)");
+        }
+      }
+    }
+  }
+  // model
+  if (const YamlValue* mv = r.Find(top, "model")) {
+    YamlFields f;
+    if (r.Mapping(*mv, {"name", "description", "order", "selection", "dc_gain", "horizon", "max_iterations",
+                        "threads", "function_tolerance", "min_damping_rate"},
+                  &f)) {
+      ModelConfig& m = out->model;
+      if (const YamlValue* v = r.Find(f, "name")) r.String(*v, &m.name);
+      if (const YamlValue* v = r.Find(f, "description")) r.String(*v, &m.description);
+      if (const YamlValue* v = r.Find(f, "order")) {
+        long lo = 0, hi = 0;
+        bool ok = false;
+        if (v->node.IsSequence()) {
+          std::vector<YamlValue> items;
+          r.Sequence(*v, &items);
+          if (items.size() != 2) {
+            r.Error(*v, "a range of orders is [min, max]");
+          } else {
+            ok = r.Int(items[0], &lo) && r.Int(items[1], &hi);
+          }
+        } else {
+          ok = r.Int(*v, &lo);
+          hi = lo;
+        }
+        if (ok && (lo < 1 || hi < lo || hi > 30)) {
+          r.Error(*v, "order (number of states) must be an integer 1..30, a range [min, max] with min <= max");
+        } else if (ok) {
+          m.order_min = static_cast<int>(lo);
+          m.order_max = static_cast<int>(hi);
+        }
+      }
+      if (const YamlValue* v = r.Find(f, "selection")) {
+        std::string s;
+        if (r.Enum(*v, {"bic", "aic", "validation"}, &s)) {
+          m.selection = s == "aic" ? ModelConfig::Selection::kAic
+                        : s == "validation" ? ModelConfig::Selection::kValidation
+                                            : ModelConfig::Selection::kBic;
+        }
+      }
+      if (const YamlValue* v = r.Find(f, "dc_gain")) {
+        std::string s;
+        if (r.Enum(*v, {"free", "unit"}, &s)) m.unit_dc_gain = s == "unit";
+      }
+      if (const YamlValue* v = r.Find(f, "horizon")) {
+        long n;
+        if (r.Int(*v, &n)) {
+          if (n < 2 || n > 200) r.Error(*v, "must be an integer in [2, 200]");
+          else m.horizon = static_cast<int>(n);
+        }
+      }
+      if (const YamlValue* v = r.Find(f, "max_iterations")) {
+        long n;
+        if (r.Int(*v, &n)) {
+          if (n < 0 || n > 100000) r.Error(*v, "must be an integer in [0, 100000]");
+          else m.max_iterations = static_cast<int>(n);
+        }
+      }
+      if (const YamlValue* v = r.Find(f, "threads")) {
+        long n;
+        if (r.Int(*v, &n)) {
+          if (n < 1 || n > 256) r.Error(*v, "must be an integer in [1, 256]");
+          else m.threads = static_cast<int>(n);
+        }
+      }
+      if (const YamlValue* v = r.Find(f, "function_tolerance")) {
+        if (r.Number(*v, &m.function_tolerance) && !(m.function_tolerance > 0)) r.Error(*v, "must be > 0");
+      }
+      if (const YamlValue* v = r.Find(f, "min_damping_rate")) {
+        if (r.Number(*v, &m.min_damping_rate) && !(m.min_damping_rate >= 0)) r.Error(*v, "must be >= 0 (1/s)");
+      }
+    }
+  }
+  if (const YamlValue* v = r.Find(top, "compare")) {
+    std::vector<std::string> files;
+    if (r.StringList(*v, &files)) {
+      for (const std::string& file : files) out->compare.push_back(Resolve(dir, file));
+    }
+  }
+  if (const YamlValue* v = r.Find(top, "dc_gain_tolerance")) {
+    if (r.Number(*v, &out->dc_gain_tolerance) && !(out->dc_gain_tolerance >= 0)) r.Error(*v, "must be >= 0");
+  }
+  *errors = r.errors();
+  *warnings = r.warnings();
+  return errors->empty();
+}
+
+}  // namespace safeqp::ident

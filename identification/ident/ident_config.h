@@ -1,0 +1,102 @@
+// Configuration of `safeqp identify` (identification/README.md documents the
+// schema with examples). Plain value types; ReadIdentConfig fills them from
+// YAML with located errors (unknown keys are errors), so nothing else knows
+// YAML exists.
+#ifndef SAFEQP_IDENT_IDENT_CONFIG_H_
+#define SAFEQP_IDENT_IDENT_CONFIG_H_
+
+#include <string>
+#include <vector>
+
+#include "ident/log_table.h"
+#include "io/scenario_loader.h"
+
+namespace safeqp::ident {
+
+/// A row filter: a disjunction of conjunctions of `column OP number`
+/// comparisons, e.g. "state == 55", "state == 55 or state == 56",
+/// "No == 0 and tNow >= 40" ("and" binds tighter; && and || also accepted).
+struct RowFilter {
+  struct Cond {
+    std::string column;
+    enum class Op { kEq, kNe, kLt, kLe, kGt, kGe } op = Op::kEq;
+    double value = 0.0;
+  };
+  std::vector<std::vector<Cond>> any_of;  ///< Empty: every row passes.
+  std::string text;                       ///< As written.
+  bool empty() const { return any_of.empty(); }
+  /// Columns the filter reads.
+  std::vector<std::string> Columns() const;
+};
+
+/// Parses `text`; on failure returns false with `why` (naming the character position).
+bool ParseRowFilter(const std::string& text, RowFilter* out, std::string* why);
+
+/// Where the data comes from and what its columns mean.
+struct DataConfig {
+  std::string file;  ///< Resolved relative to the config's directory.
+  enum class Format { kText, kHdf5 } format = Format::kText;
+  Delimiter delimiter = Delimiter::kAuto;
+  std::string run;       ///< hdf5: run group ("" = the only one).
+  std::string time;      ///< Time column, s ("" when `rate` is given).
+  double rate = 0.0;     ///< Fixed sample rate, Hz (> 0 when `time` is "").
+  std::vector<std::string> inputs;   ///< Input columns (v*), one per axis.
+  std::vector<std::string> outputs;  ///< Output columns, one per axis.
+  /// velocity: outputs are v; position: outputs are p with p' = v (the fit
+  /// includes the integrator and an initial position per segment).
+  enum class OutputKind { kVelocity, kPosition } output_kind = OutputKind::kVelocity;
+  std::string record;  ///< Column splitting interleaved records ("" = one record).
+  RowFilter filter;    ///< Rows kept (applied before the split).
+  /// drop: rows with NaN in a used column are dropped with a warning and cut
+  /// their segment; error: such a row is an error.
+  enum class OnNan { kDrop, kError } on_nan = OnNan::kDrop;
+  /// A step longer than this many times the median step is reported as a
+  /// warning (the input is assumed held over it); it is still handled exactly.
+  double gap_warning_factor = 10.0;
+  /// Segments with fewer samples are dropped with a warning.
+  int min_segment_samples = 20;
+};
+
+/// Estimation / validation split.
+struct SplitConfig {
+  enum class By { kNone, kFilter, kRecord, kTime } by = By::kNone;
+  RowFilter estimation, validation;      ///< by: filter.
+  std::vector<double> validation_records;  ///< by: record (values of the record column).
+  double estimation_fraction = 0.7;      ///< by: time: first fraction of every record's duration.
+};
+
+/// Model structure and fit options.
+struct ModelConfig {
+  std::string name = "identified";
+  std::string description;
+  int order_min = 4, order_max = 4;  ///< States nz; a range selects by `selection`.
+  /// bic: N ln(SSE/N) + k ln N on estimation data (N scalar residuals, k free
+  /// parameters); aic: N ln(SSE/N) + 2k; validation: best validation fit.
+  enum class Selection { kBic, kAic, kValidation } selection = Selection::kBic;
+  bool unit_dc_gain = false;  ///< Constrain C A^-1 B = -I (Assumption 1).
+  int horizon = 0;            ///< Subspace block rows (0: max(2 nz_max / outputs + 2, 10)).
+  int max_iterations = 200;
+  int threads = 2;
+  double function_tolerance = 1e-12;
+  /// Positive minimum damping rate sigma (1/s) of every mode: sigma = sigma_min + exp(theta).
+  double min_damping_rate = 1e-3;
+};
+
+/// Everything of one identification.
+struct IdentConfig {
+  std::string config_file;
+  DataConfig data;
+  SplitConfig split;
+  ModelConfig model;
+  /// Other model files evaluated on the same data (e.g. the paper's model).
+  std::vector<std::string> compare;
+  double dc_gain_tolerance = 5e-3;
+};
+
+/// Reads a config file. Paths inside are resolved relative to its directory.
+bool ReadIdentConfig(const std::string& path, IdentConfig* out, std::vector<LoadMessage>* errors,
+                     std::vector<LoadMessage>* warnings);
+
+}  // namespace safeqp::ident
+
+#endif  // SAFEQP_IDENT_IDENT_CONFIG_H_

@@ -1,0 +1,421 @@
+#include "ident/identify.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <sstream>
+
+#include "ident/json.h"
+#include "ident/model_file.h"
+#include "io/h5_writer.h"
+
+namespace safeqp::ident {
+
+namespace {
+
+double Seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+std::string F(double v, int prec = 4) {
+  if (std::isnan(v)) return "-";
+  char buf[48];
+  std::snprintf(buf, sizeof buf, "%.*g", prec, v);
+  return buf;
+}
+
+std::string Fixed(double v, int decimals) {
+  if (std::isnan(v)) return "-";
+  char buf[48];
+  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
+  return buf;
+}
+
+std::string Pad(const std::string& s, int w) {
+  return s.size() >= static_cast<size_t>(w) ? s : s + std::string(w - s.size(), ' ');
+}
+
+std::string LPad(const std::string& s, int w) {
+  return s.size() >= static_cast<size_t>(w) ? s : std::string(w - s.size(), ' ') + s;
+}
+
+const char* SelectionName(ModelConfig::Selection s) {
+  switch (s) {
+    case ModelConfig::Selection::kBic:
+      return "bic";
+    case ModelConfig::Selection::kAic:
+      return "aic";
+    case ModelConfig::Selection::kValidation:
+      return "validation";
+  }
+  return "bic";
+}
+
+std::string ModelName(const std::string& file, const LinearModelFile& m) {
+  if (!m.name.empty()) return m.name;
+  const auto slash = file.rfind('/');
+  return slash == std::string::npos ? file : file.substr(slash + 1);
+}
+
+}  // namespace
+
+int Identify(const IdentConfig& config, IdentifyReport* r, std::vector<LoadMessage>* errors) {
+  const auto t0 = std::chrono::steady_clock::now();
+  *r = IdentifyReport();
+  r->config = config;
+  if (!LoadDataset(config, &r->data, errors, &r->warnings)) return 2;
+  r->seconds_load = Seconds(t0);
+  const Dataset& data = r->data;
+  // Comparison models must load and match the data's dimension.
+  for (const std::string& file : config.compare) {
+    LinearModelFile m;
+    std::vector<LoadMessage> errs;
+    if (!ReadModelFile(file, &m, &errs)) {
+      errors->insert(errors->end(), errs.begin(), errs.end());
+      continue;
+    }
+    if (m.B.cols() != data.m || m.C.rows() != data.p) {
+      errors->push_back({config.config_file, 0, 0, "compare",
+                         file + ": the model has " + std::to_string(m.B.cols()) + " inputs and " +
+                             std::to_string(m.C.rows()) + " outputs; the data has " + std::to_string(data.m) +
+                             " and " + std::to_string(data.p)});
+      continue;
+    }
+    Comparison c;
+    c.file = file;
+    c.name = ModelName(file, m);
+    c.A = m.A;
+    c.B = m.B;
+    c.C = m.C;
+    r->compared.push_back(std::move(c));
+  }
+  if (!errors->empty()) return 2;
+
+  const ModelConfig& mc = config.model;
+  const int horizon = mc.horizon > 0 ? mc.horizon : std::max(2 * mc.order_max / data.p + 2, 10);
+  r->subspace = Moesp(data, horizon);
+  if (!r->subspace.ok) {
+    r->warnings.push_back({config.config_file, 0, 0, "model.horizon",
+                           r->subspace.why + "; the fit starts from generic poles instead", true});
+  }
+  bool any = false;
+  std::string first_why;
+  for (int order = mc.order_min; order <= mc.order_max; ++order) {
+    OrderResult o;
+    o.order = order;
+    FitOptions fo;
+    fo.order = order;
+    fo.unit_dc = mc.unit_dc_gain;
+    fo.sigma_min = mc.min_damping_rate;
+    fo.max_iterations = mc.max_iterations;
+    fo.threads = mc.threads;
+    fo.function_tolerance = mc.function_tolerance;
+    o.ok = FitModel(data, r->subspace, fo, &o.fit, &o.why);
+    if (o.ok) {
+      any = true;
+      o.eval = EvaluateModel(mc.name, o.fit.A, o.fit.B, o.fit.C, data);
+      const double N = o.fit.residuals, k = o.fit.free_parameters;
+      const double sse = std::max(2.0 * o.fit.final_cost, 1e-300);
+      o.bic = N * std::log(sse / N) + k * std::log(N);
+      o.aic = N * std::log(sse / N) + 2.0 * k;
+      o.est_fit = o.eval.set[0].MeanFit(true);
+      o.val_fit = o.eval.set[1].MeanFit(true);
+    } else if (first_why.empty()) {
+      first_why = o.why;
+    }
+    r->orders.push_back(std::move(o));
+  }
+  if (!any) {
+    errors->push_back({data.file, 0, 0, "", first_why});
+    return 2;
+  }
+  // Selection.
+  double best = std::numeric_limits<double>::infinity();
+  for (size_t i = 0; i < r->orders.size(); ++i) {
+    const OrderResult& o = r->orders[i];
+    if (!o.ok) continue;
+    double score = 0.0;
+    switch (mc.selection) {
+      case ModelConfig::Selection::kBic:
+        score = o.bic;
+        break;
+      case ModelConfig::Selection::kAic:
+        score = o.aic;
+        break;
+      case ModelConfig::Selection::kValidation:
+        score = std::isnan(o.val_fit) ? std::numeric_limits<double>::infinity() : -o.val_fit;
+        break;
+    }
+    if (r->chosen < 0 || score < best) {
+      best = score;
+      r->chosen = static_cast<int>(i);
+    }
+  }
+  VerifyOptions vo;
+  vo.dc_gain_tolerance = config.dc_gain_tolerance;
+  const FitResult& fit = r->best().fit;
+  r->verify = VerifyLinearModel(fit.A, fit.B, fit.C, vo);
+  for (Comparison& c : r->compared) {
+    c.eval = EvaluateModel(c.name, c.A, c.B, c.C, data);
+    c.verify = VerifyLinearModel(c.A, c.B, c.C, vo);
+  }
+  r->seconds_total = Seconds(t0);
+  return fit.converged ? 0 : 1;
+}
+
+namespace {
+
+// Rows of a fit table: model x (set, record) -> per channel fit / RMSE.
+void FitTable(const IdentifyReport& r, bool velocity, std::ostringstream& os) {
+  const Dataset& d = r.data;
+  std::vector<const Evaluation*> evals = {&r.best().eval};
+  for (const Comparison& c : r.compared) evals.push_back(&c.eval);
+  const char* unit = velocity ? "m/s" : (d.position ? "m" : "m/s");
+  os << "  " << Pad("model", 16) << Pad("set", 12) << Pad("record", 12);
+  for (int a = 0; a < d.p; ++a) os << LPad(d.output_names[a] + " fit %", 14);
+  for (int a = 0; a < d.p; ++a) os << LPad(std::string("RMSE ") + unit, 13);
+  os << LPad("samples", 9) << "\n";
+  for (int set = 0; set < 2; ++set) {
+    if (d.Segments(set == 1) == 0) continue;
+    for (const Evaluation* e : evals) {
+      auto line = [&](const std::string& rec, const GroupFit& g) {
+        os << "  " << Pad(e->model_name, 16) << Pad(set ? "validation" : "estimation", 12) << Pad(rec, 12);
+        const auto& ch = velocity ? g.velocity : g.output;
+        for (int a = 0; a < d.p; ++a) os << LPad(Fixed(ch[a].Fit(), 2), 14);
+        for (int a = 0; a < d.p; ++a) os << LPad(F(ch[a].Rmse(), 4), 13);
+        os << LPad(std::to_string(g.samples), 9) << "\n";
+      };
+      line("all", e->set[set]);
+      if (e->record[set].size() > 1) {
+        for (const auto& [rec, g] : e->record[set]) line(d.RecordName(rec), g);
+      }
+    }
+  }
+}
+
+std::string GroupJson(const GroupFit& g) {
+  std::ostringstream os;
+  auto chans = [&](const std::vector<ChannelStats>& v) {
+    std::vector<double> fit, rmse;
+    for (const ChannelStats& c : v) fit.push_back(c.Fit()), rmse.push_back(c.Rmse());
+    return "{\"fit_percent\":" + JsonArray(fit) + ",\"rmse\":" + JsonArray(rmse) + "}";
+  };
+  os << "{\"samples\":" << g.samples << ",\"output\":" << chans(g.output) << ",\"velocity\":" << chans(g.velocity)
+     << "}";
+  return os.str();
+}
+
+std::string EvalJson(const Evaluation& e, const Dataset& d) {
+  std::ostringstream os;
+  os << "{\"model\":" << JsonStr(e.model_name);
+  for (int set = 0; set < 2; ++set) {
+    os << ",\"" << (set ? "validation" : "estimation") << "\":{\"all\":" << GroupJson(e.set[set])
+       << ",\"records\":[";
+    bool first = true;
+    for (const auto& [rec, g] : e.record[set]) {
+      os << (first ? "" : ",") << "{\"record\":" << JsonStr(d.RecordName(rec))
+         << ",\"key\":" << JsonNum(d.record_keys[rec]) << ",\"fit\":" << GroupJson(g) << "}";
+      first = false;
+    }
+    os << "]}";
+  }
+  os << "}";
+  return os.str();
+}
+
+}  // namespace
+
+std::string IdentifyText(const IdentifyReport& r) {
+  std::ostringstream os;
+  const Dataset& d = r.data;
+  const IdentConfig& c = r.config;
+  os << "data: " << d.file << "\n";
+  os << "  inputs " ;
+  for (int a = 0; a < d.m; ++a) os << (a ? ", " : "") << d.input_names[a];
+  os << "; outputs ";
+  for (int a = 0; a < d.p; ++a) os << (a ? ", " : "") << d.output_names[a];
+  os << " (" << (d.position ? "positions: the model includes the integrator p' = C z" : "velocities") << ")\n";
+  os << "  records: " << d.record_keys.size()
+     << (d.record_column.empty() ? "" : " (by column " + d.record_column + ")") << "; median step "
+     << F(d.median_step) << " s\n";
+  os << "  estimation: " << d.Segments(false) << " segments, " << d.Samples(false) << " samples; validation: "
+     << d.Segments(true) << " segments, " << d.Samples(true) << " samples\n";
+  const SubspaceData& s = r.subspace;
+  if (s.ok) {
+    os << "subspace (PO-MOESP, " << s.horizon << " block rows, " << s.columns << " Hankel columns, step "
+       << F(s.h) << " s) singular values:";
+    for (int i = 0; i < std::min<int>(static_cast<int>(s.singular_values.size()), 16); ++i) {
+      os << " " << F(s.singular_values[i], 3);
+    }
+    os << "\n";
+  }
+  os << "orders (fit % of " << (d.position ? "step-mean velocity" : "velocity")
+     << ", mean over outputs; selection by " << SelectionName(c.model.selection) << "):\n";
+  os << "  order   est fit %   val fit %         BIC         AIC  iterations  converged  time s\n";
+  for (size_t i = 0; i < r.orders.size(); ++i) {
+    const OrderResult& o = r.orders[i];
+    if (!o.ok) {
+      os << "  " << LPad(std::to_string(o.order), 5) << "   not fitted: " << o.why << "\n";
+      continue;
+    }
+    os << "  " << LPad(std::to_string(o.order), 5) << LPad(Fixed(o.est_fit, 3), 12) << LPad(Fixed(o.val_fit, 3), 12)
+       << LPad(Fixed(o.bic, 1), 12) << LPad(Fixed(o.aic, 1), 12) << LPad(std::to_string(o.fit.iterations), 12)
+       << LPad(o.fit.converged ? "yes" : "NO", 11) << LPad(Fixed(o.fit.seconds, 2), 8)
+       << (static_cast<int>(i) == r.chosen ? "  <- selected" : "") << "\n";
+  }
+  const OrderResult& b = r.best();
+  os << "model " << c.model.name << ": order " << b.order << ", initialised by " << b.fit.init_method
+     << (c.model.unit_dc_gain ? ", constrained C A^-1 B = -I" : ", DC gain free") << "\n";
+  os << "ceres: " << b.fit.ceres_brief << "\n";
+  os << "  cost " << F(b.fit.initial_cost, 6) << " -> " << F(b.fit.final_cost, 6) << " (1/2 sum of squares, "
+     << b.fit.residuals << " residuals, " << b.fit.free_parameters << " free parameters)\n";
+  if (d.position) {
+    os << "fit on the step-mean velocity (p_k+1 - p_k) / h_k, measured vs simulated:\n";
+    FitTable(r, true, os);
+    os << "fit on the measured positions:\n";
+    FitTable(r, false, os);
+  } else {
+    os << "fit on the measured velocities:\n";
+    FitTable(r, true, os);
+  }
+  os << "verification of " << c.model.name << ":\n" << VerifyText(r.verify, "  ");
+  for (const Comparison& cm : r.compared) {
+    os << "verification of " << cm.name << " (" << cm.file << "): Assumption 1 "
+       << (cm.verify.passes() ? "holds" : "FAILS") << ", |I + C A^-1 B| = " << F(cm.verify.dc_residual)
+       << ", peak-to-peak " << F(cm.verify.peak_to_peak.value) << " s, H-inf " << F(cm.verify.hinf.value) << " s\n";
+  }
+  os << "time: " << Fixed(r.seconds_total, 2) << " s (data " << Fixed(r.seconds_load, 2) << " s)\n";
+  return os.str();
+}
+
+std::string IdentifyJson(const IdentifyReport& r) {
+  std::ostringstream os;
+  const Dataset& d = r.data;
+  const OrderResult& b = r.best();
+  os << "{\"config\":" << JsonStr(r.config.config_file) << ",\"data\":{\"file\":" << JsonStr(d.file)
+     << ",\"position\":" << (d.position ? "true" : "false") << ",\"records\":" << d.record_keys.size()
+     << ",\"median_step\":" << JsonNum(d.median_step) << ",\"estimation_segments\":" << d.Segments(false)
+     << ",\"estimation_samples\":" << d.Samples(false) << ",\"validation_segments\":" << d.Segments(true)
+     << ",\"validation_samples\":" << d.Samples(true) << "},\"warnings\":[";
+  for (size_t i = 0; i < r.warnings.size(); ++i) os << (i ? "," : "") << JsonStr(r.warnings[i].ToString());
+  os << "],\"subspace\":{\"ok\":" << (r.subspace.ok ? "true" : "false") << ",\"horizon\":" << r.subspace.horizon
+     << ",\"singular_values\":"
+     << JsonArray(std::vector<double>(r.subspace.singular_values.data(),
+                                      r.subspace.singular_values.data() + r.subspace.singular_values.size()))
+     << "},\"orders\":[";
+  for (size_t i = 0; i < r.orders.size(); ++i) {
+    const OrderResult& o = r.orders[i];
+    os << (i ? "," : "") << "{\"order\":" << o.order << ",\"ok\":" << (o.ok ? "true" : "false");
+    if (o.ok) {
+      os << ",\"estimation_fit\":" << JsonNum(o.est_fit) << ",\"validation_fit\":" << JsonNum(o.val_fit)
+         << ",\"bic\":" << JsonNum(o.bic) << ",\"aic\":" << JsonNum(o.aic) << ",\"iterations\":" << o.fit.iterations
+         << ",\"converged\":" << (o.fit.converged ? "true" : "false") << ",\"seconds\":" << JsonNum(o.fit.seconds);
+    } else {
+      os << ",\"why\":" << JsonStr(o.why);
+    }
+    os << "}";
+  }
+  os << "],\"selected_order\":" << b.order << ",\"selection\":" << JsonStr(SelectionName(r.config.model.selection))
+     << ",\"model\":{\"name\":" << JsonStr(r.config.model.name) << ",\"A\":" << JsonMatrix(b.fit.A)
+     << ",\"B\":" << JsonMatrix(b.fit.B) << ",\"C\":" << JsonMatrix(b.fit.C)
+     << ",\"unit_dc_gain\":" << (r.config.model.unit_dc_gain ? "true" : "false")
+     << ",\"init\":" << JsonStr(b.fit.init_method) << "},\"ceres\":{\"brief\":" << JsonStr(b.fit.ceres_brief)
+     << ",\"termination\":" << JsonStr(b.fit.termination) << ",\"converged\":" << (b.fit.converged ? "true" : "false")
+     << ",\"iterations\":" << b.fit.iterations << ",\"initial_cost\":" << JsonNum(b.fit.initial_cost)
+     << ",\"final_cost\":" << JsonNum(b.fit.final_cost) << ",\"residuals\":" << b.fit.residuals
+     << ",\"free_parameters\":" << b.fit.free_parameters << "},\"fit\":[" << EvalJson(b.eval, d);
+  for (const Comparison& c : r.compared) os << "," << EvalJson(c.eval, d);
+  os << "],\"verification\":" << VerifyJson(r.verify) << ",\"compared\":[";
+  for (size_t i = 0; i < r.compared.size(); ++i) {
+    os << (i ? "," : "") << "{\"name\":" << JsonStr(r.compared[i].name) << ",\"file\":" << JsonStr(r.compared[i].file)
+       << ",\"verification\":" << VerifyJson(r.compared[i].verify) << "}";
+  }
+  os << "],\"seconds\":" << JsonNum(r.seconds_total) << ",\"seconds_load\":" << JsonNum(r.seconds_load) << "}";
+  return os.str();
+}
+
+bool WriteIdentifyH5(const std::string& path, const IdentifyReport& r, std::string* error) {
+  H5Writer w(path);
+  const Dataset& d = r.data;
+  const OrderResult& b = r.best();
+  auto mat = [&](const std::string& name, const Eigen::MatrixXd& m) {
+    std::vector<double> v(m.size());
+    for (int i = 0; i < m.rows(); ++i) {
+      for (int j = 0; j < m.cols(); ++j) v[i * m.cols() + j] = m(i, j);
+    }
+    w.Write(name, {static_cast<std::uint64_t>(m.rows()), static_cast<std::uint64_t>(m.cols())}, v.data());
+  };
+  w.Attr("/", "config", r.config.config_file);
+  w.Attr("/", "data", d.file);
+  w.Attr("/", "position", static_cast<std::int64_t>(d.position));
+  w.Attr("/", "inputs", d.input_names);
+  w.Attr("/", "outputs", d.output_names);
+  w.Attr("/", "record_column", d.record_column);
+  w.Attr("/", "selected_order", static_cast<std::int64_t>(b.order));
+  std::vector<std::string> models = {r.config.model.name};
+  for (const Comparison& c : r.compared) models.push_back(c.name);
+  w.Attr("/", "models", models);
+  w.Group("/model");
+  mat("/model/A", b.fit.A);
+  mat("/model/B", b.fit.B);
+  mat("/model/C", b.fit.C);
+  w.Group("/segments");
+  for (size_t i = 0; i < d.segments.size(); ++i) {
+    const Segment& s = d.segments[i];
+    const std::string g = "/segments/" + std::to_string(i);
+    w.Group(g);
+    w.Attr(g, "set", std::string(s.validation ? "validation" : "estimation"));
+    w.Attr(g, "record", d.RecordName(s.record));
+    w.Attr(g, "record_key", d.record_keys[s.record]);
+    w.Attr(g, "first_line", static_cast<std::int64_t>(s.first_line));
+    w.Write(g + "/t", {static_cast<std::uint64_t>(s.samples())}, s.t.data());
+    mat(g + "/u", s.u);
+    mat(g + "/y", s.y);
+    mat(g + "/y_hat", b.eval.y_hat[i]);
+    for (size_t c = 0; c < r.compared.size(); ++c) mat(g + "/y_" + r.compared[c].name, r.compared[c].eval.y_hat[i]);
+  }
+  w.Group("/orders");
+  std::vector<double> ord, bic, est, val;
+  for (const OrderResult& o : r.orders) {
+    ord.push_back(o.order);
+    bic.push_back(o.ok ? o.bic : NAN);
+    est.push_back(o.ok ? o.est_fit : NAN);
+    val.push_back(o.ok ? o.val_fit : NAN);
+  }
+  const std::uint64_t n = ord.size();
+  w.Write("/orders/order", {n}, ord.data());
+  w.Write("/orders/bic", {n}, bic.data());
+  w.Write("/orders/estimation_fit", {n}, est.data());
+  w.Write("/orders/validation_fit", {n}, val.data());
+  w.Attr("/", "report_json", IdentifyJson(r));
+  if (!w.Commit()) {
+    *error = w.error();
+    return false;
+  }
+  return true;
+}
+
+bool WriteIdentifiedModel(const std::string& path, const IdentifyReport& r, std::string* error) {
+  const OrderResult& b = r.best();
+  LinearModelFile m;
+  m.name = r.config.model.name;
+  m.description = r.config.model.description;
+  m.A = b.fit.A;
+  m.B = b.fit.B;
+  m.C = b.fit.C;
+  std::ostringstream c;
+  c << "Identified by `safeqp identify " << r.config.config_file << "` from " << r.data.file << "\n";
+  c << "order " << b.order << " (" << (r.config.model.unit_dc_gain ? "C A^-1 B = -I enforced" : "DC gain free")
+    << "); input v* (" ;
+  for (int a = 0; a < r.data.m; ++a) c << (a ? ", " : "") << r.data.input_names[a];
+  c << "), output v = C z\n";
+  c << "fit % (" << (r.data.position ? "step-mean velocity" : "velocity") << ", mean over outputs): estimation "
+    << Fixed(b.est_fit, 2) << ", validation " << Fixed(b.val_fit, 2) << "\n";
+  c << "|I + C A^-1 B| = " << F(r.verify.dc_residual) << "; Assumption 1 "
+    << (r.verify.passes() ? "holds" : "FAILS (set allow_unverified or dc_gain_tolerance to use it)")
+    << "; stability margin " << F(r.verify.stability_margin) << " 1/s";
+  return WriteModelFile(path, m, c.str(), error);
+}
+
+}  // namespace safeqp::ident

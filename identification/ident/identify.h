@@ -1,0 +1,74 @@
+// The identification pipeline behind `safeqp identify`: load and cut the data
+// (ident/dataset.h), PO-MOESP once, fit every order of the configured range
+// (ident/fit.h), select one by the configured criterion, evaluate it and every
+// comparison model on estimation and validation data (ident/evaluate.h), and
+// verify the result (ident/verify.h). Reports as text, JSON and HDF5.
+//
+// Outcomes: bad input (config, data, compare models, too few samples for every
+// order) are errors with locations; a fit that does not converge is a status in
+// the report (converged: false), not an abort. Not thread-safe per report.
+#ifndef SAFEQP_IDENT_IDENTIFY_H_
+#define SAFEQP_IDENT_IDENTIFY_H_
+
+#include <string>
+#include <vector>
+
+#include "ident/dataset.h"
+#include "ident/evaluate.h"
+#include "ident/fit.h"
+#include "ident/ident_config.h"
+#include "ident/verify.h"
+
+namespace safeqp::ident {
+
+/// One candidate order.
+struct OrderResult {
+  int order = 0;
+  bool ok = false;
+  std::string why;  ///< When !ok.
+  FitResult fit;
+  Evaluation eval;
+  double bic = 0.0, aic = 0.0;
+  double est_fit = 0.0, val_fit = 0.0;  ///< Mean over outputs of the headline signal's fit %.
+};
+
+/// A model compared on the same data.
+struct Comparison {
+  std::string file, name;
+  Eigen::MatrixXd A, B, C;
+  Evaluation eval;
+  VerifyReport verify;
+};
+
+/// Everything `safeqp identify` reports.
+struct IdentifyReport {
+  IdentConfig config;
+  Dataset data;
+  std::vector<LoadMessage> warnings;
+  SubspaceData subspace;
+  std::vector<OrderResult> orders;
+  int chosen = -1;  ///< Index into orders.
+  VerifyReport verify;
+  std::vector<Comparison> compared;
+  double seconds_load = 0.0, seconds_total = 0.0;
+  const OrderResult& best() const { return orders[chosen]; }
+  /// Headline signal: velocity (for position data the step-mean velocity).
+  bool velocity_headline() const { return true; }
+};
+
+/// Runs the pipeline. Returns 0 (model identified), 1 (no order could be
+/// fitted, or the fit did not converge), 2 (bad input; `errors` filled).
+int Identify(const IdentConfig& config, IdentifyReport* report, std::vector<LoadMessage>* errors);
+
+/// Text report.
+std::string IdentifyText(const IdentifyReport& r);
+/// JSON report (one object).
+std::string IdentifyJson(const IdentifyReport& r);
+/// HDF5 report: measured and simulated signals per segment, model, fit tables.
+bool WriteIdentifyH5(const std::string& path, const IdentifyReport& r, std::string* error);
+/// The identified model as a model file (with the fit summary as comment).
+bool WriteIdentifiedModel(const std::string& path, const IdentifyReport& r, std::string* error);
+
+}  // namespace safeqp::ident
+
+#endif  // SAFEQP_IDENT_IDENTIFY_H_
