@@ -380,6 +380,10 @@ class Loader {
   bool ReadSequence(const Value& v, const std::string& expected, std::vector<Value>* items);
   /// Reports a key that does not apply here: "only for <allowed_for> (<actual>)".
   void NotFor(const Value& key, const std::string& allowed_for, const std::string& actual);
+  /// The value of `key` when given and `allowed`; when given but not allowed,
+  /// reports NotFor and returns null.
+  const Value* Applicable(const Fields& fields, const char* key, bool allowed,
+                          const char* allowed_for, const std::string& actual);
 
   // Scalars and vectors. On failure they report, and numbers become NaN.
   bool ReadNumber(const Value& v, double* out);
@@ -507,6 +511,16 @@ bool Loader::ReadSequence(const Value& v, const std::string& expected, std::vect
 
 void Loader::NotFor(const Value& key, const std::string& allowed_for, const std::string& actual) {
   Error(key.key_loc, key.path, "only for " + allowed_for + " (" + actual + ")");
+}
+
+const Value* Loader::Applicable(const Fields& fields, const char* key, bool allowed,
+                                const char* allowed_for, const std::string& actual) {
+  const Value* x = Find(fields, key);
+  if (x != nullptr && !allowed) {
+    NotFor(*x, allowed_for, actual);
+    return nullptr;
+  }
+  return x;
 }
 
 bool Loader::ReadNumber(const Value& v, double* out) {
@@ -796,12 +810,7 @@ void Loader::ReadCommand(const Value& v, CommandSpec* c) {
   }
   const std::string actual = std::string("this command is ") + ToString(c->type);
   auto only = [&](const char* key, bool allowed, const char* allowed_for) {
-    const Value* x = Find(fields, key);
-    if (x != nullptr && !allowed) {
-      NotFor(*x, allowed_for, actual);
-      return static_cast<const Value*>(nullptr);
-    }
-    return x;
+    return Applicable(fields, key, allowed, allowed_for, actual);
   };
   using T = CommandSpec::Type;
   const Value* vel = only("velocity", c->type == T::kConstant, "constant commands");
@@ -848,12 +857,7 @@ void Loader::ReadReference(const Value& v, CommandSpec* c) {
   }
   const std::string actual = std::string("this reference is ") + ToString(c->reference);
   auto only = [&](const char* key, bool allowed, const char* allowed_for) {
-    const Value* x = Find(fields, key);
-    if (x != nullptr && !allowed) {
-      NotFor(*x, allowed_for, actual);
-      return static_cast<const Value*>(nullptr);
-    }
-    return x;
+    return Applicable(fields, key, allowed, allowed_for, actual);
   };
   const bool sin = c->reference == R::kSinusoid, circ = c->reference == R::kCircle;
   only("center", sin || circ, "sinusoid, circle references");
@@ -933,12 +937,7 @@ void Loader::ReadActuation(const Value& v, ActuationSpec* a) {
   }
   const std::string actual = std::string("this actuation is ") + ToString(a->type);
   auto only = [&](const char* key, bool allowed, const char* allowed_for) {
-    const Value* x = Find(fields, key);
-    if (x != nullptr && !allowed) {
-      NotFor(*x, allowed_for, actual);
-      return static_cast<const Value*>(nullptr);
-    }
-    return x;
+    return Applicable(fields, key, allowed, allowed_for, actual);
   };
   const bool lin = a->type == T::kLinear, sat = a->type == T::kSaturatedLag;
   const Value* model = only("model", lin, "linear actuation");
@@ -1208,12 +1207,7 @@ void Loader::ReadFilter(const Value& v, FilterParams* f) {
   // basis, c_K and c_P: RPRF only.
   const bool rprf_keys_allowed = !type_known || f->type == FilterType::kRprf;
   auto rprf_only = [&](const char* key) {
-    const Value* x = Find(fields, key);
-    if (x != nullptr && !rprf_keys_allowed) {
-      NotFor(*x, "rprf filters", actual);
-      return static_cast<const Value*>(nullptr);
-    }
-    return x;
+    return Applicable(fields, key, rprf_keys_allowed, "rprf filters", actual);
   };
   if (const Value* c_K = rprf_only("c_K")) ReadNumber(*c_K, &f->c_K);
   if (const Value* c_P = rprf_only("c_P")) ReadNumber(*c_P, &f->c_P);
