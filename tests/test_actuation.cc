@@ -452,7 +452,7 @@ TEST_CASE("Unit-DC-gain SteadyState is held by the input u = v0", "[sim][actuati
     model->SteadyState(v0.data(), z.data());
     model->Output(z.data(), v0.data(), v.data());
     CHECK((v - v0).norm() < 1e-13);
-    // z' = A z + B v0 is small (not zero): the residual is 9.9e-4 of |v0|.
+    // z' = A z + B v0 is small (not zero): |I + C A^-1 B| = 1.06e-3.
     const double r = safeqp::DcGainResidual(A, B, C);
     CHECK((A * z + B * v0).norm() < 20.0 * r * v0.norm());
     // With the implied input it is exactly an equilibrium.
@@ -509,9 +509,10 @@ TEST_CASE("Saturated lag RK4 matches the piecewise closed form", "[sim][actuatio
         SaturatedLagExact(tau, vmax, amax, c.v_star, k * dt, &pe, &ve);
         worst = std::max({worst, std::fabs(p - pe), std::fabs(z - ve)});
       }
-      // Smooth phases are integrated to ~(dt/tau)^4; the single step containing
-      // the switch from the ramp to the exponential is only second order.
-      CHECK(worst < 50.0 * dt * dt * dt);
+      // Smooth phases are integrated to ~(dt/tau)^4; the one step containing the
+      // switch from the ramp to the exponential (a kink in the right-hand side)
+      // loses order and dominates: the error measured here scales like dt^3.
+      CHECK(worst < 2.0 * dt * dt * dt);
     }
   }
 }

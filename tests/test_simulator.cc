@@ -955,3 +955,63 @@ TEST_CASE("Sec. VI-C: both filters avoid collision, RP's v*_1 changes suddenly",
   CHECK(rprf.min_distance >= 0.2);
   CHECK(rp.agent_max_vstar_rate[0] > 2.0 * rprf.agent_max_vstar_rate[0]);
 }
+
+TEST_CASE("Sec. VI-B outcome does not hinge on dt or on where upstream the agent starts",
+          "[sim][simulator][paper][slow]") {
+  // The paper gives no initial state: the claim should hold for any start on the
+  // approach line (and slightly off it), at dt = 1e-3 and 5e-4.
+  FilterParams rp = Params(FilterType::kRp, 0.6, 0.65, 0.75);
+  FilterParams rprf = Params(FilterType::kRprf, 0.6, 0.65, 0.75);
+  rprf.n_p = 11;
+  rprf.c_K = 1.0;
+  rprf.c_P = 2.0 * std::sqrt(2.0);
+  auto f_rp = Make(rp), f_rprf = Make(rprf);
+  for (double s0 : {1.5, 2.0, 3.0}) {
+    for (double off : {0.0, 0.02}) {
+      for (double dt : {1e-3, 5e-4}) {
+        CAPTURE(s0, off, dt);
+        SimWorld w;
+        w.D = 0.6;
+        w.agents.push_back(Agent("q1", Crazyflie(), V2(-s0 + off, s0 + off), Constant(2.0, -2.0)));
+        AddObstacle(&w, "o1", 0.5, 0.5);
+        AddObstacle(&w, "o2", -0.5, -0.5);
+        MemorySink sink;
+        const RunSummary a = safeqp::Simulate(w, *f_rp, Config(dt, dt, 12.0), nullptr);
+        const RunSummary b = safeqp::Simulate(w, *f_rprf, Config(dt, dt, 12.0), &sink);
+        CHECK(a.collision);
+        CHECK(!b.collision);
+        CHECK(FinalPosition(sink, 0)[0] > 1.0);
+      }
+    }
+  }
+}
+
+TEST_CASE("Sec. VI-C claims hold at finer steps and under actuation time-scale uncertainty",
+          "[sim][simulator][paper][slow]") {
+  safeqp::Scenario sc = Sec6c();
+  auto f_rp = Make(sc.filters[0]), f_rprf = Make(sc.filters[1]);
+  for (double dt : {5e-4, 2.5e-4}) {
+    CAPTURE(dt);
+    sc.simulation.dt = sc.simulation.dt_control = dt;
+    const SimWorld w = sc.BuildWorld();
+    const RunSummary a = safeqp::Simulate(w, *f_rp, sc.simulation, nullptr);
+    const RunSummary b = safeqp::Simulate(w, *f_rprf, sc.simulation, nullptr);
+    CHECK(!a.collision);
+    CHECK(!b.collision);
+    CHECK(a.agent_max_vstar_rate[0] > 2.0 * b.agent_max_vstar_rate[0]);
+  }
+  // Each quadrotor 1/s times as fast as identified, log(s) ~ N(0, 0.2^2).
+  sc.simulation.dt = sc.simulation.dt_control = 1e-3;
+  for (auto& a : sc.agents) a.actuation.time_scale_sigma = 0.2;
+  REQUIRE(!safeqp::HasErrors(sc.Validate()));
+  for (std::uint64_t seed = 1; seed <= 30; ++seed) {
+    CAPTURE(seed);
+    sc.simulation.seed = seed;
+    const SimWorld w = sc.BuildWorld();
+    const RunSummary a = safeqp::Simulate(w, *f_rp, sc.simulation, nullptr);
+    const RunSummary b = safeqp::Simulate(w, *f_rprf, sc.simulation, nullptr);
+    CHECK(!a.collision);
+    CHECK(!b.collision);
+    CHECK(a.agent_max_vstar_rate[0] > 2.0 * b.agent_max_vstar_rate[0]);
+  }
+}

@@ -31,12 +31,13 @@ double GroupFit::MeanFit(bool velocity_signal) const {
 }
 
 LinearSimulator::LinearSimulator(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& C,
-                                 bool position)
+                                 bool position, bool offset)
     : model_(MakeLinearModel(A, B, C)),
       nz_(static_cast<int>(A.rows())),
       p_(static_cast<int>(C.rows())),
       m_(static_cast<int>(B.cols())),
-      position_(position) {}
+      position_(position),
+      offset_(offset) {}
 
 const ActuationStepper& LinearSimulator::StepperFor(double h) {
   const long long key = std::llround(h * 1e9);
@@ -50,17 +51,20 @@ Eigen::MatrixXd LinearSimulator::Simulate(const Segment& s, const Eigen::VectorX
   Eigen::MatrixXd y(T, p_);
   Eigen::VectorXd pos = position_ ? Eigen::VectorXd(x0.head(p_)) : Eigen::VectorXd::Zero(p_);
   Eigen::VectorXd z = x0.tail(nz_);
+  const Eigen::VectorXd b = offset_ ? Eigen::VectorXd(x0.segment(position_ ? p_ : 0, p_)) : Eigen::VectorXd::Zero(p_);
   Eigen::VectorXd u = Eigen::VectorXd::Zero(m_), v(p_);
   for (int k = 0; k < T; ++k) {
     if (position_) {
       y.row(k) = pos.transpose();
     } else {
       model_->Output(z.data(), u.data(), v.data());
-      y.row(k) = v.transpose();
+      y.row(k) = (v + b).transpose();
     }
     if (k + 1 == T) break;
     if (with_input) u = s.u.row(k).transpose();
-    StepperFor(s.t[k + 1] - s.t[k]).Step(pos.data(), z.data(), u.data());
+    const double h = s.t[k + 1] - s.t[k];
+    StepperFor(h).Step(pos.data(), z.data(), u.data());
+    pos += h * b;
   }
   return y;
 }
@@ -83,10 +87,10 @@ Eigen::MatrixXd LinearSimulator::SimulateFitted(const Segment& s, Eigen::VectorX
 }
 
 Evaluation EvaluateModel(const std::string& name, const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
-                         const Eigen::MatrixXd& C, const Dataset& data) {
+                         const Eigen::MatrixXd& C, const Dataset& data, bool offset) {
   Evaluation e;
   e.model_name = name;
-  LinearSimulator sim(A, B, C, data.position);
+  LinearSimulator sim(A, B, C, data.position, offset);
   const int p = data.p;
   auto init = [&](GroupFit* g) {
     if (g->output.empty()) {

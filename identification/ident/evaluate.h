@@ -55,24 +55,27 @@ struct Evaluation {
 /// thread-safe (caches discretisations).
 class LinearSimulator {
  public:
-  LinearSimulator(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& C, bool position);
-  /// Outputs (T x p) from x0 = [p0 (position only); z0].
+  /// `offset`: a constant velocity offset b per segment (v = C z + b).
+  LinearSimulator(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& C, bool position,
+                  bool offset = false);
+  /// Outputs (T x p) from x0 = [p0 (position only); b (offset only); z0].
   Eigen::MatrixXd Simulate(const Segment& s, const Eigen::VectorXd& x0, bool with_input = true);
   /// Least-squares x0, then Simulate.
   Eigen::MatrixXd SimulateFitted(const Segment& s, Eigen::VectorXd* x0);
-  int x0_size() const { return nz_ + (position_ ? p_ : 0); }
+  int x0_size() const { return nz_ + (position_ ? p_ : 0) + (offset_ ? p_ : 0); }
 
  private:
   const ActuationStepper& StepperFor(double h);
   std::unique_ptr<ActuationModel> model_;
   std::map<long long, std::unique_ptr<ActuationStepper>> steppers_;
   int nz_, p_, m_;
-  bool position_;
+  bool position_, offset_;
 };
 
-/// Simulates every segment of `data` with x0 by least squares, and tabulates.
+/// Simulates every segment of `data` with x0 (and the offset b, when `offset`)
+/// by least squares, and tabulates.
 Evaluation EvaluateModel(const std::string& name, const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
-                         const Eigen::MatrixXd& C, const Dataset& data);
+                         const Eigen::MatrixXd& C, const Dataset& data, bool offset = false);
 
 }  // namespace safeqp::ident
 

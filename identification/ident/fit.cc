@@ -32,16 +32,32 @@ void InitSignals(const Segment& s, bool position, MatrixXd* u, MatrixXd* y) {
 }
 
 // Per-segment precomputation shared by the LS steps and Ceres.
+// The criterion signal: the outputs (T x p), or with `increments` the step-mean
+// velocities (y_k+1 - y_k) / h_k ((T - 1) x p) of position outputs.
 struct SegData {
   const Segment* seg;
   StepPlan plan;
   std::vector<double> u;  // T x m row-major
   std::vector<double> y;  // T x p row-major
   std::vector<double> zero_u;
+  std::vector<double> inv_h;   // T - 1
+  std::vector<double> target;  // criterion of the measurement
+  bool increments = false;
   int T;
+  int Rows(int p) const { return increments ? (T - 1) * p : T * p; }
+  template <typename S>
+  void Criterion(const S* y_sim, int p, S* out) const {
+    if (!increments) {
+      for (int i = 0; i < T * p; ++i) out[i] = y_sim[i];
+      return;
+    }
+    for (int k = 0; k + 1 < T; ++k) {
+      for (int a = 0; a < p; ++a) out[k * p + a] = (y_sim[(k + 1) * p + a] - y_sim[k * p + a]) * inv_h[k];
+    }
+  }
 };
 
-std::vector<SegData> Prepare(const Dataset& data) {
+std::vector<SegData> Prepare(const Dataset& data, bool increments) {
   std::vector<SegData> out;
   for (const Segment& s : data.segments) {
     if (s.validation) continue;
@@ -56,6 +72,10 @@ std::vector<SegData> Prepare(const Dataset& data) {
       for (int a = 0; a < data.p; ++a) d.y[k * data.p + a] = s.y(k, a);
     }
     d.zero_u.assign(d.T * data.m, 0.0);
+    d.increments = increments && data.position;
+    for (int k = 0; k + 1 < d.T; ++k) d.inv_h.push_back(1.0 / (s.t[k + 1] - s.t[k]));
+    d.target.resize(d.Rows(data.p));
+    d.Criterion(d.y.data(), data.p, d.target.data());
     out.push_back(std::move(d));
   }
   return out;
@@ -96,13 +116,23 @@ MatrixXd SimOut(const ModalStructure& s, const std::vector<double>& theta, const
   return out;
 }
 
+// The criterion vector of a simulation.
+VectorXd CritOut(const ModalStructure& s, const std::vector<double>& theta, const VectorXd& x0, const SegData& d,
+                 bool with_input) {
+  std::vector<double> y(d.T * s.p);
+  SimulateModal(s, theta.data(), x0.data(), d.plan, with_input ? d.u.data() : d.zero_u.data(), d.T, y.data());
+  VectorXd c(d.Rows(s.p));
+  d.Criterion(y.data(), s.p, c.data());
+  return c;
+}
+
 // B and every x0 by least squares for fixed modes and C (unit_dc off).
 void SolveBAndX0(const ModalStructure& s, std::vector<double>* theta, const std::vector<SegData>& segs,
                  std::vector<VectorXd>* x0) {
   const int nz = s.nz(), m = s.m, p = s.p, nx = s.x0_size();
   const int nseg = static_cast<int>(segs.size());
   int rows = 0;
-  for (const SegData& d : segs) rows += d.T * p;
+  for (const SegData& d : segs) rows += d.Rows(p);
   const int nb = nz * m;
   MatrixXd X = MatrixXd::Zero(rows, nb + nseg * nx);
   VectorXd r(rows);
@@ -111,21 +141,16 @@ void SolveBAndX0(const ModalStructure& s, std::vector<double>* theta, const std:
   int row0 = 0;
   for (int i = 0; i < nseg; ++i) {
     const SegData& d = segs[i];
+    const int n = d.Rows(p);
     for (int j = 0; j < nb; ++j) {
       std::fill(B, B + nb, 0.0);
       B[j] = 1.0;
-      const MatrixXd yj = SimOut(s, th, VectorXd::Zero(nx), d, true);
-      for (int k = 0; k < d.T; ++k) X.block(row0 + k * p, j, p, 1) = yj.row(k).transpose();
+      X.block(row0, j, n, 1) = CritOut(s, th, VectorXd::Zero(nx), d, true);
     }
     std::fill(B, B + nb, 0.0);
-    for (int j = 0; j < nx; ++j) {
-      const MatrixXd yj = SimOut(s, th, VectorXd::Unit(nx, j), d, false);
-      for (int k = 0; k < d.T; ++k) X.block(row0 + k * p, nb + i * nx + j, p, 1) = yj.row(k).transpose();
-    }
-    for (int k = 0; k < d.T; ++k) {
-      for (int a = 0; a < p; ++a) r(row0 + k * p + a) = d.y[k * p + a];
-    }
-    row0 += d.T * p;
+    for (int j = 0; j < nx; ++j) X.block(row0, nb + i * nx + j, n, 1) = CritOut(s, th, VectorXd::Unit(nx, j), d, false);
+    r.segment(row0, n) = Eigen::Map<const VectorXd>(d.target.data(), n);
+    row0 += n;
   }
   const VectorXd sol = X.colPivHouseholderQr().solve(r);
   double* Bt = BPart(s, *theta);
@@ -134,7 +159,7 @@ void SolveBAndX0(const ModalStructure& s, std::vector<double>* theta, const std:
   for (int i = 0; i < nseg; ++i) (*x0)[i] = sol.segment(nb + i * nx, nx);
 }
 
-// C (and p0 for position data) by least squares for fixed modes, B and z0.
+// C (and p0, b) by least squares for fixed modes, B and z0.
 void SolveC(const ModalStructure& s, std::vector<double>* theta, const std::vector<SegData>& segs,
             std::vector<VectorXd>* x0) {
   const int nz = s.nz(), p = s.p, nseg = static_cast<int>(segs.size());
@@ -142,35 +167,50 @@ void SolveC(const ModalStructure& s, std::vector<double>* theta, const std::vect
   ModalStructure sz = s;
   sz.p = nz;
   sz.unit_dc = false;
+  sz.offset = false;
   std::vector<double> thz(sz.num_params());
   std::copy(theta->begin(), theta->begin() + s.num_mode_params() + nz * s.m, thz.begin());
   double* Cz = CPart(sz, thz);
   for (int i = 0; i < nz; ++i) Cz[i * nz + i] = 1.0;
   int rows = 0;
   for (const SegData& d : segs) rows += d.T;
-  const int extra = s.position ? nseg : 0;
-  MatrixXd Z = MatrixXd::Zero(rows, nz + extra);
+  const int per_seg = (s.position ? 1 : 0) + (s.offset ? 1 : 0);
+  MatrixXd Z = MatrixXd::Zero(rows, nz + per_seg * nseg);
   MatrixXd Y(rows, p);
   int row0 = 0;
   for (int i = 0; i < nseg; ++i) {
     const SegData& d = segs[i];
     VectorXd xz = VectorXd::Zero(sz.x0_size());
     xz.tail(nz) = (*x0)[i].tail(nz);
-    const MatrixXd z = SimOut(sz, thz, xz, d, true);
-    Z.block(row0, 0, d.T, nz) = z;
-    if (s.position) Z.block(row0, nz + i, d.T, 1).setOnes();
+    Z.block(row0, 0, d.T, nz) = SimOut(sz, thz, xz, d, true);
+    int col = nz + i * per_seg;
+    if (s.position) Z.block(row0, col++, d.T, 1).setOnes();
+    if (s.offset) {
+      for (int k = 0; k < d.T; ++k) Z(row0 + k, col) = s.position ? d.seg->t[k] - d.seg->t[0] : 1.0;
+    }
     for (int k = 0; k < d.T; ++k) {
       for (int a = 0; a < p; ++a) Y(row0 + k, a) = d.y[k * p + a];
     }
+    if (d.increments) {
+      // Criterion rows (y_k+1 - y_k) / h_k; the last row of the segment is unused (zero).
+      for (int k = 0; k + 1 < d.T; ++k) {
+        Z.row(row0 + k) = (Z.row(row0 + k + 1) - Z.row(row0 + k)) * d.inv_h[k];
+        Y.row(row0 + k) = (Y.row(row0 + k + 1) - Y.row(row0 + k)) * d.inv_h[k];
+      }
+      Z.row(row0 + d.T - 1).setZero();
+      Y.row(row0 + d.T - 1).setZero();
+    }
     row0 += d.T;
   }
-  const MatrixXd sol = Z.colPivHouseholderQr().solve(Y);  // (nz + extra) x p
+  const MatrixXd sol = Z.colPivHouseholderQr().solve(Y);  // (nz + per_seg nseg) x p
   double* C = CPart(s, *theta);
   for (int a = 0; a < p; ++a) {
     for (int j = 0; j < nz; ++j) C[a * nz + j] = sol(j, a);
   }
-  if (s.position) {
-    for (int i = 0; i < nseg; ++i) (*x0)[i].head(p) = sol.row(nz + i).transpose();
+  for (int i = 0; i < nseg; ++i) {
+    int col = nz + i * per_seg;
+    if (s.position) (*x0)[i].head(p) = sol.row(col++).transpose();
+    if (s.offset) (*x0)[i].segment(s.offset_index(), p) = sol.row(col).transpose();
   }
 }
 
@@ -178,13 +218,9 @@ double Cost(const ModalStructure& s, const std::vector<double>& theta, const std
             const std::vector<VectorXd>& x0) {
   double c = 0.0;
   for (size_t i = 0; i < segs.size(); ++i) {
-    const MatrixXd y = SimOut(s, theta, x0[i], segs[i], true);
-    for (int k = 0; k < segs[i].T; ++k) {
-      for (int a = 0; a < s.p; ++a) {
-        const double e = y(k, a) - segs[i].y[k * s.p + a];
-        c += 0.5 * e * e;
-      }
-    }
+    const VectorXd e = CritOut(s, theta, x0[i], segs[i], true) -
+                       Eigen::Map<const VectorXd>(segs[i].target.data(), segs[i].target.size());
+    c += 0.5 * e.squaredNorm();
   }
   return c;
 }
@@ -196,7 +232,8 @@ struct SegmentCost {
   bool operator()(T const* const* params, T* residuals) const {
     std::vector<T> y(d->T * s->p);
     SimulateModal(*s, params[0], params[1], d->plan, d->u.data(), d->T, y.data());
-    for (int i = 0; i < d->T * s->p; ++i) residuals[i] = y[i] - T(d->y[i]);
+    d->Criterion(y.data(), s->p, residuals);
+    for (size_t i = 0; i < d->target.size(); ++i) residuals[i] -= T(d->target[i]);
     return true;
   }
 };
@@ -353,20 +390,22 @@ bool FitModel(const Dataset& data, const SubspaceData& sub, const FitOptions& op
               std::string* why) {
   const auto t_start = std::chrono::steady_clock::now();
   *out = FitResult();
-  const std::vector<SegData> segs = Prepare(data);
+  const std::vector<SegData> segs = Prepare(data, opt.increments);
   ModalStructure s;
   s.m = data.m;
   s.p = data.p;
   s.position = data.position;
   s.unit_dc = false;
+  s.offset = opt.offset;
   s.sigma_min = opt.sigma_min;
   // Too few samples for the order: demand 5 scalar residuals per free parameter.
   int residuals = 0;
-  for (const SegData& d : segs) residuals += d.T * data.p;
+  for (const SegData& d : segs) residuals += d.Rows(data.p);
   {
     ModalStructure probe = s;
     probe.blocks.assign(opt.order, 1);
     probe.unit_dc = opt.unit_dc;
+    probe.offset = opt.offset;
     const int k = probe.num_params() - probe.gauge() + static_cast<int>(segs.size()) * probe.x0_size();
     if (residuals < 5 * k) {
       std::ostringstream os;
@@ -428,7 +467,7 @@ bool FitModel(const Dataset& data, const SubspaceData& sub, const FitOptions& op
     auto* cost = new ceres::DynamicAutoDiffCostFunction<SegmentCost, 10>(new SegmentCost{&s, &segs[i]});
     cost->AddParameterBlock(static_cast<int>(theta.size()));
     cost->AddParameterBlock(s.x0_size());
-    cost->SetNumResiduals(segs[i].T * s.p);
+    cost->SetNumResiduals(segs[i].Rows(s.p));
     problem.AddResidualBlock(cost, nullptr, {theta.data(), x0[i].data()});
   }
   ceres::Solver::Options so;
@@ -437,7 +476,7 @@ bool FitModel(const Dataset& data, const SubspaceData& sub, const FitOptions& op
   so.max_num_iterations = opt.max_iterations;
   so.num_threads = opt.threads;
   so.function_tolerance = opt.function_tolerance;
-  so.parameter_tolerance = 1e-12;
+  so.parameter_tolerance = 1e-10;
   so.gradient_tolerance = 1e-14;
   so.logging_type = ceres::SILENT;
   std::string invalid;

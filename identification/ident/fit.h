@@ -51,10 +51,15 @@ SubspaceData Moesp(const Dataset& data, int horizon);
 struct FitOptions {
   int order = 4;
   bool unit_dc = false;
+  bool offset = false;  ///< Per-segment velocity offset (ModalStructure::offset).
+  /// Position data: minimise the error of the step-mean velocities
+  /// (p_k+1 - p_k) / h_k instead of the positions (the position error prefiltered
+  /// by (1 - q^-1) / h: drift no longer dominates; the model is still exact).
+  bool increments = false;
   double sigma_min = 1e-3;
   int max_iterations = 200;
   int threads = 2;
-  double function_tolerance = 1e-12;
+  double function_tolerance = 1e-10;
 };
 
 /// Result of one order.

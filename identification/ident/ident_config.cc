@@ -263,8 +263,8 @@ bool ReadIdentConfig(const std::string& path, IdentConfig* out, std::vector<Load
   // model
   if (const YamlValue* mv = r.Find(top, "model")) {
     YamlFields f;
-    if (r.Mapping(*mv, {"name", "description", "order", "selection", "dc_gain", "horizon", "max_iterations",
-                        "threads", "function_tolerance", "min_damping_rate"},
+    if (r.Mapping(*mv, {"name", "description", "order", "selection", "dc_gain", "offset", "horizon",
+                        "max_iterations", "threads", "function_tolerance", "min_damping_rate"},
                   &f)) {
       ModelConfig& m = out->model;
       if (const YamlValue* v = r.Find(f, "name")) r.String(*v, &m.name);
@@ -302,6 +302,10 @@ bool ReadIdentConfig(const std::string& path, IdentConfig* out, std::vector<Load
       if (const YamlValue* v = r.Find(f, "dc_gain")) {
         std::string s;
         if (r.Enum(*v, {"free", "unit"}, &s)) m.unit_dc_gain = s == "unit";
+      }
+      if (const YamlValue* v = r.Find(f, "offset")) {
+        std::string s;
+        if (r.Enum(*v, {"none", "velocity"}, &s)) m.offset = s == "velocity";
       }
       if (const YamlValue* v = r.Find(f, "horizon")) {
         long n;

@@ -74,10 +74,14 @@ struct ModelConfig {
   /// parameters); aic: N ln(SSE/N) + 2k; validation: best validation fit.
   enum class Selection { kBic, kAic, kValidation } selection = Selection::kBic;
   bool unit_dc_gain = false;  ///< Constrain C A^-1 B = -I (Assumption 1).
+  /// Estimate a constant velocity offset per segment beside the initial state
+  /// (a disturbance such as a drifting motion-capture frame); also applied to
+  /// every compared model.
+  bool offset = false;
   int horizon = 0;            ///< Subspace block rows (0: max(2 nz_max / outputs + 2, 10)).
   int max_iterations = 200;
   int threads = 2;
-  double function_tolerance = 1e-12;
+  double function_tolerance = 1e-10;
   /// Positive minimum damping rate sigma (1/s) of every mode: sigma = sigma_min + exp(theta).
   double min_damping_rate = 1e-3;
 };

@@ -107,6 +107,7 @@ int Identify(const IdentConfig& config, IdentifyReport* r, std::vector<LoadMessa
     FitOptions fo;
     fo.order = order;
     fo.unit_dc = mc.unit_dc_gain;
+    fo.offset = mc.offset;
     fo.sigma_min = mc.min_damping_rate;
     fo.max_iterations = mc.max_iterations;
     fo.threads = mc.threads;
@@ -114,7 +115,7 @@ int Identify(const IdentConfig& config, IdentifyReport* r, std::vector<LoadMessa
     o.ok = FitModel(data, r->subspace, fo, &o.fit, &o.why);
     if (o.ok) {
       any = true;
-      o.eval = EvaluateModel(mc.name, o.fit.A, o.fit.B, o.fit.C, data);
+      o.eval = EvaluateModel(mc.name, o.fit.A, o.fit.B, o.fit.C, data, mc.offset);
       const double N = o.fit.residuals, k = o.fit.free_parameters;
       const double sse = std::max(2.0 * o.fit.final_cost, 1e-300);
       o.bic = N * std::log(sse / N) + k * std::log(N);
@@ -157,7 +158,7 @@ int Identify(const IdentConfig& config, IdentifyReport* r, std::vector<LoadMessa
   const FitResult& fit = r->best().fit;
   r->verify = VerifyLinearModel(fit.A, fit.B, fit.C, vo);
   for (Comparison& c : r->compared) {
-    c.eval = EvaluateModel(c.name, c.A, c.B, c.C, data);
+    c.eval = EvaluateModel(c.name, c.A, c.B, c.C, data, mc.offset);
     c.verify = VerifyLinearModel(c.A, c.B, c.C, vo);
   }
   r->seconds_total = Seconds(t0);
@@ -266,7 +267,8 @@ std::string IdentifyText(const IdentifyReport& r) {
   }
   const OrderResult& b = r.best();
   os << "model " << c.model.name << ": order " << b.order << ", initialised by " << b.fit.init_method
-     << (c.model.unit_dc_gain ? ", constrained C A^-1 B = -I" : ", DC gain free") << "\n";
+     << (c.model.unit_dc_gain ? ", constrained C A^-1 B = -I" : ", DC gain free")
+     << (c.model.offset ? ", velocity offset per segment" : "") << "\n";
   os << "ceres: " << b.fit.ceres_brief << "\n";
   os << "  cost " << F(b.fit.initial_cost, 6) << " -> " << F(b.fit.final_cost, 6) << " (1/2 sum of squares, "
      << b.fit.residuals << " residuals, " << b.fit.free_parameters << " free parameters)\n";

@@ -35,13 +35,18 @@ struct ModalStructure {
   int m = 1, p = 1;
   bool position = false;
   bool unit_dc = false;
+  /// A constant velocity offset b per segment (a disturbance, not a mode):
+  /// v = C z + b, i.e. p_k+1 = p_k + C int z + b h.
+  bool offset = false;
   double sigma_min = 1e-3;
   std::vector<int> blocks;  ///< 2 (complex pair) or 1 (real), in state order.
   int nz() const;
   int num_mode_params() const { return nz(); }  ///< 2 per pair, 1 per real mode.
   int num_params() const { return num_mode_params() + nz() * m + p * nz(); }
-  /// Initial-state entries per segment: [p0 (position only); z0].
-  int x0_size() const { return nz() + (position ? p : 0); }
+  /// Per-segment entries: [p0 (position only); b (offset only); z0].
+  int x0_size() const { return nz() + (position ? p : 0) + (offset ? p : 0); }
+  int offset_index() const { return position ? p : 0; }
+  int z0_index() const { return offset_index() + (offset ? p : 0); }
   /// Parameters that do not change the input-output behaviour (the modal
   /// realisation is unique up to a scaled rotation per pair and a scaling per
   /// real mode; the DC constraint removes m^2 more).
@@ -194,7 +199,7 @@ void EffectiveC(const ModalStructure& s, const T* theta, T* C) {
   }
 }
 
-/// Simulates one segment: y (T x p, row-major) from theta, x0 ([p0;] z0) and
+/// Simulates one segment: y (T x p, row-major) from theta, x0 ([p0;] [b;] z0) and
 /// the inputs u (T x m, row-major doubles).
 template <typename T>
 void SimulateModal(const ModalStructure& s, const T* theta, const T* x0, const StepPlan& plan,
@@ -230,7 +235,7 @@ void SimulateModal(const ModalStructure& s, const T* theta, const T* x0, const S
   }
   std::vector<Cx<T>> c(q), b(q);
   std::vector<T> pos(p, T(0.0));
-  const int off = s.position ? p : 0;
+  const int off = s.z0_index(), boff = s.offset_index();
   for (int a = 0; a < p && s.position; ++a) pos[a] = x0[a];
   {
     int row = 0;
@@ -252,12 +257,15 @@ void SimulateModal(const ModalStructure& s, const T* theta, const T* x0, const S
           if (s.blocks[j] == 2) acc += C[a * nz + row + 1] * c[j].im;
           row += s.blocks[j];
         }
-        y[k * p + a] = acc;
+        y[k * p + a] = s.offset ? acc + x0[boff + a] : acc;
       }
     }
     if (k + 1 == T_len) break;
     const int id = plan.step_id[k];
     const double* uk = u + k * m;
+    if (s.position && s.offset) {
+      for (int a = 0; a < p; ++a) pos[a] += x0[boff + a] * T(plan.steps[id]);
+    }
     int row = 0;
     for (int j = 0; j < q; ++j) {
       Cx<T> bj{T(0.0), T(0.0)};

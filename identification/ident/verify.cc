@@ -206,40 +206,20 @@ Integral ImpulseL1Norm(const MatrixXd& A, const MatrixXd& N, const MatrixXd& M, 
   const Eigen::SelfAdjointEigenSolver<MatrixXd> ep(P, Eigen::EigenvaluesOnly);
   const double lmin = ep.eigenvalues()(0), lmax = ep.eigenvalues()(nz - 1);
   const double tail_factor = SigmaMax(N) * std::sqrt(lmax / lmin) * 2.0 * lmax;
-
-  const double rho = A.eigenvalues().cwiseAbs().maxCoeff();
-  const double H = 1.0 / std::max(rho, 1e-12);  // top-level panel width
   const std::vector<double> x = KronrodNodes();
-  std::vector<MatrixXd> node_N(15);
-  for (int j = 0; j < 15; ++j) node_N[j] = (A * (0.5 * H * (1.0 + x[j]))).exp() * N;
-  const MatrixXd phi_H = (A * H).exp();
-
-  std::vector<MatrixXd> left;  // left[k] = M e^{A k H}
-  left.push_back(M);
-  std::priority_queue<Segment> queue;
-  double total = 0.0, total_err = 0.0, tail = 0.0;
-  const int kMaxPanels = 200000;
-  double f[15];
-  for (int k = 0;; ++k) {
-    for (int j = 0; j < 15; ++j) f[j] = SigmaMax(MatrixXd(left[k] * node_N[j]));
-    out.evaluations += 15;
-    Segment s{k * H, (k + 1) * H, k, 0.0, 0.0};
-    double g7;
-    Gk15(f, 0.5 * H, &s.k15, &g7);
-    s.err = std::fabs(s.k15 - g7);
-    total += s.k15;
-    total_err += s.err;
-    queue.push(s);
-    left.push_back(left[k] * phi_H);
-    tail = SigmaMax(left[k + 1]) * tail_factor;
-    out.horizon = (k + 1) * H;
-    if (tail <= 0.1 * rel_tol * total || (total == 0.0 && tail == 0.0)) break;
-    if (k + 1 >= kMaxPanels) break;
-  }
   const double abs_floor = std::numeric_limits<double>::min();
+  const long kMaxEvaluations = 3000000;
+
+  // Top-level panels [t_k, t_k+1] grow geometrically from the fastest time scale
+  // 1/rho(A) (factor 1.25), so slow modes cost O(log) panels; adaptive bisection
+  // refines wherever the integrand needs it. left[k] = M e^{A t_k}.
+  const double rho = A.eigenvalues().cwiseAbs().maxCoeff();
+  std::vector<double> start = {0.0};
+  std::vector<MatrixXd> left = {M};
+  double f[15];
   // G7K15 on [a, b] inside top-level panel `panel`.
   auto rule = [&](double a, double b, int panel) {
-    const double h = 0.5 * (b - a), c = 0.5 * (a + b) - panel * H;
+    const double h = 0.5 * (b - a), c = 0.5 * (a + b) - start[panel];
     for (int j = 0; j < 15; ++j) f[j] = SigmaMax(MatrixXd(left[panel] * (A * (c + h * x[j])).exp() * N));
     out.evaluations += 15;
     Segment s{a, b, panel, 0.0, 0.0};
@@ -248,17 +228,32 @@ Integral ImpulseL1Norm(const MatrixXd& A, const MatrixXd& N, const MatrixXd& M, 
     s.err = std::fabs(s.k15 - g7);
     return s;
   };
+  std::priority_queue<Segment> queue;
+  double total = 0.0, total_err = 0.0, tail = 0.0;
+  double H = 1.0 / std::max(rho, 1e-12);
+  for (int k = 0;; ++k) {
+    const Segment s = rule(start[k], start[k] + H, k);
+    total += s.k15;
+    total_err += s.err;
+    queue.push(s);
+    start.push_back(start[k] + H);
+    left.push_back(left[k] * (A * H).exp());
+    tail = SigmaMax(left[k + 1]) * tail_factor;
+    out.horizon = start[k + 1];
+    if (tail <= 0.1 * rel_tol * total || (total == 0.0 && tail == 0.0)) break;
+    if (out.evaluations > kMaxEvaluations / 4 || !std::isfinite(tail)) break;
+    H *= 1.25;
+  }
   // |K15 - G7| underestimates the error on panels with a kink of |.| (a sign
   // change of a SISO response, a crossing of singular values), so refinement
   // aims at a tenth of the tolerance, and the error reported is the change of
   // the total when every panel is bisected once more (the refined total is
   // reported); a check that fails tightens the target and refines again.
-  const int kMaxSplits = 20000;
   double target = 0.1 * rel_tol;
   double refined = total, check = 0.0;
-  for (int pass = 0; pass < 6; ++pass) {
-    for (int split = 0; split < kMaxSplits && total_err > std::max(target * total, abs_floor) && !queue.empty();
-         ++split) {
+  for (int pass = 0; pass < 6 && out.evaluations < kMaxEvaluations; ++pass) {
+    while (total_err > std::max(target * total, abs_floor) && !queue.empty() &&
+           out.evaluations < kMaxEvaluations) {
       const Segment s = queue.top();
       queue.pop();
       total -= s.k15;

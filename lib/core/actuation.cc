@@ -1,6 +1,7 @@
 #include "core/actuation.h"
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <random>
 #include <sstream>
@@ -46,7 +47,9 @@ class IdealModel final : public ActuationModel {
 class LinearStepper final : public ActuationStepper {
  public:
   LinearStepper(const RowMatrix& phi, int n, int nz)
-      : n_(n), nz_(nz), width_(nz + n), rows_(phi.block(0, n, n + nz, nz + n)) {}
+      : n_(n), nz_(nz), width_(nz + n), rows_(phi.block(0, n, n + nz, nz + n)) {
+    assert(nz <= kMaxState && "ValidateLinear limits models to 64 states");
+  }
   void Step(double* p, double* z, const double* v_star) const override {
     double znew[kMaxState];
     const double* r = rows_.data();

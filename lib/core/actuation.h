@@ -50,7 +50,7 @@ class ActuationModel {
   /// v = g(z, v*); writes n entries. No allocation.
   virtual void Output(const double* z, const double* v_star, double* v) const = 0;
   /// A state whose output is the velocity v0 at rest (z' = 0 for v* = v0);
-  /// v0 = 0 gives z = 0. Writes state_dim entries.
+  /// v0 = 0 gives z = 0; saturated_lag clamps v0 to vmax. Writes state_dim entries.
   virtual void SteadyState(const double* v0, double* z) const = 0;
   /// Discretisation for step dt > 0.
   virtual std::unique_ptr<ActuationStepper> Discretize(double dt) const = 0;
@@ -59,7 +59,7 @@ class ActuationModel {
 /// v = v*.
 std::unique_ptr<ActuationModel> MakeIdealModel(int dim);
 
-/// Linear model (A nz x nz, B nz x n, C n x nz). `ValidateLinear` first.
+/// Linear model (A nz x nz, B nz x n, C n x nz, nz <= 64). `ValidateLinear` first.
 std::unique_ptr<ActuationModel> MakeLinearModel(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
                                                 const Eigen::MatrixXd& C, const char* kind = "linear");
 

@@ -209,7 +209,7 @@ RunSummary Simulate(const SimWorld& world, const SafetyFilter& filter,
     double step_min = std::numeric_limits<double>::infinity();
     int pi = -1, pj = -1;
     for (int i = 0; i < na; ++i) {
-      world.agents[i].model->Output(&z[zoff[i]], &v_star[i * n], &v[i * n]);
+      world.agents[i].model->Output(z.data() + zoff[i], &v_star[i * n], &v[i * n]);
       double e2 = 0.0;
       for (int a = 0; a < n; ++a) {
         const double e = v[i * n + a] - v_star[i * n + a];
@@ -270,7 +270,7 @@ RunSummary Simulate(const SimWorld& world, const SafetyFilter& filter,
     bool finite = true;
     int bad = -1;
     for (int i = 0; i < na; ++i) {
-      steppers[i]->Step(&p[i * n], &z[zoff[i]], &v_star[i * n]);
+      steppers[i]->Step(&p[i * n], z.data() + zoff[i], &v_star[i * n]);
       double s = 0.0;
       for (int a = 0; a < n; ++a) s += p[i * n + a] * 0.0;
       for (int q = zoff[i]; q < zoff[i + 1]; ++q) s += z[q] * 0.0;
