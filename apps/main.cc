@@ -19,8 +19,10 @@ int main(int argc, char** argv) {
   safeqp::app::AddMapCommand(app, &exit_code);
   safeqp::app::AddRunCommand(app, &exit_code);
   safeqp::app::AddReproduceCommand(app, &exit_code);
+#ifdef SAFEQP_WITH_IDENT
   safeqp::app::AddVerifyCommand(app, &exit_code);
   safeqp::app::AddIdentifyCommand(app, &exit_code);
+#endif
   safeqp::app::AddSweepCommand(app, &exit_code);
   safeqp::app::AddBenchCommand(app, &exit_code);
   try {

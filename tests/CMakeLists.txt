@@ -2,8 +2,15 @@
 # Catch2 test case separately. Cases tagged [slow] are excluded from the
 # default label set: run them with `ctest -L slow`.
 file(GLOB SAFEQP_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cc)
+# The identification tests build with the module (SAFEQP_BUILD_IDENT).
+if(NOT SAFEQP_BUILD_IDENT)
+  list(FILTER SAFEQP_TEST_SOURCES EXCLUDE REGEX "test_ident_[^/]*\\.cc$")
+endif()
 add_executable(safeqp_tests main.cc alloc_counter.cc ${SAFEQP_TEST_SOURCES})
-target_link_libraries(safeqp_tests PRIVATE safeqp_ident safeqp_io safeqp_core Catch2::Catch2)
+target_link_libraries(safeqp_tests PRIVATE safeqp_io safeqp_core Catch2::Catch2)
+if(SAFEQP_BUILD_IDENT)
+  target_link_libraries(safeqp_tests PRIVATE safeqp_ident)
+endif()
 target_compile_definitions(safeqp_tests PRIVATE
   SAFEQP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   SAFEQP_BINARY="$<TARGET_FILE:safeqp>")

@@ -17,8 +17,9 @@ for the next --val samples (validation); u is the velocity reference v*
 input excites every mode); p and v the position and velocity of the model
 z' = A z + B u, v = C z, p' = v, simulated *exactly* with u held over each
 step (zero-order hold, matrix exponential of the augmented system per step).
-Sample times are uneven: t_k+1 - t_k = (1 + jitter * U(-1, 1)) / rate, and with
---drop a fraction of the samples is missing (the step doubles). Gaussian
+Sample times are uneven: t_k+1 - t_k = (1 + jitter * U(-1, 1)) / rate, rounded
+to 1e-4 s like a logger's timestamps, and with --drop a fraction of the samples
+is missing (the step doubles). Gaussian
 noise of standard deviation --pos-noise (m) and --vel-noise (m/s) is added to
 the written p and v (never to u). Needs python3-numpy and python3-scipy.
 """
@@ -93,7 +94,9 @@ def main():
         h = (1.0 + a.jitter * rng.uniform(-1, 1, T - 1)) / a.rate
         if a.drop > 0:
             h = h * np.where(rng.uniform(size=T - 1) < a.drop, 2.0, 1.0)
-        t = 1.0 + agent * 1e-3 + np.concatenate([[0.0], np.cumsum(h)])
+        # Timestamps with a logger's resolution (1e-4 s, as in the real log); the
+        # simulation uses these rounded times, so the log stays exact.
+        t = np.round(1.0 + agent * 1e-3 + np.concatenate([[0.0], np.cumsum(h)]), 4)
         # Piecewise-constant input: random levels held for random durations.
         u = np.zeros((T, m))
         for j in range(m):
@@ -124,7 +127,7 @@ def main():
         f.write("state No t " + " ".join(f"u{c}" for c in "xyz"[:m]) + " " +
                 " ".join(f"p{c}" for c in "xyz"[:n]) + " " + " ".join(f"v{c}" for c in "xyz"[:n]) + "\n")
         for t, agent, state, u, p, v in rows:
-            f.write(f"{state} {agent} {t:.9f} " + " ".join(f"{x:.12g}" for x in u) + " " +
+            f.write(f"{state} {agent} {t:.4f} " + " ".join(f"{x:.12g}" for x in u) + " " +
                     " ".join(f"{x:.12g}" for x in p) + " " + " ".join(f"{x:.12g}" for x in v) + "\n")
     os.replace(tmp, a.output)
 

@@ -130,7 +130,7 @@ bool BuildDataset(const IdentConfig& config, const LogTable& table, Dataset* out
   std::map<double, int> record_of_key;
   std::vector<std::vector<Row>> records;
   std::vector<int> rows_seen;  // all rows of the record (for rate-based time)
-  int nan_rows = 0;
+  int nan_rows = 0, overlap = 0, first_overlap = -1;
   LoadMessage first_nan;
   for (int r = 0; r < table.rows(); ++r) {
     const double key = c_record >= 0 ? table.at(r, c_record) : 0.0;
@@ -180,18 +180,19 @@ bool BuildDataset(const IdentConfig& config, const LogTable& table, Dataset* out
           break;
         case SplitConfig::By::kFilter: {
           const bool e = Passes(split.estimation, table, r), v = Passes(split.validation, table, r);
-          if (e && v) {
-            errors->push_back(table.Where(r, -1,
-                                          "row matches both split.estimation (" + split.estimation.text +
-                                              ") and split.validation (" + split.validation.text + ")"));
-            if (errors->size() - errors_before >= 20) return false;
-          }
+          if (e && v && overlap++ == 0) first_overlap = r;
           set = e ? 0 : v ? 1 : -1;
           break;
         }
       }
     }
     records[rec].push_back({r, t, set});
+  }
+  if (overlap > 0) {
+    errors->push_back(table.Where(first_overlap, -1,
+                                  std::to_string(overlap) + " row(s) match both split.estimation (" +
+                                      split.estimation.text + ") and split.validation (" + split.validation.text +
+                                      "), the first here; the two sets must not overlap"));
   }
   if (nan_rows > 0) {
     LoadMessage w = first_nan;
@@ -234,8 +235,24 @@ bool BuildDataset(const IdentConfig& config, const LogTable& table, Dataset* out
     }
   }
 
-  // Segments: maximal runs of consecutive rows of one record with one set.
-  std::vector<double> steps;
+  // Median step over consecutive kept rows; longer steps than max_gap_factor x
+  // the median are gaps that cut segments.
+  {
+    std::vector<double> all;
+    for (const auto& rows : records) {
+      for (std::size_t i = 1; i < rows.size(); ++i) {
+        if (rows[i].set >= 0 && rows[i - 1].set >= 0) all.push_back(rows[i].t - rows[i - 1].t);
+      }
+    }
+    if (!all.empty()) {
+      std::nth_element(all.begin(), all.begin() + all.size() / 2, all.end());
+      out->median_step = all[all.size() / 2];
+    }
+  }
+  const double max_step = d.max_gap_factor * out->median_step;
+  int gaps = 0;
+  LoadMessage first_gap;
+  // Segments: maximal runs of consecutive rows of one record with one set, no gap.
   int dropped_short = 0;
   LoadMessage first_short;
   for (int rec = 0; rec < static_cast<int>(records.size()); ++rec) {
@@ -247,7 +264,13 @@ bool BuildDataset(const IdentConfig& config, const LogTable& table, Dataset* out
         continue;
       }
       std::size_t j = i;
-      while (j + 1 < rows.size() && rows[j + 1].set == rows[i].set) ++j;
+      while (j + 1 < rows.size() && rows[j + 1].set == rows[i].set) {
+        if (out->median_step > 0 && rows[j + 1].t - rows[j].t > max_step) {
+          if (gaps++ == 0) first_gap = table.Where(rows[j + 1].row, c_time, "");
+          break;
+        }
+        ++j;
+      }
       const int T = static_cast<int>(j - i + 1);
       if (T < d.min_segment_samples) {
         if (dropped_short++ == 0) first_short = table.Where(rows[i].row, -1, "");
@@ -263,7 +286,6 @@ bool BuildDataset(const IdentConfig& config, const LogTable& table, Dataset* out
           s.t[k] = rows[i + k].t;
           for (int a = 0; a < m; ++a) s.u(k, a) = table.at(r, c_in[a]);
           for (int a = 0; a < p; ++a) s.y(k, a) = table.at(r, c_out[a]);
-          if (k > 0) steps.push_back(s.t[k] - s.t[k - 1]);
         }
         s.first_line = table.line[rows[i].row];
         s.last_line = table.line[rows[j].row];
@@ -291,23 +313,14 @@ bool BuildDataset(const IdentConfig& config, const LogTable& table, Dataset* out
     warnings->push_back({table.file, 0, 0, "", "no validation data: the split selects no validation segment",
                          true});
   }
-  if (!steps.empty()) {
-    std::vector<double> sorted = steps;
-    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
-    out->median_step = sorted[sorted.size() / 2];
-  }
-  // Long steps: exact under ZOH, but worth a warning.
-  for (const Segment& s : out->segments) {
-    for (int k = 1; k < s.samples(); ++k) {
-      if (s.t[k] - s.t[k - 1] > d.gap_warning_factor * out->median_step) {
-        std::ostringstream os;
-        os << "a step of " << s.t[k] - s.t[k - 1] << " s (median " << out->median_step
-           << " s) inside a segment starting at line " << s.first_line
-           << ": the input is assumed held over it (data.gap_warning_factor)";
-        warnings->push_back({table.file, 0, 0, "", os.str(), true});
-        break;
-      }
-    }
+  if (gaps > 0) {
+    LoadMessage w = first_gap;
+    w.warning = true;
+    std::ostringstream os;
+    os << gaps << " gap(s) longer than data.max_gap_factor x the median step (" << max_step
+       << " s) cut their segments (first here)";
+    w.message = os.str();
+    warnings->push_back(w);
   }
   // Excitation: every input must vary over the estimation data.
   for (int a = 0; a < m; ++a) {

@@ -4,7 +4,8 @@
 // agent of an interleaved log; the whole table when there is no record column).
 // Within a record, rows are taken in file order and cut into *segments*: a new
 // segment starts wherever a row is removed (by the row filter, by the split
-// filters, or as a NaN row) and where the estimation/validation set changes. Each
+// filters, or as a NaN row), where the estimation/validation set changes, and at
+// a gap (a step longer than max_gap_factor x the median step). Each
 // segment is a separate experiment with its own initial state. Time steps inside
 // a segment may be uneven; the input is held constant over each step (ZOH) and
 // every step is discretised exactly, nothing is resampled.
@@ -12,8 +13,8 @@
 // Checks (each an error with file:line:column, or a documented warning):
 //   time not strictly increasing within a record (error; hint when the log looks
 //   interleaved without a record column); NaN in a used column (warning and the
-//   row dropped, or an error with on_nan: error); a step longer than
-//   gap_warning_factor x the median step (warning); segments shorter than
+//   row dropped, or an error with on_nan: error); gaps (warning with the count,
+//   the segment is cut); segments shorter than
 //   min_segment_samples (warning, dropped); no estimation rows (error); an input
 //   constant over the estimation data (error: not exciting); an output constant
 //   over the estimation data (warning: fit % undefined).

@@ -69,25 +69,39 @@ Eigen::MatrixXd LinearSimulator::Simulate(const Segment& s, const Eigen::VectorX
   return y;
 }
 
-Eigen::MatrixXd LinearSimulator::SimulateFitted(const Segment& s, Eigen::VectorXd* x0) {
+Eigen::MatrixXd LinearSimulator::SimulateFitted(const Segment& s, Eigen::VectorXd* x0, bool increments) {
   const int T = s.samples(), nx = x0_size();
+  increments = increments && position_;
   // y = y_u + O x0: y_u from the input with x0 = 0, column j of O from x0 = e_j without input.
   const Eigen::MatrixXd yu = Simulate(s, Eigen::VectorXd::Zero(nx), true);
-  Eigen::MatrixXd O(T * p_, nx);
-  for (int j = 0; j < nx; ++j) {
-    const Eigen::MatrixXd yj = Simulate(s, Eigen::VectorXd::Unit(nx, j), false);
-    for (int k = 0; k < T; ++k) O.block(k * p_, j, p_, 1) = yj.row(k).transpose();
+  std::vector<Eigen::MatrixXd> yj(nx);
+  for (int j = 0; j < nx; ++j) yj[j] = Simulate(s, Eigen::VectorXd::Unit(nx, j), false);
+  // Criterion rows: samples, or increments (y_k+1 - y_k) / h_k.
+  const int rows = increments ? T - 1 : T;
+  auto crit = [&](const Eigen::MatrixXd& y, int k) -> Eigen::VectorXd {
+    if (!increments) return y.row(k).transpose();
+    return (y.row(k + 1) - y.row(k)).transpose() / (s.t[k + 1] - s.t[k]);
+  };
+  Eigen::MatrixXd O(rows * p_, nx);
+  Eigen::VectorXd r(rows * p_);
+  for (int k = 0; k < rows; ++k) {
+    for (int j = 0; j < nx; ++j) O.block(k * p_, j, p_, 1) = crit(yj[j], k);
+    r.segment(k * p_, p_) = crit(s.y, k) - crit(yu, k);
   }
-  Eigen::VectorXd r(T * p_);
-  for (int k = 0; k < T; ++k) r.segment(k * p_, p_) = (s.y.row(k) - yu.row(k)).transpose();
   *x0 = O.completeOrthogonalDecomposition().solve(r);
   Eigen::MatrixXd y = yu;
-  for (int k = 0; k < T; ++k) y.row(k) += (O.block(k * p_, 0, p_, nx) * *x0).transpose();
+  for (int j = 0; j < nx; ++j) y += (*x0)[j] * yj[j];
+  if (increments) {
+    // p0 does not enter the criterion; place the simulation on the measured mean position.
+    const Eigen::RowVectorXd shift = (s.y - y).colwise().mean();
+    y.rowwise() += shift;
+    x0->head(p_) += shift.transpose();
+  }
   return y;
 }
 
 Evaluation EvaluateModel(const std::string& name, const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
-                         const Eigen::MatrixXd& C, const Dataset& data, bool offset) {
+                         const Eigen::MatrixXd& C, const Dataset& data, bool offset, bool increments) {
   Evaluation e;
   e.model_name = name;
   LinearSimulator sim(A, B, C, data.position, offset);
@@ -102,7 +116,7 @@ Evaluation EvaluateModel(const std::string& name, const Eigen::MatrixXd& A, cons
   init(&e.set[1]);
   for (const Segment& s : data.segments) {
     Eigen::VectorXd x0;
-    Eigen::MatrixXd yh = sim.SimulateFitted(s, &x0);
+    Eigen::MatrixXd yh = sim.SimulateFitted(s, &x0, increments);
     const int set = s.validation ? 1 : 0;
     GroupFit* groups[2] = {&e.set[set], &e.record[set][s.record]};
     init(groups[1]);

@@ -60,8 +60,9 @@ class LinearSimulator {
                   bool offset = false);
   /// Outputs (T x p) from x0 = [p0 (position only); b (offset only); z0].
   Eigen::MatrixXd Simulate(const Segment& s, const Eigen::VectorXd& x0, bool with_input = true);
-  /// Least-squares x0, then Simulate.
-  Eigen::MatrixXd SimulateFitted(const Segment& s, Eigen::VectorXd* x0);
+  /// Least-squares x0, then Simulate. `increments` (position data): x0
+  /// minimises the error of the step-mean velocities instead of the positions.
+  Eigen::MatrixXd SimulateFitted(const Segment& s, Eigen::VectorXd* x0, bool increments = false);
   int x0_size() const { return nz_ + (position_ ? p_ : 0) + (offset_ ? p_ : 0); }
 
  private:
@@ -73,9 +74,11 @@ class LinearSimulator {
 };
 
 /// Simulates every segment of `data` with x0 (and the offset b, when `offset`)
-/// by least squares, and tabulates.
+/// by least squares on the fit criterion (positions, or step-mean velocities
+/// with `increments`), and tabulates.
 Evaluation EvaluateModel(const std::string& name, const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
-                         const Eigen::MatrixXd& C, const Dataset& data, bool offset = false);
+                         const Eigen::MatrixXd& C, const Dataset& data, bool offset = false,
+                         bool increments = false);
 
 }  // namespace safeqp::ident
 

@@ -87,21 +87,115 @@ double* CPart(const ModalStructure& s, std::vector<double>& th) {
   return th.data() + s.num_mode_params() + s.nz() * s.m;
 }
 
-// Continuous poles -> modal structure and mode parameters.
-void SetModes(const std::vector<std::complex<double>>& poles, double sigma_min, ModalStructure* s,
-              std::vector<double>* modes) {
+// Continuous poles with C in real modal coordinates (a complex pole with
+// im > 0 owns two columns, for the block [-s w; -w -s]; a real pole one) ->
+// block structure, mode parameters, and C in block coordinates. Complex
+// poles become pair blocks; real poles are paired by magnitude (a leftover one
+// stays a real mode).
+void SetModes(const std::vector<std::complex<double>>& poles, const MatrixXd& Cm, double sigma_min,
+              ModalStructure* s, std::vector<double>* modes, MatrixXd* Cb) {
+  struct Item {
+    std::complex<double> lam;
+    int col;
+  };
+  std::vector<Item> complex_poles, real_poles;
+  int col = 0;
+  for (const auto& lam : poles) {
+    (lam.imag() > 0 ? complex_poles : real_poles).push_back({lam, col});
+    col += lam.imag() > 0 ? 2 : 1;
+  }
+  std::sort(real_poles.begin(), real_poles.end(),
+            [](const Item& a, const Item& b) { return a.lam.real() > b.lam.real(); });  // slowest first
   s->blocks.clear();
   modes->clear();
-  for (const auto& lam : poles) {
-    const double sig = std::max(-lam.real() - sigma_min, 1e-6);
-    if (lam.imag() > 0) {
-      s->blocks.push_back(2);
-      modes->push_back(std::log(sig));
-      modes->push_back(lam.imag());
-    } else {
-      s->blocks.push_back(1);
-      modes->push_back(std::log(sig));
+  const int p = static_cast<int>(Cm.rows());
+  std::vector<Eigen::VectorXd> cols;
+  for (const Item& it : complex_poles) {
+    // Modal w = diag(1, 1/w) z for the block [-s 1; -w^2 -s]: C_block = C_modal diag(1, 1/w).
+    double a, b;
+    PairParameters(it.lam.real(), it.lam.real(), it.lam.imag(), sigma_min, &a, &b);
+    s->blocks.push_back(2);
+    modes->push_back(a);
+    modes->push_back(b);
+    cols.push_back(Cm.col(it.col));
+    cols.push_back(Cm.col(it.col + 1) / it.lam.imag());
+  }
+  for (size_t i = 0; i + 1 < real_poles.size(); i += 2) {
+    const double l1 = real_poles[i].lam.real(), l2 = real_poles[i + 1].lam.real();
+    double a, b;
+    PairParameters(l1, l2, 0.0, sigma_min, &a, &b);
+    s->blocks.push_back(2);
+    modes->push_back(a);
+    modes->push_back(b);
+    // Block [-s 1; d^2 -s] = V diag(l1, l2) V^-1, V = [1 1; d -d]: C_block = C_modal V^-1.
+    const double d = std::max(0.5 * (l1 - l2), 1e-6 * std::max(1.0, std::fabs(l1)));
+    const Eigen::VectorXd c1 = Cm.col(real_poles[i].col), c2 = Cm.col(real_poles[i + 1].col);
+    cols.push_back(0.5 * (c1 + c2));
+    cols.push_back((c1 - c2) / (2.0 * d));
+  }
+  if (real_poles.size() % 2 == 1) {
+    const Item& it = real_poles.back();
+    s->blocks.push_back(1);
+    modes->push_back(std::log(std::max(-it.lam.real() - sigma_min, 1e-9)));
+    cols.push_back(Cm.col(it.col));
+  }
+  Cb->resize(p, static_cast<int>(cols.size()));
+  for (size_t j = 0; j < cols.size(); ++j) Cb->col(static_cast<int>(j)) = cols[j];
+}
+
+// Output form of a fitted model: pairs with complex poles as [-s w; -w -s],
+// pairs with distinct real poles as two real modes, each block scaled so that its
+// rows of B and columns of C have equal norms, blocks sorted by natural frequency.
+void CanonicalForm(const ModalStructure& s, MatrixXd* A, MatrixXd* B, MatrixXd* C) {
+  struct Blk {
+    MatrixXd A, B, C;
+    double wn;
+  };
+  std::vector<Blk> out;
+  int row = 0;
+  for (int n : s.blocks) {
+    const MatrixXd Ab = A->block(row, row, n, n), Bb = B->middleRows(row, n), Cb = C->middleCols(row, n);
+    row += n;
+    if (n == 1) {
+      out.push_back({Ab, Bb, Cb, std::fabs(Ab(0, 0))});
+      continue;
     }
+    const double sig = -Ab(0, 0), q = -Ab(1, 0);
+    const double tiny = 1e-10 * std::max(1.0, sig * sig);
+    if (q > tiny) {
+      const double w = std::sqrt(q);
+      MatrixXd Am(2, 2);
+      Am << -sig, w, -w, -sig;
+      MatrixXd Bm = Bb, Cm = Cb;
+      Bm.row(1) /= w;
+      Cm.col(1) *= w;
+      out.push_back({Am, Bm, Cm, std::hypot(sig, w)});
+    } else if (q < -tiny) {
+      const double d = std::sqrt(-q);
+      MatrixXd V(2, 2);
+      V << 1, 1, d, -d;
+      const MatrixXd Bm = V.inverse() * Bb, Cm = Cb * V;
+      for (int k = 0; k < 2; ++k) {
+        MatrixXd Ak(1, 1);
+        Ak << -sig + (k == 0 ? d : -d);
+        out.push_back({Ak, Bm.row(k), Cm.col(k), std::fabs(Ak(0, 0))});
+      }
+    } else {
+      out.push_back({Ab, Bb, Cb, sig});
+    }
+  }
+  std::stable_sort(out.begin(), out.end(), [](const Blk& a, const Blk& b) { return a.wn < b.wn; });
+  const int nz = static_cast<int>(A->rows());
+  A->setZero(nz, nz);
+  row = 0;
+  for (Blk& b : out) {
+    const int n = static_cast<int>(b.A.rows());
+    const double nb = b.B.norm(), nc = b.C.norm();
+    const double alpha = (nb > 0 && nc > 0) ? std::sqrt(nc / nb) : 1.0;
+    A->block(row, row, n, n) = b.A;
+    B->middleRows(row, n) = alpha * b.B;
+    C->middleCols(row, n) = b.C / alpha;
+    row += n;
   }
 }
 
@@ -212,17 +306,6 @@ void SolveC(const ModalStructure& s, std::vector<double>* theta, const std::vect
     if (s.position) (*x0)[i].head(p) = sol.row(col++).transpose();
     if (s.offset) (*x0)[i].segment(s.offset_index(), p) = sol.row(col).transpose();
   }
-}
-
-double Cost(const ModalStructure& s, const std::vector<double>& theta, const std::vector<SegData>& segs,
-            const std::vector<VectorXd>& x0) {
-  double c = 0.0;
-  for (size_t i = 0; i < segs.size(); ++i) {
-    const VectorXd e = CritOut(s, theta, x0[i], segs[i], true) -
-                       Eigen::Map<const VectorXd>(segs[i].target.data(), segs[i].target.size());
-    c += 0.5 * e.squaredNorm();
-  }
-  return c;
 }
 
 struct SegmentCost {
@@ -428,17 +511,17 @@ bool FitModel(const Dataset& data, const SubspaceData& sub, const FitOptions& op
                        (sub.ok ? std::string("order too high for the horizon") : sub.why) + ")";
   }
   std::vector<double> modes;
-  SetModes(poles, opt.sigma_min, &s, &modes);
+  MatrixXd Cb;
+  SetModes(poles, Cm, opt.sigma_min, &s, &modes, &Cb);
   const int nz = s.nz();
   std::vector<double> theta(s.num_params(), 0.0);
   std::copy(modes.begin(), modes.end(), theta.begin());
   {
     double* C = CPart(s, theta);
-    // Cm columns follow the modal coordinates in the order of `poles` (as SetModes).
     for (int a = 0; a < s.p; ++a) {
-      for (int j = 0; j < nz; ++j) C[a * nz + j] = Cm.cols() == nz ? Cm(a, j) : 0.0;
+      for (int j = 0; j < nz; ++j) C[a * nz + j] = Cb(a, j);
     }
-    if (Cm.isZero()) {
+    if (Cb.isZero()) {
       for (int j = 0; j < nz; ++j) C[(j % s.p) * nz + j] = 1.0;
     }
   }
@@ -460,7 +543,6 @@ bool FitModel(const Dataset& data, const SubspaceData& sub, const FitOptions& op
     SolveBAndX0(free, &theta, segs, &x0);
   }
   ModalToMatrices(s, theta.data(), &out->A0, &out->B0, &out->C0);
-  out->initial_cost = Cost(s, theta, segs, x0);
 
   ceres::Problem problem;
   for (size_t i = 0; i < segs.size(); ++i) {
@@ -469,6 +551,26 @@ bool FitModel(const Dataset& data, const SubspaceData& sub, const FitOptions& op
     cost->AddParameterBlock(s.x0_size());
     cost->SetNumResiduals(segs[i].Rows(s.p));
     problem.AddResidualBlock(cost, nullptr, {theta.data(), x0[i].data()});
+  }
+  // Bounds: a in [ln 1e-6, ln(5 / h)] (a time constant below a fifth of a step
+  // is indistinguishable from a direct feedthrough); for pairs q + e^{2a} = e^b
+  // with b <= ln((0.99 pi / h)^2 + (5 / h)^2), so complex poles stay below Nyquist.
+  {
+    const double h = std::max(data.median_step, 1e-12);
+    const double a_lo = std::log(1e-6), a_hi = std::log(5.0 / h);
+    const double b_lo = std::log(1e-12), b_hi = std::log(std::pow(0.99 * M_PI / h, 2) + std::pow(5.0 / h, 2));
+    int par = 0;
+    for (int b : s.blocks) {
+      theta[par] = std::clamp(theta[par], a_lo, a_hi);
+      problem.SetParameterLowerBound(theta.data(), par, a_lo);
+      problem.SetParameterUpperBound(theta.data(), par, a_hi);
+      if (b == 2) {
+        theta[par + 1] = std::clamp(theta[par + 1], b_lo, b_hi);
+        problem.SetParameterLowerBound(theta.data(), par + 1, b_lo);
+        problem.SetParameterUpperBound(theta.data(), par + 1, b_hi);
+      }
+      par += b;
+    }
   }
   ceres::Solver::Options so;
   so.linear_solver_type = ceres::DENSE_QR;
@@ -487,6 +589,7 @@ bool FitModel(const Dataset& data, const SubspaceData& sub, const FitOptions& op
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
   out->iterations = static_cast<int>(summary.iterations.size()) - 1;
+  out->initial_cost = summary.initial_cost;
   out->final_cost = summary.final_cost;
   out->converged = summary.termination_type == ceres::CONVERGENCE;
   out->termination = summary.message;
@@ -497,36 +600,12 @@ bool FitModel(const Dataset& data, const SubspaceData& sub, const FitOptions& op
   out->residuals = residuals;
   out->free_parameters = s.num_params() - s.gauge() + static_cast<int>(segs.size()) * s.x0_size();
 
-  // Output form: modes sorted by natural frequency, each block balanced so that
-  // its rows of B and columns of C have equal norms (a state scaling).
   MatrixXd A, B, C;
   ModalToMatrices(s, theta.data(), &A, &B, &C);
-  std::vector<int> starts;
-  {
-    int row = 0;
-    for (int b : s.blocks) starts.push_back(row), row += b;
-  }
-  std::vector<int> perm(s.blocks.size());
-  std::iota(perm.begin(), perm.end(), 0);
-  auto wn = [&](int j) {
-    const int r = starts[j];
-    return s.blocks[j] == 2 ? std::hypot(A(r, r), A(r, r + 1)) : std::fabs(A(r, r));
-  };
-  std::stable_sort(perm.begin(), perm.end(), [&](int a, int b) { return wn(a) < wn(b); });
-  MatrixXd As = MatrixXd::Zero(nz, nz), Bs(nz, s.m), Cs(s.p, nz);
-  int row = 0;
-  for (int j : perm) {
-    const int b = s.blocks[j], r = starts[j];
-    const double nb = B.middleRows(r, b).norm(), nc = C.middleCols(r, b).norm();
-    const double alpha = (nb > 0 && nc > 0) ? std::sqrt(nc / nb) : 1.0;
-    As.block(row, row, b, b) = A.block(r, r, b, b);
-    Bs.middleRows(row, b) = alpha * B.middleRows(r, b);
-    Cs.middleCols(row, b) = C.middleCols(r, b) / alpha;
-    row += b;
-  }
-  out->A = As;
-  out->B = Bs;
-  out->C = Cs;
+  CanonicalForm(s, &A, &B, &C);
+  out->A = A;
+  out->B = B;
+  out->C = C;
   out->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
   return true;
 }

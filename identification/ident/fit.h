@@ -55,11 +55,11 @@ struct FitOptions {
   /// Position data: minimise the error of the step-mean velocities
   /// (p_k+1 - p_k) / h_k instead of the positions (the position error prefiltered
   /// by (1 - q^-1) / h: drift no longer dominates; the model is still exact).
-  bool increments = false;
+  bool increments = true;
   double sigma_min = 1e-3;
   int max_iterations = 200;
   int threads = 2;
-  double function_tolerance = 1e-10;
+  double function_tolerance = 1e-8;
 };
 
 /// Result of one order.

@@ -133,7 +133,7 @@ bool ReadIdentConfig(const std::string& path, IdentConfig* out, std::vector<Load
   if (const YamlValue* dv = r.Required(top, root, "data")) {
     YamlFields f;
     if (r.Mapping(*dv, {"file", "format", "delimiter", "run", "time", "rate", "inputs", "outputs",
-                        "output_kind", "record", "filter", "on_nan", "gap_warning_factor",
+                        "output_kind", "record", "filter", "on_nan", "max_gap_factor",
                         "min_segment_samples"},
                   &f)) {
       DataConfig& d = out->data;
@@ -198,8 +198,8 @@ bool ReadIdentConfig(const std::string& path, IdentConfig* out, std::vector<Load
           d.on_nan = s == "error" ? DataConfig::OnNan::kError : DataConfig::OnNan::kDrop;
         }
       }
-      if (const YamlValue* v = r.Find(f, "gap_warning_factor")) {
-        if (r.Number(*v, &d.gap_warning_factor) && !(d.gap_warning_factor > 1)) r.Error(*v, "must be > 1");
+      if (const YamlValue* v = r.Find(f, "max_gap_factor")) {
+        if (r.Number(*v, &d.max_gap_factor) && !(d.max_gap_factor > 1)) r.Error(*v, "must be > 1");
       }
       if (const YamlValue* v = r.Find(f, "min_segment_samples")) {
         long n;
@@ -263,7 +263,8 @@ bool ReadIdentConfig(const std::string& path, IdentConfig* out, std::vector<Load
   // model
   if (const YamlValue* mv = r.Find(top, "model")) {
     YamlFields f;
-    if (r.Mapping(*mv, {"name", "description", "order", "selection", "dc_gain", "offset", "horizon",
+    if (r.Mapping(*mv, {"name", "description", "order", "selection", "structure", "dc_gain", "offset", "criterion",
+                        "horizon",
                         "max_iterations", "threads", "function_tolerance", "min_damping_rate"},
                   &f)) {
       ModelConfig& m = out->model;
@@ -299,6 +300,12 @@ bool ReadIdentConfig(const std::string& path, IdentConfig* out, std::vector<Load
                                             : ModelConfig::Selection::kBic;
         }
       }
+      if (const YamlValue* v = r.Find(f, "structure")) {
+        std::string s;
+        if (r.Enum(*v, {"coupled", "diagonal"}, &s)) {
+          m.structure = s == "diagonal" ? ModelConfig::Structure::kDiagonal : ModelConfig::Structure::kCoupled;
+        }
+      }
       if (const YamlValue* v = r.Find(f, "dc_gain")) {
         std::string s;
         if (r.Enum(*v, {"free", "unit"}, &s)) m.unit_dc_gain = s == "unit";
@@ -306,6 +313,13 @@ bool ReadIdentConfig(const std::string& path, IdentConfig* out, std::vector<Load
       if (const YamlValue* v = r.Find(f, "offset")) {
         std::string s;
         if (r.Enum(*v, {"none", "velocity"}, &s)) m.offset = s == "velocity";
+      }
+      if (const YamlValue* v = r.Find(f, "criterion")) {
+        std::string s;
+        if (r.Enum(*v, {"position", "increment"}, &s)) m.increments = s == "increment";
+        if (out->data.output_kind != DataConfig::OutputKind::kPosition) {
+          r.Error(*v, "criterion applies to position outputs (data.output_kind: position) only");
+        }
       }
       if (const YamlValue* v = r.Find(f, "horizon")) {
         long n;

@@ -50,9 +50,10 @@ struct DataConfig {
   /// drop: rows with NaN in a used column are dropped with a warning and cut
   /// their segment; error: such a row is an error.
   enum class OnNan { kDrop, kError } on_nan = OnNan::kDrop;
-  /// A step longer than this many times the median step is reported as a
-  /// warning (the input is assumed held over it); it is still handled exactly.
-  double gap_warning_factor = 10.0;
+  /// A step longer than max_gap_factor x the median step is a gap in the log:
+  /// the segment is cut there (warning with the count). Shorter uneven steps are
+  /// discretised exactly with the input held. A huge value holds over gaps too.
+  double max_gap_factor = 5.0;
   /// Segments with fewer samples are dropped with a warning.
   int min_segment_samples = 20;
 };
@@ -69,19 +70,29 @@ struct SplitConfig {
 struct ModelConfig {
   std::string name = "identified";
   std::string description;
-  int order_min = 4, order_max = 4;  ///< States nz; a range selects by `selection`.
+  /// States nz (diagonal: per axis); a range selects by `selection`.
+  int order_min = 4, order_max = 4;
   /// bic: N ln(SSE/N) + k ln N on estimation data (N scalar residuals, k free
   /// parameters); aic: N ln(SSE/N) + 2k; validation: best validation fit.
   enum class Selection { kBic, kAic, kValidation } selection = Selection::kBic;
+  /// coupled: one MIMO model (every input may drive every output); diagonal:
+  /// one SISO model per axis (input a drives output a only; needs as many inputs
+  /// as outputs), orders per axis, assembled block-diagonally (the paper's form).
+  enum class Structure { kCoupled, kDiagonal } structure = Structure::kCoupled;
   bool unit_dc_gain = false;  ///< Constrain C A^-1 B = -I (Assumption 1).
   /// Estimate a constant velocity offset per segment beside the initial state
   /// (a disturbance such as a drifting motion-capture frame); also applied to
   /// every compared model.
   bool offset = false;
-  int horizon = 0;            ///< Subspace block rows (0: max(2 nz_max / outputs + 2, 10)).
+  /// Position data: increment (default: the error of the step-mean velocities
+  /// (p_k+1 - p_k) / h_k, simulated exactly through the model's integrator) or
+  /// position (the position error; weights slow drift heavily and converges
+  /// slowly). Ignored for velocity data.
+  bool increments = true;
+  int horizon = 0;            ///< Subspace block rows (0: max(ceil(2.5 nz_max / outputs) + 2, 15)).
   int max_iterations = 200;
   int threads = 2;
-  double function_tolerance = 1e-10;
+  double function_tolerance = 1e-8;
   /// Positive minimum damping rate sigma (1/s) of every mode: sigma = sigma_min + exp(theta).
   double min_damping_rate = 1e-3;
 };

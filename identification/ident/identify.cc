@@ -1,5 +1,6 @@
 #include "ident/identify.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -93,72 +94,130 @@ int Identify(const IdentConfig& config, IdentifyReport* r, std::vector<LoadMessa
   if (!errors->empty()) return 2;
 
   const ModelConfig& mc = config.model;
-  const int horizon = mc.horizon > 0 ? mc.horizon : std::max(2 * mc.order_max / data.p + 2, 10);
-  r->subspace = Moesp(data, horizon);
-  if (!r->subspace.ok) {
-    r->warnings.push_back({config.config_file, 0, 0, "model.horizon",
-                           r->subspace.why + "; the fit starts from generic poles instead", true});
-  }
-  bool any = false;
+  // Coupled: one MIMO fit per order. Diagonal: one SISO fit per axis and order
+  // (axis a: input a -> output a), assembled block-diagonally.
+  const bool diagonal = mc.structure == ModelConfig::Structure::kDiagonal;
+  const int axes = diagonal ? data.p : 1;
   std::string first_why;
-  for (int order = mc.order_min; order <= mc.order_max; ++order) {
-    OrderResult o;
-    o.order = order;
-    FitOptions fo;
-    fo.order = order;
-    fo.unit_dc = mc.unit_dc_gain;
-    fo.offset = mc.offset;
-    fo.sigma_min = mc.min_damping_rate;
-    fo.max_iterations = mc.max_iterations;
-    fo.threads = mc.threads;
-    fo.function_tolerance = mc.function_tolerance;
-    o.ok = FitModel(data, r->subspace, fo, &o.fit, &o.why);
-    if (o.ok) {
-      any = true;
-      o.eval = EvaluateModel(mc.name, o.fit.A, o.fit.B, o.fit.C, data, mc.offset);
-      const double N = o.fit.residuals, k = o.fit.free_parameters;
-      const double sse = std::max(2.0 * o.fit.final_cost, 1e-300);
-      o.bic = N * std::log(sse / N) + k * std::log(N);
-      o.aic = N * std::log(sse / N) + 2.0 * k;
-      o.est_fit = o.eval.set[0].MeanFit(true);
-      o.val_fit = o.eval.set[1].MeanFit(true);
-    } else if (first_why.empty()) {
-      first_why = o.why;
+  std::vector<Dataset> axis_data(axes);
+  for (int a = 0; a < axes; ++a) {
+    Dataset& sub = axis_data[a];
+    sub = data;
+    if (diagonal) {
+      sub.m = sub.p = 1;
+      sub.input_names = {data.input_names[a]};
+      sub.output_names = {data.output_names[a]};
+      for (Segment& seg : sub.segments) {
+        seg.u = Eigen::MatrixXd(seg.u.col(a));
+        seg.y = Eigen::MatrixXd(seg.y.col(a));
+      }
     }
-    r->orders.push_back(std::move(o));
+    const int p = sub.p;
+    // Default horizon: max(ceil(2.5 nz_max / p) + 2, 15) block rows, reduced (down
+    // to ceil(nz_max / p) + 1) while the data has too few Hankel columns for it.
+    const int horizon = mc.horizon > 0 ? mc.horizon : std::max((5 * mc.order_max + 2 * p - 1) / (2 * p) + 2, 15);
+    SubspaceData sd = Moesp(sub, horizon);
+    for (int h = horizon - 1; !sd.ok && mc.horizon == 0 && h >= (mc.order_max + p - 1) / p + 1; --h) {
+      SubspaceData smaller = Moesp(sub, h);
+      if (smaller.ok) sd = smaller;
+    }
+    if (!sd.ok) {
+      r->warnings.push_back({config.config_file, 0, 0, "model.horizon",
+                             sd.why + "; the fit starts from generic poles instead", true});
+    }
+    if (a == 0) r->subspace = sd;
+    int chosen = -1;
+    double best = std::numeric_limits<double>::infinity();
+    for (int order = mc.order_min; order <= mc.order_max; ++order) {
+      OrderResult o;
+      o.order = order;
+      o.axis = diagonal ? a : -1;
+      FitOptions fo;
+      fo.order = order;
+      fo.unit_dc = mc.unit_dc_gain;
+      fo.offset = mc.offset;
+      fo.increments = mc.increments;
+      fo.sigma_min = mc.min_damping_rate;
+      fo.max_iterations = mc.max_iterations;
+      fo.threads = mc.threads;
+      fo.function_tolerance = mc.function_tolerance;
+      o.ok = FitModel(sub, sd, fo, &o.fit, &o.why);
+      if (o.ok) {
+        o.eval = EvaluateModel(mc.name, o.fit.A, o.fit.B, o.fit.C, sub, mc.offset, mc.increments);
+        const double N = o.fit.residuals, k = o.fit.free_parameters;
+        const double sse = std::max(2.0 * o.fit.final_cost, 1e-300);
+        o.bic = N * std::log(sse / N) + k * std::log(N);
+        o.aic = N * std::log(sse / N) + 2.0 * k;
+        o.est_fit = o.eval.set[0].MeanFit(true);
+        o.val_fit = o.eval.set[1].MeanFit(true);
+        double score = o.bic;
+        if (mc.selection == ModelConfig::Selection::kAic) score = o.aic;
+        if (mc.selection == ModelConfig::Selection::kValidation) {
+          score = std::isnan(o.val_fit) ? std::numeric_limits<double>::infinity() : -o.val_fit;
+        }
+        if (chosen < 0 || score < best) {
+          best = score;
+          chosen = static_cast<int>(r->orders.size());
+        }
+      } else if (first_why.empty()) {
+        first_why = o.why;
+      }
+      r->orders.push_back(std::move(o));
+    }
+    if (chosen < 0) {
+      errors->push_back({data.file, 0, 0, "", first_why});
+      return 2;
+    }
+    r->chosen.push_back(chosen);
   }
-  if (!any) {
-    errors->push_back({data.file, 0, 0, "", first_why});
-    return 2;
-  }
-  // Selection.
-  double best = std::numeric_limits<double>::infinity();
-  for (size_t i = 0; i < r->orders.size(); ++i) {
-    const OrderResult& o = r->orders[i];
-    if (!o.ok) continue;
-    double score = 0.0;
-    switch (mc.selection) {
-      case ModelConfig::Selection::kBic:
-        score = o.bic;
-        break;
-      case ModelConfig::Selection::kAic:
-        score = o.aic;
-        break;
-      case ModelConfig::Selection::kValidation:
-        score = std::isnan(o.val_fit) ? std::numeric_limits<double>::infinity() : -o.val_fit;
-        break;
+  // The model: the chosen order, or the axes' chosen models assembled.
+  OrderResult& m = r->model;
+  if (!diagonal) {
+    m = r->orders[r->chosen[0]];
+  } else {
+    int nz = 0;
+    for (int c : r->chosen) nz += r->orders[c].fit.A.rows();
+    m.order = nz;
+    m.ok = true;
+    FitResult& f = m.fit;
+    f.A = Eigen::MatrixXd::Zero(nz, nz);
+    f.B = Eigen::MatrixXd::Zero(nz, data.m);
+    f.C = Eigen::MatrixXd::Zero(data.p, nz);
+    f.converged = true;
+    int row = 0;
+    for (int a = 0; a < axes; ++a) {
+      const FitResult& fa = r->orders[r->chosen[a]].fit;
+      const int n = static_cast<int>(fa.A.rows());
+      f.A.block(row, row, n, n) = fa.A;
+      f.B.block(row, a, n, 1) = fa.B;
+      f.C.block(a, row, 1, n) = fa.C;
+      row += n;
+      f.init_method = fa.init_method;
+      f.initial_cost += fa.initial_cost;
+      f.final_cost += fa.final_cost;
+      f.iterations += fa.iterations;
+      f.converged = f.converged && fa.converged;
+      f.residuals += fa.residuals;
+      f.free_parameters += fa.free_parameters;
+      f.seconds += fa.seconds;
+      f.ceres_brief += (a ? "\n  " : "") + data.output_names[a] + ": " + fa.ceres_brief;
+      if (!fa.converged) f.termination += data.output_names[a] + ": " + fa.termination + " ";
     }
-    if (r->chosen < 0 || score < best) {
-      best = score;
-      r->chosen = static_cast<int>(i);
-    }
+    if (f.termination.empty()) f.termination = "every axis converged";
+    m.eval = EvaluateModel(mc.name, f.A, f.B, f.C, data, mc.offset, mc.increments);
+    const double N = f.residuals, k = f.free_parameters;
+    const double sse = std::max(2.0 * f.final_cost, 1e-300);
+    m.bic = N * std::log(sse / N) + k * std::log(N);
+    m.aic = N * std::log(sse / N) + 2.0 * k;
+    m.est_fit = m.eval.set[0].MeanFit(true);
+    m.val_fit = m.eval.set[1].MeanFit(true);
   }
   VerifyOptions vo;
   vo.dc_gain_tolerance = config.dc_gain_tolerance;
-  const FitResult& fit = r->best().fit;
+  const FitResult& fit = r->model.fit;
   r->verify = VerifyLinearModel(fit.A, fit.B, fit.C, vo);
   for (Comparison& c : r->compared) {
-    c.eval = EvaluateModel(c.name, c.A, c.B, c.C, data, mc.offset);
+    c.eval = EvaluateModel(c.name, c.A, c.B, c.C, data, mc.offset, mc.increments);
     c.verify = VerifyLinearModel(c.A, c.B, c.C, vo);
   }
   r->seconds_total = Seconds(t0);
@@ -253,22 +312,29 @@ std::string IdentifyText(const IdentifyReport& r) {
   }
   os << "orders (fit % of " << (d.position ? "step-mean velocity" : "velocity")
      << ", mean over outputs; selection by " << SelectionName(c.model.selection) << "):\n";
-  os << "  order   est fit %   val fit %         BIC         AIC  iterations  converged  time s\n";
+  os << "  " << (c.model.structure == ModelConfig::Structure::kDiagonal ? Pad("axis", 10) : "")
+     << "order   est fit %   val fit %         BIC         AIC  iterations  converged  time s\n";
   for (size_t i = 0; i < r.orders.size(); ++i) {
     const OrderResult& o = r.orders[i];
+    const std::string axis = o.axis >= 0 ? Pad(d.output_names[o.axis], 10) : "";
     if (!o.ok) {
-      os << "  " << LPad(std::to_string(o.order), 5) << "   not fitted: " << o.why << "\n";
+      os << "  " << axis << LPad(std::to_string(o.order), 5) << "   not fitted: " << o.why << "\n";
       continue;
     }
-    os << "  " << LPad(std::to_string(o.order), 5) << LPad(Fixed(o.est_fit, 3), 12) << LPad(Fixed(o.val_fit, 3), 12)
+    const bool selected = std::find(r.chosen.begin(), r.chosen.end(), static_cast<int>(i)) != r.chosen.end();
+    os << "  " << axis << LPad(std::to_string(o.order), 5) << LPad(Fixed(o.est_fit, 3), 12) << LPad(Fixed(o.val_fit, 3), 12)
        << LPad(Fixed(o.bic, 1), 12) << LPad(Fixed(o.aic, 1), 12) << LPad(std::to_string(o.fit.iterations), 12)
        << LPad(o.fit.converged ? "yes" : "NO", 11) << LPad(Fixed(o.fit.seconds, 2), 8)
-       << (static_cast<int>(i) == r.chosen ? "  <- selected" : "") << "\n";
+       << (selected ? "  <- selected" : "") << "\n";
   }
   const OrderResult& b = r.best();
-  os << "model " << c.model.name << ": order " << b.order << ", initialised by " << b.fit.init_method
+  os << "model " << c.model.name << ": order " << b.order
+     << (c.model.structure == ModelConfig::Structure::kDiagonal ? " (diagonal: one SISO model per axis)" : "")
+     << ", initialised by " << b.fit.init_method
      << (c.model.unit_dc_gain ? ", constrained C A^-1 B = -I" : ", DC gain free")
-     << (c.model.offset ? ", velocity offset per segment" : "") << "\n";
+     << (c.model.offset ? ", velocity offset per segment" : "")
+     << (d.position ? (c.model.increments ? ", criterion: step-mean velocity error" : ", criterion: position error") : "")
+     << "\n";
   os << "ceres: " << b.fit.ceres_brief << "\n";
   os << "  cost " << F(b.fit.initial_cost, 6) << " -> " << F(b.fit.final_cost, 6) << " (1/2 sum of squares, "
      << b.fit.residuals << " residuals, " << b.fit.free_parameters << " free parameters)\n";
@@ -308,7 +374,7 @@ std::string IdentifyJson(const IdentifyReport& r) {
      << "},\"orders\":[";
   for (size_t i = 0; i < r.orders.size(); ++i) {
     const OrderResult& o = r.orders[i];
-    os << (i ? "," : "") << "{\"order\":" << o.order << ",\"ok\":" << (o.ok ? "true" : "false");
+    os << (i ? "," : "") << "{\"order\":" << o.order << ",\"axis\":" << o.axis << ",\"ok\":" << (o.ok ? "true" : "false");
     if (o.ok) {
       os << ",\"estimation_fit\":" << JsonNum(o.est_fit) << ",\"validation_fit\":" << JsonNum(o.val_fit)
          << ",\"bic\":" << JsonNum(o.bic) << ",\"aic\":" << JsonNum(o.aic) << ",\"iterations\":" << o.fit.iterations
@@ -318,7 +384,8 @@ std::string IdentifyJson(const IdentifyReport& r) {
     }
     os << "}";
   }
-  os << "],\"selected_order\":" << b.order << ",\"selection\":" << JsonStr(SelectionName(r.config.model.selection))
+  os << "],\"selected_order\":" << b.order << ",\"structure\":"
+     << JsonStr(r.config.model.structure == ModelConfig::Structure::kDiagonal ? "diagonal" : "coupled") << ",\"selection\":" << JsonStr(SelectionName(r.config.model.selection))
      << ",\"model\":{\"name\":" << JsonStr(r.config.model.name) << ",\"A\":" << JsonMatrix(b.fit.A)
      << ",\"B\":" << JsonMatrix(b.fit.B) << ",\"C\":" << JsonMatrix(b.fit.C)
      << ",\"unit_dc_gain\":" << (r.config.model.unit_dc_gain ? "true" : "false")

@@ -24,6 +24,7 @@ namespace safeqp::ident {
 /// One candidate order.
 struct OrderResult {
   int order = 0;
+  int axis = -1;    ///< Diagonal structure: the axis fitted; -1 for a coupled fit.
   bool ok = false;
   std::string why;  ///< When !ok.
   FitResult fit;
@@ -46,12 +47,13 @@ struct IdentifyReport {
   Dataset data;
   std::vector<LoadMessage> warnings;
   SubspaceData subspace;
-  std::vector<OrderResult> orders;
-  int chosen = -1;  ///< Index into orders.
+  std::vector<OrderResult> orders;  ///< Every fit tried (per axis for diagonal).
+  std::vector<int> chosen;          ///< Indices into orders: the selected fit (per axis).
+  OrderResult model;                ///< The identified model (assembled for diagonal).
   VerifyReport verify;
   std::vector<Comparison> compared;
   double seconds_load = 0.0, seconds_total = 0.0;
-  const OrderResult& best() const { return orders[chosen]; }
+  const OrderResult& best() const { return model; }
   /// Headline signal: velocity (for position data the step-mean velocity).
   bool velocity_headline() const { return true; }
 };

@@ -1,6 +1,7 @@
 #include "ident/modal_model.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 namespace safeqp::ident {
@@ -45,21 +46,16 @@ StepPlan MakeStepPlan(const Eigen::VectorXd& t) {
 void ModalToMatrices(const ModalStructure& s, const double* theta, Eigen::MatrixXd* A, Eigen::MatrixXd* B,
                      Eigen::MatrixXd* C) {
   const int nz = s.nz(), m = s.m, p = s.p;
+  std::vector<std::array<double, 4>> Ab;
+  modal_internal::Blocks(s, theta, &Ab);
   A->setZero(nz, nz);
-  int row = 0, par = 0;
-  for (int b : s.blocks) {
-    const double sig = s.sigma_min + std::exp(theta[par]);
-    if (b == 2) {
-      const double w = theta[par + 1];
-      (*A)(row, row) = -sig;
-      (*A)(row, row + 1) = w;
-      (*A)(row + 1, row) = -w;
-      (*A)(row + 1, row + 1) = -sig;
-    } else {
-      (*A)(row, row) = -sig;
+  int row = 0;
+  for (size_t j = 0; j < s.blocks.size(); ++j) {
+    const int n = s.blocks[j];
+    for (int r = 0; r < n; ++r) {
+      for (int c = 0; c < n; ++c) (*A)(row + r, row + c) = Ab[j][r * n + c];
     }
-    row += b;
-    par += b;
+    row += n;
   }
   const double* Bp = theta + s.num_mode_params();
   B->resize(nz, m);
@@ -72,6 +68,16 @@ void ModalToMatrices(const ModalStructure& s, const double* theta, Eigen::Matrix
   for (int i = 0; i < p; ++i) {
     for (int j = 0; j < nz; ++j) (*C)(i, j) = Cv[i * nz + j];
   }
+}
+
+void PairParameters(double re1, double re2, double im, double sigma_min, double* a, double* b) {
+  // Pair -s +/- sqrt(-q): complex (im > 0) q = im^2, s = -re1; real q = -((re1 - re2) / 2)^2,
+  // s = -(re1 + re2) / 2. With e = s - sigma_min: a = ln e, b = ln(q + e^2).
+  const double s = im > 0 ? -re1 : -0.5 * (re1 + re2);
+  const double q = im > 0 ? im * im : -0.25 * (re1 - re2) * (re1 - re2);
+  const double e = std::max(s - sigma_min, 1e-9);
+  *a = std::log(e);
+  *b = std::log(std::max(q + e * e, 1e-12 * e * e));
 }
 
 }  // namespace safeqp::ident

@@ -1,28 +1,32 @@
-// Stable modal parameterisation of z' = A z + B u, v = C z (and p' = v for
-// position outputs), with exact per-step zero-order-hold discretisation,
-// templated on the scalar so Ceres can differentiate it (Jets).
+// Stable block-diagonal parameterisation of z' = A z + B u, v = C z (and
+// p' = v for position outputs), with exact per-step zero-order-hold
+// discretisation, templated on the scalar so Ceres can differentiate it (Jets).
 //
 // A = blockdiag(A_1, ..., A_q), each block either
-//   complex pair  A_j = [-s  w; -w  -s],  s = sigma_min + exp(a_j), w free,
-//                 eigenvalues -s +/- i w;
-//   real          A_j = [-s],             s = sigma_min + exp(a_j).
-// Every A in this family is Hurwitz with max Re lambda <= -sigma_min.
-// Parameter vector theta = [a_j, (w_j) per block | B (nz x m, row-major) |
-// C0 (p x nz, row-major)]. With the unit-DC-gain constraint, C is the
-// minimum-norm correction of C0 onto {C : C G = -I}, G = A^-1 B:
-//   C = C0 - (C0 G + I) (G^T G)^-1 G^T.
+//   pair   A_j = [-s  1; -q  -s],  s = sigma_min + e^a,  q = e^b - e^{2a},
+//          eigenvalues -s +/- sqrt(-q): a complex pair -s +/- i sqrt(q) for q > 0,
+//          two real poles for q < 0 (the slower one is -sigma_min - e^a +
+//          sqrt(e^{2a} - e^b) < -sigma_min), so a pair moves freely between the
+//          two kinds during the fit;
+//   real   A_j = [-s],  s = sigma_min + e^a.
+// Every A in this family is Hurwitz with max Re lambda < -sigma_min.
+// Parameter vector theta = [(a_j, b_j) per pair, a_j per real mode |
+// B (nz x m, row-major) | C0 (p x nz, row-major)]. With the unit-DC-gain
+// constraint, C is the minimum-norm correction of C0 onto {C : C G = -I},
+// G = A^-1 B:  C = C0 - (C0 G + I) (G^T G)^-1 G^T.
 //
-// Discretisation of one step h with u held: a complex block acts on
-// c = z_1 + i z_2 as multiplication by lambda = -s - i w, so with x = lambda h,
-//   c(t+h)      = e^x c + h phi1(x) b,                 b = (B u)_1 + i (B u)_2,
-//   int_0^h c   = h phi1(x) c + h^2 phi2(x) b,
-//   phi1(x) = (e^x - 1)/x,  phi2(x) = (e^x - 1 - x)/x^2  (Taylor series for |x| < 1/2).
-// The velocity output is y_k = C z(t_k); the position output integrates it
-// exactly: p_k+1 = p_k + C int_0^h z. Steps equal to within 1e-9 s share
-// one discretisation.
+// Discretisation of one step h per block, input held: Phi = e^{A h},
+// G1 = int_0^h e^{A t} dt, G2 = int_0^h int_0^s e^{A t} dt ds, by a Taylor
+// series at h / 2^k (|A| h / 2^k <= 1/2, 15 terms: truncation < 1e-17) and k
+// doublings Phi(2t) = Phi^2, G1(2t) = (I + Phi) G1, G2(2t) = (I + Phi) G2 + t G1.
+// Then z_k+1 = Phi z_k + G1 B u_k, and the position integrates the velocity
+// exactly: p_k+1 = p_k + C (G1 z_k + G2 B u_k). Steps equal to within 1e-9 s
+// share one discretisation.
 #ifndef SAFEQP_IDENT_MODAL_MODEL_H_
 #define SAFEQP_IDENT_MODAL_MODEL_H_
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <vector>
 
@@ -39,9 +43,9 @@ struct ModalStructure {
   /// v = C z + b, i.e. p_k+1 = p_k + C int z + b h.
   bool offset = false;
   double sigma_min = 1e-3;
-  std::vector<int> blocks;  ///< 2 (complex pair) or 1 (real), in state order.
+  std::vector<int> blocks;  ///< 2 (pair) or 1 (real mode), in state order.
   int nz() const;
-  int num_mode_params() const { return nz(); }  ///< 2 per pair, 1 per real mode.
+  int num_mode_params() const { return nz(); }  ///< (a, b) per pair, a per real mode.
   int num_params() const { return num_mode_params() + nz() * m + p * nz(); }
   /// Per-segment entries: [p0 (position only); b (offset only); z0].
   int x0_size() const { return nz() + (position ? p : 0) + (offset ? p : 0); }
@@ -60,33 +64,15 @@ struct StepPlan {
 };
 StepPlan MakeStepPlan(const Eigen::VectorXd& t);
 
+/// Parameters (a, b) of a pair block with poles re1 +/- i im (im > 0), or the
+/// two real poles re1 >= re2 (im = 0).
+void PairParameters(double re1, double re2, double im, double sigma_min, double* a, double* b);
+
 /// (A, B, C) of theta (C with the DC projection applied when unit_dc).
 void ModalToMatrices(const ModalStructure& s, const double* theta, Eigen::MatrixXd* A, Eigen::MatrixXd* B,
                      Eigen::MatrixXd* C);
 
 namespace modal_internal {
-
-template <typename T>
-struct Cx {
-  T re, im;
-};
-template <typename T>
-inline Cx<T> operator+(const Cx<T>& a, const Cx<T>& b) {
-  return {a.re + b.re, a.im + b.im};
-}
-template <typename T>
-inline Cx<T> operator*(const Cx<T>& a, const Cx<T>& b) {
-  return {a.re * b.re - a.im * b.im, a.re * b.im + a.im * b.re};
-}
-template <typename T>
-inline Cx<T> Scale(const Cx<T>& a, const T& s) {
-  return {a.re * s, a.im * s};
-}
-template <typename T>
-inline Cx<T> Div(const Cx<T>& a, const Cx<T>& b) {
-  const T d = b.re * b.re + b.im * b.im;
-  return {(a.re * b.re + a.im * b.im) / d, (a.im * b.re - a.re * b.im) / d};
-}
 
 inline double ceres_scalar(double x) { return x; }
 template <typename J>
@@ -94,42 +80,88 @@ inline double ceres_scalar(const J& x) {
   return x.a;
 }
 
-/// 1/(k+1)! and 1/(k+2)! for k = 0..17.
-struct PhiSeries {
-  double c1[18], c2[18];
-  PhiSeries() {
-    double f = 1.0;  // 1/(k+1)!
-    for (int k = 0; k < 18; ++k) {
-      f /= (k + 1);
-      c1[k] = f;
-      c2[k] = f / (k + 2);
+/// Phi, G1, G2 (n x n, row-major, n = 1 or 2) of the block Ab for step h.
+template <typename T>
+void BlockDiscretize(int n, const T* Ab, double h, T* Phi, T* G1, T* G2) {
+  double norm = 0.0;
+  for (int i = 0; i < n; ++i) {
+    double row = 0.0;
+    for (int j = 0; j < n; ++j) row += std::fabs(ceres_scalar(Ab[i * n + j]));
+    norm = std::max(norm, row);
+  }
+  int k = 0;
+  while (norm * h / std::ldexp(1.0, k) > 0.5 && k < 60) ++k;
+  const double t = h / std::ldexp(1.0, k);
+  // X = Ab t; Horner for P_j = sum_i X^i / (i + j)!, j = 0, 1, 2, 15 terms.
+  T X[4], P[3][4], tmp[4];
+  for (int i = 0; i < n * n; ++i) X[i] = Ab[i] * t;
+  static const struct Coef {
+    double inv_fact[18];
+    Coef() {
+      inv_fact[0] = 1.0;
+      for (int i = 1; i < 18; ++i) inv_fact[i] = inv_fact[i - 1] / i;
+    }
+  } coef;
+  for (int j = 0; j < 3; ++j) {
+    for (int i = 0; i < n * n; ++i) P[j][i] = T(0.0);
+    for (int d = 0; d < n; ++d) P[j][d * n + d] = T(coef.inv_fact[14 + j]);
+    for (int term = 13; term >= 0; --term) {
+      // P = X P + I / (term + j)!
+      for (int r = 0; r < n; ++r) {
+        for (int c = 0; c < n; ++c) {
+          T acc = T(0.0);
+          for (int q = 0; q < n; ++q) acc += X[r * n + q] * P[j][q * n + c];
+          tmp[r * n + c] = acc;
+        }
+      }
+      for (int i = 0; i < n * n; ++i) P[j][i] = tmp[i];
+      for (int d = 0; d < n; ++d) P[j][d * n + d] += T(coef.inv_fact[term + j]);
     }
   }
-};
-
-/// e^x, phi1(x), phi2(x) for complex x.
-template <typename T>
-void PhiFunctions(const Cx<T>& x, Cx<T>* e, Cx<T>* phi1, Cx<T>* phi2) {
-  using std::cos;
-  using std::exp;
-  using std::sin;
-  static const PhiSeries series;
-  const T er = exp(x.re);
-  *e = {er * cos(x.im), er * sin(x.im)};
-  const double xr = ceres_scalar(x.re), xi = ceres_scalar(x.im);
-  if (xr * xr + xi * xi < 0.25) {
-    // Horner on the Taylor series (|x| < 1/2: truncation error < 1e-21).
-    Cx<T> p1{T(series.c1[17]), T(0.0)}, p2{T(series.c2[17]), T(0.0)};
-    for (int k = 16; k >= 0; --k) {
-      p1 = p1 * x + Cx<T>{T(series.c1[k]), T(0.0)};
-      p2 = p2 * x + Cx<T>{T(series.c2[k]), T(0.0)};
+  double tt = t;
+  for (int i = 0; i < n * n; ++i) {
+    Phi[i] = P[0][i];
+    G1[i] = P[1][i] * tt;
+    G2[i] = P[2][i] * (tt * tt);
+  }
+  for (int step = 0; step < k; ++step) {
+    // G2 <- G2 + Phi G2 + t G1;  G1 <- G1 + Phi G1;  Phi <- Phi Phi;  t <- 2 t.
+    T nPhi[4], nG1[4], nG2[4];
+    for (int r = 0; r < n; ++r) {
+      for (int c = 0; c < n; ++c) {
+        T a1 = T(0.0), a2 = T(0.0), a3 = T(0.0);
+        for (int q = 0; q < n; ++q) {
+          a1 += Phi[r * n + q] * Phi[q * n + c];
+          a2 += Phi[r * n + q] * G1[q * n + c];
+          a3 += Phi[r * n + q] * G2[q * n + c];
+        }
+        nPhi[r * n + c] = a1;
+        nG1[r * n + c] = G1[r * n + c] + a2;
+        nG2[r * n + c] = G2[r * n + c] + a3 + G1[r * n + c] * tt;
+      }
     }
-    *phi1 = p1;
-    *phi2 = p2;
-  } else {
-    const Cx<T> em1{e->re - T(1.0), e->im};
-    *phi1 = Div(em1, x);
-    *phi2 = Div(em1 + Cx<T>{-x.re, -x.im}, x * x);
+    for (int i = 0; i < n * n; ++i) Phi[i] = nPhi[i], G1[i] = nG1[i], G2[i] = nG2[i];
+    tt *= 2.0;
+  }
+}
+
+/// The block matrices of theta: Ab[j] (row-major 2x2 or 1x1).
+template <typename T>
+void Blocks(const ModalStructure& s, const T* theta, std::vector<std::array<T, 4>>* Ab) {
+  using std::exp;
+  Ab->resize(s.blocks.size());
+  int par = 0;
+  for (size_t j = 0; j < s.blocks.size(); ++j) {
+    const T ea = exp(theta[par]);
+    const T sig = T(s.sigma_min) + ea;
+    if (s.blocks[j] == 2) {
+      const T q = exp(theta[par + 1]) - ea * ea;
+      (*Ab)[j] = {-sig, T(1.0), -q, -sig};
+      par += 2;
+    } else {
+      (*Ab)[j] = {-sig, T(0.0), T(0.0), T(0.0)};
+      par += 1;
+    }
   }
 }
 
@@ -138,31 +170,29 @@ void PhiFunctions(const Cx<T>& x, Cx<T>* e, Cx<T>* phi1, Cx<T>* phi2) {
 /// The effective C (p x nz, row-major) from theta: C0, or its DC projection.
 template <typename T>
 void EffectiveC(const ModalStructure& s, const T* theta, T* C) {
-  using namespace modal_internal;
   const int nz = s.nz(), m = s.m, p = s.p;
   const T* B = theta + s.num_mode_params();
   const T* C0 = B + nz * m;
   for (int i = 0; i < p * nz; ++i) C[i] = C0[i];
   if (!s.unit_dc) return;
-  // G = A^-1 B (nz x m): a pair multiplies by 1/lambda, a real mode divides by -s.
+  std::vector<std::array<T, 4>> Ab;
+  modal_internal::Blocks(s, theta, &Ab);
+  // G = A^-1 B (nz x m), block by block: [-s 1; -q -s]^-1 = [-s -1; q -s] / (s^2 + q).
   std::vector<T> G(nz * m);
-  int row = 0, par = 0;
-  for (int bsize : s.blocks) {
-    using std::exp;
-    const T sig = T(s.sigma_min) + exp(theta[par]);
-    if (bsize == 2) {
-      const Cx<T> lam{-sig, -theta[par + 1]};
-      for (int j = 0; j < m; ++j) {
-        const Cx<T> g = Div(Cx<T>{B[row * m + j], B[(row + 1) * m + j]}, lam);
-        G[row * m + j] = g.re;
-        G[(row + 1) * m + j] = g.im;
+  int row = 0;
+  for (size_t j = 0; j < s.blocks.size(); ++j) {
+    const auto& a = Ab[j];
+    if (s.blocks[j] == 2) {
+      const T det = a[0] * a[3] - a[1] * a[2];
+      for (int c = 0; c < m; ++c) {
+        const T b1 = B[row * m + c], b2 = B[(row + 1) * m + c];
+        G[row * m + c] = (a[3] * b1 - a[1] * b2) / det;
+        G[(row + 1) * m + c] = (-a[2] * b1 + a[0] * b2) / det;
       }
-      par += 2;
     } else {
-      for (int j = 0; j < m; ++j) G[row * m + j] = -B[row * m + j] / sig;
-      par += 1;
+      for (int c = 0; c < m; ++c) G[row * m + c] = B[row * m + c] / a[0];
     }
-    row += bsize;
+    row += s.blocks[j];
   }
   // M = G^T G (m x m), R = C0 G + I (p x m), X = M^-1 G^T (m x nz) by Gauss-Jordan (M is SPD).
   std::vector<T> M(m * m, T(0.0)), X(m * nz), R(p * m, T(0.0));
@@ -204,46 +234,27 @@ void EffectiveC(const ModalStructure& s, const T* theta, T* C) {
 template <typename T>
 void SimulateModal(const ModalStructure& s, const T* theta, const T* x0, const StepPlan& plan,
                    const double* u, int T_len, T* y) {
-  using namespace modal_internal;
-  using std::exp;
   const int nz = s.nz(), m = s.m, p = s.p;
   const T* B = theta + s.num_mode_params();
   std::vector<T> C(p * nz);
   EffectiveC(s, theta, C.data());
   const int q = static_cast<int>(s.blocks.size());
-  // Per block: lambda; per distinct step and block: e^x, h phi1, h^2 phi2.
-  std::vector<Cx<T>> lam(q);
-  {
-    int par = 0;
-    for (int j = 0; j < q; ++j) {
-      const T sig = T(s.sigma_min) + exp(theta[par]);
-      lam[j] = s.blocks[j] == 2 ? Cx<T>{-sig, -theta[par + 1]} : Cx<T>{-sig, T(0.0)};
-      par += s.blocks[j];
-    }
-  }
+  std::vector<std::array<T, 4>> Ab;
+  modal_internal::Blocks(s, theta, &Ab);
+  // Per distinct step and block: Phi, G1, G2.
   const int nsteps = static_cast<int>(plan.steps.size());
-  std::vector<Cx<T>> E(nsteps * q), G1(nsteps * q), G2(nsteps * q);
+  std::vector<std::array<T, 4>> Phi(nsteps * q), G1(nsteps * q), G2(nsteps * q);
   for (int i = 0; i < nsteps; ++i) {
-    const double h = plan.steps[i];
     for (int j = 0; j < q; ++j) {
-      Cx<T> e, f1, f2;
-      PhiFunctions(Scale(lam[j], T(h)), &e, &f1, &f2);
-      E[i * q + j] = e;
-      G1[i * q + j] = Scale(f1, T(h));
-      G2[i * q + j] = Scale(f2, T(h * h));
+      modal_internal::BlockDiscretize(s.blocks[j], Ab[j].data(), plan.steps[i], Phi[i * q + j].data(),
+                                      G1[i * q + j].data(), G2[i * q + j].data());
     }
   }
-  std::vector<Cx<T>> c(q), b(q);
+  std::vector<T> z(nz), bu(nz), w(nz);
   std::vector<T> pos(p, T(0.0));
   const int off = s.z0_index(), boff = s.offset_index();
   for (int a = 0; a < p && s.position; ++a) pos[a] = x0[a];
-  {
-    int row = 0;
-    for (int j = 0; j < q; ++j) {
-      c[j] = s.blocks[j] == 2 ? Cx<T>{x0[off + row], x0[off + row + 1]} : Cx<T>{x0[off + row], T(0.0)};
-      row += s.blocks[j];
-    }
-  }
+  for (int i = 0; i < nz; ++i) z[i] = x0[off + i];
   for (int k = 0; k < T_len; ++k) {
     // Output at t_k.
     for (int a = 0; a < p; ++a) {
@@ -251,37 +262,43 @@ void SimulateModal(const ModalStructure& s, const T* theta, const T* x0, const S
         y[k * p + a] = pos[a];
       } else {
         T acc = T(0.0);
-        int row = 0;
-        for (int j = 0; j < q; ++j) {
-          acc += C[a * nz + row] * c[j].re;
-          if (s.blocks[j] == 2) acc += C[a * nz + row + 1] * c[j].im;
-          row += s.blocks[j];
-        }
+        for (int i = 0; i < nz; ++i) acc += C[a * nz + i] * z[i];
         y[k * p + a] = s.offset ? acc + x0[boff + a] : acc;
       }
     }
     if (k + 1 == T_len) break;
     const int id = plan.step_id[k];
     const double* uk = u + k * m;
-    if (s.position && s.offset) {
-      for (int a = 0; a < p; ++a) pos[a] += x0[boff + a] * T(plan.steps[id]);
+    for (int i = 0; i < nz; ++i) {
+      T acc = T(0.0);
+      for (int a = 0; a < m; ++a) acc += B[i * m + a] * uk[a];
+      bu[i] = acc;
     }
     int row = 0;
     for (int j = 0; j < q; ++j) {
-      Cx<T> bj{T(0.0), T(0.0)};
-      for (int a = 0; a < m; ++a) {
-        bj.re += B[row * m + a] * uk[a];
-        if (s.blocks[j] == 2) bj.im += B[(row + 1) * m + a] * uk[a];
-      }
-      if (s.position) {
-        const Cx<T> w = G1[id * q + j] * c[j] + G2[id * q + j] * bj;
-        for (int a = 0; a < p; ++a) {
-          pos[a] += C[a * nz + row] * w.re;
-          if (s.blocks[j] == 2) pos[a] += C[a * nz + row + 1] * w.im;
+      const int n = s.blocks[j];
+      const T* F = Phi[id * q + j].data();
+      const T* H1 = G1[id * q + j].data();
+      const T* H2 = G2[id * q + j].data();
+      T zn[2], wn[2];
+      for (int r = 0; r < n; ++r) {
+        T a1 = T(0.0), a2 = T(0.0);
+        for (int c = 0; c < n; ++c) {
+          a1 += F[r * n + c] * z[row + c] + H1[r * n + c] * bu[row + c];
+          a2 += H1[r * n + c] * z[row + c] + H2[r * n + c] * bu[row + c];
         }
+        zn[r] = a1;
+        wn[r] = a2;
       }
-      c[j] = E[id * q + j] * c[j] + G1[id * q + j] * bj;
-      row += s.blocks[j];
+      for (int r = 0; r < n; ++r) z[row + r] = zn[r], w[row + r] = wn[r];
+      row += n;
+    }
+    if (s.position) {
+      for (int a = 0; a < p; ++a) {
+        T acc = s.offset ? x0[boff + a] * T(plan.steps[id]) : T(0.0);
+        for (int i = 0; i < nz; ++i) acc += C[a * nz + i] * w[i];
+        pos[a] += acc;
+      }
     }
   }
 }

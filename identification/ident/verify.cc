@@ -208,7 +208,7 @@ Integral ImpulseL1Norm(const MatrixXd& A, const MatrixXd& N, const MatrixXd& M, 
   const double tail_factor = SigmaMax(N) * std::sqrt(lmax / lmin) * 2.0 * lmax;
   const std::vector<double> x = KronrodNodes();
   const double abs_floor = std::numeric_limits<double>::min();
-  const long kMaxEvaluations = 3000000;
+  const long kMaxEvaluations = 2000000;
 
   // Top-level panels [t_k, t_k+1] grow geometrically from the fastest time scale
   // 1/rho(A) (factor 1.25), so slow modes cost O(log) panels; adaptive bisection
@@ -216,11 +216,32 @@ Integral ImpulseL1Norm(const MatrixXd& A, const MatrixXd& N, const MatrixXd& M, 
   const double rho = A.eigenvalues().cwiseAbs().maxCoeff();
   std::vector<double> start = {0.0};
   std::vector<MatrixXd> left = {M};
+  // Fast path for a well-conditioned eigenbasis A = V diag(lambda) V^-1:
+  // M e^{At} N = sum_k R_k e^{lambda_k t}, R_k = (M v_k)(w_k^T N); otherwise
+  // M e^{A t_panel} expm(A (t - t_panel)) N.
+  const Eigen::EigenSolver<MatrixXd> es(A);
+  const Eigen::MatrixXcd V = es.eigenvectors();
+  const Eigen::VectorXcd lam = es.eigenvalues();
+  const Eigen::JacobiSVD<Eigen::MatrixXcd> vsvd(V);
+  const double kappa = vsvd.singularValues()(0) / std::max(vsvd.singularValues()(nz - 1), 1e-300);
+  const bool fast = es.info() == Eigen::Success && kappa < 1e6;
+  std::vector<Eigen::MatrixXcd> residue;
+  if (fast) {
+    const Eigen::MatrixXcd W = V.inverse();  // rows w_k^T
+    const Eigen::MatrixXcd MV = M.cast<std::complex<double>>() * V, WN = W * N.cast<std::complex<double>>();
+    for (int k = 0; k < nz; ++k) residue.push_back(MV.col(k) * WN.row(k));
+  }
+  auto value = [&](double t, int panel) {
+    if (!fast) return SigmaMax(MatrixXd(left[panel] * (A * (t - start[panel])).exp() * N));
+    Eigen::MatrixXcd sum = Eigen::MatrixXcd::Zero(M.rows(), N.cols());
+    for (int k = 0; k < nz; ++k) sum += residue[k] * std::exp(lam[k] * t);
+    return SigmaMax(MatrixXd(sum.real()));
+  };
   double f[15];
   // G7K15 on [a, b] inside top-level panel `panel`.
   auto rule = [&](double a, double b, int panel) {
-    const double h = 0.5 * (b - a), c = 0.5 * (a + b) - start[panel];
-    for (int j = 0; j < 15; ++j) f[j] = SigmaMax(MatrixXd(left[panel] * (A * (c + h * x[j])).exp() * N));
+    const double h = 0.5 * (b - a), c = 0.5 * (a + b);
+    for (int j = 0; j < 15; ++j) f[j] = value(c + h * x[j], panel);
     out.evaluations += 15;
     Segment s{a, b, panel, 0.0, 0.0};
     double g7;
@@ -246,8 +267,8 @@ Integral ImpulseL1Norm(const MatrixXd& A, const MatrixXd& N, const MatrixXd& M, 
   }
   // |K15 - G7| underestimates the error on panels with a kink of |.| (a sign
   // change of a SISO response, a crossing of singular values), so refinement
-  // aims at a tenth of the tolerance, and the error reported is the change of
-  // the total when every panel is bisected once more (the refined total is
+  // aims at a tenth of the tolerance, and the error reported is the sum over
+  // panels of the change when each is bisected once more (the refined total is
   // reported); a check that fails tightens the target and refines again.
   double target = 0.1 * rel_tol;
   double refined = total, check = 0.0;
@@ -269,17 +290,19 @@ Integral ImpulseL1Norm(const MatrixXd& A, const MatrixXd& N, const MatrixXd& M, 
     std::priority_queue<Segment> finer;
     refined = 0.0;
     double refined_err = 0.0;
+    check = 0.0;
     while (!queue.empty()) {
       const Segment s = queue.top();
       queue.pop();
       const double mid = 0.5 * (s.a + s.b);
-      for (const Segment& child : {rule(s.a, mid, s.panel), rule(mid, s.b, s.panel)}) {
+      const Segment c1 = rule(s.a, mid, s.panel), c2 = rule(mid, s.b, s.panel);
+      check += std::fabs(c1.k15 + c2.k15 - s.k15);  // no cancellation between panels
+      for (const Segment& child : {c1, c2}) {
         refined += child.k15;
         refined_err += child.err;
         finer.push(child);
       }
     }
-    check = std::fabs(refined - total);
     queue = std::move(finer);
     total = refined;
     total_err = refined_err;

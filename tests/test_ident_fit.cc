@@ -1,0 +1,279 @@
+// Identification (identification/ident): the model family and its exact
+// discretisation against the core's matrix-exponential ZOH (an independent
+// reference), recovery of the SPEC section 4 model from synthetic logs
+// (identification/data, made by tools/make_synthetic_log.py with an exact
+// simulation), the noise floor, and the real flight log of the paper against
+// the paper's own model.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <complex>
+#include <cstdio>
+#include <random>
+#include <string>
+#include <tuple>
+#include <vector>
+
+#include <unistd.h>
+
+#include <Eigen/Dense>
+#include <catch2/catch.hpp>
+
+#include "core/actuation.h"
+#include "ident/evaluate.h"
+#include "ident/identify.h"
+#include "ident/modal_model.h"
+#include "ident/model_file.h"
+#include "io/scenario_loader.h"
+
+namespace {
+
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+using namespace safeqp::ident;
+
+std::string DataPath(const std::string& name) {
+  return std::string(SAFEQP_SOURCE_DIR) + "/identification/data/" + name;
+}
+
+IdentConfig LoadConfig(const std::string& name) {
+  IdentConfig c;
+  std::vector<safeqp::LoadMessage> errors, warnings;
+  const bool ok = ReadIdentConfig(DataPath(name), &c, &errors, &warnings);
+  for (const auto& e : errors) INFO(e.ToString());
+  REQUIRE(ok);
+  return c;
+}
+
+// Runs the pipeline; rc 1 (not converged within the iteration limit) is accepted
+// only when `allow_unconverged`.
+IdentifyReport Run(const IdentConfig& c, bool allow_unconverged = false) {
+  IdentifyReport r;
+  std::vector<safeqp::LoadMessage> errors;
+  const int rc = Identify(c, &r, &errors);
+  for (const auto& e : errors) INFO(e.ToString());
+  REQUIRE((rc == 0 || (allow_unconverged && rc == 1)));
+  return r;
+}
+
+// Relative distance of every true pole to the nearest identified one.
+double WorstPoleError(const MatrixXd& A_true, const MatrixXd& A_id) {
+  const Eigen::VectorXcd t = A_true.eigenvalues(), e = A_id.eigenvalues();
+  double worst = 0.0;
+  for (int i = 0; i < t.size(); ++i) {
+    double best = INFINITY;
+    for (int j = 0; j < e.size(); ++j) best = std::min(best, std::abs(t[i] - e[j]) / std::abs(t[i]));
+    worst = std::max(worst, best);
+  }
+  return worst;
+}
+
+Segment RandomSegment(int T, int m, int p, std::mt19937& rng) {
+  std::uniform_real_distribution<double> U(-1, 1);
+  Segment s;
+  s.t.resize(T);
+  s.u.resize(T, m);
+  s.y = MatrixXd::Zero(T, p);
+  double t = 0.3;
+  for (int k = 0; k < T; ++k) {
+    s.t[k] = t;
+    t += 0.05 * (1.0 + 0.3 * U(rng)) * (k % 17 == 0 ? 2.0 : 1.0);  // uneven, with gaps
+    for (int a = 0; a < m; ++a) s.u(k, a) = U(rng);
+  }
+  return s;
+}
+
+}  // namespace
+
+TEST_CASE("modal simulation equals the core's matrix-exponential ZOH on uneven steps", "[ident]") {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> U(-1, 1);
+  for (const bool position : {false, true}) {
+    for (const bool offset : {false, true}) {
+      ModalStructure s;
+      s.m = 2;
+      s.p = 2;
+      s.position = position;
+      s.offset = offset;
+      s.sigma_min = 0.01;
+      s.blocks = std::vector<int>{2, 2, 1, 2};  // a complex pair, a real pair, a real mode, a fast pair
+      std::vector<double> theta(s.num_params());
+      for (double& v : theta) v = U(rng);
+      theta[0] = std::log(1.5), theta[1] = std::log(40.0);    // -1.51 +/- 6.2i
+      theta[2] = std::log(3.0), theta[3] = std::log(4.0);     // q = 4 - 9 < 0: real poles
+      theta[4] = std::log(0.7);                               // real -0.71
+      theta[5] = std::log(20.0), theta[6] = std::log(800.0);  // |lambda| h > 1/2: doublings
+      MatrixXd A, B, C;
+      ModalToMatrices(s, theta.data(), &A, &B, &C);
+      REQUIRE(A.eigenvalues().real().maxCoeff() < -s.sigma_min);
+      const Segment seg = RandomSegment(80, 2, 2, rng);
+      VectorXd x0(s.x0_size());
+      for (int i = 0; i < x0.size(); ++i) x0[i] = U(rng);
+      const StepPlan plan = MakeStepPlan(seg.t);
+      std::vector<double> u(80 * 2), y(80 * 2);
+      for (int k = 0; k < 80; ++k) u[2 * k] = seg.u(k, 0), u[2 * k + 1] = seg.u(k, 1);
+      SimulateModal(s, theta.data(), x0.data(), plan, u.data(), 80, y.data());
+      LinearSimulator ref(A, B, C, position, offset);
+      const MatrixXd yr = ref.Simulate(seg, x0);
+      double err = 0.0, scale = 0.0;
+      for (int k = 0; k < 80; ++k) {
+        for (int a = 0; a < 2; ++a) {
+          err = std::max(err, std::fabs(y[2 * k + a] - yr(k, a)));
+          scale = std::max(scale, std::fabs(yr(k, a)));
+        }
+      }
+      INFO("position " << position << " offset " << offset);
+      CHECK(err < 1e-11 * std::max(1.0, scale));
+    }
+  }
+}
+
+TEST_CASE("the unit-DC-gain projection makes C A^-1 B = -I exactly", "[ident]") {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> U(-1, 1);
+  ModalStructure s;
+  s.m = 2;
+  s.p = 2;
+  s.unit_dc = true;
+  s.blocks = std::vector<int>{2, 2, 1};
+  std::vector<double> theta(s.num_params());
+  for (double& v : theta) v = U(rng);
+  MatrixXd A, B, C;
+  ModalToMatrices(s, theta.data(), &A, &B, &C);
+  CHECK(safeqp::DcGainResidual(A, B, C) < 1e-12);
+}
+
+TEST_CASE("a pair block represents complex and real poles, always Hurwitz", "[ident]") {
+  for (const auto& [re1, re2, im] : {std::tuple<double, double, double>{-2.0, -2.0, 5.0}, {-0.5, -7.0, 0.0},
+                                      {-3.0, -3.0000001, 0.0}}) {
+    ModalStructure s;
+    s.blocks = std::vector<int>{2};
+    s.sigma_min = 0.1;
+    std::vector<double> theta(s.num_params(), 0.0);
+    PairParameters(re1, re2, im, s.sigma_min, &theta[0], &theta[1]);
+    MatrixXd A, B, C;
+    ModalToMatrices(s, theta.data(), &A, &B, &C);
+    const Eigen::VectorXcd ev = A.eigenvalues();
+    const std::complex<double> a = ev[0], b = ev[1];
+    if (im > 0) {
+      CHECK(std::max(a.imag(), b.imag()) == Approx(im));
+      CHECK(a.real() == Approx(re1));
+    } else {
+      CHECK(std::max(a.real(), b.real()) == Approx(re1).epsilon(1e-5));
+      CHECK(std::min(a.real(), b.real()) == Approx(re2).epsilon(1e-5));
+    }
+  }
+  // Any parameters: Hurwitz with margin sigma_min.
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> U(-6, 6);
+  for (int trial = 0; trial < 200; ++trial) {
+    ModalStructure s;
+    s.blocks = std::vector<int>{2};
+    s.sigma_min = 0.05;
+    std::vector<double> theta = {U(rng), U(rng), 0.0, 0.0};
+    MatrixXd A, B, C;
+    ModalToMatrices(s, theta.data(), &A, &B, &C);
+    CHECK(A.eigenvalues().real().maxCoeff() < -s.sigma_min * (1 - 1e-9));
+  }
+}
+
+TEST_CASE("identify recovers the SPEC model from noiseless synthetic positions", "[ident]") {
+  const IdentifyReport r = Run(LoadConfig("synthetic_clean.yaml"));
+  MatrixXd A, B, C;
+  safeqp::CrazyflieModel(&A, &B, &C);
+  const OrderResult& m = r.best();
+  CHECK(m.fit.converged);
+  CHECK(WorstPoleError(A, m.fit.A) < 1e-3);
+  for (int set = 0; set < 2; ++set) {
+    for (int a = 0; a < 2; ++a) {
+      CHECK(m.eval.set[set].velocity[a].Fit() >= 99.9);
+      CHECK(m.eval.set[set].output[a].Fit() >= 99.9);
+    }
+  }
+  // The DC residual is the true model's (the rounded coefficients give 1.06e-3).
+  CHECK(r.verify.dc_residual == Approx(safeqp::DcGainResidual(A, B, C)).epsilon(1e-3));
+  CHECK(r.verify.hurwitz);
+}
+
+TEST_CASE("identify recovers the SPEC model from noiseless synthetic velocities", "[ident]") {
+  const IdentifyReport r = Run(LoadConfig("synthetic_clean_velocity.yaml"));
+  MatrixXd A, B, C;
+  safeqp::CrazyflieModel(&A, &B, &C);
+  CHECK(WorstPoleError(A, r.best().fit.A) < 1e-3);
+  for (int a = 0; a < 2; ++a) CHECK(r.best().eval.set[1].velocity[a].Fit() >= 99.9);
+}
+
+TEST_CASE("with measurement noise the fit reaches the noise floor", "[ident]") {
+  // The log's generator is the compared model: its fit is the noise floor.
+  const IdentifyReport r = Run(LoadConfig("synthetic_noisy.yaml"));
+  REQUIRE(r.compared.size() == 1);
+  const Evaluation& truth = r.compared[0].eval;
+  const Evaluation& id = r.best().eval;
+  for (int a = 0; a < 2; ++a) {
+    const double floor_est = truth.set[0].velocity[a].Fit(), floor_val = truth.set[1].velocity[a].Fit();
+    INFO("output " << a << ": floor " << floor_est << " / " << floor_val);
+    CHECK(floor_est > 85.0);
+    CHECK(floor_est < 99.0);
+    // On estimation data the least-squares fit cannot be worse than the truth.
+    CHECK(id.set[0].velocity[a].Fit() >= floor_est - 0.01);
+    CHECK(id.set[1].velocity[a].Fit() >= floor_val - 0.5);
+  }
+  MatrixXd A, B, C;
+  safeqp::CrazyflieModel(&A, &B, &C);
+  CHECK(WorstPoleError(A, r.best().fit.A) < 0.03);
+}
+
+TEST_CASE("the identified model file loads into a scenario", "[ident]") {
+  const IdentifyReport r = Run(LoadConfig("synthetic_clean.yaml"));
+  const std::string path = "/tmp/safeqp_test_ident_model_" + std::to_string(::getpid()) + ".yaml";
+  std::string why;
+  REQUIRE(WriteIdentifiedModel(path, r, &why));
+  LinearModelFile m;
+  std::vector<safeqp::LoadMessage> errors;
+  REQUIRE(ReadModelFile(path, &m, &errors));
+  CHECK((m.A - r.best().fit.A).cwiseAbs().maxCoeff() == 0.0);  // 17 digits: exact round trip
+  const std::string scenario =
+      "name: identified_model\nsafety: {D: 0.6, D_s: 0.65}\nagents:\n  - position: [-2, 2]\n"
+      "    command: {type: constant, velocity: [1, -1]}\n"
+      "    actuation: {type: linear, model: " + path + "}\nfilters:\n  - type: rprf\n";
+  const safeqp::LoadResult lr = safeqp::LoadScenarioString(scenario);
+  for (const auto& e : lr.errors) INFO(e.ToString());
+  CHECK(lr.ok());
+  std::remove(path.c_str());
+}
+
+TEST_CASE("real log: the identified model beats the paper's model on validation", "[ident]") {
+  // One fixed order keeps this fast; the full order range is the [slow] case below.
+  IdentConfig c = LoadConfig("crazyflie_real.yaml");
+  c.model.order_min = c.model.order_max = 6;
+  const IdentifyReport r = Run(c, true);
+  REQUIRE(r.compared.size() == 1);
+  const Evaluation& paper = r.compared[0].eval;
+  const Evaluation& id = r.best().eval;
+  CHECK(r.data.Segments(true) == 3);  // one RPRF segment per agent
+  for (int a = 0; a < 2; ++a) {
+    INFO("output " << a << ": identified " << id.set[1].velocity[a].Fit() << ", paper "
+                   << paper.set[1].velocity[a].Fit());
+    CHECK(id.set[1].velocity[a].Fit() > paper.set[1].velocity[a].Fit());
+  }
+  for (const auto& [rec, g] : id.record[1]) {
+    INFO("agent " << r.data.record_keys[rec]);
+    CHECK(g.MeanFit(true) > paper.record[1].at(rec).MeanFit(true));
+  }
+  CHECK(r.verify.passes());  // the config constrains the DC gain: Assumption 1 holds
+}
+
+TEST_CASE("real log: full identification (three agents, both phases) under 30 s", "[ident][slow]") {
+  const IdentConfig c = LoadConfig("crazyflie_real.yaml");
+  const auto t0 = std::chrono::steady_clock::now();
+  IdentifyReport r;
+  std::vector<safeqp::LoadMessage> errors;
+  const int rc = Identify(c, &r, &errors);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  REQUIRE(rc <= 1);
+  WARN("real-log identification took " << seconds << " s, order " << r.best().order);
+  CHECK(seconds < 30.0);
+  for (int a = 0; a < 2; ++a) {
+    CHECK(r.best().eval.set[1].velocity[a].Fit() > r.compared[0].eval.set[1].velocity[a].Fit());
+  }
+}
