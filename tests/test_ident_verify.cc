@@ -105,7 +105,7 @@ TEST_CASE("verify: second-order oscillator matches its closed forms", "[ident]")
     CHECK(r.poles[0].damping == Approx(zeta));
     CHECK(r.dc_residual == Approx(0).margin(1e-12));
     CHECK(r.peak_to_peak.converged);
-    CHECK(r.peak_to_peak.value == Approx(o.l1).epsilon(1e-7));
+    CHECK(r.peak_to_peak.value == Approx(o.l1).epsilon(1e-8));  // the requested accuracy
     CHECK(std::fabs(r.peak_to_peak.value - o.l1) <= r.peak_to_peak.error_estimate + 1e-12);
     CHECK(r.hinf.value == Approx(o.hinf).epsilon(1e-9));
     CHECK(r.hinf.frequency == Approx(o.w_peak).epsilon(1e-4));

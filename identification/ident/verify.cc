@@ -306,11 +306,13 @@ Integral ImpulseL1Norm(const MatrixXd& A, const MatrixXd& N, const MatrixXd& M, 
     queue = std::move(finer);
     total = refined;
     total_err = refined_err;
-    if (check + tail <= rel_tol * std::max(refined, abs_floor) || (refined == 0.0 && tail == 0.0)) break;
+    if (2.0 * check + tail <= rel_tol * std::max(refined, abs_floor) || (refined == 0.0 && tail == 0.0)) break;
     target *= 0.1;
   }
   out.value = refined;
-  out.error_estimate = check + tail;
+  // Twice the bisection change: a heuristic margin (a kink can leave a bisected
+  // panel with an error similar to its parent's); the tail bound is rigorous.
+  out.error_estimate = 2.0 * check + tail;
   out.converged = out.error_estimate <= rel_tol * std::max(refined, abs_floor) ||
                   (refined == 0.0 && out.error_estimate == 0.0);
   return out;

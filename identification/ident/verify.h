@@ -24,8 +24,9 @@
 //     the induced L-infinity gain; for several inputs it bounds the Euclidean
 //     induced gain from above. Computed by adaptive Gauss-Kronrod (7/15) quadrature
 //     with a rigorous tail bound beyond the horizon; the reported error estimate
-//     is the sum over panels of the change under one more bisection (|K15 - G7|
-//     is unreliable at the kinks of |.|) plus the tail bound; the requested
+//     is twice the sum over panels of the change under one more bisection (a
+//     heuristic: |K15 - G7| is unreliable at the kinks of |.|) plus the tail
+//     bound; the requested
 //     relative accuracy is 1e-8 (VerifyOptions::quadrature_rel_tol).
 //   - the H-infinity norm sup_w sigma_max(Cz (iwI - A)^-1 B) of the same map, by a
 //     frequency sweep refined by golden-section search, confirmed by the
