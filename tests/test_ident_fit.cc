@@ -277,3 +277,26 @@ TEST_CASE("real log: full identification (three agents, both phases) under 30 s"
     CHECK(r.best().eval.set[1].velocity[a].Fit() > r.compared[0].eval.set[1].velocity[a].Fit());
   }
 }
+
+TEST_CASE("split by record and by time select the documented segments", "[ident]") {
+  IdentConfig c = LoadConfig("synthetic_clean.yaml");
+  std::vector<safeqp::LoadMessage> errors, warnings;
+  c.split.by = SplitConfig::By::kRecord;
+  c.split.validation_records = {1.0};
+  Dataset d;
+  REQUIRE(LoadDataset(c, &d, &errors, &warnings));
+  REQUIRE(d.record_keys.size() == 2);
+  for (const Segment& s : d.segments) CHECK(s.validation == (d.record_keys[s.record] == 1.0));
+  CHECK(d.Samples(true) == 600);  // agent 1: both phases
+  c.split.by = SplitConfig::By::kTime;
+  c.split.estimation_fraction = 0.75;
+  REQUIRE(LoadDataset(c, &d, &errors, &warnings));
+  CHECK(d.Segments(false) == 2);
+  CHECK(d.Segments(true) == 2);
+  for (const Segment& s : d.segments) {
+    // Each record spans about 30 s from its first sample: the cut is at 75 % of it.
+    if (s.validation) CHECK(s.t[0] > 20.0);
+    if (!s.validation) CHECK(s.t[s.samples() - 1] < 25.0);
+  }
+  CHECK(d.Samples(false) + d.Samples(true) == 1200);
+}

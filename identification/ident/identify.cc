@@ -422,8 +422,15 @@ bool WriteIdentifyH5(const std::string& path, const IdentifyReport& r, std::stri
   w.Attr("/", "outputs", d.output_names);
   w.Attr("/", "record_column", d.record_column);
   w.Attr("/", "selected_order", static_cast<std::int64_t>(b.order));
-  std::vector<std::string> models = {r.config.model.name};
-  for (const Comparison& c : r.compared) models.push_back(c.name);
+  // Dataset names y_<model>: '/' and '.' would be paths, so they become '_'.
+  auto dataset_name = [](std::string n) {
+    for (char& ch : n) {
+      if (ch == '/' || ch == '.' || ch == ' ') ch = '_';
+    }
+    return n;
+  };
+  std::vector<std::string> models = {dataset_name(r.config.model.name)};
+  for (const Comparison& c : r.compared) models.push_back(dataset_name(c.name));
   w.Attr("/", "models", models);
   w.Group("/model");
   mat("/model/A", b.fit.A);
@@ -442,7 +449,7 @@ bool WriteIdentifyH5(const std::string& path, const IdentifyReport& r, std::stri
     mat(g + "/u", s.u);
     mat(g + "/y", s.y);
     mat(g + "/y_hat", b.eval.y_hat[i]);
-    for (size_t c = 0; c < r.compared.size(); ++c) mat(g + "/y_" + r.compared[c].name, r.compared[c].eval.y_hat[i]);
+    for (size_t c = 0; c < r.compared.size(); ++c) mat(g + "/y_" + models[c + 1], r.compared[c].eval.y_hat[i]);
   }
   w.Group("/orders");
   std::vector<double> ord, bic, est, val;
@@ -481,6 +488,7 @@ bool WriteIdentifiedModel(const std::string& path, const IdentifyReport& r, std:
   c << "), output v = C z\n";
   c << "fit % (" << (r.data.position ? "step-mean velocity" : "velocity") << ", mean over outputs): estimation "
     << Fixed(b.est_fit, 2) << ", validation " << Fixed(b.val_fit, 2) << "\n";
+  c << "Ceres: " << (b.fit.converged ? "converged" : "NOT converged (" + b.fit.termination + ")") << "\n";
   c << "|I + C A^-1 B| = " << F(r.verify.dc_residual) << "; Assumption 1 "
     << (r.verify.passes() ? "holds" : "FAILS (set allow_unverified or dc_gain_tolerance to use it)")
     << "; stability margin " << F(r.verify.stability_margin) << " 1/s";

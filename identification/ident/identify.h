@@ -54,8 +54,6 @@ struct IdentifyReport {
   std::vector<Comparison> compared;
   double seconds_load = 0.0, seconds_total = 0.0;
   const OrderResult& best() const { return model; }
-  /// Headline signal: velocity (for position data the step-mean velocity).
-  bool velocity_headline() const { return true; }
 };
 
 /// Runs the pipeline. Returns 0 (model identified), 1 (no order could be

@@ -299,7 +299,6 @@ bool ReadTraceTable(const std::string& path, const std::string& run, const std::
   struct Source {
     std::vector<double> data;
     hsize_t agents = 0, inner = 1;
-    int axis = -1;  // -1: (T, agents) dataset
   };
   std::map<std::string, std::pair<std::string, int>> column_source;  // column -> (dataset, axis)
   std::map<std::string, Source> datasets;
