@@ -10,7 +10,7 @@ endif()
 
 option(SAFEQP_BUILD_TESTS "Build the Catch2 test suite" ON)
 option(SAFEQP_BUILD_BENCH "Build the Google Benchmark micro-benchmarks" ON)
-option(SAFEQP_BUILD_IDENT "Build the identification module (verify, identify; work in progress)" OFF)
+option(SAFEQP_BUILD_IDENT "Build the identification module (verify, identify; needs Ceres)" ON)
 option(SAFEQP_NATIVE "Tune for the build machine (-march=native)" OFF)
 
 add_compile_options(-Wall -Wextra)

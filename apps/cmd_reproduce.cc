@@ -5,12 +5,17 @@
 //   example{2,3}.h5          maps (grid of the scenario) and example{2,3}_grid{N}.json for
 //                            N = 151, 301, 601 (the Lipschitz figure against grid spacing)
 //   sec6b.h5, sec6c.h5       traces of Sec. VI-B and VI-C with RP and RPRF (+ .json metrics)
+//   crazyflie_identified.*   Sec. VI-A (with the identification module): the actuation model
+//                            identified from the paper's flight log, its report (.json, .h5),
+//                            validation fit beside the paper's model, and Sec. VI-B rerun with it
 //   *.png                    figures, drawn by tools/plot_map.py and tools/plot_trace.py
 //   summary.md               the table of numbers behind each claim, with a verdict
 // Exit code 0 when everything ran and every claim holds, 1 otherwise.
+#include <climits>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <functional>
 #include <iostream>
 #include <memory>
 #include <sstream>
@@ -23,6 +28,9 @@
 #include "io/results_table.h"
 #include "io/scenario_loader.h"
 #include "sweep_command.h"
+#ifdef SAFEQP_WITH_IDENT
+#include "ident/identify.h"
+#endif
 
 #ifndef SAFEQP_DEFAULT_SOURCE_DIR
 #define SAFEQP_DEFAULT_SOURCE_DIR "."
@@ -36,6 +44,7 @@ struct ReproduceOptions {
   std::string out;
   std::string scenarios = std::string(SAFEQP_DEFAULT_SOURCE_DIR) + "/scenarios";
   std::string tools = std::string(SAFEQP_DEFAULT_SOURCE_DIR) + "/tools";
+  std::string identification = std::string(SAFEQP_DEFAULT_SOURCE_DIR) + "/identification";
   bool plots = true;
 };
 
@@ -44,6 +53,13 @@ std::string Fmt(double v, int prec = 4) {
   os.precision(prec);
   os << v;
   return os.str();
+}
+
+std::string Fixed(double v, int decimals) {
+  if (!std::isfinite(v)) return "-";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
+  return buf;
 }
 
 bool WriteFile(const std::string& path, const std::string& text) {
@@ -58,6 +74,229 @@ const RunSummary* Find(const std::vector<RunSummary>& runs, const std::string& n
   }
   return nullptr;
 }
+
+/// Collisions of one filter over a sweep.
+struct SweepCount {
+  std::string filter;
+  long runs = 0, collisions = 0;
+  double worst = INFINITY;  ///< Smallest min distance.
+};
+
+/// Runs a sweep from scratch into `output` and counts collisions per filter.
+bool RunCountingSweep(const std::string& sweep, const std::string& output, std::vector<SweepCount>* counts) {
+  SweepOptions so;
+  so.sweep = sweep;
+  so.output = output;
+  so.quiet = true;
+  std::remove(so.output.c_str());
+  std::remove((so.output + ".journal").c_str());
+  const int code = RunSweep(so);
+  std::string journal, error;
+  bool complete = false;
+  SweepHeader h;
+  std::vector<RunRecord> recs;
+  std::size_t good = 0;
+  if (code != kExitOk || !ReadResultsJournal(so.output, &journal, &complete, &error) ||
+      !ParseJournal(journal, &h, &recs, &good, &error)) {
+    if (!error.empty()) std::cerr << error << "\n";
+    return false;
+  }
+  counts->assign(h.filters.size(), SweepCount{});
+  for (std::size_t f = 0; f < h.filters.size(); ++f) (*counts)[f].filter = h.filters[f];
+  for (const RunRecord& r : recs) {
+    SweepCount& c = (*counts)[r.filter];
+    ++c.runs;
+    for (const auto& x : r.numbers) {
+      if (x.first == "collision" && x.second > 0.5) ++c.collisions;
+      if (x.first == "min_distance") c.worst = std::min(c.worst, x.second);
+    }
+  }
+  return true;
+}
+
+void WriteCounts(const std::vector<SweepCount>& counts, std::ostream& md) {
+  md << "| filter | runs | collisions | smallest min distance (m) |\n|---|---|---|---|\n";
+  for (const SweepCount& c : counts) {
+    md << "| " << c.filter << " | " << c.runs << " | " << c.collisions << " | " << Fmt(c.worst) << " |\n";
+  }
+  md << "\n";
+}
+
+using ClaimFn = std::function<void(const std::string&, const std::string&, bool)>;
+
+#ifdef SAFEQP_WITH_IDENT
+/// One identified model of Sec. VI-A and what was done with it.
+struct IdentifiedModel {
+  std::string label, stem, model_path;  ///< model_path: absolute.
+  ident::IdentifyReport report;
+  std::vector<SweepCount> sweep;
+};
+
+/// "x / y" of the step-mean velocity fit of a group.
+std::string FitXY(const ident::GroupFit& g) {
+  std::string s;
+  for (size_t c = 0; c < g.velocity.size(); ++c) s += (c ? " / " : "") + Fixed(g.velocity[c].Fit(), 1);
+  return s;
+}
+
+/// The smallest (identified - compared) validation fit over records and axes.
+double SmallestMargin(const ident::Evaluation& a, const ident::Evaluation& b) {
+  double margin = INFINITY;
+  for (const auto& [record, fa] : a.record[1]) {
+    auto fb = b.record[1].find(record);
+    if (fb == b.record[1].end()) continue;
+    for (size_t c = 0; c < fa.velocity.size() && c < fb->second.velocity.size(); ++c) {
+      margin = std::min(margin, fa.velocity[c].Fit() - fb->second.velocity[c].Fit());
+    }
+  }
+  return margin;
+}
+
+/// Identifies the model of `config_path`, writes DIR/STEM.{yaml,h5,json} and
+/// runs the 25 Sec. VI-B start positions with it (DIR/STEM_sec6b_start.h5).
+bool IdentifyAndFly(const ReproduceOptions& opt, const std::string& paper, const std::string& config_path,
+                    IdentifiedModel* m, std::string* why) {
+  ident::IdentConfig config;
+  std::vector<LoadMessage> errors, warnings;
+  if (!ident::ReadIdentConfig(config_path, &config, &errors, &warnings) ||
+      ident::Identify(config, &m->report, &errors) == 2) {
+    for (const LoadMessage& e : errors) std::cerr << e.ToString() << "\n";
+    *why = config_path + ": bad input (see above)";
+    return false;
+  }
+  const std::string path = opt.out + "/" + m->stem + ".yaml";
+  if (!ident::WriteIdentifiedModel(path, m->report, why) ||
+      !ident::WriteIdentifyH5(opt.out + "/" + m->stem + ".h5", m->report, why)) {
+    return false;
+  }
+  if (!WriteFile(opt.out + "/" + m->stem + ".json", ident::IdentifyJson(m->report) + "\n")) {
+    *why = opt.out + "/" + m->stem + ".json: cannot write";
+    return false;
+  }
+  char resolved[PATH_MAX];
+  m->model_path = ::realpath(path.c_str(), resolved) ? resolved : path;
+  const std::string base = paper + "sec6b.yaml";
+  const std::string abs_base = ::realpath(base.c_str(), resolved) ? resolved : base;
+  // sweeps/sec6b_start_small.yaml with the identified model in place of the paper's.
+  const std::string sweep_path = opt.out + "/" + m->stem + "_sec6b_start.sweep.yaml";
+  if (!WriteFile(sweep_path,
+                 "# Written by safeqp reproduce: sweeps/sec6b_start_small.yaml with an identified model.\n"
+                 "base: " + JsonString(abs_base) + "\nseed: 1\naxes:\n"
+                 "  - {path: \"agents[0].position[0]\", linspace: [-3.0, -1.0, 5]}\n"
+                 "  - {path: \"agents[0].position[1]\", linspace: [1.0, 3.0, 5]}\n"
+                 "  - {path: \"agents[0].actuation.model\", values: [" + JsonString(m->model_path) + "]}\n")) {
+    *why = sweep_path + ": cannot write";
+    return false;
+  }
+  if (!RunCountingSweep(sweep_path, opt.out + "/" + m->stem + "_sec6b_start.h5", &m->sweep)) {
+    *why = sweep_path + ": the sweep failed (see above)";
+    return false;
+  }
+  return true;
+}
+
+// Sec. VI-A: identify the actuation model from the paper's flight log (fit on
+// the RP phase, validate on the RPRF phase) with both structures, set them
+// beside the paper's model, and fly Sec. VI-B from 25 start positions with
+// each. Returns false when something could not run.
+bool ReproduceIdentification(const ReproduceOptions& opt, const std::string& paper, std::ostream& md,
+                             const ClaimFn& claim, std::vector<std::string>* stems) {
+  std::vector<IdentifiedModel> models(2);
+  models[0].label = "identified, coupled";
+  models[0].stem = "crazyflie_identified";
+  models[1].label = "identified, per axis";
+  models[1].stem = "crazyflie_identified_diagonal";
+  const char* configs[2] = {"crazyflie_real.yaml", "crazyflie_real_diagonal.yaml"};
+  for (int k = 0; k < 2; ++k) {
+    std::string why;
+    const std::string config = opt.identification + "/data/" + configs[k];
+    if (!IdentifyAndFly(opt, paper, config, &models[k], &why)) {
+      std::cerr << "reproduce: " << why << "\n";
+      claim("Sec. VI-A: identification from the flight log ran (" + std::string(configs[k]) + ")", why, false);
+      return false;
+    }
+    stems->push_back(models[k].stem);
+  }
+  const ident::Dataset& data = models[0].report.data;
+  const ident::Comparison* paper_model =
+      models[0].report.compared.empty() ? nullptr : &models[0].report.compared[0];
+  md << "## Sec. VI-A: the actuation model, identified from the paper's flight log\n\n"
+     << "Configs `" << opt.identification << "/data/{" << configs[0] << ", " << configs[1]
+     << "}`: input v* (`ures`), output the measured positions (the model includes the integrator), "
+        "one model for the three Crazyflies, Assumption 1 imposed (C A^-1 B = -I), order by BIC. "
+        "Estimation on the RP phase (state 55), validation on the RPRF phase (state 56). Fit % of the "
+        "step-mean velocity (x / y); initial states by least squares for every model.\n\n"
+     << "| model | states | set | all agents |";
+  const int records = static_cast<int>(data.record_keys.size());
+  for (int r = 0; r < records; ++r) md << " " << data.RecordName(r) << " |";
+  md << "\n|---|---|---|---|";
+  for (int r = 0; r < records; ++r) md << "---|";
+  md << "\n";
+  for (int set = 0; set < 2; ++set) {
+    auto row = [&](const std::string& name, int states, const ident::Evaluation& e) {
+      md << "| " << name << " | " << states << " | " << (set == 0 ? "estimation" : "**validation**") << " | "
+         << FitXY(e.set[set]) << " |";
+      for (int r = 0; r < records; ++r) {
+        auto it = e.record[set].find(r);
+        md << " " << (it == e.record[set].end() ? std::string("-") : FitXY(it->second)) << " |";
+      }
+      md << "\n";
+    };
+    for (const IdentifiedModel& m : models) {
+      row(m.label, static_cast<int>(m.report.best().fit.A.rows()), m.report.best().eval);
+    }
+    if (paper_model != nullptr) row("paper's model (SPEC section 4)", 8, paper_model->eval);
+  }
+  md << "\nVerification (`safeqp verify`) and Sec. VI-B flown with each model from the 25 start positions "
+        "of the sweep above (`*_sec6b_start.h5`):\n\n"
+     << "| model | time (s) | max Re(lambda) (1/s) | \\|I + C A^-1 B\\| | Assumption 1 | peak-to-peak gain (s) | "
+        "H-inf (s) | Lyapunov IOS gain (s) | RP collisions | RPRF collisions | RPRF smallest min distance (m) |\n"
+     << "|---|---|---|---|---|---|---|---|---|---|---|\n";
+  auto verify_row = [&](const std::string& name, const std::string& seconds, const ident::VerifyReport& v,
+                        const std::vector<SweepCount>& sweep) {
+    md << "| " << name << " | " << seconds << " | " << Fmt(v.stability_margin, 3) << " | "
+       << Fmt(v.dc_residual, 3) << " | " << (v.passes() ? "holds" : "fails") << " | "
+       << Fmt(v.peak_to_peak.value, 4) << " | " << Fmt(v.hinf.value, 4) << " | " << Fmt(v.headline().gain, 4)
+       << (v.paper.valid ? " (P = I)" : " (Lyapunov-equation P)") << " |";
+    std::string rp = "-", rprf = "-", worst = "-";
+    for (const SweepCount& c : sweep) {
+      const std::string n = std::to_string(c.collisions) + " of " + std::to_string(c.runs);
+      if (c.filter == "rp") rp = n;
+      if (c.filter == "rprf") rprf = n, worst = Fmt(c.worst);
+    }
+    md << " " << rp << " | " << rprf << " | " << worst << " |\n";
+  };
+  for (const IdentifiedModel& m : models) {
+    verify_row(m.label, Fmt(m.report.seconds_total, 3), m.report.verify, m.sweep);
+  }
+  if (paper_model != nullptr) {
+    std::vector<SweepCount> none;
+    verify_row("paper's model", "-", paper_model->verify, none);
+  }
+  md << "\nThe paper's margins (D_s - D = 0.05 m, alpha_V) were chosen for its model. Where an identified "
+        "model's tracking is slower (a larger peak-to-peak gain from dv*/dt to v - v*), the same margins "
+        "need not keep RPRF safe: the collision counts above are measurements, not claims of the paper.\n\n";
+  if (paper_model != nullptr) {
+    claim("Sec. VI-A: the paper's model satisfies Assumption 1 (Hurwitz, unit DC gain)",
+          "\\|I + C A^-1 B\\| = " + Fmt(paper_model->verify.dc_residual, 3) + ", margin " +
+              Fmt(paper_model->verify.stability_margin, 3) + " 1/s",
+          paper_model->verify.passes());
+  }
+  for (const IdentifiedModel& m : models) {
+    const ident::Comparison* pm = m.report.compared.empty() ? nullptr : &m.report.compared[0];
+    if (pm != nullptr) {
+      const double margin = SmallestMargin(m.report.best().eval, pm->eval);
+      claim("Sec. VI-A: the " + m.label + " model beats the paper's on the validation phase, every agent and axis",
+            "all agents x / y: " + FitXY(m.report.best().eval.set[1]) + " vs " + FitXY(pm->eval.set[1]) +
+                " %; smallest margin " + Fmt(margin, 3) + " points",
+            std::isfinite(margin) && margin > 0.0);
+    }
+    claim("Sec. VI-A: the " + m.label + " model satisfies Assumption 1",
+          "\\|I + C A^-1 B\\| = " + Fmt(m.report.verify.dc_residual, 3), m.report.verify.passes());
+  }
+  return true;
+}
+#endif
 
 int RunReproduce(const ReproduceOptions& opt) {
   if (::mkdir(opt.out.c_str(), 0777) != 0 && errno != EEXIST) {
@@ -243,48 +482,34 @@ int RunReproduce(const ReproduceOptions& opt) {
 
   // A small sweep of Sec. VI-B start positions (5 x 5), RP vs RPRF.
   {
-    SweepOptions so;
-    so.sweep = opt.scenarios + "/sweeps/sec6b_start_small.yaml";
-    so.output = opt.out + "/sec6b_start_small.h5";
-    so.quiet = true;
-    std::remove(so.output.c_str());
-    std::remove((so.output + ".journal").c_str());
-    const int code = RunSweep(so);
-    std::string journal, error;
-    bool complete = false;
-    SweepHeader h;
-    std::vector<RunRecord> recs;
-    std::size_t good = 0;
-    if (code != kExitOk || !ReadResultsJournal(so.output, &journal, &complete, &error) ||
-        !ParseJournal(journal, &h, &recs, &good, &error)) {
-      claim("Sec. VI-B start-position sweep ran", "exit code " + std::to_string(code), false);
+    std::vector<SweepCount> counts;
+    if (!RunCountingSweep(opt.scenarios + "/sweeps/sec6b_start_small.yaml", opt.out + "/sec6b_start_small.h5",
+                          &counts)) {
+      claim("Sec. VI-B start-position sweep ran", "see the error above", false);
     } else {
-      md << "## Sec. VI-B from 25 start positions (x in [-3, -1], y in [1, 3])\n\n"
-         << "| filter | runs | collisions | smallest min distance (m) |\n|---|---|---|---|\n";
-      std::vector<long> coll(h.filters.size(), 0), runs(h.filters.size(), 0);
-      std::vector<double> worst(h.filters.size(), 1e300);
-      for (const RunRecord& r : recs) {
-        ++runs[r.filter];
-        for (const auto& x : r.numbers) {
-          if (x.first == "collision" && x.second > 0.5) ++coll[r.filter];
-          if (x.first == "min_distance") worst[r.filter] = std::min(worst[r.filter], x.second);
-        }
-      }
-      for (std::size_t f = 0; f < h.filters.size(); ++f) {
-        md << "| " << h.filters[f] << " | " << runs[f] << " | " << coll[f] << " | " << Fmt(worst[f])
-           << " |\n";
-        if (h.filters[f] == "rprf") {
+      md << "## Sec. VI-B from 25 start positions (x in [-3, -1], y in [1, 3])\n\n";
+      WriteCounts(counts, md);
+      for (const SweepCount& c : counts) {
+        if (c.filter == "rprf") {
           claim("Sec. VI-B sweep: RPRF never collides from 25 start positions",
-                std::to_string(coll[f]) + " of " + std::to_string(runs[f]) + " collide", coll[f] == 0);
+                std::to_string(c.collisions) + " of " + std::to_string(c.runs) + " collide", c.collisions == 0);
         }
-        if (h.filters[f] == "rp") {
+        if (c.filter == "rp") {
           claim("Sec. VI-B sweep: RP collides from many start positions",
-                std::to_string(coll[f]) + " of " + std::to_string(runs[f]) + " collide", coll[f] > 0);
+                std::to_string(c.collisions) + " of " + std::to_string(c.runs) + " collide", c.collisions > 0);
         }
       }
-      md << "\n";
     }
   }
+
+#ifdef SAFEQP_WITH_IDENT
+  std::vector<std::string> identified;  // Stems of the identified models' files.
+  ReproduceIdentification(opt, paper, md, claim, &identified);
+#else
+  const std::vector<std::string> identified;
+  md << "## Sec. VI-A: identification\n\nNot run: this safeqp was built without the identification "
+        "module (-DSAFEQP_BUILD_IDENT=OFF).\n\n";
+#endif
 
   md << "## Claims\n\n| claim | evidence | holds |\n|---|---|---|\n";
   for (const std::string& c : claims) md << c << "\n";
@@ -305,10 +530,19 @@ int RunReproduce(const ReproduceOptions& opt) {
     run("plot_trace.py", "sec6b.h5");
     run("plot_trace.py", "sec6c.h5");
     run("plot_sweep.py", "sec6b_start_small.h5");
+    for (const std::string& stem : identified) {
+      run("plot_identification.py", stem + ".h5");
+      run("plot_sweep.py", stem + "_sec6b_start.h5");
+    }
     md << "Figures: example2_rp.png (Example 2), example3_rprf.png and example3_feasible_sets.png "
           "(Example 3), sec6b_trajectories.png, sec6b_vstar.png, sec6b_min_distance.png "
           "(Sec. VI-B), sec6c_trajectories.png, sec6c_vstar.png, sec6c_min_distance.png (Sec. VI-C), "
-          "sec6b_start_small_heatmap.png (start-position sweep).\n";
+          "sec6b_start_small_heatmap.png (start-position sweep)";
+    for (const std::string& stem : identified) {
+      md << ", " << stem << "_signals.png and " << stem << "_orders.png (Sec. VI-A), " << stem
+         << "_sec6b_start_heatmap.png";
+    }
+    md << ".\n";
   }
   WriteFile(opt.out + "/summary.md", md.str());
   std::cout << md.str();
@@ -324,6 +558,9 @@ void AddReproduceCommand(CLI::App& app, int* exit_code) {
   cmd->add_option("-o,--output", opt->out, "Output folder (created if missing)")->required();
   cmd->add_option("--scenarios", opt->scenarios, "Scenario folder (holds paper/)")->capture_default_str();
   cmd->add_option("--tools", opt->tools, "Folder of the plotting scripts")->capture_default_str();
+  cmd->add_option("--identification", opt->identification,
+                  "Identification folder (holds data/crazyflie_real.yaml and the flight log)")
+      ->capture_default_str();
   cmd->add_flag("!--no-plots", opt->plots, "Skip the PNG figures");
   cmd->callback([opt, exit_code]() { *exit_code = RunReproduce(*opt); });
 }

@@ -10,6 +10,7 @@ add_executable(safeqp_tests main.cc alloc_counter.cc ${SAFEQP_TEST_SOURCES})
 target_link_libraries(safeqp_tests PRIVATE safeqp_io safeqp_core Catch2::Catch2)
 if(SAFEQP_BUILD_IDENT)
   target_link_libraries(safeqp_tests PRIVATE safeqp_ident)
+  target_compile_definitions(safeqp_tests PRIVATE SAFEQP_WITH_IDENT)
 endif()
 target_compile_definitions(safeqp_tests PRIVATE
   SAFEQP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

@@ -370,3 +370,40 @@ TEST_CASE("An unwritable output path exits 1 with a clear message", "[cli]") {
 }
 
 }  // namespace
+
+TEST_CASE("reproduce: every claim of the paper holds and every result file is written", "[cli][slow]") {
+  Sandbox box;
+  const Result r = box.Run({"reproduce", "-o", "results", "--no-plots"});
+  INFO(Show(r));
+  REQUIRE(r.code == 0);
+  const std::string summary = ReadText(box.work() / "results" / "summary.md");
+  REQUIRE_THAT(summary, Contains("## Claims"));
+  CHECK_THAT(summary, !Contains("**NO**"));
+  // One table row per claim: the paper's (Examples 1-3, Sec. VI-B, VI-C, the
+  // start-position sweep) and, with the identification module, Sec. VI-A's.
+  const std::string claims = summary.substr(summary.find("## Claims"));
+  long rows = 0;
+  for (std::size_t at = claims.find("\n| "); at != std::string::npos; at = claims.find("\n| ", at + 1)) ++rows;
+  rows -= 1;  // Header row.
+#ifdef SAFEQP_WITH_IDENT
+  CHECK(rows == 16);
+#else
+  CHECK(rows == 11);
+#endif
+  for (const char* f : {"example1.json", "example2.h5", "example3.h5", "sec6b.h5", "sec6c.h5",
+                        "sec6b_start_small.h5"}) {
+    CHECK(fs::exists(box.work() / "results" / f));
+  }
+#ifdef SAFEQP_WITH_IDENT
+  // The identified model files load into a scenario as they are.
+  for (const char* stem : {"crazyflie_identified", "crazyflie_identified_diagonal"}) {
+    const fs::path model = box.work() / "results" / (std::string(stem) + ".yaml");
+    REQUIRE(fs::exists(model));
+    const Result run = box.Run({"run", SourcePath("scenarios/paper/sec6b.yaml"), "-o", std::string(stem) + ".h5",
+                                "--set", "simulation.duration=1", "--set",
+                                "agents[0].actuation.model=" + model.string()});
+    INFO(Show(run));
+    CHECK(run.code == 0);
+  }
+#endif
+}

@@ -268,14 +268,14 @@ std::string GroupJson(const GroupFit& g) {
 
 std::string EvalJson(const Evaluation& e, const Dataset& d) {
   std::ostringstream os;
-  os << "{\"model\":" << JsonStr(e.model_name);
+  os << "{\"model\":" << JsonString(e.model_name);
   for (int set = 0; set < 2; ++set) {
     os << ",\"" << (set ? "validation" : "estimation") << "\":{\"all\":" << GroupJson(e.set[set])
        << ",\"records\":[";
     bool first = true;
     for (const auto& [rec, g] : e.record[set]) {
-      os << (first ? "" : ",") << "{\"record\":" << JsonStr(d.RecordName(rec))
-         << ",\"key\":" << JsonNum(d.record_keys[rec]) << ",\"fit\":" << GroupJson(g) << "}";
+      os << (first ? "" : ",") << "{\"record\":" << JsonString(d.RecordName(rec))
+         << ",\"key\":" << JsonNumber(d.record_keys[rec]) << ",\"fit\":" << GroupJson(g) << "}";
       first = false;
     }
     os << "]}";
@@ -361,12 +361,12 @@ std::string IdentifyJson(const IdentifyReport& r) {
   std::ostringstream os;
   const Dataset& d = r.data;
   const OrderResult& b = r.best();
-  os << "{\"config\":" << JsonStr(r.config.config_file) << ",\"data\":{\"file\":" << JsonStr(d.file)
+  os << "{\"config\":" << JsonString(r.config.config_file) << ",\"data\":{\"file\":" << JsonString(d.file)
      << ",\"position\":" << (d.position ? "true" : "false") << ",\"records\":" << d.record_keys.size()
-     << ",\"median_step\":" << JsonNum(d.median_step) << ",\"estimation_segments\":" << d.Segments(false)
+     << ",\"median_step\":" << JsonNumber(d.median_step) << ",\"estimation_segments\":" << d.Segments(false)
      << ",\"estimation_samples\":" << d.Samples(false) << ",\"validation_segments\":" << d.Segments(true)
      << ",\"validation_samples\":" << d.Samples(true) << "},\"warnings\":[";
-  for (size_t i = 0; i < r.warnings.size(); ++i) os << (i ? "," : "") << JsonStr(r.warnings[i].ToString());
+  for (size_t i = 0; i < r.warnings.size(); ++i) os << (i ? "," : "") << JsonString(r.warnings[i].ToString());
   os << "],\"subspace\":{\"ok\":" << (r.subspace.ok ? "true" : "false") << ",\"horizon\":" << r.subspace.horizon
      << ",\"singular_values\":"
      << JsonArray(std::vector<double>(r.subspace.singular_values.data(),
@@ -376,31 +376,31 @@ std::string IdentifyJson(const IdentifyReport& r) {
     const OrderResult& o = r.orders[i];
     os << (i ? "," : "") << "{\"order\":" << o.order << ",\"axis\":" << o.axis << ",\"ok\":" << (o.ok ? "true" : "false");
     if (o.ok) {
-      os << ",\"estimation_fit\":" << JsonNum(o.est_fit) << ",\"validation_fit\":" << JsonNum(o.val_fit)
-         << ",\"bic\":" << JsonNum(o.bic) << ",\"aic\":" << JsonNum(o.aic) << ",\"iterations\":" << o.fit.iterations
-         << ",\"converged\":" << (o.fit.converged ? "true" : "false") << ",\"seconds\":" << JsonNum(o.fit.seconds);
+      os << ",\"estimation_fit\":" << JsonNumber(o.est_fit) << ",\"validation_fit\":" << JsonNumber(o.val_fit)
+         << ",\"bic\":" << JsonNumber(o.bic) << ",\"aic\":" << JsonNumber(o.aic) << ",\"iterations\":" << o.fit.iterations
+         << ",\"converged\":" << (o.fit.converged ? "true" : "false") << ",\"seconds\":" << JsonNumber(o.fit.seconds);
     } else {
-      os << ",\"why\":" << JsonStr(o.why);
+      os << ",\"why\":" << JsonString(o.why);
     }
     os << "}";
   }
   os << "],\"selected_order\":" << b.order << ",\"structure\":"
-     << JsonStr(r.config.model.structure == ModelConfig::Structure::kDiagonal ? "diagonal" : "coupled") << ",\"selection\":" << JsonStr(SelectionName(r.config.model.selection))
-     << ",\"model\":{\"name\":" << JsonStr(r.config.model.name) << ",\"A\":" << JsonMatrix(b.fit.A)
+     << JsonString(r.config.model.structure == ModelConfig::Structure::kDiagonal ? "diagonal" : "coupled") << ",\"selection\":" << JsonString(SelectionName(r.config.model.selection))
+     << ",\"model\":{\"name\":" << JsonString(r.config.model.name) << ",\"A\":" << JsonMatrix(b.fit.A)
      << ",\"B\":" << JsonMatrix(b.fit.B) << ",\"C\":" << JsonMatrix(b.fit.C)
      << ",\"unit_dc_gain\":" << (r.config.model.unit_dc_gain ? "true" : "false")
-     << ",\"init\":" << JsonStr(b.fit.init_method) << "},\"ceres\":{\"brief\":" << JsonStr(b.fit.ceres_brief)
-     << ",\"termination\":" << JsonStr(b.fit.termination) << ",\"converged\":" << (b.fit.converged ? "true" : "false")
-     << ",\"iterations\":" << b.fit.iterations << ",\"initial_cost\":" << JsonNum(b.fit.initial_cost)
-     << ",\"final_cost\":" << JsonNum(b.fit.final_cost) << ",\"residuals\":" << b.fit.residuals
+     << ",\"init\":" << JsonString(b.fit.init_method) << "},\"ceres\":{\"brief\":" << JsonString(b.fit.ceres_brief)
+     << ",\"termination\":" << JsonString(b.fit.termination) << ",\"converged\":" << (b.fit.converged ? "true" : "false")
+     << ",\"iterations\":" << b.fit.iterations << ",\"initial_cost\":" << JsonNumber(b.fit.initial_cost)
+     << ",\"final_cost\":" << JsonNumber(b.fit.final_cost) << ",\"residuals\":" << b.fit.residuals
      << ",\"free_parameters\":" << b.fit.free_parameters << "},\"fit\":[" << EvalJson(b.eval, d);
   for (const Comparison& c : r.compared) os << "," << EvalJson(c.eval, d);
   os << "],\"verification\":" << VerifyJson(r.verify) << ",\"compared\":[";
   for (size_t i = 0; i < r.compared.size(); ++i) {
-    os << (i ? "," : "") << "{\"name\":" << JsonStr(r.compared[i].name) << ",\"file\":" << JsonStr(r.compared[i].file)
+    os << (i ? "," : "") << "{\"name\":" << JsonString(r.compared[i].name) << ",\"file\":" << JsonString(r.compared[i].file)
        << ",\"verification\":" << VerifyJson(r.compared[i].verify) << "}";
   }
-  os << "],\"seconds\":" << JsonNum(r.seconds_total) << ",\"seconds_load\":" << JsonNum(r.seconds_load) << "}";
+  os << "],\"seconds\":" << JsonNumber(r.seconds_total) << ",\"seconds_load\":" << JsonNumber(r.seconds_load) << "}";
   return os.str();
 }
 

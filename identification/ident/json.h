@@ -1,5 +1,5 @@
-// Small JSON formatting helpers of the identification module (the apps have
-// their own; the library must not depend on them). Thread-safe.
+// JSON helpers of the identification module: arrays and matrices on top of
+// the project's number and string formatting (core/json.h). Thread-safe.
 #ifndef SAFEQP_IDENT_JSON_H_
 #define SAFEQP_IDENT_JSON_H_
 
@@ -8,13 +8,11 @@
 
 #include <Eigen/Core>
 
+#include "core/json.h"
+
 namespace safeqp::ident {
 
-/// Shortest round-trip form of v; "null" when not finite.
-std::string JsonNum(double v);
-/// Quoted, escaped string.
-std::string JsonStr(const std::string& s);
-/// [a, b, ...].
+/// [a, b, ...] with safeqp::JsonNumber elements.
 std::string JsonArray(const std::vector<double>& v);
 /// Matrix as a list of rows.
 std::string JsonMatrix(const Eigen::MatrixXd& m);

@@ -118,15 +118,15 @@ std::string Fmt(double v, int prec = 4) {
 
 std::string BoundJson(const LyapunovBound& b) {
   std::ostringstream os;
-  os << "{\"method\":" << JsonStr(b.method) << ",\"valid\":" << (b.valid ? "true" : "false");
-  if (!b.valid) os << ",\"why_invalid\":" << JsonStr(b.why_invalid);
-  os << ",\"lambda_min_Q\":" << JsonNum(b.lambda_min_Q) << ",\"lambda_min_P\":" << JsonNum(b.lambda_min_P)
-     << ",\"lambda_max_P\":" << JsonNum(b.lambda_max_P) << ",\"norm_BtP\":" << JsonNum(b.norm_BtP)
-     << ",\"norm_Cz\":" << JsonNum(b.norm_Cz);
+  os << "{\"method\":" << JsonString(b.method) << ",\"valid\":" << (b.valid ? "true" : "false");
+  if (!b.valid) os << ",\"why_invalid\":" << JsonString(b.why_invalid);
+  os << ",\"lambda_min_Q\":" << JsonNumber(b.lambda_min_Q) << ",\"lambda_min_P\":" << JsonNumber(b.lambda_min_P)
+     << ",\"lambda_max_P\":" << JsonNumber(b.lambda_max_P) << ",\"norm_BtP\":" << JsonNumber(b.norm_BtP)
+     << ",\"norm_Cz\":" << JsonNumber(b.norm_Cz);
   if (b.valid) {
-    os << ",\"xi\":" << JsonNum(b.xi) << ",\"gain\":" << JsonNum(b.gain)
-       << ",\"gain_xi0\":" << JsonNum(b.gain_xi0) << ",\"transient_c\":" << JsonNum(b.transient_c)
-       << ",\"transient_rate\":" << JsonNum(b.transient_rate);
+    os << ",\"xi\":" << JsonNumber(b.xi) << ",\"gain\":" << JsonNumber(b.gain)
+       << ",\"gain_xi0\":" << JsonNumber(b.gain_xi0) << ",\"transient_c\":" << JsonNumber(b.transient_c)
+       << ",\"transient_rate\":" << JsonNumber(b.transient_rate);
   }
   os << ",\"P\":" << JsonMatrix(b.P) << "}";
   return os.str();
@@ -499,25 +499,25 @@ std::string VerifyJson(const VerifyReport& r) {
   std::ostringstream os;
   os << "{\"states\":" << r.states << ",\"inputs\":" << r.inputs << ",\"outputs\":" << r.outputs
      << ",\"hurwitz\":" << (r.hurwitz ? "true" : "false")
-     << ",\"stability_margin\":" << JsonNum(r.stability_margin) << ",\"poles\":[";
+     << ",\"stability_margin\":" << JsonNumber(r.stability_margin) << ",\"poles\":[";
   for (size_t i = 0; i < r.poles.size(); ++i) {
     const Pole& p = r.poles[i];
-    os << (i ? "," : "") << "{\"re\":" << JsonNum(p.re) << ",\"im\":" << JsonNum(p.im)
-       << ",\"natural_frequency\":" << JsonNum(p.natural_frequency)
-       << ",\"damping\":" << JsonNum(p.damping) << "}";
+    os << (i ? "," : "") << "{\"re\":" << JsonNumber(p.re) << ",\"im\":" << JsonNumber(p.im)
+       << ",\"natural_frequency\":" << JsonNumber(p.natural_frequency)
+       << ",\"damping\":" << JsonNumber(p.damping) << "}";
   }
-  os << "],\"dc_residual\":" << JsonNum(r.dc_residual) << ",\"dc_tolerance\":" << JsonNum(r.dc_tolerance)
+  os << "],\"dc_residual\":" << JsonNumber(r.dc_residual) << ",\"dc_tolerance\":" << JsonNumber(r.dc_tolerance)
      << ",\"dc_ok\":" << (r.dc_ok ? "true" : "false")
      << ",\"assumption1\":" << (r.passes() ? "true" : "false");
   if (r.hurwitz) {
     os << ",\"ios_bound\":" << BoundJson(r.headline()) << ",\"ios_bound_paper\":" << BoundJson(r.paper)
        << ",\"ios_bound_lyapunov\":" << BoundJson(r.lyapunov)
-       << ",\"peak_to_peak\":{\"value\":" << JsonNum(r.peak_to_peak.value)
-       << ",\"error_estimate\":" << JsonNum(r.peak_to_peak.error_estimate)
-       << ",\"horizon\":" << JsonNum(r.peak_to_peak.horizon)
+       << ",\"peak_to_peak\":{\"value\":" << JsonNumber(r.peak_to_peak.value)
+       << ",\"error_estimate\":" << JsonNumber(r.peak_to_peak.error_estimate)
+       << ",\"horizon\":" << JsonNumber(r.peak_to_peak.horizon)
        << ",\"evaluations\":" << r.peak_to_peak.evaluations
        << ",\"converged\":" << (r.peak_to_peak.converged ? "true" : "false") << "}"
-       << ",\"hinf\":{\"value\":" << JsonNum(r.hinf.value) << ",\"frequency\":" << JsonNum(r.hinf.frequency)
+       << ",\"hinf\":{\"value\":" << JsonNumber(r.hinf.value) << ",\"frequency\":" << JsonNumber(r.hinf.frequency)
        << ",\"certified\":" << (r.hinf.certified ? "true" : "false") << "}";
   }
   os << "}";
