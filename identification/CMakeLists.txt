@@ -3,5 +3,6 @@ file(GLOB SAFEQP_IDENT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/ide
 add_library(safeqp_ident ${SAFEQP_IDENT_SOURCES})
 target_include_directories(safeqp_ident PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} PRIVATE ${HDF5_INCLUDE_DIRS})
 # safeqp_io is public: the module's messages are safeqp::LoadMessage (io/scenario_loader.h).
-target_link_libraries(safeqp_ident PUBLIC safeqp_core safeqp_io PRIVATE Ceres::ceres yaml-cpp
+find_package(Threads REQUIRED)
+target_link_libraries(safeqp_ident PUBLIC safeqp_core safeqp_io PRIVATE Ceres::ceres yaml-cpp Threads::Threads
                       ${HDF5_C_LIBRARIES})

@@ -203,6 +203,28 @@ TEST_CASE("identify recovers the SPEC model from noiseless synthetic velocities"
   for (int a = 0; a < 2; ++a) CHECK(r.best().eval.set[1].velocity[a].Fit() >= 99.9);
 }
 
+TEST_CASE("identify gives the same numbers whatever the thread count", "[ident]") {
+  // The real log, one SISO fit per axis (run in parallel): with Ceres' own
+  // threads, a thread-dependent summation order changed these numbers.
+  IdentConfig c = LoadConfig("crazyflie_real_diagonal.yaml");
+  c.model.order_min = 2;
+  c.model.order_max = 3;
+  c.model.threads = 1;
+  const IdentifyReport one = Run(c);
+  c.model.threads = 3;
+  const IdentifyReport three = Run(c);
+  REQUIRE(one.orders.size() == three.orders.size());
+  for (std::size_t k = 0; k < one.orders.size(); ++k) {
+    INFO("order " << one.orders[k].order);
+    CHECK(one.orders[k].order == three.orders[k].order);
+    CHECK(one.orders[k].fit.final_cost == three.orders[k].fit.final_cost);  // Bitwise.
+  }
+  CHECK(one.chosen == three.chosen);
+  CHECK(one.best().fit.A == three.best().fit.A);
+  CHECK(one.best().fit.B == three.best().fit.B);
+  CHECK(one.best().fit.C == three.best().fit.C);
+}
+
 TEST_CASE("with measurement noise the fit reaches the noise floor", "[ident]") {
   // The log's generator is the compared model: its fit is the noise floor.
   const IdentifyReport r = Run(LoadConfig("synthetic_noisy.yaml"));

@@ -58,7 +58,10 @@ struct FitOptions {
   bool increments = true;
   double sigma_min = 1e-3;
   int max_iterations = 200;
-  int threads = 2;
+  /// Ceres threads. Above 1 the cost is summed in a thread-dependent order, so
+  /// results change in the last bits (and LM may take another path): Identify
+  /// uses 1 and runs fits in parallel instead.
+  int threads = 1;
   double function_tolerance = 1e-8;
 };
 

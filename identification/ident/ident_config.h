@@ -91,6 +91,8 @@ struct ModelConfig {
   bool increments = true;
   int horizon = 0;            ///< Subspace block rows (0: max(ceil(2.5 nz_max / outputs) + 2, 15)).
   int max_iterations = 200;
+  /// Fits (orders, axes) run in parallel on this many threads; the result does
+  /// not depend on it.
   int threads = 2;
   double function_tolerance = 1e-8;
   /// Positive minimum damping rate sigma (1/s) of every mode: sigma = sigma_min + exp(theta).

@@ -1,11 +1,13 @@
 #include "ident/identify.h"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <limits>
 #include <sstream>
+#include <thread>
 
 #include "ident/json.h"
 #include "ident/model_file.h"
@@ -100,6 +102,7 @@ int Identify(const IdentConfig& config, IdentifyReport* r, std::vector<LoadMessa
   const int axes = diagonal ? data.p : 1;
   std::string first_why;
   std::vector<Dataset> axis_data(axes);
+  std::vector<SubspaceData> axis_subspace(axes);
   for (int a = 0; a < axes; ++a) {
     Dataset& sub = axis_data[a];
     sub = data;
@@ -126,30 +129,58 @@ int Identify(const IdentConfig& config, IdentifyReport* r, std::vector<LoadMessa
                              sd.why + "; the fit starts from generic poles instead", true});
     }
     if (a == 0) r->subspace = sd;
-    int chosen = -1;
-    double best = std::numeric_limits<double>::infinity();
-    for (int order = mc.order_min; order <= mc.order_max; ++order) {
-      OrderResult o;
-      o.order = order;
+    axis_subspace[a] = std::move(sd);
+  }
+  // Every (axis, order) fit is independent: they run on `threads` workers, each
+  // Ceres solve single-threaded, so the numbers do not depend on the thread
+  // count (Ceres' own threads would change the summation order of the cost).
+  const int orders = mc.order_max - mc.order_min + 1;
+  std::vector<OrderResult> fits(static_cast<std::size_t>(axes * orders));
+  std::vector<int> schedule(fits.size());
+  for (std::size_t j = 0; j < schedule.size(); ++j) schedule[j] = static_cast<int>(j);
+  // Largest orders first: they take longest.
+  std::stable_sort(schedule.begin(), schedule.end(), [&](int x, int y) { return x % orders > y % orders; });
+  std::atomic<std::size_t> next{0};
+  auto worker = [&]() {
+    for (std::size_t k = next++; k < schedule.size(); k = next++) {
+      const int j = schedule[k];
+      const int a = j / orders;
+      const Dataset& sub = axis_data[a];
+      OrderResult& o = fits[static_cast<std::size_t>(j)];
+      o.order = mc.order_min + j % orders;
       o.axis = diagonal ? a : -1;
       FitOptions fo;
-      fo.order = order;
+      fo.order = o.order;
       fo.unit_dc = mc.unit_dc_gain;
       fo.offset = mc.offset;
       fo.increments = mc.increments;
       fo.sigma_min = mc.min_damping_rate;
       fo.max_iterations = mc.max_iterations;
-      fo.threads = mc.threads;
+      fo.threads = 1;
       fo.function_tolerance = mc.function_tolerance;
-      o.ok = FitModel(sub, sd, fo, &o.fit, &o.why);
+      o.ok = FitModel(sub, axis_subspace[a], fo, &o.fit, &o.why);
+      if (!o.ok) continue;
+      o.eval = EvaluateModel(mc.name, o.fit.A, o.fit.B, o.fit.C, sub, mc.offset, mc.increments);
+      const double N = o.fit.residuals, k_free = o.fit.free_parameters;
+      const double sse = std::max(2.0 * o.fit.final_cost, 1e-300);
+      o.bic = N * std::log(sse / N) + k_free * std::log(N);
+      o.aic = N * std::log(sse / N) + 2.0 * k_free;
+      o.est_fit = o.eval.set[0].MeanFit(true);
+      o.val_fit = o.eval.set[1].MeanFit(true);
+    }
+  };
+  const int workers = std::max(1, std::min<int>(mc.threads, static_cast<int>(fits.size())));
+  std::vector<std::thread> pool;
+  for (int w = 1; w < workers; ++w) pool.emplace_back(worker);
+  worker();
+  for (std::thread& t : pool) t.join();
+  // Selection, in (axis, order) order.
+  for (int a = 0; a < axes; ++a) {
+    int chosen = -1;
+    double best = std::numeric_limits<double>::infinity();
+    for (int k = 0; k < orders; ++k) {
+      OrderResult& o = fits[static_cast<std::size_t>(a * orders + k)];
       if (o.ok) {
-        o.eval = EvaluateModel(mc.name, o.fit.A, o.fit.B, o.fit.C, sub, mc.offset, mc.increments);
-        const double N = o.fit.residuals, k = o.fit.free_parameters;
-        const double sse = std::max(2.0 * o.fit.final_cost, 1e-300);
-        o.bic = N * std::log(sse / N) + k * std::log(N);
-        o.aic = N * std::log(sse / N) + 2.0 * k;
-        o.est_fit = o.eval.set[0].MeanFit(true);
-        o.val_fit = o.eval.set[1].MeanFit(true);
         double score = o.bic;
         if (mc.selection == ModelConfig::Selection::kAic) score = o.aic;
         if (mc.selection == ModelConfig::Selection::kValidation) {
