@@ -14,61 +14,13 @@
 #include <Eigen/Dense>
 #include <catch2/catch.hpp>
 
+#include "cli_sandbox.h"
 #include "core/actuation.h"
 #include "ident/model_file.h"
 
 namespace {
 
-namespace fs = std::filesystem;
 using Catch::Matchers::Contains;
-
-std::string Src(const std::string& rel) { return std::string(SAFEQP_SOURCE_DIR) + "/" + rel; }
-
-std::string Quote(const std::string& s) {
-  std::string out = "'";
-  for (const char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return out + "'";
-}
-
-std::string ReadText(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-struct Result {
-  int code = -1;
-  std::string out, err;
-};
-
-class Sandbox {
- public:
-  Sandbox() {
-    std::string pattern = (fs::temp_directory_path() / "safeqp_ident_XXXXXX").string();
-    REQUIRE(mkdtemp(pattern.data()) != nullptr);
-    root_ = pattern;
-  }
-  ~Sandbox() {
-    std::error_code ec;
-    fs::remove_all(root_, ec);
-  }
-  fs::path dir() const { return root_; }
-  Result Run(const std::vector<std::string>& args) const {
-    std::string cmd = "cd " + Quote(root_.string()) + " && " + Quote(SAFEQP_BINARY);
-    for (const std::string& a : args) cmd += " " + Quote(a);
-    cmd += " >" + Quote((root_ / "stdout").string()) + " 2>" + Quote((root_ / "stderr").string()) + " </dev/null";
-    const int status = std::system(cmd.c_str());
-    Result r;
-    if (status != -1 && WIFEXITED(status)) r.code = WEXITSTATUS(status);
-    r.out = ReadText(root_ / "stdout");
-    r.err = ReadText(root_ / "stderr");
-    return r;
-  }
-
- private:
-  fs::path root_;
-};
 
 bool H5Has(const fs::path& file, const std::string& object) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
@@ -83,14 +35,14 @@ bool H5Has(const fs::path& file, const std::string& object) {
 
 TEST_CASE("cli verify: the Crazyflie model passes, as text and JSON", "[ident]") {
   Sandbox box;
-  Result r = box.Run({"verify", Src("scenarios/models/crazyflie.yaml")});
+  Result r = box.Run({"verify", SourcePath("scenarios/models/crazyflie.yaml")});
   INFO(r.out << r.err);
   CHECK(r.code == 0);
   CHECK_THAT(r.out, Contains("Assumption 1: holds"));
   CHECK_THAT(r.out, Contains("peak-to-peak gain"));
   CHECK_THAT(r.out, Contains("H-infinity norm"));
   CHECK_THAT(r.out, Contains("IOS bound, paper (P = I, Q = -(A + A^T))"));
-  r = box.Run({"verify", Src("scenarios/models/crazyflie.yaml"), "--json"});
+  r = box.Run({"verify", SourcePath("scenarios/models/crazyflie.yaml"), "--json"});
   CHECK(r.code == 0);
   CHECK_THAT(r.out, Contains("\"assumption1\":true"));
   CHECK_THAT(r.out, Contains("\"peak_to_peak\":{\"value\":0.6066"));
@@ -98,13 +50,13 @@ TEST_CASE("cli verify: the Crazyflie model passes, as text and JSON", "[ident]")
 
 TEST_CASE("cli verify: exit 1 for a model failing Assumption 1, 2 for a bad file", "[ident]") {
   Sandbox box;
-  Result r = box.Run({"verify", Src("identification/data/bad/unstable_model.yaml")});
+  Result r = box.Run({"verify", SourcePath("identification/data/bad/unstable_model.yaml")});
   CHECK(r.code == 1);
   CHECK_THAT(r.out, Contains("NOT Hurwitz"));
-  r = box.Run({"verify", Src("scenarios/models/crazyflie.yaml"), "--dc-tolerance", "1e-4"});
+  r = box.Run({"verify", SourcePath("scenarios/models/crazyflie.yaml"), "--dc-tolerance", "1e-4"});
   CHECK(r.code == 1);
   CHECK_THAT(r.out, Contains("FAILS"));
-  r = box.Run({"verify", Src("identification/data/bad/ragged_model.yaml")});
+  r = box.Run({"verify", SourcePath("identification/data/bad/ragged_model.yaml")});
   CHECK(r.code == 2);
   CHECK_THAT(r.err, Contains("ragged_model.yaml:4:5: A[1]"));
   r = box.Run({"verify", "missing.yaml"});
@@ -113,24 +65,24 @@ TEST_CASE("cli verify: exit 1 for a model failing Assumption 1, 2 for a bad file
 
 TEST_CASE("cli identify: writes a loadable model and an HDF5 report", "[ident]") {
   Sandbox box;
-  const Result r = box.Run({"identify", Src("identification/data/synthetic_clean.yaml"), "-o", "model.yaml",
+  const Result r = box.Run({"identify", SourcePath("identification/data/synthetic_clean.yaml"), "-o", "model.yaml",
                             "--report", "report.h5"});
   INFO(r.out << r.err);
   REQUIRE(r.code == 0);
   CHECK_THAT(r.out, Contains("model written to model.yaml"));
   safeqp::ident::LinearModelFile m;
   std::vector<safeqp::LoadMessage> errors;
-  REQUIRE(safeqp::ident::ReadModelFile((box.dir() / "model.yaml").string(), &m, &errors));
+  REQUIRE(safeqp::ident::ReadModelFile((box.work() / "model.yaml").string(), &m, &errors));
   CHECK(m.A.rows() == 8);
-  CHECK(ReadText(box.dir() / "model.yaml").rfind("# Identified by", 0) == 0);
-  CHECK(H5Has(box.dir() / "report.h5", "/segments/0/y_hat"));
-  CHECK(H5Has(box.dir() / "report.h5", "/model/A"));
+  CHECK(ReadText(box.work() / "model.yaml").rfind("# Identified by", 0) == 0);
+  CHECK(H5Has(box.work() / "report.h5", "/segments/0/y_hat"));
+  CHECK(H5Has(box.work() / "report.h5", "/model/A"));
   const Result run = box.Run({"verify", "model.yaml", "--json"});
   CHECK(run.code == 0);
-  const Result bad = box.Run({"identify", Src("identification/data/bad/non_numeric.yaml"), "-o", "x.yaml"});
+  const Result bad = box.Run({"identify", SourcePath("identification/data/bad/non_numeric.yaml"), "-o", "x.yaml"});
   CHECK(bad.code == 2);
   CHECK_THAT(bad.err, Contains("non_numeric.txt:19:3"));
-  CHECK_FALSE(fs::exists(box.dir() / "x.yaml"));
+  CHECK_FALSE(fs::exists(box.work() / "x.yaml"));
 }
 
 TEST_CASE("cli identify: recovers the model from a trace written by safeqp run", "[ident]") {
@@ -150,14 +102,14 @@ TEST_CASE("cli identify: recovers the model from a trace written by safeqp run",
     sc << (k ? ", " : "") << "{t: " << 0.8 * k << ", position: [" << rnd() << ", " << rnd() << "]}";
   }
   sc << "]\n"
-     << "    actuation: {type: linear, model: " << Src("scenarios/models/crazyflie.yaml") << "}\n"
+     << "    actuation: {type: linear, model: " << SourcePath("scenarios/models/crazyflie.yaml") << "}\n"
      << "filters:\n  - {name: rp, type: rp, delta: 100}\n"
      << "simulation: {dt: 0.001, dt_control: 0.05, duration: 19, record_every: 50}\n";
-  std::ofstream(box.dir() / "trace.yaml") << sc.str();
+  std::ofstream(box.work() / "trace.yaml") << sc.str();
   const Result run = box.Run({"run", "trace.yaml", "-o", "trace.h5"});
   INFO(run.out << run.err);
   REQUIRE(run.code == 0);
-  std::ofstream(box.dir() / "ident.yaml")
+  std::ofstream(box.work() / "ident.yaml")
       << "data:\n  file: trace.h5\n  inputs: [v_star_x, v_star_y]\n  outputs: [p_x, p_y]\n"
       << "  output_kind: position\n  record: agent\nsplit: {by: time, estimation_fraction: 0.7}\n"
       << "model: {order: 8}\n";
@@ -166,7 +118,7 @@ TEST_CASE("cli identify: recovers the model from a trace written by safeqp run",
   REQUIRE(id.code == 0);
   safeqp::ident::LinearModelFile m;
   std::vector<safeqp::LoadMessage> errors;
-  REQUIRE(safeqp::ident::ReadModelFile((box.dir() / "model.yaml").string(), &m, &errors));
+  REQUIRE(safeqp::ident::ReadModelFile((box.work() / "model.yaml").string(), &m, &errors));
   Eigen::MatrixXd A, B, C;
   safeqp::CrazyflieModel(&A, &B, &C);
   const Eigen::VectorXcd t = A.eigenvalues(), e = m.A.eigenvalues();
