@@ -5,9 +5,11 @@
 //   example{2,3}.h5          maps (grid of the scenario) and example{2,3}_grid{N}.json for
 //                            N = 151, 301, 601 (the Lipschitz figure against grid spacing)
 //   sec6b.h5, sec6c.h5       traces of Sec. VI-B and VI-C with RP and RPRF (+ .json metrics)
-//   crazyflie_identified.*   Sec. VI-A (with the identification module): the actuation model
-//                            identified from the paper's flight log, its report (.json, .h5),
-//                            validation fit beside the paper's model, and Sec. VI-B rerun with it
+//   crazyflie_identified{,_diagonal}.{yaml,json,h5}
+//                            Sec. VI-A (with the identification module): the actuation model
+//                            identified from the paper's flight log (coupled, per axis), its
+//                            reports, the validation fit beside the paper's model, and
+//                            *_sec6b_start.h5: the 25 Sec. VI-B start positions flown with it
 //   *.png                    figures, drawn by tools/plot_map.py and tools/plot_trace.py
 //   summary.md               the table of numbers behind each claim, with a verdict
 // Exit code 0 when everything ran and every claim holds, 1 otherwise.
@@ -53,13 +55,6 @@ std::string Fmt(double v, int prec = 4) {
   os.precision(prec);
   os << v;
   return os.str();
-}
-
-std::string Fixed(double v, int decimals) {
-  if (!std::isfinite(v)) return "-";
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
-  return buf;
 }
 
 bool WriteFile(const std::string& path, const std::string& text) {
@@ -125,6 +120,13 @@ void WriteCounts(const std::vector<SweepCount>& counts, std::ostream& md) {
 using ClaimFn = std::function<void(const std::string&, const std::string&, bool)>;
 
 #ifdef SAFEQP_WITH_IDENT
+std::string Fixed(double v, int decimals) {
+  if (!std::isfinite(v)) return "-";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
+  return buf;
+}
+
 /// One identified model of Sec. VI-A and what was done with it.
 struct IdentifiedModel {
   std::string label, stem, model_path;  ///< model_path: absolute.

@@ -22,6 +22,17 @@ int main(int argc, char** argv) {
 #ifdef SAFEQP_WITH_IDENT
   safeqp::app::AddVerifyCommand(app, &exit_code);
   safeqp::app::AddIdentifyCommand(app, &exit_code);
+#else
+  // Built without the identification module: say so instead of "unknown command".
+  for (const char* name : {"verify", "identify"}) {
+    CLI::App* cmd = app.add_subcommand(name, "(not built: needs -DSAFEQP_BUILD_IDENT=ON and libceres-dev)");
+    cmd->allow_extras();
+    cmd->callback([&exit_code, name]() {
+      std::cerr << "safeqp " << name << ": this safeqp was built without the identification module; "
+                << "configure with -DSAFEQP_BUILD_IDENT=ON (needs libceres-dev)\n";
+      exit_code = safeqp::app::kExitBadInput;
+    });
+  }
 #endif
   safeqp::app::AddSweepCommand(app, &exit_code);
   safeqp::app::AddBenchCommand(app, &exit_code);
