@@ -59,6 +59,40 @@ bool ParseShard(const std::string& s, Shard* out, std::string* error) {
   return true;
 }
 
+/// The sweep's identity: its text, its base scenario's text and the text of
+/// every actuation model file its scenarios read (from the base, or from an
+/// axis that sets a `...model` path), so that a re-identified model is never
+/// mixed into a finished or resumed sweep. Points are loaded once per distinct
+/// combination of model-path overrides (once when no axis names a model).
+std::uint64_t SweepIdentity(const SweepSpec& spec) {
+  const std::vector<std::string> paths = spec.ParameterPaths();
+  std::vector<std::size_t> model_columns;
+  for (std::size_t c = 0; c < paths.size(); ++c) {
+    const std::string& q = paths[c];
+    if (q.size() >= 5 && q.compare(q.size() - 5, 5, "model") == 0) model_columns.push_back(c);
+  }
+  const long points = model_columns.empty() ? std::min(1L, spec.NumPoints()) : spec.NumPoints();
+  std::set<std::string> seen, files;
+  for (long p = 0; p < points; ++p) {
+    const std::vector<std::string> overrides = spec.Overrides(p);
+    std::string key;
+    for (std::size_t c : model_columns) key += overrides[c] + "\n";
+    if (!seen.insert(key).second) continue;
+    const LoadResult r = LoadScenarioFile(spec.base_path, overrides);
+    for (const AgentSpec& a : r.scenario.agents) {
+      if (!a.actuation.model_file.empty()) files.insert(a.actuation.model_file);
+    }
+  }
+  std::uint64_t h = spec.Fingerprint();
+  for (const std::string& f : files) {
+    std::ifstream in(f, std::ios::binary);
+    std::ostringstream text;
+    text << in.rdbuf();
+    h = Fnv1a(text.str(), h);  // Contents only (the tree may move); unreadable: empty, its runs fail.
+  }
+  return h;
+}
+
 std::string Hex(std::uint64_t v) {
   char buf[20];
   std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(v));
@@ -208,7 +242,7 @@ int RunSweep(const SweepOptions& opt) {
     for (const FilterParams& f : base.scenario.filters) filters.push_back(f.name);
   }
   SweepHeader h;
-  h.fingerprint = Hex(spec.Fingerprint());
+  h.fingerprint = Hex(SweepIdentity(spec));
   h.shard_k = shard.k;
   h.shard_n = shard.n;
   h.runs_total = spec.NumPoints() * static_cast<long>(filters.size());

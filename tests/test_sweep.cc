@@ -271,3 +271,38 @@ TEST_CASE("sweep and merge refuse bad shard specs and mixed sweeps with exit cod
   CHECK(err.find("given twice") != std::string::npos);
   std::system(("rm -rf " + d).c_str());
 }
+
+TEST_CASE("A changed actuation model file makes the results file a different sweep", "[sweep][cli]") {
+  const std::string d = TempDir();
+  const std::string src = std::string(SAFEQP_SOURCE_DIR) + "/scenarios/";
+  REQUIRE(std::system(("cp " + src + "models/crazyflie.yaml " + d + "/m.yaml && cp " + src +
+                       "models/crazyflie.yaml " + d + "/m2.yaml")
+                          .c_str()) == 0);
+  {
+    std::ifstream in(src + "paper/sec6b.yaml");
+    std::stringstream text;
+    text << in.rdbuf();
+    std::string s = text.str();
+    const std::string from = "../models/crazyflie.yaml";
+    REQUIRE(s.find(from) != std::string::npos);
+    s.replace(s.find(from), from.size(), "m.yaml");
+    std::ofstream(d + "/base.yaml") << s;
+  }
+  // The model named by the base scenario, and one set by an axis.
+  std::ofstream(d + "/s1.yaml") << "base: base.yaml\naxes:\n  - {path: simulation.duration, values: [0.05]}\n";
+  std::ofstream(d + "/s2.yaml") << "base: base.yaml\naxes:\n  - {path: \"agents[0].actuation.model\", values: [\""
+                                << d << "/m2.yaml\"]}\n  - {path: simulation.duration, values: [0.05]}\n";
+  for (const char* sweep : {"s1", "s2"}) {
+    INFO(sweep);
+    const std::string args = "sweep " + d + "/" + sweep + ".yaml -q -o " + d + "/" + sweep + ".h5";
+    REQUIRE(Safeqp(args) == 0);
+    std::string err;
+    CHECK(Safeqp(args, &err) == 0);  // Finished, unchanged: nothing to do.
+    // Re-identified (here: one coefficient changed) -> not the same sweep.
+    const std::string model = d + (std::string(sweep) == "s1" ? "/m.yaml" : "/m2.yaml");
+    REQUIRE(std::system(("sed -i 's/-1.58,  2.92/-1.59,  2.92/' " + model).c_str()) == 0);
+    CHECK(Safeqp(args, &err) == 2);
+    CHECK(err.find("different sweep") != std::string::npos);
+  }
+  std::system(("rm -rf " + d).c_str());
+}
