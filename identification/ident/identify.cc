@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <exception>
 #include <limits>
 #include <sstream>
 #include <thread>
@@ -158,9 +159,15 @@ int Identify(const IdentConfig& config, IdentifyReport* r, std::vector<LoadMessa
       fo.max_iterations = mc.max_iterations;
       fo.threads = 1;
       fo.function_tolerance = mc.function_tolerance;
-      o.ok = FitModel(sub, axis_subspace[a], fo, &o.fit, &o.why);
-      if (!o.ok) continue;
-      o.eval = EvaluateModel(mc.name, o.fit.A, o.fit.B, o.fit.C, sub, mc.offset, mc.increments);
+      try {  // An exception must not escape a worker thread (std::terminate).
+        o.ok = FitModel(sub, axis_subspace[a], fo, &o.fit, &o.why);
+        if (!o.ok) continue;
+        o.eval = EvaluateModel(mc.name, o.fit.A, o.fit.B, o.fit.C, sub, mc.offset, mc.increments);
+      } catch (const std::exception& e) {
+        o.ok = false;
+        o.why = "order " + std::to_string(o.order) + ": " + e.what();
+        continue;
+      }
       const double N = o.fit.residuals, k_free = o.fit.free_parameters;
       const double sse = std::max(2.0 * o.fit.final_cost, 1e-300);
       o.bic = N * std::log(sse / N) + k_free * std::log(N);
