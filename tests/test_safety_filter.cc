@@ -269,7 +269,7 @@ TEST_CASE("Rprf solution satisfies the RP constraints (P^r is a subset of P^s)",
         REQUIRE((r.status == FilterStatus::kOk || r.status == FilterStatus::kBraking));
         (r.status == FilterStatus::kOk ? ok : braking)++;
         REQUIRE(r.d >= 0.0);
-        REQUIRE(r.d <= ps->delta * (1.0 + 1e-12));  // QP accuracy; d is not clamped
+        REQUIRE(r.d <= ps->delta);  // Exactly: the reported d is clamped to the bounds
         // The filter's own (reshaped) rows, rebuilt here, hold to QP accuracy ...
         REQUIRE(WorstRprfRow(*ps, c, r) <= 1e-9);
         // ... and so do the RP rows: the proposition.
@@ -610,7 +610,8 @@ TEST_CASE("Filters return finite outputs and valid statuses on extreme inputs", 
         FilterResult r;
         f->Evaluate(p, nb.data(), m, vc, &state, &ws, &r);
         const bool finite = std::isfinite(r.v_star[0]) && std::isfinite(r.v_star[1]) &&
-                            std::isfinite(r.d) && r.v_star.size() == 2;
+                            std::isfinite(r.d) && r.v_star.size() == 2 &&
+                            r.d >= 0.0 && r.d <= ps->delta;  // d exactly within its bounds
         const int s = static_cast<int>(r.status);
         const bool valid = s >= 0 && s <= static_cast<int>(FilterStatus::kSolverFailure);
         // With finite input, RP and RPRF are always feasible (u = 0) and the

@@ -265,7 +265,7 @@ class RpFilter final : public SafetyFilter {
     }
     out->status = FilterStatus::kOk;
     for (int a = 0; a < n; ++a) out->v_star[a] = r.x[a];
-    out->d = r.x[n];
+    out->d = std::clamp(r.x[n], 0.0, delta);  // The solver meets the bounds to ~1e-14.
     out->active = r.active;
     state->warm = r.active;
   }
@@ -389,7 +389,7 @@ class RprfFilter final : public SafetyFilter {
     }
     out->status = FilterStatus::kOk;
     for (int a = 0; a < n; ++a) out->v_star[a] = r.x[a];
-    out->d = d;
+    out->d = std::min(d, delta);  // d > 0 here; the solver meets d <= delta to ~1e-14.
     out->active = r.active;
   }
 

@@ -121,7 +121,7 @@ struct FilterState {
 struct FilterResult {
   FilterStatus status = FilterStatus::kOk;
   Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxDim, 1> v_star;  ///< n entries, m/s.
-  double d = 0.0;            ///< d_i (0 for the conventional filter).
+  double d = 0.0;            ///< d_i in [0, delta] exactly (0 for the conventional filter).
   ActiveSet active;          ///< Active QP rows (numbering in the file comment).
   ConflictSet conflict;      ///< Infeasible conventional QP: conflicting rows.
   int iterations = 0;        ///< QP add/drop steps.
