@@ -9,7 +9,8 @@
 //                            Sec. VI-A (with the identification module): the actuation model
 //                            identified from the paper's flight log (coupled, per axis), its
 //                            reports, the validation fit beside the paper's model, and
-//                            *_sec6b_start.h5: the 25 Sec. VI-B start positions flown with it
+//                            *_sec6b_start.{sweep.yaml,h5}: the 25 Sec. VI-B start positions
+//                            flown with it
 //   *.png                    figures, drawn by tools/plot_map.py and tools/plot_trace.py
 //   summary.md               the table of numbers behind each claim, with a verdict
 // Exit code 0 when everything ran and every claim holds, 1 otherwise.
@@ -141,14 +142,17 @@ std::string FitXY(const ident::GroupFit& g) {
   return s;
 }
 
-/// The smallest (identified - compared) validation fit over records and axes.
+/// The smallest (identified - compared) validation fit over records and axes;
+/// NaN when any of them is undefined.
 double SmallestMargin(const ident::Evaluation& a, const ident::Evaluation& b) {
   double margin = INFINITY;
   for (const auto& [record, fa] : a.record[1]) {
     auto fb = b.record[1].find(record);
     if (fb == b.record[1].end()) continue;
     for (size_t c = 0; c < fa.velocity.size() && c < fb->second.velocity.size(); ++c) {
-      margin = std::min(margin, fa.velocity[c].Fit() - fb->second.velocity[c].Fit());
+      const double diff = fa.velocity[c].Fit() - fb->second.velocity[c].Fit();
+      if (!std::isfinite(diff)) return std::nan("");  // An undefined fit: no verdict.
+      margin = std::min(margin, diff);
     }
   }
   return margin;
@@ -160,8 +164,11 @@ bool IdentifyAndFly(const ReproduceOptions& opt, const std::string& paper, const
                     IdentifiedModel* m, std::string* why) {
   ident::IdentConfig config;
   std::vector<LoadMessage> errors, warnings;
-  if (!ident::ReadIdentConfig(config_path, &config, &errors, &warnings) ||
-      ident::Identify(config, &m->report, &errors) == 2) {
+  const bool ok = ident::ReadIdentConfig(config_path, &config, &errors, &warnings) &&
+                  ident::Identify(config, &m->report, &errors) != 2;
+  for (const LoadMessage& w : warnings) std::cerr << w.ToString() << "\n";
+  for (const LoadMessage& w : m->report.warnings) std::cerr << w.ToString() << "\n";
+  if (!ok) {
     for (const LoadMessage& e : errors) std::cerr << e.ToString() << "\n";
     *why = config_path + ": bad input (see above)";
     return false;
@@ -222,6 +229,11 @@ bool ReproduceIdentification(const ReproduceOptions& opt, const std::string& pap
   const ident::Dataset& data = models[0].report.data;
   const ident::Comparison* paper_model =
       models[0].report.compared.empty() ? nullptr : &models[0].report.compared[0];
+  // The configs compare with scenarios/models/crazyflie.yaml, the paper's model.
+  const std::string paper_label =
+      paper_model != nullptr && paper_model->name == "crazyflie" ? "paper's model (SPEC section 4)"
+      : paper_model != nullptr                                    ? "compared: " + paper_model->name
+                                                                  : "";
   md << "## Sec. VI-A: the actuation model, identified from the paper's flight log\n\n"
      << "Configs `" << opt.identification << "/data/{" << configs[0] << ", " << configs[1]
      << "}`: input v* (`ures`), output the measured positions (the model includes the integrator), "
@@ -247,7 +259,7 @@ bool ReproduceIdentification(const ReproduceOptions& opt, const std::string& pap
     for (const IdentifiedModel& m : models) {
       row(m.label, static_cast<int>(m.report.best().fit.A.rows()), m.report.best().eval);
     }
-    if (paper_model != nullptr) row("paper's model (SPEC section 4)", 8, paper_model->eval);
+    if (paper_model != nullptr) row(paper_label, static_cast<int>(paper_model->A.rows()), paper_model->eval);
   }
   md << "\nVerification (`safeqp verify`) and Sec. VI-B flown with each model from the 25 start positions "
         "of the sweep above (`*_sec6b_start.h5`):\n\n"
@@ -519,9 +531,14 @@ int RunReproduce(const ReproduceOptions& opt) {
 
   if (opt.plots) {
     const std::string py = "/usr/bin/python3";
+    auto quote = [](const std::string& x) {  // Single-quoted for the shell.
+      std::string q = "'";
+      for (const char c : x) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+      return q + "'";
+    };
     auto run = [&](const std::string& script, const std::string& file) {
-      const std::string cmd = py + " '" + opt.tools + "/" + script + "' '" + opt.out + "/" + file +
-                              "' > /dev/null";
+      const std::string cmd =
+          py + " " + quote(opt.tools + "/" + script) + " " + quote(opt.out + "/" + file) + " > /dev/null";
       if (std::system(cmd.c_str()) != 0) {
         std::cerr << "reproduce: plotting failed: " << cmd << "\n";
         ok = false;

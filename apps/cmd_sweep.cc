@@ -61,15 +61,22 @@ bool ParseShard(const std::string& s, Shard* out, std::string* error) {
 
 /// The sweep's identity: its text, its base scenario's text and the text of
 /// every actuation model file its scenarios read (from the base, or from an
-/// axis that sets a `...model` path), so that a re-identified model is never
-/// mixed into a finished or resumed sweep. Points are loaded once per distinct
-/// combination of model-path overrides (once when no axis names a model).
+/// axis on an `actuation` path or a whole agent), so that a re-identified model
+/// is never mixed into a finished or resumed sweep. Points are loaded once per
+/// distinct combination of those overrides (once when there is none).
 std::uint64_t SweepIdentity(const SweepSpec& spec) {
   const std::vector<std::string> paths = spec.ParameterPaths();
   std::vector<std::size_t> model_columns;
-  for (std::size_t c = 0; c < paths.size(); ++c) {
+  std::size_t axis_columns = 0;  // Random columns follow; they are numbers, never files.
+  for (const SweepAxis& a : spec.axes) axis_columns += a.paths.size();
+  for (std::size_t c = 0; c < axis_columns && c < paths.size(); ++c) {
+    // Any path that can change which model file an agent reads: `...actuation...`
+    // (the model path, the type, the whole mapping; not its numeric uncertainty)
+    // or a whole agent / agent list.
     const std::string& q = paths[c];
-    if (q.size() >= 5 && q.compare(q.size() - 5, 5, "model") == 0) model_columns.push_back(c);
+    const bool whole_agent = q.rfind("agents", 0) == 0 && q.find('.') == std::string::npos;
+    const bool actuation = q.find("actuation") != std::string::npos && q.find("uncertainty") == std::string::npos;
+    if (actuation || whole_agent) model_columns.push_back(c);
   }
   const long points = model_columns.empty() ? std::min(1L, spec.NumPoints()) : spec.NumPoints();
   std::set<std::string> seen, files;

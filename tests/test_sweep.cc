@@ -275,9 +275,9 @@ TEST_CASE("sweep and merge refuse bad shard specs and mixed sweeps with exit cod
 TEST_CASE("A changed actuation model file makes the results file a different sweep", "[sweep][cli]") {
   const std::string d = TempDir();
   const std::string src = std::string(SAFEQP_SOURCE_DIR) + "/scenarios/";
-  REQUIRE(std::system(("cp " + src + "models/crazyflie.yaml " + d + "/m.yaml && cp " + src +
-                       "models/crazyflie.yaml " + d + "/m2.yaml")
-                          .c_str()) == 0);
+  for (const char* m : {"m", "m2", "m3"}) {
+    REQUIRE(std::system(("cp " + src + "models/crazyflie.yaml " + d + "/" + m + ".yaml").c_str()) == 0);
+  }
   {
     std::ifstream in(src + "paper/sec6b.yaml");
     std::stringstream text;
@@ -292,14 +292,19 @@ TEST_CASE("A changed actuation model file makes the results file a different swe
   std::ofstream(d + "/s1.yaml") << "base: base.yaml\naxes:\n  - {path: simulation.duration, values: [0.05]}\n";
   std::ofstream(d + "/s2.yaml") << "base: base.yaml\naxes:\n  - {path: \"agents[0].actuation.model\", values: [\""
                                 << d << "/m2.yaml\"]}\n  - {path: simulation.duration, values: [0.05]}\n";
-  for (const char* sweep : {"s1", "s2"}) {
+  // ... and one that replaces the whole actuation mapping.
+  std::ofstream(d + "/s3.yaml") << "base: base.yaml\naxes:\n  - {path: \"agents[0].actuation\", values: "
+                                << "[{type: linear, model: \"" << d << "/m3.yaml\"}]}\n"
+                                << "  - {path: simulation.duration, values: [0.05]}\n";
+  for (const char* sweep : {"s1", "s2", "s3"}) {
     INFO(sweep);
     const std::string args = "sweep " + d + "/" + sweep + ".yaml -q -o " + d + "/" + sweep + ".h5";
     REQUIRE(Safeqp(args) == 0);
     std::string err;
     CHECK(Safeqp(args, &err) == 0);  // Finished, unchanged: nothing to do.
     // Re-identified (here: one coefficient changed) -> not the same sweep.
-    const std::string model = d + (std::string(sweep) == "s1" ? "/m.yaml" : "/m2.yaml");
+    const std::string name(sweep);
+    const std::string model = d + (name == "s1" ? "/m.yaml" : name == "s2" ? "/m2.yaml" : "/m3.yaml");
     REQUIRE(std::system(("sed -i 's/-1.58,  2.92/-1.59,  2.92/' " + model).c_str()) == 0);
     CHECK(Safeqp(args, &err) == 2);
     CHECK(err.find("different sweep") != std::string::npos);

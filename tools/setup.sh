@@ -18,5 +18,6 @@ if ((${#missing[@]})); then
 fi
 
 build_dir=${SAFEQP_BUILD_DIR:-build}
-cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=Release >/dev/null
+# Explicit options: a build directory configured earlier keeps its cached values otherwise.
+cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=Release -DSAFEQP_BUILD_IDENT=ON >/dev/null
 cmake --build "$build_dir" -j "$(nproc)"

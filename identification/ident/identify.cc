@@ -8,6 +8,7 @@
 #include <exception>
 #include <limits>
 #include <sstream>
+#include <system_error>
 #include <thread>
 
 #include "ident/json.h"
@@ -167,6 +168,10 @@ int Identify(const IdentConfig& config, IdentifyReport* r, std::vector<LoadMessa
         o.ok = false;
         o.why = "order " + std::to_string(o.order) + ": " + e.what();
         continue;
+      } catch (...) {
+        o.ok = false;
+        o.why = "order " + std::to_string(o.order) + ": the fit failed with an unknown exception";
+        continue;
       }
       const double N = o.fit.residuals, k_free = o.fit.free_parameters;
       const double sse = std::max(2.0 * o.fit.final_cost, 1e-300);
@@ -178,7 +183,11 @@ int Identify(const IdentConfig& config, IdentifyReport* r, std::vector<LoadMessa
   };
   const int workers = std::max(1, std::min<int>(mc.threads, static_cast<int>(fits.size())));
   std::vector<std::thread> pool;
-  for (int w = 1; w < workers; ++w) pool.emplace_back(worker);
+  try {
+    for (int w = 1; w < workers; ++w) pool.emplace_back(worker);
+  } catch (const std::system_error&) {
+    // No more threads: the ones started and this one do all the fits.
+  }
   worker();
   for (std::thread& t : pool) t.join();
   // Selection, in (axis, order) order.
