@@ -30,6 +30,7 @@
 #include "core/version.h"
 #include "io/results_table.h"
 #include "io/scenario_loader.h"
+#include "io/sweep_loader.h"
 #include "sweep_command.h"
 #ifdef SAFEQP_WITH_IDENT
 #include "ident/identify.h"
@@ -118,6 +119,50 @@ void WriteCounts(const std::vector<SweepCount>& counts, std::ostream& md) {
   md << "\n";
 }
 
+/// The text of sweep file `sweep` with one more single-value axis (`path` =
+/// `value`, YAML text) and its base made absolute, to be written anywhere: the
+/// same points (the new axis is last, so point numbers and seeds are kept).
+bool SweepWithAxis(const std::string& sweep, const std::string& path, const std::string& value,
+                   std::string* text, std::string* why) {
+  const SweepLoadResult r = LoadSweepFile(sweep);
+  if (!r.ok()) {
+    *why = r.errors[0].ToString();
+    return false;
+  }
+  if (!r.spec.random.empty()) {
+    *why = sweep + ": a sweep with random parameters cannot take another axis here";
+    return false;
+  }
+  auto axis = [](const std::string& p, const std::vector<std::string>& values) {
+    std::string a = "{path: " + JsonString(p) + ", values: [";
+    for (std::size_t k = 0; k < values.size(); ++k) a += (k ? ", " : "") + values[k];  // YAML flow text.
+    return a + "]}";
+  };
+  char resolved[PATH_MAX];
+  const std::string& base = r.spec.base_path;
+  std::ostringstream os;
+  os << "# Written by safeqp reproduce: " << sweep << " with " << path << " = " << value << ".\n"
+     << "base: " << JsonString(::realpath(base.c_str(), resolved) ? resolved : base) << "\n"
+     << "seed: " << r.spec.seed << "\n";
+  if (!r.spec.filters.empty()) {
+    os << "filters: [";
+    for (std::size_t k = 0; k < r.spec.filters.size(); ++k) os << (k ? ", " : "") << JsonString(r.spec.filters[k]);
+    os << "]\n";
+  }
+  os << "axes:\n";
+  for (const SweepAxis& a : r.spec.axes) {
+    if (a.paths.size() == 1) {
+      os << "  - " << axis(a.paths[0], a.values[0]) << "\n";
+    } else {
+      os << "  - zip:\n";
+      for (std::size_t k = 0; k < a.paths.size(); ++k) os << "      - " << axis(a.paths[k], a.values[k]) << "\n";
+    }
+  }
+  os << "  - " << axis(path, {value}) << "\n";
+  *text = os.str();
+  return true;
+}
+
 using ClaimFn = std::function<void(const std::string&, const std::string&, bool)>;
 
 #ifdef SAFEQP_WITH_IDENT
@@ -160,8 +205,8 @@ double SmallestMargin(const ident::Evaluation& a, const ident::Evaluation& b) {
 
 /// Identifies the model of `config_path`, writes DIR/STEM.{yaml,h5,json} and
 /// runs the 25 Sec. VI-B start positions with it (DIR/STEM_sec6b_start.h5).
-bool IdentifyAndFly(const ReproduceOptions& opt, const std::string& paper, const std::string& config_path,
-                    IdentifiedModel* m, std::string* why) {
+bool IdentifyAndFly(const ReproduceOptions& opt, const std::string& config_path, IdentifiedModel* m,
+                    std::string* why) {
   ident::IdentConfig config;
   std::vector<LoadMessage> errors, warnings;
   const bool ok = ident::ReadIdentConfig(config_path, &config, &errors, &warnings) &&
@@ -184,16 +229,14 @@ bool IdentifyAndFly(const ReproduceOptions& opt, const std::string& paper, const
   }
   char resolved[PATH_MAX];
   m->model_path = ::realpath(path.c_str(), resolved) ? resolved : path;
-  const std::string base = paper + "sec6b.yaml";
-  const std::string abs_base = ::realpath(base.c_str(), resolved) ? resolved : base;
-  // sweeps/sec6b_start_small.yaml with the identified model in place of the paper's.
+  // The start-position sweep of the paper's model, with the identified one in its place.
   const std::string sweep_path = opt.out + "/" + m->stem + "_sec6b_start.sweep.yaml";
-  if (!WriteFile(sweep_path,
-                 "# Written by safeqp reproduce: sweeps/sec6b_start_small.yaml with an identified model.\n"
-                 "base: " + JsonString(abs_base) + "\nseed: 1\naxes:\n"
-                 "  - {path: \"agents[0].position[0]\", linspace: [-3.0, -1.0, 5]}\n"
-                 "  - {path: \"agents[0].position[1]\", linspace: [1.0, 3.0, 5]}\n"
-                 "  - {path: \"agents[0].actuation.model\", values: [" + JsonString(m->model_path) + "]}\n")) {
+  std::string sweep_text;
+  if (!SweepWithAxis(opt.scenarios + "/sweeps/sec6b_start_small.yaml", "agents[0].actuation.model",
+                     JsonString(m->model_path), &sweep_text, why)) {
+    return false;
+  }
+  if (!WriteFile(sweep_path, sweep_text)) {
     *why = sweep_path + ": cannot write";
     return false;
   }
@@ -208,7 +251,7 @@ bool IdentifyAndFly(const ReproduceOptions& opt, const std::string& paper, const
 // the RP phase, validate on the RPRF phase) with both structures, set them
 // beside the paper's model, and fly Sec. VI-B from 25 start positions with
 // each. Returns false when something could not run.
-bool ReproduceIdentification(const ReproduceOptions& opt, const std::string& paper, std::ostream& md,
+bool ReproduceIdentification(const ReproduceOptions& opt, std::ostream& md,
                              const ClaimFn& claim, std::vector<std::string>* stems) {
   std::vector<IdentifiedModel> models(2);
   models[0].label = "identified, coupled";
@@ -219,7 +262,7 @@ bool ReproduceIdentification(const ReproduceOptions& opt, const std::string& pap
   for (int k = 0; k < 2; ++k) {
     std::string why;
     const std::string config = opt.identification + "/data/" + configs[k];
-    if (!IdentifyAndFly(opt, paper, config, &models[k], &why)) {
+    if (!IdentifyAndFly(opt, config, &models[k], &why)) {
       std::cerr << "reproduce: " << why << "\n";
       claim("Sec. VI-A: identification from the flight log ran (" + std::string(configs[k]) + ")", why, false);
       return false;
@@ -518,7 +561,7 @@ int RunReproduce(const ReproduceOptions& opt) {
 
 #ifdef SAFEQP_WITH_IDENT
   std::vector<std::string> identified;  // Stems of the identified models' files.
-  ReproduceIdentification(opt, paper, md, claim, &identified);
+  ReproduceIdentification(opt, md, claim, &identified);
 #else
   const std::vector<std::string> identified;
   md << "## Sec. VI-A: identification\n\nNot run: this safeqp was built without the identification "

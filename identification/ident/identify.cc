@@ -23,6 +23,17 @@ double Seconds(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
 }
 
+/// BIC, AIC (N scalar residuals, k free parameters) and the headline fits of
+/// a fitted and evaluated order.
+void Score(OrderResult* o) {
+  const double N = o->fit.residuals, k = o->fit.free_parameters;
+  const double sse = std::max(2.0 * o->fit.final_cost, 1e-300);
+  o->bic = N * std::log(sse / N) + k * std::log(N);
+  o->aic = N * std::log(sse / N) + 2.0 * k;
+  o->est_fit = o->eval.set[0].MeanFit(true);
+  o->val_fit = o->eval.set[1].MeanFit(true);
+}
+
 std::string F(double v, int prec = 4) {
   if (std::isnan(v)) return "-";
   char buf[48];
@@ -173,12 +184,7 @@ int Identify(const IdentConfig& config, IdentifyReport* r, std::vector<LoadMessa
         o.why = "order " + std::to_string(o.order) + ": the fit failed with an unknown exception";
         continue;
       }
-      const double N = o.fit.residuals, k_free = o.fit.free_parameters;
-      const double sse = std::max(2.0 * o.fit.final_cost, 1e-300);
-      o.bic = N * std::log(sse / N) + k_free * std::log(N);
-      o.aic = N * std::log(sse / N) + 2.0 * k_free;
-      o.est_fit = o.eval.set[0].MeanFit(true);
-      o.val_fit = o.eval.set[1].MeanFit(true);
+      Score(&o);
     }
   };
   const int workers = std::max(1, std::min<int>(mc.threads, static_cast<int>(fits.size())));
@@ -252,12 +258,7 @@ int Identify(const IdentConfig& config, IdentifyReport* r, std::vector<LoadMessa
     }
     if (f.termination.empty()) f.termination = "every axis converged";
     m.eval = EvaluateModel(mc.name, f.A, f.B, f.C, data, mc.offset, mc.increments);
-    const double N = f.residuals, k = f.free_parameters;
-    const double sse = std::max(2.0 * f.final_cost, 1e-300);
-    m.bic = N * std::log(sse / N) + k * std::log(N);
-    m.aic = N * std::log(sse / N) + 2.0 * k;
-    m.est_fit = m.eval.set[0].MeanFit(true);
-    m.val_fit = m.eval.set[1].MeanFit(true);
+    Score(&m);
   }
   VerifyOptions vo;
   vo.dc_gain_tolerance = config.dc_gain_tolerance;
