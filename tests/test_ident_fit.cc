@@ -1,11 +1,10 @@
-// Identification (identification/ident): the model family and its exact
+// Identification (identification/safeqp/ident): the model family and its exact
 // discretisation against the core's matrix-exponential ZOH (an independent
 // reference), recovery of the SPEC section 4 model from synthetic logs
 // (identification/data, made by tools/make_synthetic_log.py with an exact
 // simulation), the noise floor, and the real flight log of the paper against
 // the paper's own model.
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <complex>
 #include <cstdio>
@@ -19,12 +18,12 @@
 #include <Eigen/Dense>
 #include <catch2/catch.hpp>
 
-#include "core/actuation.h"
-#include "ident/evaluate.h"
-#include "ident/identify.h"
-#include "ident/modal_model.h"
-#include "ident/model_file.h"
-#include "io/scenario_loader.h"
+#include "safeqp/core/actuation.h"
+#include "safeqp/ident/evaluate.h"
+#include "safeqp/ident/identify.h"
+#include "safeqp/ident/modal_model.h"
+#include "safeqp/ident/model_file.h"
+#include "safeqp/io/scenario_loader.h"
 
 namespace {
 
@@ -170,7 +169,8 @@ TEST_CASE("a pair block represents complex and real poles, always Hurwitz", "[id
     ModalStructure s;
     s.blocks = std::vector<int>{2};
     s.sigma_min = 0.05;
-    std::vector<double> theta = {U(rng), U(rng), 0.0, 0.0};
+    std::vector<double> theta(s.num_params(), 0.0);  // B and C entries stay zero
+    theta[0] = U(rng), theta[1] = U(rng);
     MatrixXd A, B, C;
     ModalToMatrices(s, theta.data(), &A, &B, &C);
     CHECK(A.eigenvalues().real().maxCoeff() < -s.sigma_min * (1 - 1e-9));
@@ -285,16 +285,15 @@ TEST_CASE("real log: the identified model beats the paper's model on validation"
   CHECK(r.verify.passes());  // the config constrains the DC gain: Assumption 1 holds
 }
 
-TEST_CASE("real log: full identification (three agents, both phases) under 30 s", "[ident][slow]") {
+// How long this takes is measured in bench/ (CPU time), never asserted here: the suite
+// runs on busy machines.
+TEST_CASE("real log: full identification (three agents, both phases) beats the paper's model",
+          "[ident][slow]") {
   const IdentConfig c = LoadConfig("crazyflie_real.yaml");
-  const auto t0 = std::chrono::steady_clock::now();
   IdentifyReport r;
   std::vector<safeqp::LoadMessage> errors;
   const int rc = Identify(c, &r, &errors);
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   REQUIRE(rc <= 1);
-  WARN("real-log identification took " << seconds << " s, order " << r.best().order);
-  CHECK(seconds < 30.0);
   for (int a = 0; a < 2; ++a) {
     CHECK(r.best().eval.set[1].velocity[a].Fit() > r.compared[0].eval.set[1].velocity[a].Fit());
   }
