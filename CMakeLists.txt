@@ -23,7 +23,7 @@ find_package(yaml-cpp REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(CLI11 CONFIG QUIET)
 
-configure_file(lib/core/version.h.in ${CMAKE_BINARY_DIR}/generated/core/version.h @ONLY)
+configure_file(lib/safeqp/core/version.h.in ${CMAKE_BINARY_DIR}/generated/safeqp/core/version.h @ONLY)
 
 add_subdirectory(lib)
 if(SAFEQP_BUILD_IDENT)

@@ -17,9 +17,9 @@
 #include <memory>
 
 #include "common.h"
-#include "core/version.h"
-#include "io/h5_writer.h"
-#include "io/trace_writer.h"
+#include "safeqp/core/version.h"
+#include "safeqp/io/h5_writer.h"
+#include "safeqp/io/trace_writer.h"
 
 namespace safeqp::app {
 

@@ -7,9 +7,9 @@
 #include <string>
 #include <vector>
 
-#include "core/filter_map.h"
-#include "core/scenario.h"
-#include "core/simulator.h"
+#include "safeqp/core/filter_map.h"
+#include "safeqp/core/scenario.h"
+#include "safeqp/core/simulator.h"
 
 namespace safeqp::app {
 

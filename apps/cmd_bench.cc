@@ -37,10 +37,10 @@
 #include "actions.h"
 #include "commands.h"
 #include "common.h"
-#include "core/version.h"
-#include "io/h5_writer.h"
-#include "io/scenario_loader.h"
-#include "io/trace_writer.h"
+#include "safeqp/core/version.h"
+#include "safeqp/io/h5_writer.h"
+#include "safeqp/io/scenario_loader.h"
+#include "safeqp/io/trace_writer.h"
 #include "sweep_command.h"
 
 #ifndef SAFEQP_DEFAULT_SOURCE_DIR

@@ -9,7 +9,7 @@
 
 #include "commands.h"
 #include "common.h"
-#include "ident/identify.h"
+#include "safeqp/ident/identify.h"
 
 namespace safeqp::app {
 

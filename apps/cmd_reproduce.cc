@@ -27,13 +27,13 @@
 #include "actions.h"
 #include "commands.h"
 #include "common.h"
-#include "core/version.h"
-#include "io/results_table.h"
-#include "io/scenario_loader.h"
-#include "io/sweep_loader.h"
+#include "safeqp/core/version.h"
+#include "safeqp/io/results_table.h"
+#include "safeqp/io/scenario_loader.h"
+#include "safeqp/io/sweep_loader.h"
 #include "sweep_command.h"
 #ifdef SAFEQP_WITH_IDENT
-#include "ident/identify.h"
+#include "safeqp/ident/identify.h"
 #endif
 
 #ifndef SAFEQP_DEFAULT_SOURCE_DIR

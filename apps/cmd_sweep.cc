@@ -32,12 +32,12 @@
 #include "sweep_command.h"
 #include "commands.h"
 #include "common.h"
-#include "core/sweep.h"
-#include "io/h5_writer.h"
-#include "io/results_table.h"
-#include "io/scenario_loader.h"
-#include "io/sweep_loader.h"
-#include "io/trace_writer.h"
+#include "safeqp/core/sweep.h"
+#include "safeqp/io/h5_writer.h"
+#include "safeqp/io/results_table.h"
+#include "safeqp/io/scenario_loader.h"
+#include "safeqp/io/sweep_loader.h"
+#include "safeqp/io/trace_writer.h"
 
 namespace safeqp::app {
 

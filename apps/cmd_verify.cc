@@ -1,14 +1,14 @@
 // safeqp verify MODEL.yaml [--json]: checks a linear actuation model file
 // against Assumption 1 (Hurwitz A, unit DC gain) and reports the IOS bounds of
-// identification/ident/verify.h. Exit 0 when Assumption 1 holds, 1 when it
+// identification/safeqp/ident/verify.h. Exit 0 when Assumption 1 holds, 1 when it
 // fails (the report is still printed), 2 for an unreadable or malformed file.
 #include <iostream>
 #include <memory>
 
 #include "commands.h"
 #include "common.h"
-#include "ident/model_file.h"
-#include "ident/verify.h"
+#include "safeqp/ident/model_file.h"
+#include "safeqp/ident/verify.h"
 
 namespace safeqp::app {
 

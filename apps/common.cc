@@ -4,7 +4,7 @@
 #include <cstdio>
 #include <iostream>
 
-#include "io/scenario_loader.h"
+#include "safeqp/io/scenario_loader.h"
 
 namespace safeqp::app {
 

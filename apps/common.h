@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "core/json.h"
-#include "core/scenario.h"
+#include "safeqp/core/json.h"
+#include "safeqp/core/scenario.h"
 
 namespace safeqp::app {
 

@@ -6,7 +6,7 @@
 
 #include "commands.h"
 #include "common.h"
-#include "core/version.h"
+#include "safeqp/core/version.h"
 
 int main(int argc, char** argv) {
   CLI::App app{

@@ -27,8 +27,8 @@
 #include <random>
 #include <vector>
 
-#include "core/qp_solver.h"
-#include "core/safety_filter.h"
+#include "safeqp/core/qp_solver.h"
+#include "safeqp/core/safety_filter.h"
 
 namespace {
 

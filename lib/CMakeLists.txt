@@ -1,30 +1,31 @@
 # safeqp_core: Eigen only. Geometry, QP, safety filters, maps.
 add_library(safeqp_core
-  core/actuation.cc
-  core/barrier.cc
-  core/command.cc
-  core/filter_map.cc
-  core/json.cc
-  core/positive_basis.cc
-  core/qp_solver.cc
-  core/safety_filter.cc
-  core/scenario.cc
-  core/scenario_world.cc
-  core/simulator.cc
-  core/sweep.cc
+  safeqp/core/actuation.cc
+  safeqp/core/barrier.cc
+  safeqp/core/command.cc
+  safeqp/core/filter_map.cc
+  safeqp/core/json.cc
+  safeqp/core/positive_basis.cc
+  safeqp/core/qp_solver.cc
+  safeqp/core/safety_filter.cc
+  safeqp/core/scenario.cc
+  safeqp/core/scenario_world.cc
+  safeqp/core/simulator.cc
+  safeqp/core/sweep.cc
 )
 target_include_directories(safeqp_core PUBLIC
-  ${CMAKE_CURRENT_SOURCE_DIR}
-  ${CMAKE_BINARY_DIR}/generated)
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+  $<BUILD_INTERFACE:${CMAKE_BINARY_DIR}/generated>)
 target_link_libraries(safeqp_core PUBLIC Eigen3::Eigen)
 
 # safeqp_io: scenario loading (yaml-cpp) and HDF5 writers.
 add_library(safeqp_io
-  io/scenario_loader.cc
-  io/h5_writer.cc
-  io/trace_writer.cc
-  io/sweep_loader.cc
-  io/results_table.cc
+  safeqp/io/scenario_loader.cc
+  safeqp/io/h5_writer.cc
+  safeqp/io/trace_writer.cc
+  safeqp/io/sweep_loader.cc
+  safeqp/io/results_table.cc
 )
-target_include_directories(safeqp_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${HDF5_INCLUDE_DIRS})
+target_include_directories(safeqp_io PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+  $<BUILD_INTERFACE:${HDF5_INCLUDE_DIRS}>)
 target_link_libraries(safeqp_io PUBLIC safeqp_core PRIVATE yaml-cpp ${HDF5_C_LIBRARIES})

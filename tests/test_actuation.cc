@@ -20,7 +20,7 @@
 #include <catch2/catch.hpp>
 #include <unsupported/Eigen/MatrixFunctions>
 
-#include "core/actuation.h"
+#include "safeqp/core/actuation.h"
 
 namespace {
 

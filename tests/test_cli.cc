@@ -17,7 +17,7 @@
 #include <vector>
 
 #include "cli_sandbox.h"
-#include "core/version.h"
+#include "safeqp/core/version.h"
 
 namespace {
 

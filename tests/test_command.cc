@@ -9,8 +9,8 @@
 #include <Eigen/Core>
 #include <catch2/catch.hpp>
 
-#include "core/command.h"
-#include "io/scenario_loader.h"
+#include "safeqp/core/command.h"
+#include "safeqp/io/scenario_loader.h"
 
 namespace {
 

@@ -7,8 +7,8 @@
 
 #include <catch2/catch.hpp>
 
-#include "ident/identify.h"
-#include "ident/model_file.h"
+#include "safeqp/ident/identify.h"
+#include "safeqp/ident/model_file.h"
 
 namespace {
 

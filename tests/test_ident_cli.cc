@@ -15,8 +15,8 @@
 #include <catch2/catch.hpp>
 
 #include "cli_sandbox.h"
-#include "core/actuation.h"
-#include "ident/model_file.h"
+#include "safeqp/core/actuation.h"
+#include "safeqp/ident/model_file.h"
 
 namespace {
 

@@ -1,4 +1,4 @@
-// Model verification (identification/ident/verify.h) against closed forms:
+// Model verification (identification/safeqp/ident/verify.h) against closed forms:
 //   - first-order lag v' = (u - v)/tau: C A^-1 e^{At} B = -e^{-t/tau}, so the
 //     peak-to-peak gain and the H-infinity norm are both tau; P = I gives the
 //     gain tau in the xi -> 0 limit;
@@ -17,8 +17,8 @@
 #include <catch2/catch.hpp>
 #include <unsupported/Eigen/MatrixFunctions>
 
-#include "core/actuation.h"
-#include "ident/verify.h"
+#include "safeqp/core/actuation.h"
+#include "safeqp/ident/verify.h"
 
 namespace {
 

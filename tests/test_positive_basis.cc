@@ -8,7 +8,7 @@
 #include <Eigen/Dense>
 #include <catch2/catch.hpp>
 
-#include "core/positive_basis.h"
+#include "safeqp/core/positive_basis.h"
 
 namespace {
 

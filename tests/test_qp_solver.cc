@@ -27,7 +27,7 @@
 
 #include <catch2/catch.hpp>
 
-#include "core/qp_solver.h"
+#include "safeqp/core/qp_solver.h"
 #include "qp_oracle.h"
 
 namespace {

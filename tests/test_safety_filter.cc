@@ -24,9 +24,9 @@
 #include <catch2/catch.hpp>
 
 #include "alloc_counter.h"
-#include "core/filter_map.h"
-#include "core/qp_solver.h"
-#include "core/safety_filter.h"
+#include "safeqp/core/filter_map.h"
+#include "safeqp/core/qp_solver.h"
+#include "safeqp/core/safety_filter.h"
 
 namespace {
 

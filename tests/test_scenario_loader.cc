@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "io/scenario_loader.h"
+#include "safeqp/io/scenario_loader.h"
 
 namespace {
 

@@ -17,8 +17,8 @@
 #include <string>
 #include <vector>
 
-#include "core/actuation.h"
-#include "io/scenario_loader.h"
+#include "safeqp/core/actuation.h"
+#include "safeqp/io/scenario_loader.h"
 
 namespace {
 

@@ -14,12 +14,12 @@
 #include <Eigen/Core>
 #include <catch2/catch.hpp>
 
-#include "core/actuation.h"
-#include "core/command.h"
-#include "core/safety_filter.h"
-#include "core/scenario.h"
-#include "core/simulator.h"
-#include "io/scenario_loader.h"
+#include "safeqp/core/actuation.h"
+#include "safeqp/core/command.h"
+#include "safeqp/core/safety_filter.h"
+#include "safeqp/core/scenario.h"
+#include "safeqp/core/simulator.h"
+#include "safeqp/io/scenario_loader.h"
 
 namespace {
 

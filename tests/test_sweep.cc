@@ -17,9 +17,9 @@
 #include <string>
 #include <thread>
 
-#include "core/sweep.h"
-#include "io/results_table.h"
-#include "io/sweep_loader.h"
+#include "safeqp/core/sweep.h"
+#include "safeqp/io/results_table.h"
+#include "safeqp/io/sweep_loader.h"
 
 namespace {
 

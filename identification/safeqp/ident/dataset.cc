@@ -1,4 +1,4 @@
-#include "ident/dataset.h"
+#include "safeqp/ident/dataset.h"
 
 #include <algorithm>
 #include <cmath>

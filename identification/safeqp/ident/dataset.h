@@ -26,8 +26,8 @@
 
 #include <Eigen/Core>
 
-#include "ident/ident_config.h"
-#include "ident/log_table.h"
+#include "safeqp/ident/ident_config.h"
+#include "safeqp/ident/log_table.h"
 
 namespace safeqp::ident {
 

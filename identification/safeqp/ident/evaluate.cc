@@ -1,4 +1,4 @@
-#include "ident/evaluate.h"
+#include "safeqp/ident/evaluate.h"
 
 #include <cmath>
 #include <limits>

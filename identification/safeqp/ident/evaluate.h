@@ -19,8 +19,8 @@
 
 #include <Eigen/Core>
 
-#include "core/actuation.h"
-#include "ident/dataset.h"
+#include "safeqp/core/actuation.h"
+#include "safeqp/ident/dataset.h"
 
 namespace safeqp::ident {
 

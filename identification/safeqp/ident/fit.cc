@@ -1,4 +1,4 @@
-#include "ident/fit.h"
+#include "safeqp/ident/fit.h"
 
 #include <algorithm>
 #include <chrono>

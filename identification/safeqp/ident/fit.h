@@ -28,8 +28,8 @@
 
 #include <Eigen/Core>
 
-#include "ident/dataset.h"
-#include "ident/modal_model.h"
+#include "safeqp/ident/dataset.h"
+#include "safeqp/ident/modal_model.h"
 
 namespace safeqp::ident {
 

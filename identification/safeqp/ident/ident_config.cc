@@ -1,10 +1,10 @@
-#include "ident/ident_config.h"
+#include "safeqp/ident/ident_config.h"
 
 #include <algorithm>
 #include <cctype>
 #include <cstdlib>
 
-#include "ident/yaml_reader.h"
+#include "safeqp/ident/yaml_reader.h"
 
 namespace safeqp::ident {
 

@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "ident/log_table.h"
-#include "io/scenario_loader.h"
+#include "safeqp/ident/log_table.h"
+#include "safeqp/io/scenario_loader.h"
 
 namespace safeqp::ident {
 

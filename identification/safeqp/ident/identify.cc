@@ -1,4 +1,4 @@
-#include "ident/identify.h"
+#include "safeqp/ident/identify.h"
 
 #include <algorithm>
 #include <atomic>
@@ -11,9 +11,9 @@
 #include <system_error>
 #include <thread>
 
-#include "ident/json.h"
-#include "ident/model_file.h"
-#include "io/h5_writer.h"
+#include "safeqp/ident/json.h"
+#include "safeqp/ident/model_file.h"
+#include "safeqp/io/h5_writer.h"
 
 namespace safeqp::ident {
 

@@ -13,11 +13,11 @@
 #include <string>
 #include <vector>
 
-#include "ident/dataset.h"
-#include "ident/evaluate.h"
-#include "ident/fit.h"
-#include "ident/ident_config.h"
-#include "ident/verify.h"
+#include "safeqp/ident/dataset.h"
+#include "safeqp/ident/evaluate.h"
+#include "safeqp/ident/fit.h"
+#include "safeqp/ident/ident_config.h"
+#include "safeqp/ident/verify.h"
 
 namespace safeqp::ident {
 

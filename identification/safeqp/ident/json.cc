@@ -1,4 +1,4 @@
-#include "ident/json.h"
+#include "safeqp/ident/json.h"
 
 namespace safeqp::ident {
 

@@ -8,7 +8,7 @@
 
 #include <Eigen/Core>
 
-#include "core/json.h"
+#include "safeqp/core/json.h"
 
 namespace safeqp::ident {
 

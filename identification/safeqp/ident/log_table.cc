@@ -1,4 +1,4 @@
-#include "ident/log_table.h"
+#include "safeqp/ident/log_table.h"
 
 #include <hdf5.h>
 

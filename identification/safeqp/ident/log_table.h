@@ -21,7 +21,7 @@
 #include <string>
 #include <vector>
 
-#include "io/scenario_loader.h"
+#include "safeqp/io/scenario_loader.h"
 
 namespace safeqp::ident {
 

@@ -1,4 +1,4 @@
-#include "ident/modal_model.h"
+#include "safeqp/ident/modal_model.h"
 
 #include <algorithm>
 #include <array>

@@ -1,4 +1,4 @@
-#include "ident/model_file.h"
+#include "safeqp/ident/model_file.h"
 
 #include <cstdio>
 #include <fstream>
@@ -6,8 +6,8 @@
 
 #include <unistd.h>
 
-#include "core/actuation.h"
-#include "ident/yaml_reader.h"
+#include "safeqp/core/actuation.h"
+#include "safeqp/ident/yaml_reader.h"
 
 namespace safeqp::ident {
 

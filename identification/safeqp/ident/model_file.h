@@ -18,7 +18,7 @@
 
 #include <Eigen/Core>
 
-#include "io/scenario_loader.h"
+#include "safeqp/io/scenario_loader.h"
 
 namespace safeqp::ident {
 

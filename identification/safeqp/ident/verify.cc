@@ -1,4 +1,4 @@
-#include "ident/verify.h"
+#include "safeqp/ident/verify.h"
 
 #include <algorithm>
 #include <cmath>
@@ -11,7 +11,7 @@
 #include <Eigen/Dense>
 #include <unsupported/Eigen/MatrixFunctions>
 
-#include "ident/json.h"
+#include "safeqp/ident/json.h"
 
 namespace safeqp::ident {
 

@@ -1,4 +1,4 @@
-#include "ident/yaml_reader.h"
+#include "safeqp/ident/yaml_reader.h"
 
 #include <algorithm>
 #include <cerrno>

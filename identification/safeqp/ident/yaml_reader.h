@@ -13,7 +13,7 @@
 #include <Eigen/Core>
 #include <yaml-cpp/yaml.h>
 
-#include "io/scenario_loader.h"
+#include "safeqp/io/scenario_loader.h"
 
 namespace safeqp::ident {
 

@@ -1,4 +1,4 @@
-#include "core/actuation.h"
+#include "safeqp/core/actuation.h"
 
 #include <algorithm>
 #include <cassert>

@@ -25,7 +25,7 @@
 
 #include <Eigen/Core>
 
-#include "core/problem.h"
+#include "safeqp/core/problem.h"
 
 namespace safeqp {
 

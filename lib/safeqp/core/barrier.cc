@@ -1,4 +1,4 @@
-#include "core/barrier.h"
+#include "safeqp/core/barrier.h"
 
 #include <cmath>
 #include <sstream>

@@ -16,7 +16,7 @@
 
 #include <string>
 
-#include "core/problem.h"
+#include "safeqp/core/problem.h"
 
 namespace safeqp {
 

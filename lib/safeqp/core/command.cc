@@ -1,4 +1,4 @@
-#include "core/command.h"
+#include "safeqp/core/command.h"
 
 #include <cmath>
 

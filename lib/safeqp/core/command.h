@@ -17,7 +17,7 @@
 
 #include <Eigen/Core>
 
-#include "core/problem.h"
+#include "safeqp/core/problem.h"
 
 namespace safeqp {
 

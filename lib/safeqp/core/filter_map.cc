@@ -1,4 +1,4 @@
-#include "core/filter_map.h"
+#include "safeqp/core/filter_map.h"
 
 #include <algorithm>
 #include <cmath>

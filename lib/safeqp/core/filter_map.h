@@ -8,7 +8,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "core/safety_filter.h"
+#include "safeqp/core/safety_filter.h"
 
 namespace safeqp {
 

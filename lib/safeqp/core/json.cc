@@ -1,4 +1,4 @@
-#include "core/json.h"
+#include "safeqp/core/json.h"
 
 #include <cmath>
 #include <cstdio>

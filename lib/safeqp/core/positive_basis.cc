@@ -1,4 +1,4 @@
-#include "core/positive_basis.h"
+#include "safeqp/core/positive_basis.h"
 
 #include <algorithm>
 #include <cmath>
@@ -7,7 +7,7 @@
 
 #include <Eigen/Dense>
 
-#include "core/qp_solver.h"
+#include "safeqp/core/qp_solver.h"
 
 namespace safeqp {
 

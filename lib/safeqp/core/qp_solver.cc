@@ -1,4 +1,4 @@
-#include "core/qp_solver.h"
+#include "safeqp/core/qp_solver.h"
 
 #include <cmath>
 #include <cstdint>

@@ -1,4 +1,4 @@
-#include "core/safety_filter.h"
+#include "safeqp/core/safety_filter.h"
 
 #include <algorithm>
 #include <cmath>

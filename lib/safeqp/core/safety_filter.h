@@ -55,10 +55,10 @@
 
 #include <Eigen/Core>
 
-#include "core/barrier.h"
-#include "core/positive_basis.h"
-#include "core/problem.h"
-#include "core/qp_solver.h"
+#include "safeqp/core/barrier.h"
+#include "safeqp/core/positive_basis.h"
+#include "safeqp/core/problem.h"
+#include "safeqp/core/qp_solver.h"
 
 namespace safeqp {
 

@@ -1,4 +1,4 @@
-#include "core/scenario.h"
+#include "safeqp/core/scenario.h"
 
 #include <cmath>
 #include <sstream>

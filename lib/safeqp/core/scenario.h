@@ -10,13 +10,13 @@
 
 #include <Eigen/Core>
 
-#include "core/actuation.h"
-#include "core/barrier.h"
-#include "core/command.h"
-#include "core/filter_map.h"
-#include "core/problem.h"
-#include "core/safety_filter.h"
-#include "core/simulator.h"
+#include "safeqp/core/actuation.h"
+#include "safeqp/core/barrier.h"
+#include "safeqp/core/command.h"
+#include "safeqp/core/filter_map.h"
+#include "safeqp/core/problem.h"
+#include "safeqp/core/safety_filter.h"
+#include "safeqp/core/simulator.h"
 
 namespace safeqp {
 

@@ -1,4 +1,4 @@
-#include "core/scenario.h"
+#include "safeqp/core/scenario.h"
 
 namespace safeqp {
 

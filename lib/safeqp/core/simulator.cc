@@ -1,4 +1,4 @@
-#include "core/simulator.h"
+#include "safeqp/core/simulator.h"
 
 #include <algorithm>
 #include <cmath>

@@ -31,10 +31,10 @@
 
 #include <Eigen/Core>
 
-#include "core/actuation.h"
-#include "core/command.h"
-#include "core/problem.h"
-#include "core/safety_filter.h"
+#include "safeqp/core/actuation.h"
+#include "safeqp/core/command.h"
+#include "safeqp/core/problem.h"
+#include "safeqp/core/safety_filter.h"
 
 namespace safeqp {
 

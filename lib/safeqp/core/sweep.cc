@@ -1,11 +1,11 @@
-#include "core/sweep.h"
+#include "safeqp/core/sweep.h"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <random>
 
-#include "core/actuation.h"
+#include "safeqp/core/actuation.h"
 
 namespace safeqp {
 

@@ -1,4 +1,4 @@
-#include "io/h5_writer.h"
+#include "safeqp/io/h5_writer.h"
 
 #include <hdf5.h>
 #include <unistd.h>

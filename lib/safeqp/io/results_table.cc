@@ -1,4 +1,4 @@
-#include "io/results_table.h"
+#include "safeqp/io/results_table.h"
 
 #include <hdf5.h>
 #include <yaml-cpp/yaml.h>
@@ -11,9 +11,9 @@
 #include <map>
 #include <sstream>
 
-#include "core/json.h"
-#include "core/version.h"
-#include "io/h5_writer.h"
+#include "safeqp/core/json.h"
+#include "safeqp/core/version.h"
+#include "safeqp/io/h5_writer.h"
 
 namespace safeqp {
 

@@ -27,7 +27,7 @@
 #include <utility>
 #include <vector>
 
-#include "core/simulator.h"
+#include "safeqp/core/simulator.h"
 
 namespace safeqp {
 

@@ -1,4 +1,4 @@
-#include "io/scenario_loader.h"
+#include "safeqp/io/scenario_loader.h"
 
 #include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>

@@ -1,4 +1,4 @@
-#include "io/sweep_loader.h"
+#include "safeqp/io/sweep_loader.h"
 
 #include <yaml-cpp/yaml.h>
 

@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "core/sweep.h"
-#include "io/scenario_loader.h"
+#include "safeqp/core/sweep.h"
+#include "safeqp/io/scenario_loader.h"
 
 namespace safeqp {
 

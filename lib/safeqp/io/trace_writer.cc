@@ -1,6 +1,6 @@
-#include "io/trace_writer.h"
+#include "safeqp/io/trace_writer.h"
 
-#include "core/version.h"
+#include "safeqp/core/version.h"
 
 namespace safeqp {
 

@@ -21,8 +21,8 @@
 #include <string>
 #include <vector>
 
-#include "core/simulator.h"
-#include "io/h5_writer.h"
+#include "safeqp/core/simulator.h"
+#include "safeqp/io/h5_writer.h"
 
 namespace safeqp {
 
