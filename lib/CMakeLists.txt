@@ -5,18 +5,23 @@ add_library(safeqp_core
   safeqp/core/command.cc
   safeqp/core/filter_map.cc
   safeqp/core/json.cc
+  safeqp/core/neighbor_culling.cc
   safeqp/core/positive_basis.cc
   safeqp/core/qp_solver.cc
+  safeqp/core/run_metrics.cc
   safeqp/core/safety_filter.cc
   safeqp/core/scenario.cc
   safeqp/core/scenario_world.cc
   safeqp/core/simulator.cc
+  safeqp/core/spatial_index.cc
   safeqp/core/sweep.cc
+  safeqp/core/thread_pool.cc
 )
 target_include_directories(safeqp_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
   $<BUILD_INTERFACE:${CMAKE_BINARY_DIR}/generated>)
-target_link_libraries(safeqp_core PUBLIC Eigen3::Eigen)
+find_package(Threads REQUIRED)
+target_link_libraries(safeqp_core PUBLIC Eigen3::Eigen Threads::Threads)
 
 # safeqp_io: scenario loading (yaml-cpp) and HDF5 writers.
 add_library(safeqp_io

@@ -146,7 +146,14 @@ FilterWorkspace::FilterWorkspace(int max_neighbors, int max_basis_rows)
 }
 
 SafetyFilter::SafetyFilter(const FilterParams& params, int dim) : params_(params), dim_(dim) {
-  if (params.type == FilterType::kRprf) basis_ = params.MakeBasis(dim);
+  if (params.type == FilterType::kRprf) {
+    basis_ = params.MakeBasis(dim);
+    const int n_p = static_cast<int>(basis_.rows.rows());
+    rows_.resize(static_cast<size_t>(n_p) * dim);
+    for (int k = 0; k < n_p; ++k) {
+      for (int a = 0; a < dim; ++a) rows_[k * dim + a] = basis_.rows(k, a);
+    }
+  }
 }
 
 int SafetyFilter::Geometry(const double* p_i, const double* neighbors, int m, double scale,
@@ -289,10 +296,7 @@ double BuildReshapedRows(int n_p, int m, const double* rows, double c_A, double 
       const double* ph = phat + j * Dim;
       double K = 0.0;
       for (int a = 0; a < Dim; ++a) K -= ak[a] * ph[a];
-      const double Ka = K * a_s[j];
-      const double sat = std::min(std::max(ck * (c_A - K), 0.0), 1.0);
-      const double phi = Ka - sat * (Ka + cp);
-      best = std::max(best, phi);
+      best = std::max(best, ReshapingTerm(K, a_s[j], c_A, ck, cp));
     }
     ws->a_r[k] = best;
     ar_max_abs = std::max(ar_max_abs, std::fabs(best));
@@ -309,11 +313,6 @@ class RprfFilter final : public SafetyFilter {
   RprfFilter(const FilterParams& p, int dim) : SafetyFilter(p, dim) {
     c_A_ = basis_.c_A;
     n_p_ = static_cast<int>(basis_.rows.rows());
-    // Row-major copy for the inner loops.
-    rows_.resize(static_cast<size_t>(n_p_) * dim);
-    for (int k = 0; k < n_p_; ++k) {
-      for (int a = 0; a < dim; ++a) rows_[k * dim + a] = basis_.rows(k, a);
-    }
   }
 
   void Evaluate(const double* p_i, const double* neighbors, int m, const double* v_c,
@@ -396,7 +395,6 @@ class RprfFilter final : public SafetyFilter {
  private:
   double c_A_ = 0.0;
   int n_p_ = 0;
-  std::vector<double> rows_;
 };
 
 }  // namespace

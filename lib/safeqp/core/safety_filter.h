@@ -42,12 +42,18 @@
 //               v* = 0, `singular_neighbor` = j;
 //   solver_failure  the QP hit its iteration limit (not seen in testing).
 //
+// Many agents: core/neighbor_culling.h hands each evaluation only the
+// neighbours that can change its answer and proves (from the solution for RP
+// and conventional, from bounds on phi_kj for RPRF) that the result is the one
+// with every neighbour; the derivation is written there in this notation.
+//
 // Thread safety: a SafetyFilter is immutable after construction and may be
 // shared by threads; FilterState (per agent) and FilterWorkspace (per thread)
 // are not shared.
 #ifndef SAFEQP_CORE_SAFETY_FILTER_H_
 #define SAFEQP_CORE_SAFETY_FILTER_H_
 
+#include <algorithm>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -83,6 +89,16 @@ enum class FilterStatus : std::int8_t {
 const char* ToString(FilterType t);
 /// "ok", "infeasible", "braking", "singular", "solver_failure".
 const char* ToString(FilterStatus s);
+
+/// phi_kj = K a - sat(c_K (c_A - K)) (K a + cp) of [eq.chi.A_ia_i] with
+/// K = K_kj, a = a^s_j, cp = c_P / delta. The one definition used by the RPRF
+/// filter and by the exact culling (core/neighbor_culling.h), so both compute
+/// the same bits.
+inline double ReshapingTerm(double K, double a, double c_A, double c_K, double cp) {
+  const double Ka = K * a;
+  const double sat = std::min(std::max(c_K * (c_A - K), 0.0), 1.0);
+  return Ka - sat * (Ka + cp);
+}
 
 /// How A^r is built.
 enum class BasisType : std::int8_t { kPolygon, kFibonacci, kExplicit };
@@ -171,6 +187,8 @@ class SafetyFilter {
   int num_vars() const { return params_.type == FilterType::kConventional ? dim_ : dim_ + 1; }
   /// A^r (RPRF; empty otherwise).
   const PositiveBasis& basis() const { return basis_; }
+  /// A^r as a row-major n_p x dim array (RPRF; null otherwise).
+  const double* rows_major() const { return rows_.empty() ? nullptr : rows_.data(); }
 
  protected:
   SafetyFilter(const FilterParams& params, int dim);
@@ -182,6 +200,7 @@ class SafetyFilter {
   FilterParams params_;
   int dim_;
   PositiveBasis basis_;
+  std::vector<double> rows_;  ///< basis_.rows, row-major.
 };
 
 }  // namespace safeqp

@@ -3,12 +3,13 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
+
+#include "safeqp/core/run_metrics.h"
+#include "safeqp/core/spatial_index.h"
+#include "safeqp/core/thread_pool.h"
 
 namespace safeqp {
-
-namespace {
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-}  // namespace
 
 Problems SimulationConfig::Validate() const {
   Problems out;
@@ -68,6 +69,9 @@ void VisitMetrics(const RunSummary& s, MetricVisitor* v) {
   v->Integer("qp_status_braking", s.status_counts[2]);
   v->Integer("qp_status_singular", s.status_counts[3]);
   v->Integer("qp_status_solver_failure", s.status_counts[4]);
+  v->Integer("culling_fallbacks", s.culling_fallbacks);
+  v->Integer("culling_full_fallbacks", s.culling_full_fallbacks);
+  v->Scalar("culling_mean_rows", s.culling_mean_rows);
 }
 
 void MemorySink::Begin(const TraceInfo& i) { info = i; }
@@ -87,179 +91,236 @@ bool MemorySink::Record(const TraceFrame& f) {
   return true;
 }
 
-RunSummary Simulate(const SimWorld& world, const SafetyFilter& filter,
-                    const SimulationConfig& config, TraceSink* sink,
-                    const std::atomic<bool>* cancel) {
-  const int n = world.dim;
-  const int na = static_cast<int>(world.agents.size());
-  const int no = world.num_obstacles();
-  const int m = na - 1 + no;  // neighbours per agent
-  const long N = config.Steps();
-  const int stride = config.ControlStride();
-  const double dt = config.dt;
-  const double dtc = stride * dt;
+namespace {
 
-  RunSummary sum;
-  sum.run_name = filter.params().name;
-  sum.dt = dt;
-  sum.dt_control = dtc;
-  sum.agent_max_vstar_rate.assign(na, 0.0);
-  sum.vstar_rate_peak_time.assign(na, kNaN);
-  sum.vstar_total_variation.assign(na, 0.0);
-  sum.braking_time.assign(na, kNaN);
-  sum.stall_time.assign(na, 0.0);
-  sum.time_to_goal.assign(na, kNaN);
-  sum.first_collision_time = kNaN;
-  sum.min_distance = std::numeric_limits<double>::infinity();
+// One run: the state it mutates, allocated once, and the phases of a step.
+class Engine {
+ public:
+  Engine(const SimWorld& world, const SafetyFilter& filter, const SimulationConfig& config,
+         const ExecutionOptions& exec, RunSummary* summary);
+  TraceInfo Info() const;
+  // The phases of step k at t (simulator.h's pseudocode).
+  void Sense();
+  void Filter(double t);
+  void Observe(double threshold);
+  double Measure(double t, bool control);
+  bool Integrate();
+  TraceFrame Frame(double t, double step_min) const;
+  int first_non_finite() const { return bad_; }
+  const double* p() const { return pts_.data(); }
+  RunMetrics& metrics() { return metrics_; }
+  void FinishCulling();
 
-  // State and per-step buffers, allocated once.
-  std::vector<int> zoff(na + 1, 0);
-  for (int i = 0; i < na; ++i) zoff[i + 1] = zoff[i] + world.agents[i].model->state_dim();
-  std::vector<double> p(na * n), z(zoff[na]), v(na * n), v_star(na * n, 0.0), v_c(na * n, 0.0);
-  std::vector<double> prev_v_star(na * n, 0.0), d(na, 0.0), neighbors(std::max(m, 1) * n);
-  std::vector<std::int8_t> status(na, 0);
-  std::vector<std::int32_t> active(na * kMaxQpVars, -1);
-  std::vector<FilterState> fstate(na);
-  std::vector<std::unique_ptr<ActuationStepper>> steppers(na);
-  for (int i = 0; i < na; ++i) {
+ private:
+  const SimWorld& world_;
+  const SafetyFilter& filter_;
+  const SimulationConfig& config_;
+  int n_, na_, no_;
+  ThreadPool pool_;
+  NeighborCuller culler_;
+  KdTree tree_;
+  RunMetrics metrics_;
+  RunSummary* sum_;
+  // pts_ = agents' positions (the state p) followed by the obstacles.
+  std::vector<double> pts_, z_, v_, v_star_, v_c_, d_;
+  std::vector<int> zoff_, iterations_, nearest_, bad_flag_;
+  std::vector<int> memory_;  // per agent: culler_.memory_size() neighbour ids
+  std::vector<double> nearest_d2_;
+  std::vector<std::int8_t> status_;
+  std::vector<std::int32_t> active_;
+  std::vector<FilterState> fstate_;
+  std::vector<std::unique_ptr<ActuationStepper>> steppers_;
+  // Per thread.
+  std::vector<FilterWorkspace> ws_;
+  std::vector<CullingScratch> scratch_;
+  std::vector<FilterResult> res_;
+  std::vector<CullingStats> stats_;
+  int bad_ = -1;
+};
+
+Engine::Engine(const SimWorld& world, const SafetyFilter& filter, const SimulationConfig& config,
+               const ExecutionOptions& exec, RunSummary* summary)
+    : world_(world),
+      filter_(filter),
+      config_(config),
+      n_(world.dim),
+      na_(static_cast<int>(world.agents.size())),
+      no_(world.num_obstacles()),
+      pool_(exec.threads),
+      culler_(filter, config.culling, na_, no_),
+      metrics_(world, config.ControlStride() * config.dt, summary),
+      sum_(summary) {
+  const int n = n_;
+  const int m = na_ - 1 + no_;  // neighbours per agent
+  const int n_p = static_cast<int>(filter.basis().rows.rows());
+  zoff_.assign(na_ + 1, 0);
+  for (int i = 0; i < na_; ++i) zoff_[i + 1] = zoff_[i] + world.agents[i].model->state_dim();
+  pts_.assign(static_cast<size_t>(na_ + no_) * n, 0.0);
+  z_.assign(zoff_[na_], 0.0);
+  v_.assign(static_cast<size_t>(na_) * n, 0.0);
+  v_star_.assign(static_cast<size_t>(na_) * n, 0.0);
+  v_c_.assign(static_cast<size_t>(na_) * n, 0.0);
+  d_.assign(na_, 0.0);
+  iterations_.assign(na_, 0);
+  nearest_.assign(na_, -1);
+  nearest_d2_.assign(na_, 0.0);
+  bad_flag_.assign(na_, 0);
+  status_.assign(na_, 0);
+  active_.assign(static_cast<size_t>(na_) * kMaxQpVars, -1);
+  fstate_.assign(na_, FilterState());
+  memory_.assign(static_cast<size_t>(na_) * culler_.memory_size(), -1);
+  steppers_.resize(na_);
+  for (int i = 0; i < na_; ++i) {
     const SimAgent& a = world.agents[i];
-    for (int k = 0; k < n; ++k) p[i * n + k] = a.p0[k];
-    for (int k = 0; k < a.model->state_dim(); ++k) z[zoff[i] + k] = a.z0[k];
-    steppers[i] = a.model->Discretize(dt);
+    for (int k = 0; k < n; ++k) pts_[i * n + k] = a.p0[k];
+    for (int k = 0; k < a.model->state_dim(); ++k) z_[zoff_[i] + k] = a.z0[k];
+    steppers_[i] = a.model->Discretize(config.dt);
   }
-  FilterWorkspace ws(m, static_cast<int>(filter.basis().rows.rows()));
-  FilterResult res;
+  std::copy(world.obstacles.begin(), world.obstacles.end(), pts_.begin() + na_ * n);
+  const int T = pool_.threads();
+  for (int b = 0; b < T; ++b) {
+    ws_.emplace_back(std::max(m, 0), n_p);
+    scratch_.emplace_back(na_ + no_, n, n_p);
+  }
+  res_.resize(T);
+  stats_.resize(T);
+}
 
+TraceInfo Engine::Info() const {
   TraceInfo info;
-  info.run_name = sum.run_name;
-  info.dim = n;
-  info.num_agents = na;
-  for (const SimAgent& a : world.agents) {
+  info.run_name = filter_.params().name;
+  info.dim = n_;
+  info.num_agents = na_;
+  for (const SimAgent& a : world_.agents) {
     info.agent_names.push_back(a.name);
     info.state_dims.push_back(a.model->state_dim());
   }
-  info.total_state = zoff[na];
-  info.dt = dt;
-  info.dt_control = dtc;
-  info.record_every = config.record_every;
-  info.expected_frames = N / config.record_every + 1 + (N % config.record_every != 0 ? 1 : 0);
-  if (sink) sink->Begin(info);
+  info.total_state = zoff_[na_];
+  info.dt = config_.dt;
+  info.dt_control = config_.ControlStride() * config_.dt;
+  info.record_every = config_.record_every;
+  const long N = config_.Steps();
+  info.expected_frames = N / config_.record_every + 1 + (N % config_.record_every != 0 ? 1 : 0);
+  return info;
+}
 
-  long updates = 0;
-  double deviation_sum = 0.0;
-  long iterations_sum = 0;
-  auto pair_name = [&](int i, int j) {
-    return world.agents[i].name + "-" +
-           (j < na ? world.agents[j].name : "obstacle " + world.obstacle_names[j - na]);
-  };
+// (a) Sense: the k-d tree over the snapshot (agents and obstacles).
+void Engine::Sense() { tree_.Build(pts_.data(), na_ + no_, n_); }
 
+// (b) Filter: every agent's command and v* from the same snapshot.
+void Engine::Filter(double t) {
+  const int n = n_;
+  pool_.ParallelFor(na_, [&](int begin, int end, int b) {
+    FilterResult& res = res_[b];
+    for (int i = begin; i < end; ++i) {
+      world_.agents[i].command.Evaluate(t, &pts_[i * n], &v_c_[i * n]);
+      culler_.Evaluate(i, tree_, pts_.data(), &v_c_[i * n], &fstate_[i],
+                       &memory_[static_cast<size_t>(i) * culler_.memory_size()], &ws_[b],
+                       &scratch_[b], &res, &stats_[b]);
+      status_[i] = static_cast<std::int8_t>(res.status);
+      d_[i] = res.d;
+      iterations_[i] = res.iterations;
+      for (int a = 0; a < n; ++a) v_star_[i * n + a] = res.v_star[a];
+      for (int q = 0; q < kMaxQpVars; ++q) {
+        active_[i * kMaxQpVars + q] = q < res.active.size ? res.active.index[q] : -1;
+      }
+    }
+  });
+}
+
+// Outputs v = g(z, v*) at t and each agent's nearest point within `threshold`.
+void Engine::Observe(double threshold) {
+  const int n = n_;
+  const double bound2 = threshold * threshold;
+  pool_.ParallelFor(na_, [&](int begin, int end, int) {
+    for (int i = begin; i < end; ++i) {
+      world_.agents[i].model->Output(&z_[zoff_[i]], &v_star_[i * n], &v_[i * n]);
+      nearest_[i] = tree_.Nearest(&pts_[i * n], i, bound2, &nearest_d2_[i]);
+    }
+  });
+}
+
+// (d) Metrics at t; returns the step's smallest pair distance (NaN: none).
+double Engine::Measure(double t, bool control) {
+  if (control) {
+    metrics_.OnControl(t, v_star_.data(), v_c_.data(), status_.data(), iterations_.data());
+  }
+  return metrics_.OnStep(t, pts_.data(), v_.data(), v_star_.data(), nearest_d2_.data(),
+                         nearest_.data());
+}
+
+// (c) Integrate: one step dt of every agent with v* held; false when a state
+// became non-finite (first_non_finite() names the first such agent).
+bool Engine::Integrate() {
+  const int n = n_;
+  pool_.ParallelFor(na_, [&](int begin, int end, int) {
+    for (int i = begin; i < end; ++i) {
+      steppers_[i]->Step(&pts_[i * n], &z_[zoff_[i]], &v_star_[i * n]);
+      double s = 0.0;  // NaN or inf in any entry makes s non-zero
+      for (int a = 0; a < n; ++a) s += pts_[i * n + a] * 0.0;
+      for (int q = zoff_[i]; q < zoff_[i + 1]; ++q) s += z_[q] * 0.0;
+      bad_flag_[i] = s != 0.0;
+    }
+  });
+  bad_ = -1;
+  for (int i = 0; i < na_ && bad_ < 0; ++i) {
+    if (bad_flag_[i]) bad_ = i;
+  }
+  return bad_ < 0;
+}
+
+TraceFrame Engine::Frame(double t, double step_min) const {
+  TraceFrame f;
+  f.t = t;
+  f.p = pts_.data();
+  f.v = v_.data();
+  f.v_star = v_star_.data();
+  f.v_c = v_c_.data();
+  f.d = d_.data();
+  f.status = status_.data();
+  f.active = active_.data();
+  f.z = z_.data();
+  f.min_distance = step_min;
+  return f;
+}
+
+void Engine::FinishCulling() {
+  CullingStats total;
+  for (const CullingStats& s : stats_) total.Add(s);
+  sum_->culling_fallbacks = total.fallbacks;
+  sum_->culling_full_fallbacks = total.full_fallbacks;
+  sum_->culling_mean_rows =
+      total.evaluations > 0 ? static_cast<double>(total.rows) / total.evaluations : 0.0;
+}
+
+}  // namespace
+
+RunSummary Simulate(const SimWorld& world, const SafetyFilter& filter,
+                    const SimulationConfig& config, TraceSink* sink,
+                    const std::atomic<bool>* cancel, const ExecutionOptions& exec) {
+  const long N = config.Steps();
+  const int stride = config.ControlStride();
+  const double dt = config.dt;
+  RunSummary sum;
+  sum.run_name = filter.params().name;
+  sum.dt = dt;
+  sum.dt_control = stride * dt;
+  Engine engine(world, filter, config, exec, &sum);
+  if (sink) sink->Begin(engine.Info());
   for (long k = 0; k <= N; ++k) {
     const double t = k * dt;
-    if (k % stride == 0 && k < N) {
-      for (int i = 0; i < na; ++i) world.agents[i].command.Evaluate(t, &p[i * n], &v_c[i * n]);
-      for (int i = 0; i < na; ++i) {
-        // Neighbours from the snapshot: other agents, then obstacles.
-        int r = 0;
-        for (int j = 0; j < na; ++j) {
-          if (j == i) continue;
-          for (int a = 0; a < n; ++a) neighbors[r * n + a] = p[j * n + a];
-          ++r;
-        }
-        for (int j = 0; j < no; ++j, ++r) {
-          for (int a = 0; a < n; ++a) neighbors[r * n + a] = world.obstacles[j * n + a];
-        }
-        filter.Evaluate(&p[i * n], neighbors.data(), m, &v_c[i * n], &fstate[i], &ws, &res);
-        status[i] = static_cast<std::int8_t>(res.status);
-        d[i] = res.d;
-        for (int a = 0; a < n; ++a) v_star[i * n + a] = res.v_star[a];
-        for (int q = 0; q < kMaxQpVars; ++q) {
-          active[i * kMaxQpVars + q] = q < res.active.size ? res.active.index[q] : -1;
-        }
-        ++sum.qp_evaluations;
-        iterations_sum += res.iterations;
-        sum.qp_max_iterations = std::max(sum.qp_max_iterations, res.iterations);
-        ++sum.status_counts[static_cast<int>(res.status)];
-        if (res.status == FilterStatus::kBraking && std::isnan(sum.braking_time[i])) {
-          sum.braking_time[i] = t;
-        }
-        double dv2 = 0.0, dev2 = 0.0, vs2 = 0.0, vc2 = 0.0;
-        for (int a = 0; a < n; ++a) {
-          const double dv = v_star[i * n + a] - prev_v_star[i * n + a];
-          dv2 += dv * dv;
-          const double dev = v_star[i * n + a] - v_c[i * n + a];
-          dev2 += dev * dev;
-          vs2 += v_star[i * n + a] * v_star[i * n + a];
-          vc2 += v_c[i * n + a] * v_c[i * n + a];
-        }
-        if (updates > 0) {
-          const double jump = std::sqrt(dv2);
-          sum.vstar_total_variation[i] += jump;
-          if (jump / dtc > sum.agent_max_vstar_rate[i]) {
-            sum.agent_max_vstar_rate[i] = jump / dtc;
-            sum.vstar_rate_peak_time[i] = t;
-          }
-        }
-        deviation_sum += std::sqrt(dev2);
-        if (vc2 > 0.0 && std::sqrt(vs2) < 0.05 * std::sqrt(vc2)) sum.stall_time[i] += dtc;
-      }
-      std::copy(v_star.begin(), v_star.end(), prev_v_star.begin());
-      ++updates;
-    }
-    // Outputs and metrics at t_k.
-    double step_min = std::numeric_limits<double>::infinity();
-    int pi = -1, pj = -1;
-    for (int i = 0; i < na; ++i) {
-      world.agents[i].model->Output(z.data() + zoff[i], &v_star[i * n], &v[i * n]);
-      double e2 = 0.0;
-      for (int a = 0; a < n; ++a) {
-        const double e = v[i * n + a] - v_star[i * n + a];
-        e2 += e * e;
-      }
-      sum.max_tracking_error = std::max(sum.max_tracking_error, std::sqrt(e2));
-      for (int j = i + 1; j < na + no; ++j) {
-        const double* q = j < na ? &p[j * n] : &world.obstacles[(j - na) * n];
-        double d2 = 0.0;
-        for (int a = 0; a < n; ++a) d2 += (p[i * n + a] - q[a]) * (p[i * n + a] - q[a]);
-        if (d2 < step_min * step_min) {
-          step_min = std::sqrt(d2);
-          pi = i;
-          pj = j;
-        }
-      }
-      if (world.agents[i].command.HasGoal() && std::isnan(sum.time_to_goal[i]) &&
-          world.agents[i].command.AtGoal(&p[i * n])) {
-        sum.time_to_goal[i] = t;
-      }
-    }
-    if (pi >= 0 && step_min < sum.min_distance) {
-      sum.min_distance = step_min;
-      sum.min_distance_time = t;
-      sum.min_distance_pair = pair_name(pi, pj);
-    }
-    if (pi >= 0 && step_min < world.D && !sum.collision) {
-      sum.collision = true;
-      sum.first_collision_time = t;
-      sum.collision_pair = pair_name(pi, pj);
-    }
+    const bool recorded = sink && (k % config.record_every == 0 || k == N);
+    const bool control = k % stride == 0 && k < N;
+    engine.Sense();
+    if (control) engine.Filter(t);
+    engine.Observe(engine.metrics().Threshold(recorded));
+    const double step_min = engine.Measure(t, control);
     sum.end_time = t;
     sum.steps = k;
-    if (sink && (k % config.record_every == 0 || k == N)) {
-      TraceFrame f;
-      f.t = t;
-      f.p = p.data();
-      f.v = v.data();
-      f.v_star = v_star.data();
-      f.v_c = v_c.data();
-      f.d = d.data();
-      f.status = status.data();
-      f.active = active.data();
-      f.z = z.data();
-      f.min_distance = pi >= 0 ? step_min : kNaN;
-      if (!sink->Record(f)) {
-        sum.status = "sink_error";
-        sum.message = "the trace could not be written at t = " + std::to_string(t) + " s";
-        break;
-      }
+    if (recorded && !sink->Record(engine.Frame(t, step_min))) {
+      sum.status = "sink_error";
+      sum.message = "the trace could not be written at t = " + std::to_string(t) + " s";
+      break;
     }
     if (k == N) break;
     if (cancel && cancel->load(std::memory_order_relaxed)) {
@@ -267,32 +328,16 @@ RunSummary Simulate(const SimWorld& world, const SafetyFilter& filter,
       sum.message = "interrupted at t = " + std::to_string(t) + " s";
       break;
     }
-    bool finite = true;
-    int bad = -1;
-    for (int i = 0; i < na; ++i) {
-      steppers[i]->Step(&p[i * n], z.data() + zoff[i], &v_star[i * n]);
-      double s = 0.0;
-      for (int a = 0; a < n; ++a) s += p[i * n + a] * 0.0;
-      for (int q = zoff[i]; q < zoff[i + 1]; ++q) s += z[q] * 0.0;
-      if (s != 0.0 && bad < 0) {
-        finite = false;
-        bad = i;
-      }
-    }
-    if (!finite) {
+    if (!engine.Integrate()) {
       sum.status = "non_finite";
-      sum.message = "state of agent " + world.agents[bad].name + " became non-finite at t = " +
-                    std::to_string((k + 1) * dt) + " s";
+      sum.message = "state of agent " + world.agents[engine.first_non_finite()].name +
+                    " became non-finite at t = " + std::to_string((k + 1) * dt) + " s";
       sum.steps = k + 1;
       break;
     }
   }
-  sum.final_position = p;
-  sum.qp_mean_iterations =
-      sum.qp_evaluations > 0 ? static_cast<double>(iterations_sum) / sum.qp_evaluations : 0.0;
-  sum.mean_command_deviation = updates > 0 && na > 0 ? deviation_sum / (updates * na) : 0.0;
-  for (double r : sum.agent_max_vstar_rate) sum.max_vstar_rate = std::max(sum.max_vstar_rate, r);
-  if (!std::isfinite(sum.min_distance)) sum.min_distance = kNaN;
+  engine.metrics().Finish(engine.p());
+  engine.FinishCulling();
   if (sink) sink->End(sum);
   return sum;
 }

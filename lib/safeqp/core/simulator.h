@@ -7,19 +7,28 @@
 //
 //   for each agent i: p_i = p_i(0), z_i = z_i(0), v*_i = 0, filter state reset
 //   for k = 0 .. N:
-//     if k % c == 0 and k < N:                       # sampled-data control update
-//       for each agent i: v^c_i = command_i(t_k, p_i)
-//       for each agent i: v*_i, d_i, status_i = filter(p_i, {p_j : j != i} + obstacles,
-//                                                      v^c_i, state_i)   # same snapshot
-//     for each agent i: v_i = g_i(z_i, v*_i)          # actual velocity at t_k
-//     metrics at t_k (distances, |v_i - v*_i|); record frame k if k % record_every == 0 or k == N
-//     if k == N: stop
-//     for each agent i: (p_i, z_i) = step_dt(p_i, z_i, v*_i)   # v* held (ZOH); exact for
-//                                                          # linear models, RK4 otherwise
-//     if any p_i or z_i is not finite: stop with status non_finite (agent, t_{k+1})
+//     (a) sense:     k-d tree over the snapshot {p_j} + obstacles
+//     (b) filter:    if k % c == 0 and k < N (sampled-data control update), for each
+//                    agent i in parallel: v^c_i = command_i(t_k, p_i);
+//                    v*_i, d_i, status_i = filter(p_i, neighbours of i, v^c_i, state_i)
+//                    with the neighbours chosen by exact culling (core/neighbor_culling.h:
+//                    the answer with every other agent and obstacle)
+//     outputs:       for each agent i in parallel: v_i = g_i(z_i, v*_i), and the nearest
+//                    other point within the metrics' threshold (core/run_metrics.h)
+//     (d) metrics:   RunMetrics at t_k (distances, |v_i - v*_i|, the control update's figures)
+//     (e) record:    frame k if k % record_every == 0 or k == N
+//     if k == N or cancelled: stop
+//     (c) integrate: for each agent i in parallel: (p_i, z_i) = step_dt(p_i, z_i, v*_i)
+//                    (v* held, ZOH; exact for linear models, RK4 otherwise)
+//     if any p_i or z_i is not finite: stop with status non_finite (first such agent, t_{k+1})
 //
-// v* is held between control updates. A run never throws: outcomes (collision,
-// braking, infeasible QP, non-finite state, interruption) are in RunSummary.
+// Parallel phases split the agents into fixed blocks (core/thread_pool.h); every
+// agent's result depends only on the snapshot and its own state, and every
+// reduction runs in agent order, so results are bitwise the same for every
+// thread count. v* is held between control updates. A run never throws:
+// outcomes (collision, braking, infeasible QP, non-finite state, interruption)
+// are in RunSummary. After the first step a run allocates only when a metric's
+// pair name changes or the trace sink does.
 #ifndef SAFEQP_CORE_SIMULATOR_H_
 #define SAFEQP_CORE_SIMULATOR_H_
 
@@ -33,6 +42,7 @@
 
 #include "safeqp/core/actuation.h"
 #include "safeqp/core/command.h"
+#include "safeqp/core/neighbor_culling.h"
 #include "safeqp/core/problem.h"
 #include "safeqp/core/safety_filter.h"
 
@@ -45,7 +55,8 @@ struct SimulationConfig {
   double duration = 12.0;    ///< s; > 0.
   std::uint64_t seed = 1;    ///< Drives per-agent actuation uncertainty.
   int record_every = 1;      ///< Record every k-th step (decimation); >= 1.
-  /// Paths "dt", "dt_control", "duration", "record_every".
+  CullingConfig culling;     ///< Which neighbours each filter evaluation sees.
+  /// Paths "dt", "dt_control", "duration", "record_every", "culling.*".
   Problems Validate() const;
   /// Number of steps N and control stride c (valid config only).
   long Steps() const;
@@ -127,6 +138,12 @@ struct RunSummary {
   double qp_mean_iterations = 0;
   int qp_max_iterations = 0;
   long status_counts[5] = {0, 0, 0, 0, 0};  ///< Per FilterStatus over all evaluations.
+  /// Exact culling (core/neighbor_culling.h): evaluations that needed more than
+  /// the near set's test, that fell back to every neighbour, and the mean
+  /// number of neighbour rows an evaluation was given.
+  long culling_fallbacks = 0;
+  long culling_full_fallbacks = 0;
+  double culling_mean_rows = 0;
 };
 
 /// Visits every metric of a RunSummary by name (the names of `run --json`),
@@ -166,11 +183,18 @@ class MemorySink final : public TraceSink {
   RunSummary summary_;
 };
 
+/// How a run is executed. Not part of the scenario: results are bitwise the
+/// same for every value.
+struct ExecutionOptions {
+  int threads = 1;  ///< Threads for the phases of each step, 1..kMaxThreads.
+};
+
 /// Runs one simulation. `cancel` (may be null) stops it early when set.
 /// Requires a valid config and agents whose models match world.dim.
 RunSummary Simulate(const SimWorld& world, const SafetyFilter& filter,
                     const SimulationConfig& config, TraceSink* sink,
-                    const std::atomic<bool>* cancel = nullptr);
+                    const std::atomic<bool>* cancel = nullptr,
+                    const ExecutionOptions& exec = ExecutionOptions());
 
 }  // namespace safeqp
 

@@ -1,0 +1,203 @@
+// Exact neighbour culling: each agent's filter sees only the neighbours that
+// can change its answer, and the answer is the one with every neighbour.
+//
+// Notation of SPEC section 3. Agent i at p, neighbour j at x (other agents and
+// obstacles alike), r = |x - p|, phat_ij = (p - x) / r, a^s_j = O(r) / delta
+// with O(r) = alpha_V(mu(r - D_s) - mu_0) (conventional: a^o_j = O(r)).
+// O is strictly decreasing in r (mu decreasing, alpha_V increasing) and tends
+// to O_inf = alpha_V(-mu_0) < 0: a far neighbour's row does not vanish.
+//
+// Near set. N(p) = {j : r_j^2 <= R^2} (R = near_radius > D_s) from one radius
+// query of the step's k-d tree (core/spatial_index.h), in increasing j order.
+// Every j outside N(p) has r > R and so O(r) < O(R).
+//
+// Conventional and RP. The QP with the rows of a subset S of the neighbours
+// has a feasible set containing the full one. If its optimum u = (v*, d)
+// satisfies every row outside S, u is feasible for the full QP and, being
+// optimal for a relaxation, is the full QP's unique optimum. If the subset QP
+// is infeasible, so is the full QP. Row j reads (w = d / delta for RP, w = 1
+// for the conventional filter, d = 1 there)
+//   f_j(u) = -phat_ij^T v* + a_j d = (x - p)^T v* / r + O(r) w <= 0.
+// Over a box B of the tree with r >= r_lo = max(dist(p, B), R) for every
+// culled point and r <= r_hi = farthest corner:
+//   (x - p)^T v* <= c = sum_a max(v*_a (lo_a - p_a), v*_a (hi_a - p_a)),
+//   (x - p)^T v* / r <= min(|v*|, c / r_lo) if c > 0, else c / r_hi,
+//   O(r) w <= O(r_lo) w,
+// so f_j <= U(B) = that bound + O(r_lo) w, and B holds no violated row when
+// U(B) <= 0. The search visits the tree, prunes such boxes, and tests the
+// points of the others with the solver's own violation test
+// (qp_solver.h: g^T u - h > kFeasibilityTol (|g| xs + |h|)). Violated rows are
+// added to S and the QP is solved again, warm-started from the previous active
+// set (the kMaxRowsPerRound most violated per round); at most kMaxCullingRounds rounds, then every neighbour (never seen in
+// testing). The radius R alone suffices exactly when |v*| <= -O(R) w: every
+// far row then holds whatever its direction; otherwise the far rows in the cone
+// ahead of v* are examined box by box.
+//
+// RPRF. The QP has the n_p rows [A^r_k, a^r_k] with a^r_k = max_j phi_kj,
+//   phi(K, a) = K a - sat(c_K (c_A - K)) (K a + c_P / delta),
+//   K = K_kj = A^r_k^T (x - p) / r in [-1, 1],  a = a^s_j.
+// The QP is the full one exactly when the maximum over N(p) plus the added
+// neighbours equals the maximum over all neighbours. For the culled ones
+// a in (O_inf / delta, O(R) / delta]. phi is affine in a, so its supremum over
+// a rectangle [K_lo, K_hi] x [a_lo, a_hi] is attained at a = a_lo or a_hi, and
+// for fixed a it is continuous and piecewise in K: K a for K >= c_A; a
+// quadratic c_K a K^2 + (a - c_K c_A a + c_K c_P / delta) K - c_K c_A c_P /
+// delta for c_A - 1 / c_K < K < c_A; -c_P / delta below. Its maximum over an
+// interval is therefore among the interval's ends, the breakpoints inside it
+// and the quadratic's vertex when inside: PhiUpperBound evaluates exactly
+// those (a rigorous bound up to rounding, covered by a margin of
+// 1e-12 (|a^r_k| + c_P / delta)).
+//   1. Global test (no query): Phi_bar = sup over K in [-1, 1] and the whole a
+//      range, once per filter. Row k is certified when its near maximum
+//      exceeds Phi_bar by the margin.
+//   2. Otherwise, branch-and-bound over the tree for the uncertified rows:
+//      over a box, K lies in [e / r_lo, c / r_hi]-style bounds from the box
+//      corners (as above, with A^r_k in place of v*, clipped to [-1, 1]) and
+//      a in [O(r_hi), O(r_lo)] / delta; a box is pruned when its bound for
+//      every uncertified row is below that row's running maximum by the
+//      margin; the points of the others are evaluated and added to S when
+//      they raise some row's maximum.
+//      The maximiser of each row found this way joins S.
+// The filter then evaluates a^r over S with its own code, so a^r, the QP and
+// the result are bitwise those of the unculled evaluation (the maximum does
+// not depend on the order, and phi is computed by the same function).
+//
+// Row numbering. Results (active rows, conflicts, singular neighbour) are
+// reported in the full numbering of safety_filter.h: agents other than i in
+// increasing order, then obstacles, then the bound rows.
+//
+// Cost. Per evaluation: one radius query, the filter on |S| rows, and the
+// certification; when the global test passes (dense crowds) no further query.
+// Counters of how often the fallback (branch-and-bound for RPRF, a re-solve
+// for RP and conventional, every neighbour) ran are reported per run.
+//
+// Thread safety: a NeighborCuller is immutable and shared; CullingScratch is
+// per thread.
+#ifndef SAFEQP_CORE_NEIGHBOR_CULLING_H_
+#define SAFEQP_CORE_NEIGHBOR_CULLING_H_
+
+#include <cstdint>
+#include <utility>
+#include <vector>
+
+#include "safeqp/core/problem.h"
+#include "safeqp/core/safety_filter.h"
+#include "safeqp/core/spatial_index.h"
+
+namespace safeqp {
+
+/// Most re-solve rounds of RP / conventional before every neighbour is used.
+constexpr int kMaxCullingRounds = 16;
+/// Most violated rows added per round (the most violated first).
+constexpr int kMaxRowsPerRound = 8;
+
+/// How each agent's neighbours are chosen. Plain value type.
+struct CullingConfig {
+  enum class Mode : std::int8_t {
+    kExact,  ///< Near set + certificate (file comment): the unculled answer, fast.
+    kNone,   ///< Every neighbour, every evaluation (the reference).
+  };
+  Mode mode = Mode::kExact;
+  /// Near-set radius R, m; 0 selects the default max(3 D_s, 4 D). Must exceed D_s.
+  double near_radius = 0.0;
+  /// Paths "mode", "near_radius" (relative to the culling block).
+  Problems Validate(double D_s) const;
+  /// R for a barrier (the default when near_radius is 0).
+  double Radius(const BarrierParams& b) const;
+};
+const char* ToString(CullingConfig::Mode m);
+
+/// Per-thread scratch of NeighborCuller::Evaluate. Sized for a world once.
+struct CullingScratch {
+  /// For a world of `num_points` agents and obstacles, positions of `dim`
+  /// entries and a filter with `basis_rows` rows of A^r (0 for RP).
+  CullingScratch(int num_points, int dim, int basis_rows);
+  std::vector<int> ids;          ///< Neighbour ids of S in row order.
+  std::vector<double> coords;    ///< Their positions, |S| x dim.
+  std::vector<unsigned> stamp;   ///< stamp[id] == epoch: id is in S.
+  unsigned epoch = 0;
+  std::vector<double> best;      ///< Running maxima of a^r_k (RPRF).
+  std::vector<int> argmax;       ///< Neighbour id attaining best[k] (RPRF).
+  std::vector<int> open;         ///< Rows k not yet certified (RPRF).
+  std::vector<std::pair<double, int>> violated;  ///< Culled rows violated (RP).
+};
+
+/// Counters of one run (summed over evaluations).
+struct CullingStats {
+  long evaluations = 0;
+  long fallbacks = 0;       ///< Evaluations that needed more than the near set's test.
+  long full_fallbacks = 0;  ///< Evaluations that fell back to every neighbour.
+  long rows = 0;            ///< Neighbour rows handed to the filter, summed.
+  long added = 0;           ///< Rows added beyond the near set, summed.
+  void Add(const CullingStats& o) {
+    evaluations += o.evaluations;
+    fallbacks += o.fallbacks;
+    full_fallbacks += o.full_fallbacks;
+    rows += o.rows;
+    added += o.added;
+  }
+};
+
+/// Evaluates one agent's filter on a snapshot with exact culling.
+class NeighborCuller {
+ public:
+  /// `filter` outlives the culler; points of the index: agents 0..num_agents-1,
+  /// then obstacles.
+  NeighborCuller(const SafetyFilter& filter, const CullingConfig& config, int num_agents,
+                 int num_obstacles);
+
+  /// Agent `i` at tree point i with command v_c. `all` holds every point
+  /// (num_points x dim, row-major, the array the tree was built from). The
+  /// result and state->warm use the full row numbering (file comment).
+  /// Never allocates once `ws` and `scratch` are sized for the world.
+  /// `memory` (null, or memory_size() entries, -1 for none, per agent, kept between
+  /// evaluations) names the neighbours that bound the previous answer (RP:
+  /// the active rows; RPRF: the maximiser of each a^r_k); they join the near
+  /// set, so the certificate usually succeeds at once. Any content is correct;
+  /// only the cost depends on it.
+  void Evaluate(int i, const KdTree& tree, const double* all, const double* v_c,
+                FilterState* state, int* memory, FilterWorkspace* ws, CullingScratch* scratch,
+                FilterResult* out, CullingStats* stats) const;
+  /// Entries of the per-agent memory.
+  int memory_size() const { return memory_size_; }
+
+  double near_radius() const { return radius_; }
+  /// Sup of phi over every culled neighbour (RPRF; see file comment).
+  double global_phi_bound() const { return phi_bar_; }
+  /// Supremum of phi over [K_lo, K_hi] x [a_lo, a_hi] (file comment).
+  double PhiUpperBound(double K_lo, double K_hi, double a_lo, double a_hi) const;
+  /// For a < 0, phi(., a) is constant (-c_P / delta) below c_A - 1 / c_K and
+  /// unimodal above: its maximum over an interval is at the interval's point
+  /// nearest to PhiPeak(a). For K >= 0 phi grows with a, for K < 0 it falls.
+  /// So over [K_lo, K_hi] x [a_lo, a_hi] with a_hi < 0 the supremum is
+  /// max(phi(clamp(PhiPeak(a_hi), max(K_lo, 0), K_hi), a_hi),
+  ///     phi(clamp(PhiPeak(a_lo), K_lo, min(K_hi, 0)), a_lo)): two evaluations
+  /// (the fast path of the branch-and-bound; equal to PhiUpperBound there).
+  double PhiPeak(double a) const;
+  double PhiUpperBoundNegative(double K_lo, double K_hi, double a_lo, double a_hi,
+                               double peak_lo, double peak_hi) const;
+
+ private:
+  void EvaluateAll(int i, const double* all, const double* v_c, FilterState* state,
+                   FilterWorkspace* ws, CullingScratch* s, FilterResult* out) const;
+  void EvaluateQp(int i, const KdTree& tree, const double* all, const double* v_c,
+                  FilterState* state, int* memory, FilterWorkspace* ws, CullingScratch* s,
+                  FilterResult* out, CullingStats* stats) const;
+  void EvaluateRprf(int i, const KdTree& tree, const double* all, const double* v_c,
+                    FilterState* state, int* memory, FilterWorkspace* ws, CullingScratch* s,
+                    FilterResult* out, CullingStats* stats) const;
+  /// Full row index of neighbour id (agent i's numbering), bound rows after.
+  int FullRow(int i, int id) const { return id < i ? id : id - 1; }
+
+  const SafetyFilter& filter_;
+  CullingConfig config_;
+  int na_, no_, dim_;
+  double radius_ = 0.0, radius2_ = 0.0;
+  double phi_bar_ = 0.0;
+  double c_A_ = 0.0, c_K_ = 1.0, cp_ = 0.0;
+  int memory_size_ = kMaxQpVars;
+};
+
+}  // namespace safeqp
+
+#endif  // SAFEQP_CORE_NEIGHBOR_CULLING_H_

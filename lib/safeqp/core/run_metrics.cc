@@ -1,0 +1,132 @@
+#include "safeqp/core/run_metrics.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace safeqp {
+
+namespace {
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kInf = std::numeric_limits<double>::infinity();
+}  // namespace
+
+RunMetrics::RunMetrics(const SimWorld& world, double dt_control, RunSummary* summary)
+    : world_(world),
+      dtc_(dt_control),
+      sum_(summary),
+      na_(static_cast<int>(world.agents.size())),
+      n_(world.dim) {
+  RunSummary& s = *sum_;
+  s.agent_max_vstar_rate.assign(na_, 0.0);
+  s.vstar_rate_peak_time.assign(na_, kNaN);
+  s.vstar_total_variation.assign(na_, 0.0);
+  s.braking_time.assign(na_, kNaN);
+  s.stall_time.assign(na_, 0.0);
+  s.time_to_goal.assign(na_, kNaN);
+  s.first_collision_time = kNaN;
+  s.min_distance = kInf;
+  prev_v_star_.assign(static_cast<size_t>(na_) * n_, 0.0);
+}
+
+double RunMetrics::Threshold(bool recorded) const {
+  if (recorded) return kInf;
+  return sum_->collision ? sum_->min_distance : std::max(sum_->min_distance, world_.D);
+}
+
+void RunMetrics::OnControl(double t, const double* v_star, const double* v_c,
+                           const std::int8_t* status, const int* iterations) {
+  RunSummary& s = *sum_;
+  const int n = n_;
+  for (int i = 0; i < na_; ++i) {
+    ++s.qp_evaluations;
+    iterations_sum_ += iterations[i];
+    s.qp_max_iterations = std::max(s.qp_max_iterations, iterations[i]);
+    ++s.status_counts[status[i]];
+    if (status[i] == static_cast<std::int8_t>(FilterStatus::kBraking) &&
+        std::isnan(s.braking_time[i])) {
+      s.braking_time[i] = t;
+    }
+    double dv2 = 0.0, dev2 = 0.0, vs2 = 0.0, vc2 = 0.0;
+    for (int a = 0; a < n; ++a) {
+      const double vs = v_star[i * n + a];
+      const double dv = vs - prev_v_star_[i * n + a];
+      dv2 += dv * dv;
+      const double dev = vs - v_c[i * n + a];
+      dev2 += dev * dev;
+      vs2 += vs * vs;
+      vc2 += v_c[i * n + a] * v_c[i * n + a];
+    }
+    if (updates_ > 0) {
+      const double jump = std::sqrt(dv2);
+      s.vstar_total_variation[i] += jump;
+      if (jump / dtc_ > s.agent_max_vstar_rate[i]) {
+        s.agent_max_vstar_rate[i] = jump / dtc_;
+        s.vstar_rate_peak_time[i] = t;
+      }
+    }
+    deviation_sum_ += std::sqrt(dev2);
+    if (vc2 > 0.0 && std::sqrt(vs2) < 0.05 * std::sqrt(vc2)) s.stall_time[i] += dtc_;
+  }
+  std::copy(v_star, v_star + static_cast<size_t>(na_) * n, prev_v_star_.begin());
+  ++updates_;
+}
+
+double RunMetrics::OnStep(double t, const double* p, const double* v, const double* v_star,
+                          const double* nearest_d2, const int* nearest) {
+  RunSummary& s = *sum_;
+  const int n = n_;
+  double best2 = kInf;
+  int pi = -1, pj = -1;
+  for (int i = 0; i < na_; ++i) {
+    double e2 = 0.0;
+    for (int a = 0; a < n; ++a) {
+      const double e = v[i * n + a] - v_star[i * n + a];
+      e2 += e * e;
+    }
+    s.max_tracking_error = std::max(s.max_tracking_error, std::sqrt(e2));
+    const int j = nearest[i];
+    if (j >= 0) {
+      const int a = std::min(i, j), b = std::max(i, j);
+      if (nearest_d2[i] < best2 || (nearest_d2[i] == best2 && (a < pi || (a == pi && b < pj)))) {
+        best2 = nearest_d2[i];
+        pi = a;
+        pj = b;
+      }
+    }
+    const CommandSpec& c = world_.agents[i].command;
+    if (c.HasGoal() && std::isnan(s.time_to_goal[i]) && c.AtGoal(&p[i * n])) {
+      s.time_to_goal[i] = t;
+    }
+  }
+  if (pi < 0) return kNaN;
+  const double step_min = std::sqrt(best2);
+  if (step_min < s.min_distance) {
+    s.min_distance = step_min;
+    s.min_distance_time = t;
+    s.min_distance_pair = PairName(pi, pj);
+  }
+  if (step_min < world_.D && !s.collision) {
+    s.collision = true;
+    s.first_collision_time = t;
+    s.collision_pair = PairName(pi, pj);
+  }
+  return step_min;
+}
+
+void RunMetrics::Finish(const double* p) {
+  RunSummary& s = *sum_;
+  s.final_position.assign(p, p + static_cast<size_t>(na_) * n_);
+  s.qp_mean_iterations =
+      s.qp_evaluations > 0 ? static_cast<double>(iterations_sum_) / s.qp_evaluations : 0.0;
+  s.mean_command_deviation = updates_ > 0 && na_ > 0 ? deviation_sum_ / (updates_ * na_) : 0.0;
+  for (double r : s.agent_max_vstar_rate) s.max_vstar_rate = std::max(s.max_vstar_rate, r);
+  if (!std::isfinite(s.min_distance)) s.min_distance = kNaN;
+}
+
+std::string RunMetrics::PairName(int i, int j) const {
+  return world_.agents[i].name + "-" +
+         (j < na_ ? world_.agents[j].name : "obstacle " + world_.obstacle_names[j - na_]);
+}
+
+}  // namespace safeqp

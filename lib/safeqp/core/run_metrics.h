@@ -1,0 +1,72 @@
+// The metrics of SPEC section 6, accumulated over a run by their own observer.
+//
+// The engine (core/simulator.h) feeds it, in this order per step t_k:
+//   OnControl(t_k, ...)   after a control update: v*, v^c, d, status, QP iterations
+//   OnStep(t_k, ...)      every step: positions, actual velocities, and each
+//                         agent's nearest other agent or obstacle (from the
+//                         step's k-d tree, or brute force in tests)
+//   Finish(...)           once, with the final positions.
+// Every reduction runs over agents in index order, so the figures do not
+// depend on how the engine parallelised the per-agent work.
+//
+// Pair distances: the engine gives, per agent i, the nearest point j != i
+// (agents and obstacles) among those closer than Threshold() (ties: smallest
+// j), or none. Threshold() is +inf when the step is recorded (the trace stores
+// the exact step minimum) and otherwise max(current minimum, D) before the
+// first collision and the current minimum after it: a pair farther than that
+// changes neither min_distance nor the collision verdict. The pair reported is
+// the first in (i, j) order among those at the minimum, i < j, as a brute-force
+// double loop over pairs finds it.
+//
+// Thread safety: none (one observer per run, driven by one thread).
+#ifndef SAFEQP_CORE_RUN_METRICS_H_
+#define SAFEQP_CORE_RUN_METRICS_H_
+
+#include <cstdint>
+#include <vector>
+
+#include "safeqp/core/simulator.h"
+
+namespace safeqp {
+
+class RunMetrics {
+ public:
+  /// For `world` with control period `dt_control` (s); `summary` receives the
+  /// figures and must outlive the observer.
+  RunMetrics(const SimWorld& world, double dt_control, RunSummary* summary);
+
+  /// Largest pair distance that can still change a metric at the next step
+  /// (see file comment); `recorded` asks for the exact step minimum.
+  double Threshold(bool recorded) const;
+
+  /// A control update at t: arrays are agents x dim (v*, v^c) or agents.
+  void OnControl(double t, const double* v_star, const double* v_c, const std::int8_t* status,
+                 const int* iterations);
+
+  /// Step t: positions p and actual velocities v (agents x dim), v* held;
+  /// nearest_d2[i] / nearest[i] the squared distance and index of agent i's
+  /// nearest point within Threshold() (-1 for none; obstacles are numbered
+  /// agents + k). Returns the step's smallest pair distance found (NaN when
+  /// none).
+  double OnStep(double t, const double* p, const double* v, const double* v_star,
+                const double* nearest_d2, const int* nearest);
+
+  /// Finishes the summary: means, maxima, final positions.
+  void Finish(const double* p);
+
+ private:
+  std::string PairName(int i, int j) const;
+
+  const SimWorld& world_;
+  double dtc_;
+  RunSummary* sum_;
+  int na_, n_;
+  long updates_ = 0;
+  double deviation_sum_ = 0.0;
+  long iterations_sum_ = 0;
+  std::vector<double> prev_v_star_;
+};
+
+}  // namespace safeqp
+
+#endif  // SAFEQP_CORE_RUN_METRICS_H_

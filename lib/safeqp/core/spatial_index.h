@@ -1,0 +1,101 @@
+// A static k-d tree over one snapshot of points (agents and obstacles), rebuilt
+// every step, for the exact neighbour queries of the many-agent engine.
+//
+// Why a tree of our own and not nanoflann: the exact culling of
+// core/neighbor_culling.h is a branch-and-bound over node boxes with bounds
+// that are not distances (upper bounds of a QP row's value or of the RPRF
+// reshaping term phi_kj over a box). nanoflann exposes radius and k-nearest
+// searches with distance metrics only; its node layout is internal. A uniform
+// cell grid would answer radius queries but not the branch-and-bound, and its
+// size depends on how far the agents spread. The tree here is ~150 lines,
+// deterministic (same points, same tree, same answers), and allocation-free
+// after the first Build of a given size.
+//
+// Layout: points are copied in tree order (`Point(slot)`), `Id(slot)` is the
+// caller's index. Each node holds the tight bounding box of its points, the
+// slot range [begin, end) and its two children (-1 for a leaf). Splits are at
+// the median of the widest box side; leaves hold at most kLeafSize points.
+//
+// Thread safety: Build mutates; every query is const and may run from many
+// threads at once.
+#ifndef SAFEQP_CORE_SPATIAL_INDEX_H_
+#define SAFEQP_CORE_SPATIAL_INDEX_H_
+
+#include <cstddef>
+#include <vector>
+
+namespace safeqp {
+
+/// k-d tree over points of dimension 2 or 3 (see file comment).
+class KdTree {
+ public:
+  static constexpr int kLeafSize = 8;
+
+  struct Node {
+    double lo[3], hi[3];  ///< Tight bounding box (first dim entries used).
+    int begin, end;       ///< Slot range of the node's points.
+    int left, right;      ///< Children; -1 for a leaf.
+  };
+
+  /// Builds the tree over `num` points (num x dim, row-major), dim in {2, 3}.
+  /// O(num log num); reuses its storage (no allocation when num does not grow).
+  void Build(const double* points, int num, int dim);
+
+  int dim() const { return dim_; }
+  int size() const { return num_; }
+  bool empty() const { return num_ == 0; }
+  const Node& node(int k) const { return nodes_[k]; }
+  const double* Point(int slot) const { return &pts_[static_cast<std::size_t>(slot) * dim_]; }
+  int Id(int slot) const { return ids_[slot]; }
+
+  /// Appends to `out`, in increasing id order, the ids of the points with
+  /// |x - q|^2 <= r2, except `exclude` (pass -1 for none).
+  void RadiusQuery(const double* q, double r2, int exclude, std::vector<int>* out) const;
+
+  /// Nearest point to q other than `exclude` among those with |x - q|^2 < bound2
+  /// (pass infinity for no bound): returns its id (ties: the smallest id) and
+  /// sets *d2; returns -1 when there is none.
+  int Nearest(const double* q, int exclude, double bound2, double* d2) const;
+
+  /// Depth-first branch-and-bound. `v.Visit(const Node&)` returns false to prune
+  /// the node; `v.Point(slot)` is called for every point of a visited leaf.
+  /// Children are visited nearer-to-`q` first.
+  template <class Visitor>
+  void Search(const double* q, Visitor& v) const {
+    if (num_ == 0) return;
+    int stack[128];
+    int top = 0;
+    stack[top++] = 0;
+    while (top > 0) {
+      const Node& nd = nodes_[stack[--top]];
+      if (!v.Visit(nd)) continue;
+      if (nd.left < 0) {
+        for (int s = nd.begin; s < nd.end; ++s) v.Point(s);
+        continue;
+      }
+      // Push the farther child first so the nearer one is visited first.
+      const bool left_first = BoxDistance2(nodes_[nd.left], q) <= BoxDistance2(nodes_[nd.right], q);
+      stack[top++] = left_first ? nd.right : nd.left;
+      stack[top++] = left_first ? nd.left : nd.right;
+    }
+  }
+
+  /// Squared distance from q to the node's box (0 inside).
+  double BoxDistance2(const Node& nd, const double* q) const;
+  /// Squared distance from q to the farthest corner of the node's box.
+  double BoxFarDistance2(const Node& nd, const double* q) const;
+
+ private:
+  int BuildNode(int begin, int end);
+
+  int dim_ = 2;
+  int num_ = 0;
+  const double* src_ = nullptr;  // valid during Build only
+  std::vector<double> pts_;
+  std::vector<int> ids_;
+  std::vector<Node> nodes_;
+};
+
+}  // namespace safeqp
+
+#endif  // SAFEQP_CORE_SPATIAL_INDEX_H_

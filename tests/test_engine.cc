@@ -1,0 +1,344 @@
+// The many-agent engine (core/simulator.h phases, core/run_metrics.h,
+// core/thread_pool.h): results bitwise the same for every thread count, exact
+// culling against the unculled engine over whole runs, and the metrics
+// observer on its own against a brute-force double loop over pairs.
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <catch2/catch.hpp>
+
+#include "safeqp/core/actuation.h"
+#include "safeqp/core/run_metrics.h"
+#include "safeqp/core/safety_filter.h"
+#include "safeqp/core/simulator.h"
+#include "safeqp/core/thread_pool.h"
+
+namespace {
+
+using safeqp::CommandSpec;
+using safeqp::CullingConfig;
+using safeqp::ExecutionOptions;
+using safeqp::FilterParams;
+using safeqp::FilterType;
+using safeqp::MemorySink;
+using safeqp::RunSummary;
+using safeqp::SafetyFilter;
+using safeqp::SimAgent;
+using safeqp::SimulationConfig;
+using safeqp::SimWorld;
+using Eigen::VectorXd;
+
+// A crowd of `na` agents on a jittered grid of spacing `spacing` (m) with goals
+// mirrored through the origin, `no` obstacles, ideal or first-order actuation.
+SimWorld Crowd(int na, int no, int dim, double spacing, unsigned seed, bool lag) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> U(-0.25, 0.25);
+  SimWorld w;
+  w.dim = dim;
+  w.D = 0.2;
+  const int side = static_cast<int>(std::ceil(std::pow(na, 1.0 / dim)));
+  for (int i = 0; i < na; ++i) {
+    SimAgent a;
+    a.name = "a" + std::to_string(i);
+    a.p0 = VectorXd(dim);
+    int r = i;
+    for (int k = 0; k < dim; ++k) {
+      a.p0[k] = ((r % side) - 0.5 * (side - 1) + U(rng)) * spacing;
+      r /= side;
+    }
+    a.command.type = CommandSpec::Type::kGotoGoal;
+    a.command.goal = -a.p0;
+    a.command.gain = 1.0;
+    a.command.vmax = 1.0;
+    a.command.tolerance = 0.05;
+    if (lag) {
+      a.model = safeqp::MakeFirstOrderModel(VectorXd::Constant(dim, 0.05));
+    } else {
+      a.model = safeqp::MakeIdealModel(dim);
+    }
+    a.z0 = VectorXd::Zero(a.model->state_dim());
+    w.agents.push_back(a);
+  }
+  for (int o = 0; o < no; ++o) {
+    w.obstacle_names.push_back("o" + std::to_string(o));
+    for (int k = 0; k < dim; ++k) w.obstacles.push_back(3.0 * U(rng) * spacing);
+  }
+  return w;
+}
+
+FilterParams Filter(FilterType type, int dim) {
+  FilterParams f;
+  f.type = type;
+  f.name = safeqp::ToString(type);
+  f.barrier.D = 0.2;
+  f.barrier.D_s = 0.4;
+  f.barrier.alpha_c = 0.3;
+  f.delta = 100;
+  f.c_P = 1.0;
+  if (dim == 3) {
+    f.basis = safeqp::BasisType::kFibonacci;
+    f.n_p = 13;
+  }
+  return f;
+}
+
+SimulationConfig Config(double duration, CullingConfig::Mode mode) {
+  SimulationConfig c;
+  c.dt = 0.01;
+  c.dt_control = 0.01;
+  c.duration = duration;
+  c.culling.mode = mode;
+  return c;
+}
+
+template <class T>
+bool SameBits(const std::vector<T>& a, const std::vector<T>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0;
+}
+
+void RequireSameTrace(const MemorySink& a, const MemorySink& b, bool same_culling = true) {
+  CHECK(SameBits(a.t, b.t));
+  CHECK(SameBits(a.p, b.p));
+  CHECK(SameBits(a.v, b.v));
+  CHECK(SameBits(a.v_star, b.v_star));
+  CHECK(SameBits(a.v_c, b.v_c));
+  CHECK(SameBits(a.d, b.d));
+  CHECK(SameBits(a.z, b.z));
+  CHECK(SameBits(a.status, b.status));
+  CHECK(SameBits(a.active, b.active));
+  CHECK(SameBits(a.min_distance, b.min_distance));
+  const RunSummary &x = a.summary_, &y = b.summary_;
+  CHECK(x.status == y.status);
+  CHECK(x.min_distance_pair == y.min_distance_pair);
+  CHECK(x.collision_pair == y.collision_pair);
+  CHECK(SameBits(x.agent_max_vstar_rate, y.agent_max_vstar_rate));
+  CHECK(SameBits(x.vstar_total_variation, y.vstar_total_variation));
+  CHECK(std::memcmp(&x.mean_command_deviation, &y.mean_command_deviation, sizeof(double)) == 0);
+  if (same_culling) {
+    CHECK(x.culling_fallbacks == y.culling_fallbacks);
+    CHECK(x.culling_mean_rows == y.culling_mean_rows);
+  }
+}
+
+}  // namespace
+
+TEST_CASE("ThreadPool::ParallelFor covers every index once in fixed blocks", "[engine]") {
+  for (int threads : {1, 2, 3, 5}) {
+    safeqp::ThreadPool pool(threads);
+    for (int n : {0, 1, 2, 7, 100, 1001}) {
+      std::vector<int> hits(n, 0), block(n, -1);
+      for (int rep = 0; rep < 3; ++rep) {
+        pool.ParallelFor(n, [&](int begin, int end, int b) {
+          for (int i = begin; i < end; ++i) {
+            ++hits[i];
+            block[i] = b;
+          }
+        });
+      }
+      for (int i = 0; i < n; ++i) {
+        INFO("threads " << threads << ", n " << n << ", i " << i);
+        CHECK(hits[i] == 3);
+        // Block b is [n b / T, n (b + 1) / T).
+        const int T = n <= 1 ? 1 : pool.threads();
+        const int b = block[i];
+        CHECK(static_cast<long>(n) * b / T <= i);
+        CHECK(i < static_cast<long>(n) * (b + 1) / T);
+      }
+    }
+  }
+}
+
+TEST_CASE("Simulate gives bitwise the same trace and metrics for 1, 2 and 3 threads",
+          "[engine]") {
+  for (int dim : {2, 3}) {
+    for (FilterType type : {FilterType::kConventional, FilterType::kRp, FilterType::kRprf}) {
+      const SimWorld w = Crowd(dim == 2 ? 90 : 64, 3, dim, 1.0, 7u + dim, /*lag=*/true);
+      const auto f = SafetyFilter::Create(Filter(type, dim), dim);
+      REQUIRE(f);
+      const SimulationConfig c = Config(0.6, CullingConfig::Mode::kExact);
+      MemorySink one;
+      Simulate(w, *f, c, &one, nullptr, ExecutionOptions{1});
+      for (int threads : {2, 3}) {
+        INFO("dim " << dim << ", filter " << f->params().name << ", threads " << threads);
+        MemorySink other;
+        Simulate(w, *f, c, &other, nullptr, ExecutionOptions{threads});
+        RequireSameTrace(one, other);
+      }
+    }
+  }
+}
+
+TEST_CASE("Exact culling reproduces the unculled engine over whole runs", "[engine][culling]") {
+  struct Case {
+    int na, no, dim;
+    double spacing;
+  };
+  for (const Case& k : {Case{60, 4, 2, 0.9}, Case{120, 0, 2, 1.4}, Case{40, 2, 3, 1.2}}) {
+    for (FilterType type : {FilterType::kConventional, FilterType::kRp, FilterType::kRprf}) {
+      const SimWorld w = Crowd(k.na, k.no, k.dim, k.spacing, 3u + k.na, /*lag=*/false);
+      const auto f = SafetyFilter::Create(Filter(type, k.dim), k.dim);
+      REQUIRE(f);
+      MemorySink exact, all;
+      const RunSummary se = Simulate(w, *f, Config(0.8, CullingConfig::Mode::kExact), &exact);
+      const RunSummary sa = Simulate(w, *f, Config(0.8, CullingConfig::Mode::kNone), &all);
+      INFO("N " << k.na << ", dim " << k.dim << ", filter " << f->params().name << ": "
+                << se.culling_fallbacks << " of " << se.qp_evaluations
+                << " evaluations needed the fallback, " << se.culling_mean_rows
+                << " rows on average vs " << sa.culling_mean_rows);
+      CHECK(se.culling_mean_rows < sa.culling_mean_rows);
+      REQUIRE(exact.t.size() == all.t.size());
+      CHECK(SameBits(exact.status, all.status));
+      if (type == FilterType::kRprf) {
+        // The reshaped rows are the same bits: so is everything else.
+        RequireSameTrace(exact, all, /*same_culling=*/false);
+      } else {
+        // Same QP optimum up to the solver's tolerance (qp_solver.h: rows met to
+        // 1e-12 relative at scale max(1, delta)), so traces agree to ~1e-9.
+        double worst = 0.0;
+        for (size_t q = 0; q < all.v_star.size(); ++q) {
+          worst = std::max(worst, std::fabs(exact.v_star[q] - all.v_star[q]));
+        }
+        for (size_t q = 0; q < all.p.size(); ++q) {
+          worst = std::max(worst, std::fabs(exact.p[q] - all.p[q]));
+        }
+        CHECK(worst < 1e-8);
+        CHECK(se.collision == sa.collision);
+        CHECK(se.min_distance == Approx(sa.min_distance).epsilon(1e-9));
+      }
+    }
+  }
+}
+
+TEST_CASE("Exact culling reproduces the unculled engine at N = 500", "[engine][culling]") {
+  for (FilterType type : {FilterType::kRp, FilterType::kRprf}) {
+    const SimWorld w = Crowd(500, 5, 2, 1.0, 11u, /*lag=*/true);
+    const auto f = SafetyFilter::Create(Filter(type, 2), 2);
+    MemorySink exact, all;
+    Simulate(w, *f, Config(0.5, CullingConfig::Mode::kExact), &exact);
+    Simulate(w, *f, Config(0.5, CullingConfig::Mode::kNone), &all);
+    CHECK(SameBits(exact.status, all.status));
+    double worst = 0.0;
+    for (size_t q = 0; q < all.v_star.size(); ++q) {
+      worst = std::max(worst, std::fabs(exact.v_star[q] - all.v_star[q]));
+    }
+    if (type == FilterType::kRprf) {
+      CHECK(worst == 0.0);
+    } else {
+      CHECK(worst < 1e-8);
+    }
+  }
+}
+
+namespace {
+
+// Brute-force pair minimum in (i, j) order, i an agent, j > i an agent or an obstacle.
+struct PairMin {
+  double d = std::numeric_limits<double>::infinity();
+  int i = -1, j = -1;
+};
+PairMin BrutePairMin(const SimWorld& w, const std::vector<double>& p) {
+  const int n = w.dim, na = static_cast<int>(w.agents.size());
+  PairMin best;
+  for (int i = 0; i < na; ++i) {
+    for (int j = i + 1; j < na + w.num_obstacles(); ++j) {
+      const double* q = j < na ? &p[j * n] : &w.obstacles[(j - na) * n];
+      double d2 = 0.0;
+      for (int a = 0; a < n; ++a) d2 += (p[i * n + a] - q[a]) * (p[i * n + a] - q[a]);
+      if (std::sqrt(d2) < best.d) best = {std::sqrt(d2), i, j};
+    }
+  }
+  return best;
+}
+
+}  // namespace
+
+TEST_CASE("RunMetrics: distances, pairs and collision match a brute-force pair loop",
+          "[engine][metrics]") {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> U(-3.0, 3.0);
+  SimWorld w = Crowd(25, 3, 2, 1.0, 1u, false);
+  const int na = 25, n = 2, no = 3;
+  RunSummary sum;
+  safeqp::RunMetrics m(w, 0.01, &sum);
+  double expect_min = std::numeric_limits<double>::infinity();
+  std::string expect_pair, expect_collision_pair;
+  double expect_collision_t = std::numeric_limits<double>::quiet_NaN();
+  std::vector<double> p(na * n), v(na * n, 0.0), vs(na * n, 0.0), d2(na);
+  std::vector<int> nearest(na);
+  auto name = [&](int i, int j) {
+    return w.agents[i].name + "-" + (j < na ? w.agents[j].name : "obstacle " + w.obstacle_names[j - na]);
+  };
+  for (int step = 0; step < 200; ++step) {
+    for (double& x : p) x = U(rng);
+    const bool recorded = step % 7 == 0;
+    const double thr = m.Threshold(recorded);
+    // Nearest within the threshold, brute force over agents and obstacles.
+    for (int i = 0; i < na; ++i) {
+      nearest[i] = -1;
+      d2[i] = thr * thr;
+      for (int j = 0; j < na + no; ++j) {
+        if (j == i) continue;
+        const double* q = j < na ? &p[j * n] : &w.obstacles[(j - na) * n];
+        const double e = (p[i * n] - q[0]) * (p[i * n] - q[0]) + (p[i * n + 1] - q[1]) * (p[i * n + 1] - q[1]);
+        if (e < d2[i]) {
+          d2[i] = e;
+          nearest[i] = j;
+        }
+      }
+    }
+    const double t = 0.01 * step;
+    const double got = m.OnStep(t, p.data(), v.data(), vs.data(), d2.data(), nearest.data());
+    const PairMin b = BrutePairMin(w, p);
+    if (recorded) CHECK(got == Approx(b.d).epsilon(1e-15));
+    if (b.d < expect_min) {
+      expect_min = b.d;
+      expect_pair = name(b.i, b.j);
+    }
+    if (b.d < w.D && std::isnan(expect_collision_t)) {
+      expect_collision_t = t;
+      expect_collision_pair = name(b.i, b.j);
+    }
+  }
+  m.Finish(p.data());
+  CHECK(sum.min_distance == Approx(expect_min).epsilon(1e-15));
+  CHECK(sum.min_distance_pair == expect_pair);
+  CHECK(sum.collision == !std::isnan(expect_collision_t));
+  CHECK(sum.first_collision_time == expect_collision_t);
+  CHECK(sum.collision_pair == expect_collision_pair);
+}
+
+TEST_CASE("RunMetrics: control figures follow SPEC section 6", "[engine][metrics]") {
+  SimWorld w = Crowd(3, 0, 2, 1.0, 2u, false);
+  RunSummary sum;
+  const double dtc = 0.02;
+  safeqp::RunMetrics m(w, dtc, &sum);
+  // Agent 0 jumps by 0.3 then 0.4 (3-4-5), agent 1 stalls, agent 2 brakes at the 2nd update.
+  const std::vector<std::vector<double>> vstar = {
+      {1.0, 0.0, 0.01, 0.0, 1.0, 1.0}, {1.3, 0.0, 0.0, 0.01, 0.0, 0.0}, {1.3, 0.4, 0.0, 0.0, 0.0, 0.0}};
+  const std::vector<double> vc = {1.0, 0.0, 1.0, 0.0, 1.0, 1.0};
+  const std::vector<std::int8_t> st0 = {0, 0, 0}, st1 = {0, 0, 2};
+  const std::vector<int> it = {1, 2, 3};
+  for (int k = 0; k < 3; ++k) {
+    m.OnControl(k * dtc, vstar[k].data(), vc.data(), (k == 0 ? st0 : st1).data(), it.data());
+  }
+  m.Finish(vstar[0].data());
+  CHECK(sum.qp_evaluations == 9);
+  CHECK(sum.qp_max_iterations == 3);
+  CHECK(sum.qp_mean_iterations == Approx(2.0));
+  CHECK(sum.status_counts[2] == 2);
+  CHECK(sum.braking_time[2] == Approx(dtc));
+  CHECK(std::isnan(sum.braking_time[0]));
+  CHECK(sum.vstar_total_variation[0] == Approx(0.3 + 0.4));
+  CHECK(sum.agent_max_vstar_rate[0] == Approx(0.4 / dtc));
+  CHECK(sum.vstar_rate_peak_time[0] == Approx(2 * dtc));
+  CHECK(sum.max_vstar_rate == Approx(std::max(0.4, std::sqrt(2.0)) / dtc));
+  CHECK(sum.stall_time[1] == Approx(3 * dtc));  // |v*| = 0.01 < 0.05 |v^c| every update
+  CHECK(sum.stall_time[0] == 0.0);
+}
