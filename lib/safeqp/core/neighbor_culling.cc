@@ -6,6 +6,7 @@
 #include <sstream>
 
 namespace safeqp {
+long g_over = 0, g_dead = 0, g_bound = 0, g_keep = 0, g_inval = 0;
 
 namespace {
 
@@ -45,6 +46,9 @@ CullingScratch::CullingScratch(int num_points, int dim, int basis_rows) {
   stamp.assign(num_points, 0u);
   best.assign(std::max(basis_rows, 0), 0.0);
   argmax.assign(std::max(basis_rows, 0), -1);
+  target.assign(std::max(basis_rows, 0), 0.0);
+  sigma.assign(std::max(basis_rows, 0), 0.0);
+  kept.assign(num_points, 0u);
   violated.reserve(num_points);
   open.reserve(std::max(basis_rows, 0));
 }
@@ -64,6 +68,14 @@ NeighborCuller::NeighborCuller(const SafetyFilter& filter, const CullingConfig& 
     c_A_ = filter.basis().c_A;
     c_K_ = filter.params().c_K;
     cp_ = filter.params().c_P / delta;
+    // Certificates: agents may move rho / 2 before one is renewed (R - 2 rho > D_s).
+    // The factor was tuned by instruction counts on a 1000-agent ring and crossing:
+    // a longer life keeps more neighbours in S than it saves searches.
+    rho_ = 0.0025 * (radius_ - b.D_s);
+    // |d phi / d K| <= |a| (1 + c_K) + c_K c_P / delta with |a| < |alpha_V(-mu_0)| / delta.
+    phi_dk_ = std::fabs(b.Alpha(-mu0)) / delta * (1.0 + c_K_) + c_K_ * cp_;
+    alpha_slope_ = b.alpha == AlphaFamily::kCubic ? b.alpha_c + 3.0 * b.alpha_c3 * mu0 * mu0
+                                                    : b.alpha_c;
   }
 }
 
@@ -85,6 +97,16 @@ double NeighborCuller::PhiUpperBound(double K_lo, double K_hi, double a_lo, doub
     }
   }
   return best;
+}
+
+double NeighborCuller::PhiLipschitz(double r) const {
+  const BarrierParams& b = filter_.params().barrier;
+  // |grad K| <= 1 / r; |d a / d r| = alpha_V' |mu'(r - D_s)| / delta, both
+  // largest at the smallest r (mu' and alpha_V' are monotone on the range).
+  const double s = r - b.D_s;
+  const double mu_slope = b.mu == MuFamily::kInverse ? 1.0 / (r * r)
+                                                     : b.mu_k * std::exp(-b.mu_k * s) / b.D_s;
+  return phi_dk_ / r + alpha_slope_ * mu_slope / filter_.params().delta;
 }
 
 double NeighborCuller::PhiPeak(double a) const {
@@ -110,8 +132,8 @@ double NeighborCuller::PhiUpperBoundNegative(double K_lo, double K_hi, double a_
 
 void NeighborCuller::Evaluate(int i, const KdTree& tree, const double* all, const double* v_c,
                               FilterState* state, int* memory, FilterWorkspace* ws,
-                              CullingScratch* scratch, FilterResult* out,
-                              CullingStats* stats) const {
+                              CullingScratch* scratch, FilterResult* out, CullingStats* stats,
+                              CullingCertificate* cert, double clock) const {
   ++stats->evaluations;
   if (config_.mode == CullingConfig::Mode::kNone) {
     EvaluateAll(i, all, v_c, state, ws, scratch, out);
@@ -120,10 +142,11 @@ void NeighborCuller::Evaluate(int i, const KdTree& tree, const double* all, cons
   }
   if (++scratch->epoch == 0) {  // wrapped: clear the stamps once
     std::fill(scratch->stamp.begin(), scratch->stamp.end(), 0u);
+    std::fill(scratch->kept.begin(), scratch->kept.end(), 0u);
     scratch->epoch = 1;
   }
   if (filter_.params().type == FilterType::kRprf) {
-    EvaluateRprf(i, tree, all, v_c, state, memory, ws, scratch, out, stats);
+    EvaluateRprf(i, tree, all, v_c, state, memory, cert, clock, ws, scratch, out, stats);
   } else {
     EvaluateQp(i, tree, all, v_c, state, memory, ws, scratch, out, stats);
   }
@@ -214,7 +237,9 @@ struct QpCertifier {
 };
 
 // RPRF: raises the running maxima of a^r_k over the open rows with culled
-// neighbours, adding those that raise one.
+// neighbours (argmax tracked). With a certificate (rho > 0) it also collects
+// the neighbours that could come within reach of the row maxima while every
+// agent moves by at most rho / 2 (file comment, "Certificates").
 struct RprfCertifier {
   const KdTree& tree;
   const NeighborCuller& culler;
@@ -222,9 +247,12 @@ struct RprfCertifier {
   const double* rows;  // A^r, n_p x n
   double c_A, c_K, cp, inv_scale;
   const double* p;
-  double R, R2;
+  double R, R2;        // region: r > R
+  double rho;          // 0: this evaluation only
+  CullingCertificate* cert;
   CullingScratch* s;
   int n;
+  bool overflow = false;
 
   bool Visit(const KdTree::Node& nd) const {
     const double far2 = tree.BoxFarDistance2(nd, p);
@@ -237,6 +265,7 @@ struct RprfCertifier {
     const bool negative = a_hi < 0.0;
     const double peak_hi = negative ? culler.PhiPeak(a_hi) : 0.0;
     const double peak_lo = negative ? culler.PhiPeak(a_lo) : 0.0;
+    const double drift = rho > 0.0 ? culler.PhiLipschitz(r_lo - rho) * rho : 0.0;
     for (int k : s->open) {
       const double* ak = rows + k * n;
       double c = 0.0, e = 0.0;
@@ -247,19 +276,17 @@ struct RprfCertifier {
       }
       const double K_hi = c > 0.0 ? std::min(1.0, c / r_lo) : c / r_hi;
       const double K_lo = e < 0.0 ? std::max(-1.0, e / r_lo) : e / r_hi;
-      const double best = s->best[k];
+      const double target = s->target[k];
       const double bound =
           negative ? culler.PhiUpperBoundNegative(K_lo, K_hi, a_lo, a_hi, peak_lo, peak_hi)
                    : culler.PhiUpperBound(K_lo, K_hi, a_lo, a_hi);
-      if (bound + kPhiMargin * (std::fabs(best) + cp) > best) {
-        return true;
-      }
+      if (bound + drift + kPhiMargin * (std::fabs(target) + cp) > target) return true;
     }
     return false;
   }
   void Point(int slot) {
     const int id = tree.Id(slot);
-    if (s->stamp[id] == s->epoch) return;
+    if (cert == nullptr && s->stamp[id] == s->epoch) return;
     const double* x = tree.Point(slot);
     double pt[kMaxDim], ph[kMaxDim];
     double d2 = 0.0;
@@ -267,10 +294,13 @@ struct RprfCertifier {
       pt[a] = p[a] - x[a];
       d2 += pt[a] * pt[a];
     }
+    if (d2 <= R2) return;  // near for the certificate's lifetime
     const double dist = std::sqrt(d2);
     const double inv = 1.0 / dist;
     for (int a = 0; a < n; ++a) ph[a] = pt[a] * inv;
     const double as = barrier.Offset(dist) * inv_scale;
+    const double drift = rho > 0.0 ? culler.PhiLipschitz(dist - rho) * rho : 0.0;
+    bool keep = false;
     for (int k : s->open) {
       const double* ak = rows + k * n;
       double K = 0.0;
@@ -279,6 +309,16 @@ struct RprfCertifier {
       if (phi > s->best[k]) {
         s->best[k] = phi;
         s->argmax[k] = id;
+        s->target[k] = phi - s->sigma[k];
+      }
+      keep = keep || phi + drift + kPhiMargin * (std::fabs(phi) + cp) > s->target[k];
+    }
+    if (cert != nullptr && keep && s->kept[id] != s->epoch) {
+      if (static_cast<int>(cert->keep.size()) < kMaxKeep) {
+        cert->keep.push_back(id);
+        s->kept[id] = s->epoch;
+      } else {
+        overflow = true;
       }
     }
   }
@@ -418,9 +458,9 @@ void NeighborCuller::EvaluateQp(int i, const KdTree& tree, const double* all, co
 }
 
 void NeighborCuller::EvaluateRprf(int i, const KdTree& tree, const double* all, const double* v_c,
-                                  FilterState* state, int* memory, FilterWorkspace* ws,
-                                  CullingScratch* s, FilterResult* out,
-                                  CullingStats* stats) const {
+                                  FilterState* state, int* memory, CullingCertificate* cert,
+                                  double clock, FilterWorkspace* ws, CullingScratch* s,
+                                  FilterResult* out, CullingStats* stats) const {
   const int n = dim_;
   const double* p = all + i * n;
   if (state->braked) {  // latched: the filter answers without neighbours
@@ -439,6 +479,9 @@ void NeighborCuller::EvaluateRprf(int i, const KdTree& tree, const double* all, 
   Gather(all, n, s);
   const int near = static_cast<int>(s->ids.size());
   AddMemory(i, memory, memory_size_, na_ + no_, all, n, s);
+  if (cert != nullptr && cert->valid) {
+    AddMemory(i, cert->keep.data(), static_cast<int>(cert->keep.size()), na_ + no_, all, n, s);
+  }
   const int m0 = static_cast<int>(s->ids.size());
   // Maxima of phi_kj over S, computed exactly as the filter computes them.
   for (int k = 0; k < n_p; ++k) {
@@ -474,21 +517,59 @@ void NeighborCuller::EvaluateRprf(int i, const KdTree& tree, const double* all, 
     }
   }
   if (!singular && m0 < na_ - 1 + no_) {
+    // Rows certified by the global bound or by a live certificate.
+    const bool live = cert != nullptr && cert->valid && 2.0 * (clock - cert->clock) <= rho_;
+    bool all_ok = true;
     s->open.clear();
     for (int k = 0; k < n_p; ++k) {
       const double best = s->best[k];
-      if (!(phi_bar_ + kPhiMargin * (std::fabs(best) + cp) <= best)) s->open.push_back(k);
+      const double margin = kPhiMargin * (std::fabs(best) + cp);
+      if (phi_bar_ + margin <= best) continue;
+      s->open.push_back(k);
+      if (!(live && cert->bound[k] + margin <= best)) { all_ok = false; if (!live) ++g_dead; else ++g_bound; }
     }
-    if (!s->open.empty()) {
+    if (!all_ok) {
       ++stats->fallbacks;
-      RprfCertifier cert{tree, *this, b, rows, c_A, c_K, cp, inv_scale, p, radius_, radius2_, s, n};
-      tree.Search(p, cert);
+      // Branch-and-bound over the rows the global bound does not certify; with
+      // a certificate, over r > R - rho and with each bound widened by how far
+      // phi can drift while every agent moves by at most rho / 2.
+      const bool certify = cert != nullptr;
+      for (int k : s->open) {
+        double sigma = 0.0;
+        if (certify) {
+          double r_arg = radius_;
+          if (s->argmax[k] >= 0) {
+            const double* x = all + s->argmax[k] * n;
+            double d2 = 0.0;
+            for (int a = 0; a < n; ++a) d2 += (p[a] - x[a]) * (p[a] - x[a]);
+            r_arg = std::max(std::sqrt(d2), radius_);
+          }
+          sigma = rho_ * PhiLipschitz(r_arg - rho_);
+        }
+        s->sigma[k] = sigma;
+        s->target[k] = s->best[k] - sigma;
+      }
+      if (certify) {
+        cert->keep.clear();
+        cert->valid = false;
+      }
+      const double region = certify ? radius_ - rho_ : radius_;
+      RprfCertifier search{tree,  *this, b,    rows, c_A,    c_K,  cp,
+                           inv_scale, p, region, region * region,
+                           certify ? rho_ : 0.0, certify ? cert : nullptr, s, n};
+      tree.Search(p, search);
       for (int k : s->open) {
         const int id = s->argmax[k];
         if (id >= 0 && s->stamp[id] != s->epoch) {
           AddToSet(id, all + id * n, n, s);
           ++stats->added;
         }
+      }
+      if (certify) {
+        for (int k = 0; k < n_p; ++k) cert->bound[k] = kInf;
+        for (int k : s->open) cert->bound[k] = s->target[k];
+        cert->clock = clock;
+        cert->valid = !search.overflow; g_over += search.overflow; g_keep += cert->keep.size();
       }
     }
   }
@@ -497,8 +578,15 @@ void NeighborCuller::EvaluateRprf(int i, const KdTree& tree, const double* all, 
   if (memory != nullptr) {
     for (int k = 0; k < n_p; ++k) memory[k] = s->argmax[k];
   }
-  filter_.Evaluate(p, s->coords.data(), static_cast<int>(s->ids.size()), v_c, state, ws, out);
-  if (out->singular_neighbor >= 0) out->singular_neighbor = FullRow(i, s->ids[out->singular_neighbor]);
+  if (singular || s->ids.empty()) {
+    filter_.Evaluate(p, s->coords.data(), static_cast<int>(s->ids.size()), v_c, state, ws, out);
+    if (out->singular_neighbor >= 0) {
+      out->singular_neighbor = FullRow(i, s->ids[out->singular_neighbor]);
+    }
+    return;
+  }
+  // best[k] is max_j phi_kj over S, which holds every maximiser: a^r itself.
+  filter_.EvaluateReshaped(s->best.data(), v_c, state, ws, out);
 }
 
 }  // namespace safeqp

@@ -62,6 +62,24 @@
 // the result are bitwise those of the unculled evaluation (the maximum does
 // not depend on the order, and phi is computed by the same function).
 //
+// Certificates (RPRF, optional, per agent). Between control updates agents
+// move little, so a search can be made to hold for a while: it runs over the
+// region r > R - rho and widens every bound by Lambda(r - rho) rho, where
+// Lambda(r) = (|alpha_V(-mu_0)| (1 + c_K) / delta + c_K c_P / delta) / r
+//           + max alpha_V' |mu'(r - D_s)| / delta
+// bounds |grad phi_kj| with respect to x_j - p_i over |x_j - p_i| >= r (|grad K|
+// <= 1 / r, |d phi / d K| <= |a| (1 + c_K) + c_K c_P / delta, |d phi / d a| <= 1,
+// mu' and alpha_V' monotone). Every neighbour whose widened value reaches
+// T_k = a^r_k - sigma_k (sigma_k = rho Lambda at the row's maximiser) is kept;
+// U_k = T_k then bounds phi_kj of every other neighbour of the region as long as
+// each relative position moves by at most rho. The run's displacement clock
+// (sum over steps of the largest displacement of any agent) bounds that
+// motion by twice its advance. A later evaluation whose S holds the kept
+// neighbours and whose row maxima satisfy U_k + margin <= a^r_k over S needs
+// no search (a culled neighbour now was in the region then: r changed by at
+// most rho). rho = 0.0025 (R - D_s); a certificate that would keep more than
+// kMaxKeep neighbours is not issued (the evaluation is still exact).
+//
 // Row numbering. Results (active rows, conflicts, singular neighbour) are
 // reported in the full numbering of safety_filter.h: agents other than i in
 // increasing order, then obstacles, then the bound rows.
@@ -118,8 +136,26 @@ struct CullingScratch {
   unsigned epoch = 0;
   std::vector<double> best;      ///< Running maxima of a^r_k (RPRF).
   std::vector<int> argmax;       ///< Neighbour id attaining best[k] (RPRF).
+  std::vector<double> target;    ///< best[k] - sigma[k] (RPRF certificates).
+  std::vector<double> sigma;     ///< Slack a certificate leaves row k (RPRF).
+  std::vector<unsigned> kept;    ///< kept[id] == epoch: id joined the certificate.
   std::vector<int> open;         ///< Rows k not yet certified (RPRF).
   std::vector<std::pair<double, int>> violated;  ///< Culled rows violated (RP).
+};
+
+/// Most neighbours a certificate keeps (beyond: no certificate this time).
+constexpr int kMaxKeep = 64;
+
+/// Per-agent RPRF certificate kept between evaluations (file comment,
+/// "Certificates"). Capacity reserved once; never reallocates.
+struct CullingCertificate {
+  explicit CullingCertificate(int basis_rows = 0) : bound(basis_rows, 0.0) {
+    keep.reserve(kMaxKeep);
+  }
+  std::vector<int> keep;      ///< Neighbours held in S while valid.
+  std::vector<double> bound;  ///< U_k per row; +inf: row not covered.
+  double clock = 0.0;         ///< Displacement clock when issued, m.
+  bool valid = false;
 };
 
 /// Counters of one run (summed over evaluations).
@@ -155,9 +191,14 @@ class NeighborCuller {
   /// the active rows; RPRF: the maximiser of each a^r_k); they join the near
   /// set, so the certificate usually succeeds at once. Any content is correct;
   /// only the cost depends on it.
+  /// `cert` (RPRF, may be null: then every evaluation certifies itself)
+  /// carries a certificate between evaluations; `clock` is the run's
+  /// displacement clock: the sum over integration steps of the largest
+  /// displacement of any agent in that step (m), non-decreasing.
   void Evaluate(int i, const KdTree& tree, const double* all, const double* v_c,
                 FilterState* state, int* memory, FilterWorkspace* ws, CullingScratch* scratch,
-                FilterResult* out, CullingStats* stats) const;
+                FilterResult* out, CullingStats* stats, CullingCertificate* cert = nullptr,
+                double clock = 0.0) const;
   /// Entries of the per-agent memory.
   int memory_size() const { return memory_size_; }
 
@@ -174,6 +215,10 @@ class NeighborCuller {
   ///     phi(clamp(PhiPeak(a_lo), K_lo, min(K_hi, 0)), a_lo)): two evaluations
   /// (the fast path of the branch-and-bound; equal to PhiUpperBound there).
   double PhiPeak(double a) const;
+  /// Lipschitz constant of (x_j - p_i) -> phi_kj over |x_j - p_i| >= r > D_s.
+  double PhiLipschitz(double r) const;
+  /// Certificate lifetime: valid while 2 x (clock advance) <= rho (m).
+  double rho() const { return rho_; }
   double PhiUpperBoundNegative(double K_lo, double K_hi, double a_lo, double a_hi,
                                double peak_lo, double peak_hi) const;
 
@@ -184,8 +229,9 @@ class NeighborCuller {
                   FilterState* state, int* memory, FilterWorkspace* ws, CullingScratch* s,
                   FilterResult* out, CullingStats* stats) const;
   void EvaluateRprf(int i, const KdTree& tree, const double* all, const double* v_c,
-                    FilterState* state, int* memory, FilterWorkspace* ws, CullingScratch* s,
-                    FilterResult* out, CullingStats* stats) const;
+                    FilterState* state, int* memory, CullingCertificate* cert, double clock,
+                    FilterWorkspace* ws, CullingScratch* s, FilterResult* out,
+                    CullingStats* stats) const;
   /// Full row index of neighbour id (agent i's numbering), bound rows after.
   int FullRow(int i, int id) const { return id < i ? id : id - 1; }
 
@@ -195,6 +241,7 @@ class NeighborCuller {
   double radius_ = 0.0, radius2_ = 0.0;
   double phi_bar_ = 0.0;
   double c_A_ = 0.0, c_K_ = 1.0, cp_ = 0.0;
+  double rho_ = 0.0, phi_dk_ = 0.0, alpha_slope_ = 0.0;
   int memory_size_ = kMaxQpVars;
 };
 

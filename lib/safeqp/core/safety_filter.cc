@@ -156,6 +156,17 @@ SafetyFilter::SafetyFilter(const FilterParams& params, int dim) : params_(params
   }
 }
 
+void SafetyFilter::EvaluateReshaped(const double*, const double*, FilterState*,
+                                    FilterWorkspace*, FilterResult* out) const {
+  out->v_star.setZero(dim_);
+  out->d = 0.0;
+  out->active.size = 0;
+  out->conflict.size = 0;
+  out->iterations = 0;
+  out->singular_neighbor = -1;
+  out->status = FilterStatus::kSolverFailure;  // not an RPRF filter
+}
+
 int SafetyFilter::Geometry(const double* p_i, const double* neighbors, int m, double scale,
                            FilterWorkspace* ws) const {
   const int n = dim_;
@@ -346,6 +357,40 @@ class RprfFilter final : public SafetyFilter {
     const double ar_max_abs =
         n == 2 ? BuildReshapedRows<2>(n_p_, m, rows_.data(), c_A_, params_.c_K, cp, ws)
                : BuildReshapedRows<3>(n_p_, m, rows_.data(), c_A_, params_.c_K, cp, ws);
+    Solve(q, ar_max_abs, state, ws, out);
+  }
+
+  void EvaluateReshaped(const double* a_r, const double* v_c, FilterState* state,
+                        FilterWorkspace* ws, FilterResult* out) const override {
+    const int n = dim_;
+    const int nv = n + 1;
+    SetZero(n, out);
+    if (state->braked) {
+      out->status = FilterStatus::kBraking;
+      return;
+    }
+    double ar_max_abs = 0.0;
+    for (int k = 0; k < n_p_; ++k) {
+      ws->a_r[k] = a_r[k];
+      ar_max_abs = std::max(ar_max_abs, std::fabs(a_r[k]));
+      double* g = ws->G.data() + k * nv;
+      for (int a = 0; a < n; ++a) g[a] = rows_[k * n + a];
+      g[n] = a_r[k];
+      ws->h[k] = 0.0;
+    }
+    double q[kMaxQpVars];
+    for (int a = 0; a < n; ++a) q[a] = v_c[a];
+    q[n] = params_.delta;
+    Solve(q, ar_max_abs, state, ws, out);
+  }
+
+ private:
+  // The QP over the rows [A^r_k, a^r_k] in ws (a^r in ws->a_r) and the braking decision.
+  void Solve(const double* q, double ar_max_abs, FilterState* state, FilterWorkspace* ws,
+             FilterResult* out) const {
+    const int n = dim_;
+    const int nv = n + 1;
+    const double delta = params_.delta;
     AppendBounds(n, delta, n_p_, ws);
     ws->rows = n_p_ + 2;
     QpResult r;
@@ -392,7 +437,6 @@ class RprfFilter final : public SafetyFilter {
     out->active = r.active;
   }
 
- private:
   double c_A_ = 0.0;
   int n_p_ = 0;
 };

@@ -181,6 +181,13 @@ class SafetyFilter {
   virtual void Evaluate(const double* p_i, const double* neighbors, int m, const double* v_c,
                         FilterState* state, FilterWorkspace* ws, FilterResult* out) const = 0;
 
+  /// RPRF: Evaluate with a^r (n_p entries, [eq.reshapedfeasibleset.api])
+  /// already computed over a non-empty, non-singular neighbour set by
+  /// ReshapingTerm (core/neighbor_culling.h does); the same result bits as
+  /// Evaluate on those neighbours. Other filters: status solver_failure.
+  virtual void EvaluateReshaped(const double* a_r, const double* v_c, FilterState* state,
+                                FilterWorkspace* ws, FilterResult* out) const;
+
   const FilterParams& params() const { return params_; }
   int dim() const { return dim_; }
   /// Number of QP decision variables (dim or dim + 1).

@@ -125,6 +125,9 @@ class Engine {
   std::vector<double> pts_, z_, v_, v_star_, v_c_, d_;
   std::vector<int> zoff_, iterations_, nearest_, bad_flag_;
   std::vector<int> memory_;  // per agent: culler_.memory_size() neighbour ids
+  std::vector<CullingCertificate> certs_;  // per agent (RPRF)
+  std::vector<double> disp2_;              // per agent: squared displacement of the last step
+  double clock_ = 0.0;                     // sum over steps of the largest displacement, m
   std::vector<double> nearest_d2_;
   std::vector<std::int8_t> status_;
   std::vector<std::int32_t> active_;
@@ -169,6 +172,8 @@ Engine::Engine(const SimWorld& world, const SafetyFilter& filter, const Simulati
   active_.assign(static_cast<size_t>(na_) * kMaxQpVars, -1);
   fstate_.assign(na_, FilterState());
   memory_.assign(static_cast<size_t>(na_) * culler_.memory_size(), -1);
+  if (filter.params().type == FilterType::kRprf) certs_.assign(na_, CullingCertificate(n_p));
+  disp2_.assign(na_, 0.0);
   steppers_.resize(na_);
   for (int i = 0; i < na_; ++i) {
     const SimAgent& a = world.agents[i];
@@ -216,7 +221,8 @@ void Engine::Filter(double t) {
       world_.agents[i].command.Evaluate(t, &pts_[i * n], &v_c_[i * n]);
       culler_.Evaluate(i, tree_, pts_.data(), &v_c_[i * n], &fstate_[i],
                        &memory_[static_cast<size_t>(i) * culler_.memory_size()], &ws_[b],
-                       &scratch_[b], &res, &stats_[b]);
+                       &scratch_[b], &res, &stats_[b], certs_.empty() ? nullptr : &certs_[i],
+                       clock_);
       status_[i] = static_cast<std::int8_t>(res.status);
       d_[i] = res.d;
       iterations_[i] = res.iterations;
@@ -255,7 +261,12 @@ bool Engine::Integrate() {
   const int n = n_;
   pool_.ParallelFor(na_, [&](int begin, int end, int) {
     for (int i = begin; i < end; ++i) {
+      double before[kMaxDim];
+      for (int a = 0; a < n; ++a) before[a] = pts_[i * n + a];
       steppers_[i]->Step(&pts_[i * n], &z_[zoff_[i]], &v_star_[i * n]);
+      double d2 = 0.0;
+      for (int a = 0; a < n; ++a) d2 += (pts_[i * n + a] - before[a]) * (pts_[i * n + a] - before[a]);
+      disp2_[i] = d2;
       double s = 0.0;  // NaN or inf in any entry makes s non-zero
       for (int a = 0; a < n; ++a) s += pts_[i * n + a] * 0.0;
       for (int q = zoff_[i]; q < zoff_[i + 1]; ++q) s += z_[q] * 0.0;
@@ -263,9 +274,12 @@ bool Engine::Integrate() {
     }
   });
   bad_ = -1;
-  for (int i = 0; i < na_ && bad_ < 0; ++i) {
-    if (bad_flag_[i]) bad_ = i;
+  double max2 = 0.0;
+  for (int i = 0; i < na_; ++i) {
+    if (bad_flag_[i] && bad_ < 0) bad_ = i;
+    max2 = std::max(max2, disp2_[i]);
   }
+  clock_ += std::sqrt(max2);
   return bad_ < 0;
 }
 
