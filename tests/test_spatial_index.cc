@@ -1,0 +1,444 @@
+// KdTree (core/spatial_index.h) against brute force.
+//
+// Every expected answer is computed here by scanning all points:
+//   RadiusQuery(q, r2, exclude)  = sorted {id != exclude : |x_id - q|^2 <= r2},
+//   Nearest(q, exclude, bound2)  = argmin over {id != exclude : |x_id - q|^2 < bound2}
+//                                  of |x_id - q|^2, ties to the smallest id; -1 if empty,
+// with |x - q|^2 summed over the axes in order as (x_a - q_a)^2, the formula the
+// header promises, so boundary and tie cases are decided on the same bits.
+// Point sets: uniform, on a small integer lattice (exact duplicates and exact
+// distance ties), collinear (on a line through the origin with integer steps),
+// and clustered; sizes around the leaf size and 1000, in 2-D and 3-D.
+// Fixed-seed std::mt19937_64 generators.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <catch2/catch.hpp>
+
+#include "alloc_counter.h"
+#include "safeqp/core/spatial_index.h"
+
+namespace {
+
+using safeqp::KdTree;
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+enum class Layout { kUniform, kLattice, kCollinear, kClustered };
+
+const char* Name(Layout l) {
+  switch (l) {
+    case Layout::kUniform:
+      return "uniform";
+    case Layout::kLattice:
+      return "lattice (duplicates, ties)";
+    case Layout::kCollinear:
+      return "collinear";
+    case Layout::kClustered:
+      return "clustered";
+  }
+  return "?";
+}
+
+std::vector<double> MakePoints(std::mt19937_64& rng, int num, int dim, Layout layout) {
+  std::uniform_real_distribution<double> u(-5.0, 5.0);
+  std::uniform_int_distribution<int> lattice(-2, 2);
+  std::normal_distribution<double> g(0.0, 0.05);
+  std::vector<double> pts(static_cast<size_t>(num) * dim);
+  double dir[3] = {1.0, -2.0, 0.5};
+  std::vector<double> centers(3 * 4);
+  for (double& c : centers) c = u(rng);
+  for (int i = 0; i < num; ++i) {
+    double* x = &pts[static_cast<size_t>(i) * dim];
+    switch (layout) {
+      case Layout::kUniform:
+        for (int a = 0; a < dim; ++a) x[a] = u(rng);
+        break;
+      case Layout::kLattice:
+        for (int a = 0; a < dim; ++a) x[a] = lattice(rng);
+        break;
+      case Layout::kCollinear: {
+        const int t = std::uniform_int_distribution<int>(-20, 20)(rng);
+        for (int a = 0; a < dim; ++a) x[a] = t * dir[a];
+        break;
+      }
+      case Layout::kClustered: {
+        const int c = std::uniform_int_distribution<int>(0, 3)(rng);
+        for (int a = 0; a < dim; ++a) x[a] = centers[3 * c + a] + g(rng);
+        break;
+      }
+    }
+  }
+  return pts;
+}
+
+double Dist2(const double* x, const double* q, int dim) {
+  double d2 = 0.0;
+  for (int a = 0; a < dim; ++a) d2 += (x[a] - q[a]) * (x[a] - q[a]);
+  return d2;
+}
+
+std::vector<int> BruteRadius(const std::vector<double>& pts, int dim, const double* q, double r2,
+                             int exclude) {
+  std::vector<int> out;
+  const int num = static_cast<int>(pts.size()) / dim;
+  for (int id = 0; id < num; ++id) {
+    if (id != exclude && Dist2(&pts[static_cast<size_t>(id) * dim], q, dim) <= r2) {
+      out.push_back(id);
+    }
+  }
+  return out;
+}
+
+int BruteNearest(const std::vector<double>& pts, int dim, const double* q, int exclude,
+                 double bound2, double* d2_out) {
+  const int num = static_cast<int>(pts.size()) / dim;
+  int best = -1;
+  double best2 = kInf;
+  for (int id = 0; id < num; ++id) {
+    if (id == exclude) continue;
+    const double d2 = Dist2(&pts[static_cast<size_t>(id) * dim], q, dim);
+    if (!(d2 < bound2)) continue;
+    if (best < 0 || d2 < best2) {  // strict: the first (smallest) id wins ties
+      best = id;
+      best2 = d2;
+    }
+  }
+  if (best >= 0) *d2_out = best2;
+  return best;
+}
+
+// Queries for a point set: every point itself (excluded and not), random
+// points, and a point far outside.
+std::vector<std::vector<double>> MakeQueries(std::mt19937_64& rng, const std::vector<double>& pts,
+                                             int dim, int random_count) {
+  std::vector<std::vector<double>> qs;
+  const int num = static_cast<int>(pts.size()) / dim;
+  const int stride = std::max(1, num / 60);
+  for (int id = 0; id < num; id += stride) {
+    qs.emplace_back(pts.begin() + static_cast<long>(id) * dim,
+                    pts.begin() + static_cast<long>(id + 1) * dim);
+  }
+  std::uniform_real_distribution<double> u(-6.0, 6.0);
+  for (int k = 0; k < random_count; ++k) {
+    std::vector<double> q(dim);
+    for (double& c : q) c = u(rng);
+    qs.push_back(q);
+  }
+  qs.push_back(std::vector<double>(dim, 100.0));
+  return qs;
+}
+
+std::string Describe(const std::vector<double>& q) {
+  std::ostringstream os;
+  os.precision(17);
+  os << "q = [";
+  for (size_t a = 0; a < q.size(); ++a) os << (a ? ", " : "") << q[a];
+  os << "]";
+  return os.str();
+}
+
+// Structural invariants: ids a permutation, Point(slot) the caller's point,
+// tight boxes, children partitioning the parent's range, small leaves.
+void CheckStructure(const KdTree& tree, const std::vector<double>& pts, int dim) {
+  const int num = static_cast<int>(pts.size()) / dim;
+  REQUIRE(tree.size() == num);
+  REQUIRE(tree.dim() == dim);
+  REQUIRE(tree.empty() == (num == 0));
+  std::vector<int> seen(num, 0);
+  for (int s = 0; s < num; ++s) {
+    const int id = tree.Id(s);
+    REQUIRE(id >= 0);
+    REQUIRE(id < num);
+    ++seen[id];
+    for (int a = 0; a < dim; ++a) REQUIRE(tree.Point(s)[a] == pts[static_cast<size_t>(id) * dim + a]);
+  }
+  for (int c : seen) REQUIRE(c == 1);
+  if (num == 0) return;
+  std::vector<int> stack = {0};
+  int leaf_points = 0;
+  while (!stack.empty()) {
+    const KdTree::Node& nd = tree.node(stack.back());
+    stack.pop_back();
+    REQUIRE(nd.begin < nd.end);
+    for (int a = 0; a < dim; ++a) {
+      double lo = kInf, hi = -kInf;
+      for (int s = nd.begin; s < nd.end; ++s) {
+        lo = std::min(lo, tree.Point(s)[a]);
+        hi = std::max(hi, tree.Point(s)[a]);
+      }
+      REQUIRE(nd.lo[a] == lo);
+      REQUIRE(nd.hi[a] == hi);
+    }
+    if (nd.left < 0) {
+      REQUIRE(nd.right < 0);
+      REQUIRE(nd.end - nd.begin <= KdTree::kLeafSize);
+      leaf_points += nd.end - nd.begin;
+      continue;
+    }
+    REQUIRE(nd.right >= 0);
+    const KdTree::Node& l = tree.node(nd.left);
+    const KdTree::Node& r = tree.node(nd.right);
+    REQUIRE(l.begin == nd.begin);
+    REQUIRE(l.end == r.begin);
+    REQUIRE(r.end == nd.end);
+    stack.push_back(nd.left);
+    stack.push_back(nd.right);
+  }
+  REQUIRE(leaf_points == num);
+}
+
+void CheckQueries(const KdTree& tree, const std::vector<double>& pts, int dim,
+                  std::mt19937_64& rng) {
+  const int num = static_cast<int>(pts.size()) / dim;
+  std::uniform_real_distribution<double> ur(0.0, 4.0);
+  for (const std::vector<double>& q : MakeQueries(rng, pts, dim, 30)) {
+    INFO(Describe(q));
+    // Radii: 0 (coincident points only), random, exactly the squared distance
+    // of some points (inclusive boundary), and infinity.
+    std::vector<double> radii2 = {0.0, ur(rng), ur(rng) * ur(rng), kInf};
+    for (int k = 0; k < std::min(num, 3); ++k) {
+      const int id = std::uniform_int_distribution<int>(0, num - 1)(rng);
+      radii2.push_back(Dist2(&pts[static_cast<size_t>(id) * dim], q.data(), dim));
+    }
+    std::vector<int> excludes = {-1};
+    if (num > 0) excludes.push_back(std::uniform_int_distribution<int>(0, num - 1)(rng));
+    for (int id = 0; id < num; ++id) {
+      if (Dist2(&pts[static_cast<size_t>(id) * dim], q.data(), dim) == 0.0) {
+        excludes.push_back(id);  // the query point itself
+        break;
+      }
+    }
+    for (const int ex : excludes) {
+      for (const double r2 : radii2) {
+        INFO("r2 = " << r2 << ", exclude = " << ex);
+        const std::vector<int> want = BruteRadius(pts, dim, q.data(), r2, ex);
+        // RadiusQuery appends: the prefix already in `out` stays as it is.
+        std::vector<int> got = {-7, 12345};
+        tree.RadiusQuery(q.data(), r2, ex, &got);
+        REQUIRE(got.size() == want.size() + 2);
+        REQUIRE(got[0] == -7);
+        REQUIRE(got[1] == 12345);
+        got.erase(got.begin(), got.begin() + 2);
+        REQUIRE(got == want);
+      }
+      // Bounds: none, random, exactly the nearest squared distance (strict:
+      // that point no longer qualifies), and just above it.
+      double nd2 = kInf;
+      const int nn = BruteNearest(pts, dim, q.data(), ex, kInf, &nd2);
+      std::vector<double> bounds = {kInf, ur(rng), 0.0};
+      if (nn >= 0) {
+        bounds.push_back(nd2);
+        bounds.push_back(std::nextafter(nd2, kInf));
+        bounds.push_back(2.0 * nd2 + 1e-3);
+      }
+      for (const double b2 : bounds) {
+        INFO("bound2 = " << b2 << ", exclude = " << ex);
+        double want_d2 = -1.0, got_d2 = -1.0;
+        const int want = BruteNearest(pts, dim, q.data(), ex, b2, &want_d2);
+        const int got = tree.Nearest(q.data(), ex, b2, &got_d2);
+        REQUIRE(got == want);
+        if (want >= 0) REQUIRE(got_d2 == want_d2);
+      }
+    }
+  }
+}
+
+}  // namespace
+
+TEST_CASE("KdTree radius and nearest queries equal brute force", "[culling][kdtree]") {
+  std::mt19937_64 rng(20240611);
+  for (const int dim : {2, 3}) {
+    for (const Layout layout :
+         {Layout::kUniform, Layout::kLattice, Layout::kCollinear, Layout::kClustered}) {
+      for (const int num : {0, 1, 7, 8, 9, KdTree::kLeafSize - 1, KdTree::kLeafSize, KdTree::kLeafSize + 1,
+                            2 * KdTree::kLeafSize + 1, 1000}) {
+        INFO("dim " << dim << ", " << Name(layout) << ", " << num << " points");
+        const std::vector<double> pts = MakePoints(rng, num, dim, layout);
+        KdTree tree;
+        tree.Build(pts.data(), num, dim);
+        CheckStructure(tree, pts, dim);
+        CheckQueries(tree, pts, dim, rng);
+      }
+    }
+  }
+}
+
+TEST_CASE("KdTree Nearest breaks ties by the smallest id", "[culling][kdtree]") {
+  // 40 copies of the same two points, ids interleaved: every query at a
+  // lattice point sees many exact ties.
+  for (const int dim : {2, 3}) {
+    std::vector<double> pts;
+    for (int i = 0; i < 80; ++i) {
+      for (int a = 0; a < dim; ++a) pts.push_back(i % 2 == 0 ? 1.0 : -1.0);
+    }
+    KdTree tree;
+    tree.Build(pts.data(), 80, dim);
+    const std::vector<double> origin(dim, 0.0), plus(dim, 1.0), minus(dim, -1.0);
+    double d2 = 0.0;
+    CHECK(tree.Nearest(origin.data(), -1, kInf, &d2) == 0);  // both at the same distance
+    CHECK(tree.Nearest(origin.data(), 0, kInf, &d2) == 1);
+    CHECK(tree.Nearest(plus.data(), -1, kInf, &d2) == 0);
+    CHECK(d2 == 0.0);
+    CHECK(tree.Nearest(plus.data(), 0, kInf, &d2) == 2);
+    CHECK(tree.Nearest(minus.data(), -1, kInf, &d2) == 1);
+    CHECK(tree.Nearest(minus.data(), 1, kInf, &d2) == 3);
+    // The bound is strict: nothing is strictly closer than the nearest distance.
+    CHECK(tree.Nearest(origin.data(), -1, static_cast<double>(dim), &d2) == -1);
+    CHECK(tree.Nearest(origin.data(), -1, std::nextafter(static_cast<double>(dim), kInf), &d2) ==
+          0);
+  }
+}
+
+TEST_CASE("KdTree rebuilt on a smaller or equal set reuses its storage", "[culling][kdtree]") {
+  std::mt19937_64 rng(99);
+  for (const int dim : {2, 3}) {
+    const std::vector<double> big = MakePoints(rng, 1000, dim, Layout::kClustered);
+    std::vector<std::vector<double>> sets;
+    for (const int num : {1000, 999, 640, 576, 300, 37, 9, 8, 1, 0}) {
+      sets.push_back(MakePoints(rng, num, dim, Layout::kUniform));
+    }
+    KdTree tree;
+    tree.Build(big.data(), 1000, dim);
+    long count = 0;
+    {
+      safeqp_test::ScopedAllocationCount counter;
+      for (const std::vector<double>& s : sets) {
+        tree.Build(s.data(), static_cast<int>(s.size()) / dim, dim);
+      }
+      count = counter.count();
+    }
+    INFO("dim " << dim);
+    CHECK(count == 0);
+    // The last rebuilds leave no stale state behind.
+    for (const std::vector<double>& s : sets) {
+      const int num = static_cast<int>(s.size()) / dim;
+      tree.Build(s.data(), num, dim);
+      CheckStructure(tree, s, dim);
+      CheckQueries(tree, s, dim, rng);
+    }
+  }
+}
+
+TEST_CASE("KdTree Search visits every point once when Visit always returns true",
+          "[culling][kdtree]") {
+  struct All {
+    std::vector<int> slots;
+    int nodes = 0;
+    bool Visit(const KdTree::Node&) {
+      ++nodes;
+      return true;
+    }
+    void Point(int slot) { slots.push_back(slot); }
+  };
+  struct None {
+    int points = 0;
+    bool Visit(const KdTree::Node&) { return false; }
+    void Point(int) { ++points; }
+  };
+  std::mt19937_64 rng(5);
+  for (const int dim : {2, 3}) {
+    for (const int num : {0, 1, 8, 9, KdTree::kLeafSize, KdTree::kLeafSize + 1, 100, 1000}) {
+      INFO("dim " << dim << ", " << num << " points");
+      const std::vector<double> pts = MakePoints(rng, num, dim, Layout::kUniform);
+      KdTree tree;
+      tree.Build(pts.data(), num, dim);
+      const std::vector<double> q(dim, 0.3);
+      All all;
+      tree.Search(q.data(), all);
+      std::sort(all.slots.begin(), all.slots.end());
+      std::vector<int> want(num);
+      for (int s = 0; s < num; ++s) want[s] = s;
+      CHECK(all.slots == want);
+      // Each node once: a binary tree with L leaves has 2L - 1 nodes.
+      int leaves = 0;
+      if (num > 0) {
+        std::vector<int> stack = {0};
+        while (!stack.empty()) {
+          const KdTree::Node& nd = tree.node(stack.back());
+          stack.pop_back();
+          if (nd.left < 0) {
+            ++leaves;
+          } else {
+            stack.push_back(nd.left);
+            stack.push_back(nd.right);
+          }
+        }
+      }
+      CHECK(all.nodes == (num == 0 ? 0 : 2 * leaves - 1));
+      None none;
+      tree.Search(q.data(), none);
+      CHECK(none.points == 0);
+    }
+  }
+}
+
+TEST_CASE("KdTree box distances bound every point of the box", "[culling][kdtree]") {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-8.0, 8.0);
+  for (const int dim : {2, 3}) {
+    const std::vector<double> pts = MakePoints(rng, 500, dim, Layout::kClustered);
+    KdTree tree;
+    tree.Build(pts.data(), 500, dim);
+    for (int t = 0; t < 50; ++t) {
+      std::vector<double> q(dim);
+      for (double& c : q) c = u(rng);
+      std::vector<int> stack = {0};
+      while (!stack.empty()) {
+        const KdTree::Node& nd = tree.node(stack.back());
+        stack.pop_back();
+        // Reference: distance to the clamped point / the farthest corner.
+        double near2 = 0.0, far2 = 0.0;
+        for (int a = 0; a < dim; ++a) {
+          const double c = std::min(std::max(q[a], nd.lo[a]), nd.hi[a]);
+          near2 += (c - q[a]) * (c - q[a]);
+          const double f = std::max(std::fabs(q[a] - nd.lo[a]), std::fabs(nd.hi[a] - q[a]));
+          far2 += f * f;
+        }
+        CHECK(tree.BoxDistance2(nd, q.data()) == Approx(near2).margin(1e-12));
+        CHECK(tree.BoxFarDistance2(nd, q.data()) == Approx(far2).margin(1e-12));
+        for (int s = nd.begin; s < nd.end; ++s) {
+          const double d2 = Dist2(tree.Point(s), q.data(), dim);
+          REQUIRE(tree.BoxDistance2(nd, q.data()) <= d2);
+          REQUIRE(tree.BoxFarDistance2(nd, q.data()) >= d2);
+        }
+        if (nd.left >= 0) {
+          stack.push_back(nd.left);
+          stack.push_back(nd.right);
+        }
+      }
+    }
+  }
+}
+
+TEST_CASE("KdTree is deterministic: the same points give the same tree", "[culling][kdtree]") {
+  std::mt19937_64 rng(3);
+  for (const Layout layout : {Layout::kLattice, Layout::kUniform}) {
+    const std::vector<double> pts = MakePoints(rng, 777, 2, layout);
+    KdTree a, b;
+    a.Build(pts.data(), 777, 2);
+    const std::vector<double> other = MakePoints(rng, 900, 2, Layout::kUniform);
+    b.Build(other.data(), 900, 2);  // different history
+    b.Build(pts.data(), 777, 2);
+    for (int s = 0; s < 777; ++s) REQUIRE(a.Id(s) == b.Id(s));
+    std::vector<int> stack = {0};
+    while (!stack.empty()) {
+      const int k = stack.back();
+      stack.pop_back();
+      const KdTree::Node &na = a.node(k), &nb = b.node(k);
+      REQUIRE(na.begin == nb.begin);
+      REQUIRE(na.end == nb.end);
+      REQUIRE(na.left == nb.left);
+      REQUIRE(na.right == nb.right);
+      if (na.left >= 0) {
+        stack.push_back(na.left);
+        stack.push_back(na.right);
+      }
+    }
+  }
+}
