@@ -26,6 +26,12 @@
 // 3. Adversarial cases: edge of a dense crowd, a far agent straight ahead of
 //    v^c, coincident agents, braked RPRF, no neighbour in the near set.
 // 4. No heap allocation in Evaluate once warmed up (alloc_counter.h).
+// 5. RPRF certificates (Evaluate's `cert` / `clock`): bitwise along
+//    trajectories; a white-box check that no neighbour left out of a fresh
+//    certificate can overtake its row bound within a relative move of rho
+//    (sampled by projected gradient ascent, independent of PhiLipschitz);
+//    adversarial moves of the most dangerous pair; the lifetime rule
+//    2 x (clock advance) <= rho; PhiLipschitz against finite differences.
 //
 // Barrier reference (SPEC section 2): V = mu(|pt| - D_s) with
 // mu(s) = 1/(s + D_s) (so V = 1/|pt|) or exp(-k s)/D_s, mu_0 = 1/D_s,
@@ -100,14 +106,13 @@ constexpr double kRowSlack = 1.5;
 // Independent formulas.
 
 double RefAlpha(const BarrierParams& b, double r) {
-  return b.alpha == AlphaFamily::kLinear ? b.alpha_c * r
-                                         : b.alpha_c * r + b.alpha_c3 * r * r * r;
+  return b.alpha == AlphaFamily::kLinear ? b.alpha_c * r : b.alpha_c * r + b.alpha_c3 * r * r * r;
 }
 
 // a^o = alpha_V(V(pt) - mu_0) at distance dist.
 double RefOffset(const BarrierParams& b, double dist) {
-  const double V = b.mu == MuFamily::kInverse ? 1.0 / dist
-                                              : std::exp(-b.mu_k * (dist - b.D_s)) / b.D_s;
+  const double V =
+      b.mu == MuFamily::kInverse ? 1.0 / dist : std::exp(-b.mu_k * (dist - b.D_s)) / b.D_s;
   return RefAlpha(b, V - 1.0 / b.D_s);
 }
 
@@ -172,8 +177,8 @@ double RefinedMax(const std::function<double(double)>& f, double lo, double hi, 
 // ---------------------------------------------------------------------------
 // Filter construction.
 
-BarrierParams Barrier(double D, double D_s, MuFamily mu, double mu_k, AlphaFamily alpha,
-                      double c, double c3) {
+BarrierParams Barrier(double D, double D_s, MuFamily mu, double mu_k, AlphaFamily alpha, double c,
+                      double c3) {
   BarrierParams b;
   b.D = D;
   b.D_s = D_s;
@@ -231,8 +236,7 @@ FilterParams Params(FilterType type, const BarrierParams& b, double delta = 100.
   return p;
 }
 
-FilterParams RprfParams(const BarrierParams& b, const RprfShape& s, int dim,
-                        double delta = 100.0) {
+FilterParams RprfParams(const BarrierParams& b, const RprfShape& s, int dim, double delta = 100.0) {
   FilterParams p = Params(FilterType::kRprf, b, delta);
   p.basis = s.basis;
   p.n_p = s.n_p;
@@ -255,8 +259,8 @@ std::string Label(const SafetyFilter& f) {
     os << " " << ToString(p.basis) << " n_p = " << p.n_p << ", c_A = " << f.basis().c_A
        << ", c_K = " << p.c_K << ", c_P = " << p.c_P;
   }
-  os << ", delta = " << p.delta << ", D = " << p.barrier.D << ", D_s = " << p.barrier.D_s
-     << ", mu " << ToString(p.barrier.mu) << ", alpha " << ToString(p.barrier.alpha);
+  os << ", delta = " << p.delta << ", D = " << p.barrier.D << ", D_s = " << p.barrier.D_s << ", mu "
+     << ToString(p.barrier.mu) << ", alpha " << ToString(p.barrier.alpha);
   return os.str();
 }
 
@@ -271,14 +275,18 @@ struct PhiCase {
 };
 
 const PhiCase kPhiCases[] = {
-    {"paper n_p = 11, c_K = 1, c_P = 2 sqrt 2, delta = 100", 2,
-     {BasisType::kPolygon, 11, 1.0, 2.0 * std::sqrt(2.0)}, 100.0},
+    {"paper n_p = 11, c_K = 1, c_P = 2 sqrt 2, delta = 100",
+     2,
+     {BasisType::kPolygon, 11, 1.0, 2.0 * std::sqrt(2.0)},
+     100.0},
     {"n_p = 11, c_K = 1/c_A", 2, {BasisType::kPolygon, 11, -1.0, 2.0 * std::sqrt(2.0)}, 100.0},
     {"n_p = 11, c_K = 5", 2, {BasisType::kPolygon, 11, 5.0, 2.0 * std::sqrt(2.0)}, 100.0},
     {"Example 3: n_p = 5, c_K = 1, c_P = 5/2", 2, {BasisType::kPolygon, 5, 1.0, 2.5}, 100.0},
     {"Sec. VI-C: c_P = 1", 2, {BasisType::kPolygon, 11, 1.0, 1.0}, 100.0},
-    {"n_p = 7, c_K = 2, delta = 10 (c_P/delta = 0.28)", 2,
-     {BasisType::kPolygon, 7, 2.0, 2.8}, 10.0},
+    {"n_p = 7, c_K = 2, delta = 10 (c_P/delta = 0.28)",
+     2,
+     {BasisType::kPolygon, 7, 2.0, 2.8},
+     10.0},
     {"3-D fibonacci n_p = 13, c_K = 1/c_A", 3, {BasisType::kFibonacci, 13, -1.0, 2.0}, 100.0},
 };
 
@@ -341,9 +349,9 @@ void CheckRectangle(const NeighborCuller& culler, double c_A, double c_K, double
   double lower = -kInf, h_max = 0.0;
   for (const double a : {a_lo, a_hi}) {
     double h = 0.0;
-    const double m = RefinedMax([&](double K) { return safeqp::ReshapingTerm(K, a, c_A, c_K, cp); },
-                                K_lo, K_hi, 1001, [&](double K, double phi) { upper(K, a, phi); },
-                                &h);
+    const double m =
+        RefinedMax([&](double K) { return safeqp::ReshapingTerm(K, a, c_A, c_K, cp); }, K_lo, K_hi,
+                   1001, [&](double K, double phi) { upper(K, a, phi); }, &h);
     lower = std::max(lower, m);
     h_max = std::max(h_max, h);
   }
@@ -412,11 +420,12 @@ World MakeWorld(std::mt19937_64& rng, int dim, int na, int no, Layout layout, do
     Layout l = obstacle ? Layout::kUniform : layout;
     if (l == Layout::kCrowdAndStragglers) l = u(rng) < 0.85 ? Layout::kClustered : Layout::kUniform;
     if (l == Layout::kUniform) {
-      for (int a = 0; a < dim; ++a) x[a] = (layout == Layout::kCrowdAndStragglers ? 6.0 : 1.0) *
-                                           side * u(rng);
+      for (int a = 0; a < dim; ++a)
+        x[a] = (layout == Layout::kCrowdAndStragglers ? 6.0 : 1.0) * side * u(rng);
     } else {
       const int c = static_cast<int>(nc * u(rng)) % nc;
-      for (int a = 0; a < dim; ++a) x[a] = centers[static_cast<size_t>(c) * dim + a] + sigma * g(rng);
+      for (int a = 0; a < dim; ++a)
+        x[a] = centers[static_cast<size_t>(c) * dim + a] + sigma * g(rng);
     }
   }
   // Commands: random, zero, or aimed at the centroid (straight at the crowd).
@@ -494,7 +503,7 @@ struct Tally {
   long evaluations = 0;
   long status[5] = {0, 0, 0, 0, 0};
   long conflicts_checked = 0;
-  long far_rows_binding = 0;  // RP / conv.: an active row outside the near set
+  long far_rows_binding = 0;   // RP / conv.: an active row outside the near set
   long live_certificates = 0;  // RPRF evaluations handed a live certificate
   double max_dv = 0.0, max_dd = 0.0;
   CullingStats stats;
@@ -513,11 +522,11 @@ struct Tally {
     os << evaluations << " agent evaluations compared; statuses ok " << status[0] << ", infeasible "
        << status[1] << ", braking " << status[2] << ", singular " << status[3]
        << ", solver_failure " << status[4] << "; conflicts checked " << conflicts_checked
-       << "; far rows binding " << far_rows_binding << "; live certificates "
-       << live_certificates << "; max |dv*| " << max_dv << ", max |dd| "
-       << max_dd << "\n  CullingStats (kExact): evaluations " << stats.evaluations
-       << ", fallbacks " << stats.fallbacks << ", full_fallbacks " << stats.full_fallbacks
-       << ", rows " << stats.rows << " (mean "
+       << "; far rows binding " << far_rows_binding << "; live certificates " << live_certificates
+       << "; max |dv*| " << max_dv << ", max |dd| " << max_dd
+       << "\n  CullingStats (kExact): evaluations " << stats.evaluations << ", fallbacks "
+       << stats.fallbacks << ", full_fallbacks " << stats.full_fallbacks << ", rows " << stats.rows
+       << " (mean "
        << (stats.evaluations ? static_cast<double>(stats.rows) / stats.evaluations : 0.0)
        << "), added " << stats.added;
     return os.str();
@@ -647,8 +656,9 @@ enum class Memory {
 };
 
 const char* Name(Memory m) {
-  return m == Memory::kNull ? "memory null" : m == Memory::kCarried ? "memory carried"
-                                                                    : "memory garbage";
+  return m == Memory::kNull      ? "memory null"
+         : m == Memory::kCarried ? "memory carried"
+                                 : "memory garbage";
 }
 
 // Everything the oracle needs for one filter on one world size.
@@ -673,9 +683,8 @@ struct Rig {
 // compares; states[i] is then replaced by the kNone state (the next snapshot's
 // warm start). Returns nothing; failures are REQUIREs.
 void CompareSnapshot(Rig* rig, const World& w, std::vector<FilterState>* states, Tally* t,
-                     const std::string& what, Memory memory = Memory::kCarried,
-                     unsigned seed = 1, std::vector<CullingCertificate>* certs = nullptr,
-                     double clock = 0.0) {
+                     const std::string& what, Memory memory = Memory::kCarried, unsigned seed = 1,
+                     std::vector<CullingCertificate>* certs = nullptr, double clock = 0.0) {
   const SafetyFilter& f = rig->f;
   std::mt19937_64 garbage(seed);
   std::uniform_int_distribution<int> any_id(-3, w.num() + 3);
@@ -812,8 +821,8 @@ Tally RunOracle(const OracleRun& run) {
             CullingConfig{CullingConfig::Mode::kExact, near_radius}.Validate(D_s)));
         Rig rig(*f, near_radius, na, no);
         std::ostringstream what;
-        what << Label(*f) << " [" << bc.name << "], near_radius " << near_radius << " (R = "
-             << rig.exact.near_radius() << "), " << Name(layout) << ", world " << wn;
+        what << Label(*f) << " [" << bc.name << "], near_radius " << near_radius
+             << " (R = " << rig.exact.near_radius() << "), " << Name(layout) << ", world " << wn;
         Tally t;
         FreshAndWarm(&rig, rng, w, &t, what.str());
         total.Add(t);
@@ -883,9 +892,9 @@ TEST_CASE("PhiUpperBound is a tight supremum of phi over rectangles", "[culling]
       K_hi = std::min(std::max(K_hi, -1.0), 1.0);
       if (K_lo > K_hi) std::swap(K_lo, K_hi);
       double a_lo = random_a(), a_hi = random_a();
-      if (t % 7 == 0) a_hi = a_lo;                    // a single a
+      if (t % 7 == 0) a_hi = a_lo;                                       // a single a
       if (t % 11 == 0) a_lo = -std::fabs(a_lo), a_hi = std::fabs(a_hi);  // straddles 0
-      if (t % 3 == 1) a_lo = -std::fabs(a_lo), a_hi = -std::fabs(a_hi);   // culled: a < 0
+      if (t % 3 == 1) a_lo = -std::fabs(a_lo), a_hi = -std::fabs(a_hi);  // culled: a < 0
       if (a_lo > a_hi) std::swap(a_lo, a_hi);
       CheckRectangle(culler, c_A, c_K, cp, K_lo, K_hi, a_lo, a_hi, &check);
     }
@@ -901,14 +910,16 @@ TEST_CASE("global_phi_bound covers phi of every culled neighbour", "[culling]") 
       const double D_s = bc.b.D_s;
       for (const double near_radius : {0.0, D_s * (1.0 + 1e-3), 1.5 * D_s}) {
         auto f = Make(RprfParams(bc.b, pc.shape, pc.dim, pc.delta), pc.dim);
-        const NeighborCuller culler(*f, CullingConfig{CullingConfig::Mode::kExact, near_radius},
-                                    10, 3);
+        const NeighborCuller culler(*f, CullingConfig{CullingConfig::Mode::kExact, near_radius}, 10,
+                                    3);
         const double R = culler.near_radius();
         const double c_A = f->basis().c_A, c_K = f->params().c_K, cp = f->params().c_P / pc.delta;
         const double bound = culler.global_phi_bound();
         INFO(pc.name << " [" << bc.name << "], R = " << R << ": global bound " << bound);
-        if (near_radius == 0.0) CHECK(R == std::max(3.0 * D_s, 4.0 * bc.b.D));
-        else CHECK(R == near_radius);
+        if (near_radius == 0.0)
+          CHECK(R == std::max(3.0 * D_s, 4.0 * bc.b.D));
+        else
+          CHECK(R == near_radius);
         // Culled neighbours: r > R, so a = a^o(r) / delta in (alpha_V(-mu_0), a^o(R)] / delta.
         const double a_sup = RefOffset(bc.b, R) / pc.delta;
         const double a_inf = RefAlpha(bc.b, -1.0 / D_s) / pc.delta;
@@ -940,10 +951,9 @@ TEST_CASE("global_phi_bound covers phi of every culled neighbour", "[culling]") 
         double lower = -kInf, h_max = 0.0;
         for (const double a : {a_sup, a_inf}) {
           double h = 0.0;
-          lower = std::max(lower, RefinedMax([&](double K) { return RefPhi(K, a, c_A, c_K, cp); },
-                                             -1.0, 1.0, 1001,
-                                             [&](double K, double phi) { cover(K, a, phi); },
-                                             &h));
+          lower = std::max(
+              lower, RefinedMax([&](double K) { return RefPhi(K, a, c_A, c_K, cp); }, -1.0, 1.0,
+                                1001, [&](double K, double phi) { cover(K, a, phi); }, &h));
           h_max = std::max(h_max, h);
         }
         INFO(first);
@@ -1005,8 +1015,11 @@ TEST_CASE("Exact culling equals every-neighbour evaluation on 500-agent snapshot
   const auto t0 = std::chrono::steady_clock::now();
   for (const FilterType type : {FilterType::kConventional, FilterType::kRp, FilterType::kRprf}) {
     for (const int dim : {2, 3}) {
-      Tally t = RunOracle({type, dim, 2, {200, 500}, 1000u + 10u * static_cast<unsigned>(type) +
-                                                         static_cast<unsigned>(dim)});
+      Tally t = RunOracle({type,
+                           dim,
+                           2,
+                           {200, 500},
+                           1000u + 10u * static_cast<unsigned>(type) + static_cast<unsigned>(dim)});
       WARN(ToString(type) << " " << dim << "-D, 500-agent snapshots: " << t.Summary());
       CHECK(t.status[static_cast<int>(FilterStatus::kSolverFailure)] == 0);
     }
@@ -1075,10 +1088,10 @@ Pair EvaluateBoth(const SafetyFilter& f, const World& w, int i, double near_radi
   Pair out;
   out.s_ex = out.s_no = start;
   const double* vc = &w.vc[static_cast<size_t>(i) * w.dim];
-  rig.exact.Evaluate(i, tree, w.pts.data(), vc, &out.s_ex, nullptr, &rig.ws, &rig.scratch,
-                     &out.ex, &out.stats);
-  rig.none.Evaluate(i, tree, w.pts.data(), vc, &out.s_no, nullptr, &rig.ws, &rig.scratch,
-                    &out.no, &rig.none_stats);
+  rig.exact.Evaluate(i, tree, w.pts.data(), vc, &out.s_ex, nullptr, &rig.ws, &rig.scratch, &out.ex,
+                     &out.stats);
+  rig.none.Evaluate(i, tree, w.pts.data(), vc, &out.s_no, nullptr, &rig.ws, &rig.scratch, &out.no,
+                    &rig.none_stats);
   // The full comparison as well.
   std::vector<FilterState> states(w.na, start);
   Tally t;
@@ -1143,8 +1156,8 @@ TEST_CASE("Culling: a far agent straight ahead of v^c binds (RP, conventional, R
           p[1] = 0.8 * (k / 8) - 3.0;
           AddAgent(&w, p, zero);
         }
-        const NeighborCuller probe(*f, CullingConfig{CullingConfig::Mode::kExact, near_radius},
-                                   1, 0);
+        const NeighborCuller probe(*f, CullingConfig{CullingConfig::Mode::kExact, near_radius}, 1,
+                                   0);
         const double R = probe.near_radius();
         std::vector<double> far(dim, 0.0);
         far[0] = R + 1.0;  // outside the near set, dead ahead
@@ -1504,9 +1517,9 @@ TEST_CASE("PhiLipschitz bounds the change of phi_kj with the neighbour's offset"
           const double ratio = std::fabs(p1 - p2) / (L * moved + 1e-15 * (std::fabs(p1) + cp));
           worst = std::max(worst, ratio);
           if (!(ratio <= 1.0 + 1e-9)) {
-            FAIL(std::setprecision(17) << "r0 = " << r0 << ", |e1| = " << r1 << ", step "
-                                       << moved << ", row " << k << ": |dphi| = "
-                                       << std::fabs(p1 - p2) << " > L(r0) step = " << L * moved);
+            FAIL(std::setprecision(17)
+                 << "r0 = " << r0 << ", |e1| = " << r1 << ", step " << moved << ", row " << k
+                 << ": |dphi| = " << std::fabs(p1 - p2) << " > L(r0) step = " << L * moved);
           }
         }
       }
@@ -1562,7 +1575,8 @@ TEST_CASE("RPRF certificates carried along trajectories keep every answer bitwis
           for (int a = 0; a < dim; ++a) {
             const double v = tr.w.vc[static_cast<size_t>(i) * dim + a];
             tr.dir[static_cast<size_t>(i) * dim + a] = u(rng) < 0.33 ? v : g(rng);
-            n2 += tr.dir[static_cast<size_t>(i) * dim + a] * tr.dir[static_cast<size_t>(i) * dim + a];
+            n2 +=
+                tr.dir[static_cast<size_t>(i) * dim + a] * tr.dir[static_cast<size_t>(i) * dim + a];
           }
           const double scale = n2 > 0.0 ? (u(rng) < 0.5 ? 1.0 : u(rng)) / std::sqrt(n2) : 0.0;
           for (int a = 0; a < dim; ++a) tr.dir[static_cast<size_t>(i) * dim + a] *= scale;
@@ -1574,8 +1588,9 @@ TEST_CASE("RPRF certificates carried along trajectories keep every answer bitwis
         std::vector<FilterState> states(tr.w.na);
         // Step lengths in units of rho: none (the clock stands still), small
         // (a certificate serves several steps), up to the lifetime, beyond it.
-        const double steps[] = {0.0, 0.05, 0.1, 0.2, 0.0, 0.35, 0.5, 0.05, 0.7, 1.5, 0.1, 0.1,
-                                0.25, 0.0, 0.45, 0.5, 0.02, 0.02, 0.02, 0.3, 2.0, 0.1, 0.15, 0.05};
+        const double steps[] = {0.0,  0.05, 0.1,  0.2, 0.0,  0.35, 0.5,  0.05,
+                                0.7,  1.5,  0.1,  0.1, 0.25, 0.0,  0.45, 0.5,
+                                0.02, 0.02, 0.02, 0.3, 2.0,  0.1,  0.15, 0.05};
         for (size_t s = 0; s < sizeof(steps) / sizeof(steps[0]); ++s) {
           for (FilterState& st : states) {
             if (st.braked) st.Reset();  // keep the agents filtering
@@ -1607,8 +1622,7 @@ double PhiOfOffset(const SafetyFilter& f, int k, const double* e) {
   const double r = std::sqrt(r2);
   double K = 0.0;
   for (int a = 0; a < n; ++a) K += f.basis().rows(k, a) * e[a] / r;
-  return RefPhi(K, RefOffset(fp.barrier, r) / fp.delta, f.basis().c_A, fp.c_K,
-                fp.c_P / fp.delta);
+  return RefPhi(K, RefOffset(fp.barrier, r) / fp.delta, f.basis().c_A, fp.c_K, fp.c_P / fp.delta);
 }
 
 // A lower estimate of sup { phi_k(e') : |e' - e| <= D } by projected gradient
@@ -1713,9 +1727,9 @@ void CheckCertificate(const SafetyFilter& f, const NeighborCuller& culler, const
       }
       if (!(sup <= cert.bound[k] + tol)) {
         FAIL(std::setprecision(17)
-             << "agent " << i << ": neighbour " << j << " (|e| = " << std::sqrt(r2)
-             << ", R = " << R << ", rho = " << rho << ") left out of the certificate reaches phi_"
-             << k << " = " << sup << " > bound " << cert.bound[k] << " (now " << now
+             << "agent " << i << ": neighbour " << j << " (|e| = " << std::sqrt(r2) << ", R = " << R
+             << ", rho = " << rho << ") left out of the certificate reaches phi_" << k << " = "
+             << sup << " > bound " << cert.bound[k] << " (now " << now
              << ") within a relative move of rho");
       }
     }
@@ -1735,11 +1749,12 @@ TEST_CASE("RPRF certificates: no neighbour left out can overtake a row bound wit
       const BarrierParams& b = kBarriers[bi].b;
       for (const double near_radius : {0.0, 1.5 * b.D_s}) {
         for (int world = 0; world < 2; ++world) {
-          auto f = Make(RprfParams(b, dim == 2 ? kShapes2d[(bi + world) % 5]
-                                               : kShapes3d[(bi + world) % 3], dim),
-                        dim);
-          World w = MakeWorld(rng, dim, 60, 3, world == 0 ? Layout::kCrowdAndStragglers
-                                                          : Layout::kUniform, b.D_s);
+          auto f = Make(
+              RprfParams(b, dim == 2 ? kShapes2d[(bi + world) % 5] : kShapes3d[(bi + world) % 3],
+                         dim),
+              dim);
+          World w = MakeWorld(rng, dim, 60, 3,
+                              world == 0 ? Layout::kCrowdAndStragglers : Layout::kUniform, b.D_s);
           Rig rig(*f, near_radius, w.na, w.no);
           const double rho = rig.exact.rho();
           const int n_p = static_cast<int>(f->basis().rows.rows());
@@ -1750,8 +1765,8 @@ TEST_CASE("RPRF certificates: no neighbour left out can overtake a row bound wit
           what << Label(*f) << " [" << kBarriers[bi].name << "], R = " << rig.exact.near_radius()
                << ", rho = " << rho << ", world " << world;
           Tally t;
-          CompareSnapshot(&rig, w, &states, &t, what.str() + ", issue", Memory::kCarried, 1,
-                          &certs, clock);
+          CompareSnapshot(&rig, w, &states, &t, what.str() + ", issue", Memory::kCarried, 1, &certs,
+                          clock);
           Danger danger;
           for (int i = 0; i < w.na; ++i) {
             if (!certs[i].valid) continue;
@@ -1828,8 +1843,8 @@ TEST_CASE("RPRF certificate lifetime follows the displacement clock (2 x advance
         CullingStats stats;
         FilterState s;
         FilterResult r;
-        rig.exact.Evaluate(i, tree, w.pts.data(), vc, &s, memory.data(), &rig.ws, &rig.scratch,
-                           &r, &stats, &cert, clock);
+        rig.exact.Evaluate(i, tree, w.pts.data(), vc, &s, memory.data(), &rig.ws, &rig.scratch, &r,
+                           &stats, &cert, clock);
         REQUIRE(r.status == ref.status);
         for (int a = 0; a < dim; ++a) REQUIRE(r.v_star[a] == ref.v_star[a]);
         REQUIRE(r.d == ref.d);

@@ -156,7 +156,8 @@ void CheckStructure(const KdTree& tree, const std::vector<double>& pts, int dim)
     REQUIRE(id >= 0);
     REQUIRE(id < num);
     ++seen[id];
-    for (int a = 0; a < dim; ++a) REQUIRE(tree.Point(s)[a] == pts[static_cast<size_t>(id) * dim + a]);
+    for (int a = 0; a < dim; ++a)
+      REQUIRE(tree.Point(s)[a] == pts[static_cast<size_t>(id) * dim + a]);
   }
   for (int c : seen) REQUIRE(c == 1);
   if (num == 0) return;
@@ -256,8 +257,8 @@ TEST_CASE("KdTree radius and nearest queries equal brute force", "[culling][kdtr
   for (const int dim : {2, 3}) {
     for (const Layout layout :
          {Layout::kUniform, Layout::kLattice, Layout::kCollinear, Layout::kClustered}) {
-      for (const int num : {0, 1, 7, 8, 9, KdTree::kLeafSize - 1, KdTree::kLeafSize, KdTree::kLeafSize + 1,
-                            2 * KdTree::kLeafSize + 1, 1000}) {
+      for (const int num : {0, 1, 7, 8, 9, KdTree::kLeafSize - 1, KdTree::kLeafSize,
+                            KdTree::kLeafSize + 1, 2 * KdTree::kLeafSize + 1, 1000}) {
         INFO("dim " << dim << ", " << Name(layout) << ", " << num << " points");
         const std::vector<double> pts = MakePoints(rng, num, dim, layout);
         KdTree tree;

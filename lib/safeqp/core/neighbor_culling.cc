@@ -6,7 +6,6 @@
 #include <sstream>
 
 namespace safeqp {
-long g_over = 0, g_dead = 0, g_bound = 0, g_keep = 0, g_inval = 0;
 
 namespace {
 
@@ -526,7 +525,7 @@ void NeighborCuller::EvaluateRprf(int i, const KdTree& tree, const double* all, 
       const double margin = kPhiMargin * (std::fabs(best) + cp);
       if (phi_bar_ + margin <= best) continue;
       s->open.push_back(k);
-      if (!(live && cert->bound[k] + margin <= best)) { all_ok = false; if (!live) ++g_dead; else ++g_bound; }
+      if (!(live && cert->bound[k] + margin <= best)) all_ok = false;
     }
     if (!all_ok) {
       ++stats->fallbacks;
@@ -569,7 +568,7 @@ void NeighborCuller::EvaluateRprf(int i, const KdTree& tree, const double* all, 
         for (int k = 0; k < n_p; ++k) cert->bound[k] = kInf;
         for (int k : s->open) cert->bound[k] = s->target[k];
         cert->clock = clock;
-        cert->valid = !search.overflow; g_over += search.overflow; g_keep += cert->keep.size();
+        cert->valid = !search.overflow;
       }
     }
   }

@@ -152,6 +152,19 @@ struct CullingCertificate {
   explicit CullingCertificate(int basis_rows = 0) : bound(basis_rows, 0.0) {
     keep.reserve(kMaxKeep);
   }
+  // Copies keep the reserved capacity (a vector copy would not).
+  CullingCertificate(const CullingCertificate& o) : bound(o.bound), clock(o.clock), valid(o.valid) {
+    keep.reserve(kMaxKeep);
+    keep = o.keep;
+  }
+  CullingCertificate& operator=(const CullingCertificate& o) {
+    keep.reserve(kMaxKeep);
+    keep = o.keep;
+    bound = o.bound;
+    clock = o.clock;
+    valid = o.valid;
+    return *this;
+  }
   std::vector<int> keep;      ///< Neighbours held in S while valid.
   std::vector<double> bound;  ///< U_k per row; +inf: row not covered.
   double clock = 0.0;         ///< Displacement clock when issued, m.

@@ -15,7 +15,7 @@ void KdTree::Build(const double* points, int num, int dim) {
   for (int i = 0; i < num; ++i) ids_[i] = i;
   nodes_.clear();  // keeps capacity
   if (num > 0) {
-    nodes_.reserve(2 * (num / kLeafSize + 1) + 1);
+    nodes_.reserve(4 * (num / kLeafSize + 1) + 1);  // a leaf holds >= kLeafSize / 2 points
     BuildNode(0, num);
   }
   pts_.resize(static_cast<size_t>(num) * dim);
