@@ -125,7 +125,7 @@ bool WriteMaps(const Scenario& s, const std::vector<const FilterParams*>& filter
 
 bool RunScenario(const Scenario& s, const std::vector<const FilterParams*>& filters,
                  const std::string& path, const std::atomic<bool>* cancel,
-                 std::vector<RunSummary>* summaries, std::string* error) {
+                 std::vector<RunSummary>* summaries, std::string* error, int threads) {
   std::vector<std::string> names;
   for (const FilterParams* f : filters) names.push_back(f->name);
   const SimWorld world = s.BuildWorld();
@@ -135,10 +135,17 @@ bool RunScenario(const Scenario& s, const std::vector<const FilterParams*>& filt
     return false;
   }
   WriteTraceHeader(&out, s.name, s.text, s.source_path, names, world);
+  SimulationConfig config = s.simulation;
+  config.record_every = ResolveRecordEvery(s, static_cast<int>(filters.size()));
+  TraceWriterOptions trace;
+  trace.output = s.output;
+  trace.record_every_auto = s.record_every_auto;
   for (const FilterParams* fp : filters) {
     std::unique_ptr<SafetyFilter> filter = SafetyFilter::Create(*fp, s.dimension);
-    H5TraceSink sink(&out, *fp);
-    summaries->push_back(Simulate(world, *filter, s.simulation, &sink, cancel));
+    H5TraceSink sink(&out, *fp, trace);
+    ExecutionOptions exec;
+    exec.threads = threads;
+    summaries->push_back(Simulate(world, *filter, config, &sink, cancel, exec));
     if (summaries->back().status == "interrupted") break;
   }
   if (!out.Commit()) {

@@ -37,11 +37,13 @@ bool WriteMaps(const Scenario& s, const std::vector<const FilterParams*>& filter
                const std::string& path, std::vector<MapSummary>* out, std::string* error);
 
 /// Simulates the scenario once per filter into the trace layout of
-/// io/trace_writer.h at `path`. The file is kept (renamed) even when a run
+/// io/trace_writer.h at `path`, recording what s.output selects, every
+/// ResolveRecordEvery-th step. The file is kept (renamed) even when a run
 /// ends early; false only when the file itself failed.
+/// `threads` runs each simulation's phases in parallel (same results).
 bool RunScenario(const Scenario& s, const std::vector<const FilterParams*>& filters,
                  const std::string& path, const std::atomic<bool>* cancel,
-                 std::vector<RunSummary>* out, std::string* error);
+                 std::vector<RunSummary>* out, std::string* error, int threads = 1);
 
 /// JSON object members (no braces) with every metric of a run.
 std::string MetricsJson(const RunSummary& r);

@@ -1,5 +1,5 @@
 // safeqp run SCENARIO.yaml -o OUT.h5 [--json] [--set PATH=VALUE]... [--filter NAME]...
-//             [--record-every K]
+//             [--record-every K] [--threads K]
 //
 // Simulates the scenario once per filter (each a "controller run" from the
 // same initial conditions) and writes the HDF5 trace documented in
@@ -8,15 +8,24 @@
 // and the file is still renamed (its runs then have status "interrupted").
 // Exit code 0 when every run completed (a collision is an outcome, not a
 // failure), 1 when a run ended non-finite, interrupted or the file failed, 2
-// for bad input.
+// for bad input, which includes a trace that cannot fit the output's file
+// system or a run that cannot fit in memory (io/run_plan.h; checked
+// before simulating). Without simulation.record_every or --record-every the
+// decimation is chosen to keep the trace small (io/trace_writer.h), with a
+// note on stderr when it is not 1.
+#include <algorithm>
 #include <cmath>
 #include <csignal>
+#include <thread>
 #include <iostream>
 #include <memory>
 
 #include "commands.h"
 #include "common.h"
 #include "actions.h"
+#include "safeqp/core/thread_pool.h"
+#include "safeqp/io/run_plan.h"
+#include "safeqp/io/trace_writer.h"
 
 namespace safeqp::app {
 
@@ -28,6 +37,7 @@ struct RunOptions {
   std::vector<std::string> sets;
   std::vector<std::string> filters;
   int record_every = 0;
+  int threads = 0;  // 0: automatic
   bool json = false;
 };
 
@@ -65,18 +75,44 @@ int RunRun(const RunOptions& opt) {
     std::cerr << "--record-every: must be >= 1\n";
     return kExitBadInput;
   }
-  if (opt.record_every > 0) s.simulation.record_every = opt.record_every;
+  if (opt.record_every > 0) {
+    s.simulation.record_every = opt.record_every;
+    s.record_every_auto = false;
+  }
+  if (opt.threads < 0 || opt.threads > kMaxThreads) {
+    std::cerr << "--threads: must be an integer in [1, " << kMaxThreads << "], or 0 for automatic (got "
+              << opt.threads << ")\n";
+    return kExitBadInput;
+  }
+  // Automatic: one thread per ~500 agents, at most the cores (results do not depend on it).
+  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int threads =
+      opt.threads > 0 ? opt.threads
+                      : std::clamp(static_cast<int>(s.agents.size() / 500), 1, cores);
   std::vector<const FilterParams*> filters;
   std::string error;
   if (!SelectFilters(s, opt.filters, &filters, &error)) {
     std::cerr << opt.scenario << ": " << error << "\n";
     return kExitBadInput;
   }
+  // Refuse what cannot fit on the disk or in memory before simulating.
+  const RunPlan plan = PlanRun(s, static_cast<int>(filters.size()), opt.output, threads);
+  const std::string problem = RunPlanProblem(plan);
+  if (!problem.empty()) {
+    std::cerr << opt.scenario << ": " << problem << "\n";
+    return kExitBadInput;
+  }
+  if (s.record_every_auto && plan.record_every != 1) {
+    std::cerr << "note: recording once every " << plan.record_every << " steps (every "
+              << plan.record_every * s.simulation.dt << " s) keeps the trace within "
+              << (kTraceBudgetBytes >> 20) << " MiB before compression; set "
+              << "simulation.record_every or --record-every to choose\n";
+  }
   g_cancel.store(false);
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
   std::vector<RunSummary> runs;
-  const bool written = RunScenario(s, filters, opt.output, &g_cancel, &runs, &error);
+  const bool written = RunScenario(s, filters, opt.output, &g_cancel, &runs, &error, threads);
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
   if (!written) {
@@ -117,6 +153,9 @@ void AddRunCommand(CLI::App& app, int* exit_code) {
       ->allow_extra_args(false);
   cmd->add_option("--record-every", opt->record_every,
                   "Record every K-th step (overrides simulation.record_every)");
+  cmd->add_option("--threads", opt->threads,
+                  "Threads for each simulation step (default 0: one per 500 agents, at most "
+                  "the cores); results are the same for every value");
   cmd->add_flag("--json", opt->json, "Print a JSON summary of every run instead of text");
   cmd->callback([opt, exit_code]() { *exit_code = RunRun(*opt); });
 }

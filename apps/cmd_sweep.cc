@@ -29,6 +29,7 @@
 #include <thread>
 
 #include "actions.h"
+#include "safeqp/core/thread_pool.h"
 #include "sweep_command.h"
 #include "commands.h"
 #include "common.h"
@@ -145,19 +146,23 @@ RunRecord ExecuteRun(const SweepSpec& spec, const std::vector<std::string>& filt
   std::unique_ptr<SafetyFilter> filter = SafetyFilter::Create(*fp, s.dimension);
   const SimWorld world = s.BuildWorld();
   SimulationConfig cfg = s.simulation;
+  ExecutionOptions exec;
+  exec.threads = opt.threads;
   RunSummary sum;
   if (opt.traces.empty()) {
-    sum = Simulate(world, *filter, cfg, nullptr, &g_stop);
+    sum = Simulate(world, *filter, cfg, nullptr, &g_stop, exec);
   } else {
     // Keep the trace in memory, then write it under the HDF5 lock.
     cfg.record_every = std::max(1, opt.decimate);
     MemorySink mem;
-    sum = Simulate(world, *filter, cfg, &mem, &g_stop);
+    sum = Simulate(world, *filter, cfg, &mem, &g_stop, exec);
     static std::mutex h5_mutex;
     std::lock_guard<std::mutex> lock(h5_mutex);
     H5Writer out(opt.traces + "/run_" + std::to_string(run) + ".h5");
     WriteTraceHeader(&out, s.name, s.text, s.source_path, {fp->name}, world);
-    H5TraceSink sink(&out, *fp);
+    TraceWriterOptions trace;  // The decimation is --decimate's.
+    trace.output = s.output;
+    H5TraceSink sink(&out, *fp, trace);
     sink.Begin(mem.info);
     const int na = mem.info.num_agents, n = mem.info.dim;
     for (std::size_t k = 0; k < mem.t.size(); ++k) {
@@ -240,6 +245,11 @@ int RunSweep(const SweepOptions& opt) {
   }
   if (opt.jobs < 0 || opt.decimate < 1) {
     std::cerr << (opt.jobs < 0 ? "-j: must be >= 1" : "--decimate: must be >= 1") << "\n";
+    return kExitBadInput;
+  }
+  if (opt.threads < 1 || opt.threads > kMaxThreads) {
+    std::cerr << "--threads: must be an integer in [1, " << kMaxThreads << "] (got "
+              << opt.threads << ")\n";
     return kExitBadInput;
   }
   // Filters: those named by the sweep, else every filter of the base scenario.
@@ -332,7 +342,15 @@ int RunSweep(const SweepOptions& opt) {
     std::cerr << journal_path << ": cannot append to the journal\n";
     return kExitRunFailed;
   }
-  const int jobs = opt.jobs > 0 ? opt.jobs : std::max(1u, std::thread::hardware_concurrency());
+  // Runs in parallel x threads per run never exceed the cores.
+  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int fit = std::max(1, cores / opt.threads);
+  int jobs = opt.jobs > 0 ? opt.jobs : fit;
+  if (jobs > fit) {
+    std::cerr << "note: -j " << jobs << " x --threads " << opt.threads << " exceeds the " << cores
+              << " cores; running " << fit << " runs at a time\n";
+    jobs = fit;
+  }
   std::atomic<std::size_t> next{0};
   std::mutex mu;
   std::condition_variable cv;
@@ -454,7 +472,11 @@ void AddSweepCommand(CLI::App& app, int* exit_code) {
       "sweep", "Run a parameter sweep in parallel into an HDF5 results table (resumable)");
   cmd->add_option("sweep", opt->sweep, "Sweep YAML file (schema: scenarios/README.md)")->required();
   cmd->add_option("-o,--output", opt->output, "Output HDF5 results table")->required();
-  cmd->add_option("-j,--jobs", opt->jobs, "Parallel runs (default: all cores)");
+  cmd->add_option("-j,--jobs", opt->jobs,
+                  "Parallel runs (default: cores / --threads; never more)");
+  cmd->add_option("--threads", opt->threads,
+                  "Threads within each run, for sweeps of many-agent scenes (default 1); results "
+                  "do not depend on it");
   cmd->add_option("--shard", opt->shard, "Run only part K of N (K/N, 1 <= K <= N); combine with merge");
   cmd->add_option("--csv", opt->csv, "Also write the table as CSV");
   cmd->add_option("--traces", opt->traces, "Write a trace per run into this directory (off by default)");

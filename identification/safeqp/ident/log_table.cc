@@ -321,6 +321,20 @@ bool ReadTraceTable(const std::string& path, const std::string& run, const std::
     }
     datasets[name] = std::move(s);
   }
+  // The agent column is the scenario's agent index: a trace recorded with
+  // output.agents lists its agents' indices in the attribute recorded_agents.
+  std::vector<std::int64_t> agent_index(agents);
+  for (hsize_t a = 0; a < agents; ++a) agent_index[a] = static_cast<std::int64_t>(a);
+  const std::string gpath = "/" + group;
+  if (H5Aexists_by_name(file.id, gpath.c_str(), "recorded_agents", H5P_DEFAULT) > 0) {
+    H5Handle attr(H5Aopen_by_name(file.id, gpath.c_str(), "recorded_agents", H5P_DEFAULT, H5P_DEFAULT),
+                  H5Aclose);
+    H5Handle space(H5Aget_space(attr.id), H5Sclose);
+    if (attr.id >= 0 && H5Sget_simple_extent_npoints(space.id) == static_cast<hssize_t>(agents)) {
+      std::vector<std::int64_t> recorded(agents);
+      if (agents == 0 || H5Aread(attr.id, H5T_NATIVE_INT64, recorded.data()) >= 0) agent_index = recorded;
+    }
+  }
   std::vector<std::string> names = {"t", "agent"};
   for (const char* name : {"p", "v", "v_star", "v_c", "d", "status"}) {
     for (const auto& [col, src] : column_source) {
@@ -336,7 +350,7 @@ bool ReadTraceTable(const std::string& path, const std::string& run, const std::
         if (col == "t") {
           v = t[k];
         } else if (col == "agent") {
-          v = static_cast<double>(a);
+          v = static_cast<double>(agent_index[a]);
         } else {
           const auto& [ds, axis] = column_source.at(col);
           const Source& s = datasets.at(ds);

@@ -11,8 +11,10 @@
 //   hdf5   a trace written by `safeqp run` (io/trace_writer.h): run group
 //          /<run> with t (T), p, v, v_star, v_c (T, agents, n), d, status
 //          (T, agents). Each time step becomes one row per agent (agent-major
-//          inside a step), with columns t, agent (0-based index), p_x, p_y, p_z,
-//          v_x, ..., v_star_x, ..., v_c_x, ..., d, status (the axes present).
+//          inside a step), with columns t, agent (0-based index among the
+//          scenario's agents, also for a trace of output.agents), p_x, p_y, p_z,
+//          v_x, ..., v_star_x, ..., v_c_x, ..., d, status (the axes and the
+//          datasets present: output.fields may leave some out).
 //
 // Thread-safe (no shared state).
 #ifndef SAFEQP_IDENT_LOG_TABLE_H_

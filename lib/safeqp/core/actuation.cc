@@ -229,6 +229,19 @@ double DcGainResidual(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const 
   return R.jacobiSvd().singularValues()(0);
 }
 
+int ActuationSpec::StateDim() const {
+  switch (type) {
+    case Type::kIdeal:
+      return 0;
+    case Type::kLinear:
+      return static_cast<int>(A.rows());
+    case Type::kFirstOrder:
+    case Type::kSaturatedLag:
+      return static_cast<int>(tau.size());
+  }
+  return 0;
+}
+
 const char* ToString(ActuationSpec::Type t) {
   switch (t) {
     case ActuationSpec::Type::kIdeal:

@@ -109,6 +109,9 @@ struct ActuationSpec {
   Problems Validate(int dim) const;
   /// The model of one agent; `seed` drives its uncertainty draws.
   std::unique_ptr<ActuationModel> Build(int dim, std::uint64_t seed) const;
+  /// state_dim() of the model Build makes, without building it: ideal 0,
+  /// linear the rows of A, first_order and saturated_lag the entries of tau.
+  int StateDim() const;
 };
 
 const char* ToString(ActuationSpec::Type t);

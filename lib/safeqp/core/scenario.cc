@@ -1,7 +1,11 @@
 #include "safeqp/core/scenario.h"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdint>
 #include <sstream>
+#include <utility>
 
 namespace safeqp {
 
@@ -16,7 +20,84 @@ void CheckVector(const Eigen::VectorXd& v, int dim, const std::string& path, Pro
   }
 }
 
+/// Every pair (a, b), a < b, of `p` (positions of `dim` <= 3 finite entries)
+/// closer than `reach` > 0, with possibly some farther ones, in lexicographic
+/// order: the pairs the all-pairs loop would visit that can matter, in its
+/// order. Points are sorted by cells of side 2 reach, so a pair closer than
+/// reach lies in the same or adjacent cells whatever the rounding of x / side;
+/// O(n log n + candidates). Coordinates too large for exact cell indices
+/// (|x| / side > 2^50) fall back to every pair.
+std::vector<std::pair<std::size_t, std::size_t>> CandidatePairs(
+    const std::vector<const Eigen::VectorXd*>& p, int dim, double reach) {
+  const std::size_t n = p.size();
+  std::vector<std::pair<std::size_t, std::size_t>> out;
+  const double side = 2 * reach;
+  using Cell = std::array<std::int64_t, 3>;
+  std::vector<std::pair<Cell, std::size_t>> cells(n);
+  bool huge = !(side > 0) || !std::isfinite(side);
+  for (std::size_t i = 0; i < n && !huge; ++i) {
+    Cell c = {0, 0, 0};
+    for (int a = 0; a < dim; ++a) {
+      const double q = std::floor((*p[i])[a] / side);
+      if (!(std::fabs(q) <= 0x1p50)) huge = true;
+      c[a] = static_cast<std::int64_t>(q);
+    }
+    cells[i] = {c, i};
+  }
+  if (huge) {
+    for (std::size_t a = 0; a < n; ++a) {
+      for (std::size_t b = a + 1; b < n; ++b) out.emplace_back(a, b);
+    }
+    return out;
+  }
+  std::sort(cells.begin(), cells.end());
+  const int span[3] = {1, dim > 1 ? 1 : 0, dim > 2 ? 1 : 0};
+  for (std::size_t i = 0; i < n; ++i) {
+    const Cell& c = cells[i].first;
+    const std::size_t a = cells[i].second;
+    for (int d0 = -span[0]; d0 <= span[0]; ++d0) {
+      for (int d1 = -span[1]; d1 <= span[1]; ++d1) {
+        for (int d2 = -span[2]; d2 <= span[2]; ++d2) {
+          const Cell key = {c[0] + d0, c[1] + d1, c[2] + d2};
+          auto it = std::lower_bound(
+              cells.begin(), cells.end(), key,
+              [](const std::pair<Cell, std::size_t>& e, const Cell& k) { return e.first < k; });
+          for (; it != cells.end() && it->first == key; ++it) {
+            if (it->second > a) out.emplace_back(a, it->second);
+          }
+        }
+      }
+    }
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
 }  // namespace
+
+const char* ToString(TraceField f) {
+  switch (f) {
+    case TraceField::kP:
+      return "p";
+    case TraceField::kV:
+      return "v";
+    case TraceField::kVStar:
+      return "v_star";
+    case TraceField::kVC:
+      return "v_c";
+    case TraceField::kD:
+      return "d";
+    case TraceField::kStatus:
+      return "status";
+    case TraceField::kActive:
+      return "active";
+    case TraceField::kZ:
+      return "z";
+    case TraceField::kMinDistance:
+      return "min_distance";
+  }
+  return "?";
+}
 
 Problems Scenario::Validate() const {
   Problems out;
@@ -55,6 +136,9 @@ Problems Scenario::Validate() const {
     }
   }
   Problems sim = simulation.Validate();
+  Problems cull = simulation.culling.Validate(safety.D_s);
+  PrefixPaths("culling", &cull);
+  sim.insert(sim.end(), cull.begin(), cull.end());
   PrefixPaths("simulation", &sim);
   out.insert(out.end(), sim.begin(), sim.end());
   for (size_t i = 0; i < obstacles.size(); ++i) {
@@ -63,20 +147,24 @@ Problems Scenario::Validate() const {
     CheckVector(obstacles[i].position, dimension, base + ".position", &out);
     if (out.size() == before) points.push_back({base + ".position", &obstacles[i].position});
   }
-  for (size_t a = 0; a < points.size(); ++a) {
-    for (size_t b = a + 1; b < points.size(); ++b) {
-      const double dist = (*points[a].p - *points[b].p).norm();
-      const bool both_obstacles = points[a].path.rfind("obstacles", 0) == 0;
-      if (dist <= kSingularDistance) {
-        out.push_back({points[b].path, "coincides with " + points[a].path +
-                                           " (two positions must differ)"});
-      } else if (!both_obstacles && std::isfinite(safety.D) && dist < safety.D) {
-        std::ostringstream os;
-        os << "is " << dist << " m from " << points[a].path
-           << ", inside the safety distance D = " << safety.D
-           << " (agents must start at least D from every agent and obstacle)";
-        out.push_back({points[b].path, os.str()});
-      }
+  // Coinciding positions, and agents closer than D, over every pair (in the
+  // order of a loop over a < b) but examining only pairs of nearby cells.
+  std::vector<const Eigen::VectorXd*> where;
+  for (const Point& q : points) where.push_back(q.p);
+  const double reach =
+      std::isfinite(safety.D) && safety.D > kSingularDistance ? safety.D : kSingularDistance;
+  for (const auto& [a, b] : CandidatePairs(where, dimension, reach)) {
+    const double dist = (*points[a].p - *points[b].p).norm();
+    const bool both_obstacles = points[a].path.rfind("obstacles", 0) == 0;
+    if (dist <= kSingularDistance) {
+      out.push_back(
+          {points[b].path, "coincides with " + points[a].path + " (two positions must differ)"});
+    } else if (!both_obstacles && std::isfinite(safety.D) && dist < safety.D) {
+      std::ostringstream os;
+      os << "is " << dist << " m from " << points[a].path
+         << ", inside the safety distance D = " << safety.D
+         << " (agents must start at least D from every agent and obstacle)";
+      out.push_back({points[b].path, os.str()});
     }
   }
   if (filters.empty()) out.push_back({"filters", "needs at least one filter"});
@@ -98,6 +186,18 @@ Problems Scenario::Validate() const {
         out.push_back({"filters[" + std::to_string(i) + "].name",
                        "duplicate filter name '" + filters[i].name + "'"});
       }
+    }
+  }
+  for (size_t k = 0; k < output.agents.size(); ++k) {
+    const int a = output.agents[k];
+    const std::string path = "output.agents[" + std::to_string(k) + "]";
+    if (a < 0 || a >= static_cast<int>(agents.size())) {
+      out.push_back({path, "must index an agent: 0.." + std::to_string(agents.size() - 1) +
+                               " (got " + std::to_string(a) + ")"});
+    } else if (k > 0 && a <= output.agents[k - 1]) {
+      out.push_back({path, "agent indices must be ascending and unique (got " +
+                               std::to_string(a) + " after " +
+                               std::to_string(output.agents[k - 1]) + ")"});
     }
   }
   if (map.enabled) {

@@ -47,6 +47,26 @@ struct MapConfig {
   double feasible_box = 3.0;               ///< Half-width of the v* window, m/s.
 };
 
+/// A per-frame dataset of a trace (layout in io/trace_writer.h). The time
+/// stamps t are always recorded and have no entry here.
+enum class TraceField { kP, kV, kVStar, kVC, kD, kStatus, kActive, kZ, kMinDistance };
+constexpr int kNumTraceFields = 9;
+/// The dataset name: "p", "v", "v_star", "v_c", "d", "status", "active", "z",
+/// "min_distance" (the names `output.fields` accepts).
+const char* ToString(TraceField f);
+
+/// What a trace records (`output:` in a scenario). Default: every field of
+/// every agent.
+struct OutputConfig {
+  /// fields[static_cast<int>(f)]: whether TraceField f is recorded.
+  std::array<bool, kNumTraceFields> fields{true, true, true, true, true,
+                                           true, true, true, true};
+  /// Indices into Scenario::agents of the recorded agents, ascending and
+  /// unique; empty records every agent.
+  std::vector<int> agents;
+  bool Records(TraceField f) const { return fields[static_cast<int>(f)]; }
+};
+
 /// A whole scenario.
 struct Scenario {
   std::string name;
@@ -60,10 +80,17 @@ struct Scenario {
   std::vector<FilterParams> filters;
   MapConfig map;
   SimulationConfig simulation;
+  /// True when the scenario gives no simulation.record_every: `run` then picks
+  /// the decimation with AutoRecordEvery (io/trace_writer.h) instead of
+  /// simulation.record_every (1 as loaded). Set by the loader; false for
+  /// scenarios built in code.
+  bool record_every_auto = false;
+  OutputConfig output;
 
   /// Semantic checks needing the whole scenario: dimensions of every vector,
   /// finite values, each filter's Validate, positions of agents/obstacles
-  /// coinciding (closer than kSingularDistance), map agent index and grid.
+  /// coinciding (closer than kSingularDistance), map agent index and grid,
+  /// output.agents indices (in range, ascending, unique).
   /// Paths are absolute field paths such as "agents[1].position" or
   /// "filters[0].basis.n_p".
   Problems Validate() const;

@@ -13,7 +13,10 @@ namespace safeqp {
 H5Writer::H5Writer(const std::string& path)
     : path_(path), tmp_path_(path + ".tmp-" + std::to_string(::getpid())) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  file_ = H5Fcreate(tmp_path_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  const hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
+  H5Pset_libver_bounds(fapl, H5F_LIBVER_V18, H5F_LIBVER_V18);
+  file_ = H5Fcreate(tmp_path_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
+  H5Pclose(fapl);
   if (file_ < 0) Fail("cannot create " + tmp_path_ + " (" + std::strerror(errno) + ")");
 }
 
@@ -117,6 +120,11 @@ void H5Writer::Attr(const std::string& object, const std::string& name,
   AttrRaw(object, name, H5T_NATIVE_DOUBLE, {value.size()}, value.data());
 }
 
+void H5Writer::Attr(const std::string& object, const std::string& name,
+                    const std::vector<std::int64_t>& value) {
+  AttrRaw(object, name, H5T_NATIVE_INT64, {value.size()}, value.data());
+}
+
 void H5Writer::Attr(const std::string& object, const std::string& name, const std::string& value) {
   if (!ok()) return;
   const hid_t type = H5Tcopy(H5T_C_S1);
@@ -158,17 +166,27 @@ hid_t NativeType(H5Writer::Type t) {
 }  // namespace
 
 int H5Writer::OpenStream(const std::string& path, Type type, const std::vector<std::uint64_t>& inner,
-                         std::uint64_t chunk_rows) {
+                         const std::vector<std::uint64_t>& chunk, int deflate_level) {
   if (!ok()) return -1;
-  std::vector<hsize_t> dims = {0}, maxdims = {H5S_UNLIMITED}, chunk = {std::max<hsize_t>(chunk_rows, 1)};
+  if (chunk.size() != inner.size() + 1 || deflate_level < 0 || deflate_level > 9) {
+    Fail("bad stream layout for " + path);
+    return -1;
+  }
+  std::vector<hsize_t> dims = {0}, maxdims = {H5S_UNLIMITED}, cdims;
   for (std::uint64_t d : inner) {
     dims.push_back(d);
     maxdims.push_back(d);
-    chunk.push_back(std::max<hsize_t>(d, 1));
   }
+  for (std::uint64_t c : chunk) cdims.push_back(std::max<hsize_t>(c, 1));
   const hid_t space = H5Screate_simple(static_cast<int>(dims.size()), dims.data(), maxdims.data());
   const hid_t plist = H5Pcreate(H5P_DATASET_CREATE);
-  H5Pset_chunk(plist, static_cast<int>(chunk.size()), chunk.data());
+  H5Pset_chunk(plist, static_cast<int>(cdims.size()), cdims.data());
+  if (deflate_level > 0) {
+    // Shuffle groups the bytes of each significance together, which is what
+    // makes deflate effective on doubles and small integers.
+    H5Pset_shuffle(plist);
+    H5Pset_deflate(plist, static_cast<unsigned>(deflate_level));
+  }
   const hid_t set = H5Dcreate2(file_, path.c_str(), NativeType(type), space, H5P_DEFAULT, plist,
                                H5P_DEFAULT);
   H5Pclose(plist);

@@ -1,5 +1,9 @@
 // Minimal HDF5 writer for safeqp outputs (C API, RAII).
 //
+// Files use the HDF5 1.8 file format (H5Pset_libver_bounds V18..V18): it
+// stores attributes of any size (dense attribute storage; the 1.6 default
+// limits an object's attributes to 64 KiB, too little for the scenario text
+// of a crowd), and every HDF5 >= 1.8 reads it (h5py on Debian 12: 1.10.8).
 // Files are created under a temporary name "<path>.tmp-<pid>" and renamed to
 // <path> by Commit(); a writer destroyed without Commit() removes its
 // temporary file, so an interrupted run never leaves a half-written <path>.
@@ -40,6 +44,8 @@ class H5Writer {
   void Attr(const std::string& object, const std::string& name, std::int64_t value);
   void Attr(const std::string& object, const std::string& name, const std::string& value);
   void Attr(const std::string& object, const std::string& name, const std::vector<double>& value);
+  void Attr(const std::string& object, const std::string& name,
+            const std::vector<std::int64_t>& value);
 
   /// Attribute holding a list of strings (fixed-length HDF5 strings).
   void Attr(const std::string& object, const std::string& name,
@@ -47,12 +53,16 @@ class H5Writer {
 
   /// Element types of streamed datasets.
   enum class Type { kDouble, kInt8, kInt32, kUInt8 };
-  /// Creates an extendible dataset of shape (0, inner...), chunked by
-  /// `chunk_rows` rows along the first axis (uncompressed: compression costs
-  /// more than the simulation); returns a handle for AppendRows (-1 on error).
+  /// Creates an extendible dataset of shape (0, inner...) stored in chunks of
+  /// shape `chunk` (1 + inner.size() entries, each >= 1; chunk[0] rows along
+  /// the growing axis). With `deflate_level` in 1..9 the chunks pass the
+  /// shuffle filter, then deflate (zlib) at that level; 0 stores them raw.
+  /// Returns a handle for AppendRows (-1 on error).
   int OpenStream(const std::string& path, Type type, const std::vector<std::uint64_t>& inner,
-                 std::uint64_t chunk_rows);
-  /// Appends `rows` rows (row-major, each the product of inner dims) to a stream.
+                 const std::vector<std::uint64_t>& chunk, int deflate_level);
+  /// Appends `rows` rows (row-major, each the product of inner dims) to a
+  /// stream. Appending whole chunks (rows a multiple of chunk[0]) lets HDF5
+  /// compress each chunk once.
   void AppendRows(int stream, std::uint64_t rows, const void* data);
 
   /// Flushes, closes and renames to the final path. Returns false on error.

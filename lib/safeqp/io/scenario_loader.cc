@@ -417,6 +417,8 @@ class Loader {
   /// Reads A, B, C from a model file named by `v` (relative to base_dir_).
   void ReadModelFile(const Value& v, ActuationSpec* a);
   void ReadSimulation(const Value& v, SimulationConfig* c);
+  /// `output:`; agent names resolve against `agents` (already read).
+  void ReadOutput(const Value& v, const std::vector<AgentSpec>& agents, OutputConfig* o);
   bool ReadBool(const Value& v, bool* out);
   /// Applies the --set overrides to the document; false when one is invalid.
   bool ApplyOverrides(YAML::Node root);
@@ -438,6 +440,15 @@ class Loader {
   std::map<std::string, Loc> locs_;
   /// Subtrees whose Validate problems are consequences of an earlier error.
   std::vector<std::string> suppressed_;
+  /// A model file as read: A, B, C and the errors inside it.
+  struct ModelFile {
+    bool readable = false;
+    std::string why;  ///< Why it could not be read.
+    Eigen::MatrixXd A, B, C;
+    std::vector<LoadMessage> errors;
+  };
+  /// Model files by resolved path: a crowd sharing one is read and parsed once.
+  std::map<std::string, ModelFile> model_files_;
 };
 
 bool Loader::ReadMapping(const Value& v, const std::vector<std::string>& allowed, Fields* out) {
@@ -646,7 +657,7 @@ bool Loader::ReadEnum(const Value& v, const std::string& what,
 void Loader::ReadScenario(const Value& root, Scenario* s) {
   const std::vector<std::string> keys = {"name",    "description", "dimension", "safety",
                                          "obstacles", "agents",    "filters",   "map",
-                                         "simulation"};
+                                         "simulation", "output"};
   Fields fields;
   if (!ReadMapping(root, keys, &fields)) return;
   if (const Value* v = Required(fields, root, "name")) ReadName(*v, &s->name);
@@ -682,6 +693,119 @@ void Loader::ReadScenario(const Value& root, Scenario* s) {
   }
   if (const Value* v = Find(fields, "map")) ReadMap(*v, &s->map);
   if (const Value* v = Find(fields, "simulation")) ReadSimulation(*v, &s->simulation);
+  // Without simulation.record_every, `run` chooses the decimation (io/trace_writer.h).
+  const Value* sim = Find(fields, "simulation");
+  s->record_every_auto = sim == nullptr || !sim->node.IsMap() ||
+                         !static_cast<const YAML::Node&>(sim->node)["record_every"];
+  if (const Value* v = Find(fields, "output")) ReadOutput(*v, s->agents, &s->output);
+}
+
+void Loader::ReadOutput(const Value& v, const std::vector<AgentSpec>& agents, OutputConfig* o) {
+  Fields fields;
+  if (!ReadMapping(v, {"fields", "agents"}, &fields)) {
+    suppressed_.push_back(v.path);
+    return;
+  }
+  if (const Value* f = Find(fields, "fields")) {
+    std::vector<std::string> names;
+    for (int k = 0; k < kNumTraceFields; ++k) names.push_back(ToString(static_cast<TraceField>(k)));
+    const std::string choices = ListNames(names) + " (t is always recorded)";
+    std::vector<Value> items;
+    if (ReadSequence(*f, "a sequence of trace fields (" + ListNames(names) + ")", &items)) {
+      std::array<bool, kNumTraceFields> chosen{};
+      std::map<std::string, std::size_t> first;
+      bool ok = true;
+      for (std::size_t i = 0; i < items.size(); ++i) {
+        std::string name;
+        if (!ReadName(items[i], &name)) {
+          ok = false;
+          continue;
+        }
+        if (name == "t") continue;  // Always recorded; listing it changes nothing.
+        const auto known = std::find(names.begin(), names.end(), name);
+        if (known == names.end()) {
+          std::vector<std::string> with_t = names;
+          with_t.push_back("t");
+          Error(items[i].loc, items[i].path,
+                "unknown trace field '" + Shorten(name) + "'" + Suggestion(name, with_t) +
+                    "; valid fields: " + choices);
+          ok = false;
+          continue;
+        }
+        const auto seen = first.find(name);
+        if (seen != first.end()) {
+          Error(items[i].loc, items[i].path,
+                "duplicate field '" + name + "' (already " + Index(f->path, seen->second) + ")");
+          ok = false;
+          continue;
+        }
+        first.emplace(name, i);
+        chosen[known - names.begin()] = true;
+      }
+      if (ok) o->fields = chosen;
+    }
+  }
+  if (const Value* a = Find(fields, "agents")) {
+    std::vector<Value> items;
+    if (!ReadSequence(*a, "a sequence of agent names", &items)) return;
+    if (items.empty()) {
+      Error(a->loc, a->path,
+            "needs at least one agent name (leave out output.agents to record every agent)");
+      return;
+    }
+    std::map<std::string, std::vector<int>> by_name;
+    std::vector<std::string> all;
+    for (std::size_t k = 0; k < agents.size(); ++k) {
+      by_name[agents[k].name].push_back(static_cast<int>(k));
+      all.push_back(agents[k].name);
+    }
+    // A crowd's names are listed in part: the message stays one line.
+    constexpr std::size_t kListed = 8;
+    std::string listed = ListNames(std::vector<std::string>(
+        all.begin(), all.begin() + std::min(all.size(), kListed)));
+    if (all.size() > kListed) listed += ", ... (" + std::to_string(all.size()) + " agents)";
+    std::map<int, std::size_t> first;
+    std::vector<int> indices;
+    bool ok = true;
+    for (std::size_t i = 0; i < items.size(); ++i) {
+      std::string name;
+      if (!ReadName(items[i], &name)) {
+        ok = false;
+        continue;
+      }
+      const auto it = by_name.find(name);
+      if (it == by_name.end()) {
+        Error(items[i].loc, items[i].path,
+              "no agent named '" + Shorten(name) + "'" + Suggestion(name, all) +
+                  "; agents: " + listed);
+        ok = false;
+        continue;
+      }
+      if (it->second.size() > 1) {
+        std::vector<std::string> which;
+        for (int k : it->second) which.push_back(Index("agents", k));
+        Error(items[i].loc, items[i].path,
+              std::to_string(it->second.size()) + " agents are named '" + name + "' (" +
+                  ListNames(which) + "); give them unique names to select them");
+        ok = false;
+        continue;
+      }
+      const int k = it->second[0];
+      const auto seen = first.find(k);
+      if (seen != first.end()) {
+        Error(items[i].loc, items[i].path,
+              "duplicate agent '" + name + "' (already " + Index(a->path, seen->second) + ")");
+        ok = false;
+        continue;
+      }
+      first.emplace(k, i);
+      indices.push_back(k);
+    }
+    if (!ok) return;
+    // Recorded in scenario order, whatever the order listed.
+    std::sort(indices.begin(), indices.end());
+    o->agents = indices;
+  }
 }
 
 void Loader::ReadSafety(const Value& v, BarrierParams* b) {
@@ -1001,47 +1125,61 @@ void Loader::ReadModelFile(const Value& v, ActuationSpec* a) {
   }
   const std::string path = (name[0] == '/' || base_dir_.empty()) ? name : base_dir_ + "/" + name;
   a->model_file = path;
-  std::string text, why;
-  if (!ReadTextFile(path, "model file " + path, &text, &why)) {
-    Error(v.loc, v.path, why);
+  auto cached = model_files_.find(path);
+  if (cached == model_files_.end()) {
+    ModelFile f;
+    std::string text;
+    f.readable = ReadTextFile(path, "model file " + path, &text, &f.why);
+    if (f.readable) {
+      // Errors inside the model file name the model file and its own lines.
+      Loader sub(path, "");
+      YAML::Node doc;
+      const std::size_t bad = FindNonText(text);
+      if (bad != std::string::npos) {
+        sub.Error(LocOfOffset(text, bad), "", NotText(text[bad]));
+      } else {
+        try {
+          doc = YAML::Load(text);
+        } catch (const YAML::Exception& e) {
+          sub.Error(ToLoc(e.mark), "", "YAML syntax error: " + e.msg);
+        }
+      }
+      if (sub.errors_.empty()) {
+        Value root{doc, "", ToLoc(doc.Mark()), {}};
+        root.key_loc = root.loc;
+        Fields fields;
+        if (sub.ReadMapping(root, {"name", "description", "A", "B", "C"}, &fields)) {
+          std::string unused;
+          if (const Value* n = Find(fields, "name")) sub.ReadString(*n, &unused);
+          if (const Value* d = Find(fields, "description")) sub.ReadString(*d, &unused);
+          if (const Value* m = sub.Required(fields, root, "A")) sub.ReadRows(*m, &f.A);
+          if (const Value* m = sub.Required(fields, root, "B")) sub.ReadRows(*m, &f.B);
+          if (const Value* m = sub.Required(fields, root, "C")) sub.ReadRows(*m, &f.C);
+        }
+      }
+      f.errors = std::move(sub.errors_);
+    }
+    cached = model_files_.emplace(path, std::move(f)).first;
+  }
+  const ModelFile& f = cached->second;
+  if (!f.readable) {
+    Error(v.loc, v.path, f.why);
     suppressed_.push_back(v.path.substr(0, v.path.rfind('.')));
     return;
   }
-  // Errors inside the model file name the model file and its own lines.
-  Loader sub(path, "");
-  YAML::Node doc;
-  const std::size_t bad = FindNonText(text);
-  if (bad != std::string::npos) {
-    sub.Error(LocOfOffset(text, bad), "", NotText(text[bad]));
-  } else {
-    try {
-      doc = YAML::Load(text);
-    } catch (const YAML::Exception& e) {
-      sub.Error(ToLoc(e.mark), "", "YAML syntax error: " + e.msg);
-    }
-  }
-  if (sub.errors_.empty()) {
-    Value root{doc, "", ToLoc(doc.Mark()), {}};
-    root.key_loc = root.loc;
-    Fields fields;
-    if (sub.ReadMapping(root, {"name", "description", "A", "B", "C"}, &fields)) {
-      std::string unused;
-      if (const Value* n = Find(fields, "name")) sub.ReadString(*n, &unused);
-      if (const Value* d = Find(fields, "description")) sub.ReadString(*d, &unused);
-      if (const Value* m = sub.Required(fields, root, "A")) sub.ReadRows(*m, &a->A);
-      if (const Value* m = sub.Required(fields, root, "B")) sub.ReadRows(*m, &a->B);
-      if (const Value* m = sub.Required(fields, root, "C")) sub.ReadRows(*m, &a->C);
-    }
-  }
-  if (!sub.errors_.empty()) {
+  a->A = f.A;
+  a->B = f.B;
+  a->C = f.C;
+  if (!f.errors.empty()) {
     suppressed_.push_back(v.path.substr(0, v.path.rfind('.')));
-    errors_.insert(errors_.end(), sub.errors_.begin(), sub.errors_.end());
+    errors_.insert(errors_.end(), f.errors.begin(), f.errors.end());
   }
 }
 
 void Loader::ReadSimulation(const Value& v, SimulationConfig* c) {
   Fields fields;
-  if (!ReadMapping(v, {"dt", "dt_control", "duration", "seed", "record_every"}, &fields)) {
+  if (!ReadMapping(v, {"dt", "dt_control", "duration", "seed", "record_every", "culling"},
+                   &fields)) {
     suppressed_.push_back(v.path);
     return;
   }
@@ -1054,6 +1192,22 @@ void Loader::ReadSimulation(const Value& v, SimulationConfig* c) {
     suppressed_.push_back(Join(v.path, "dt_control"));
   }
   OptionalNumber(fields, "duration", &c->duration);
+  if (const Value* x = Find(fields, "culling")) {
+    // culling: exact | none, or {mode: exact | none, near_radius: R}.
+    const std::vector<Choice<CullingConfig::Mode>> modes = {
+        {"exact", CullingConfig::Mode::kExact}, {"none", CullingConfig::Mode::kNone}};
+    if (x->node.IsScalar()) {
+      ReadEnum(*x, "culling mode", modes, &c->culling.mode);
+    } else {
+      Fields cf;
+      if (ReadMapping(*x, {"mode", "near_radius"}, &cf)) {
+        if (const Value* m = Find(cf, "mode")) ReadEnum(*m, "culling mode", modes, &c->culling.mode);
+        OptionalNumber(cf, "near_radius", &c->culling.near_radius);
+      } else {
+        suppressed_.push_back(x->path);
+      }
+    }
+  }
   if (const Value* x = Find(fields, "seed")) {
     int seed = 0;
     if (ReadInt(*x, &seed)) {

@@ -1,5 +1,8 @@
 #include "safeqp/io/trace_writer.h"
 
+#include <algorithm>
+#include <limits>
+
 #include "safeqp/core/version.h"
 
 namespace safeqp {
@@ -47,36 +50,115 @@ void WriteMetricAttrs(H5Writer* file, const std::string& group, const RunSummary
   VisitMetrics(summary, &v);
 }
 
-H5TraceSink::H5TraceSink(H5Writer* file, const FilterParams& filter, int chunk)
-    : file_(file), filter_(filter), chunk_(chunk) {}
+H5TraceSink::H5TraceSink(H5Writer* file, const FilterParams& filter,
+                         const TraceWriterOptions& options)
+    : file_(file), filter_(filter), options_(options) {}
+
+void H5TraceSink::Open(Column* c, const std::string& name, H5Writer::Type type,
+                       const std::vector<std::uint64_t>& inner, std::size_t elem_bytes) {
+  std::uint64_t elems = 1;
+  for (std::uint64_t d : inner) elems *= d;
+  c->frame_bytes = static_cast<std::size_t>(elems * elem_bytes);
+  const std::uint64_t budget = std::max<std::uint64_t>(options_.chunk_bytes, 1);
+  const std::uint64_t frames = std::max<long>(info_.expected_frames, 1);
+  std::vector<std::uint64_t> chunk = {1};
+  chunk.insert(chunk.end(), inner.begin(), inner.end());
+  if (c->frame_bytes <= budget) {
+    chunk[0] = std::max<std::uint64_t>(
+        1, std::min({kTraceMaxChunkFrames, frames, budget / std::max<std::size_t>(c->frame_bytes, 1)}));
+  } else {
+    // One frame is too big for a chunk: split the first inner axis (agents,
+    // or z's states) into equal pieces within the budget.
+    std::uint64_t per_row = elem_bytes;
+    for (std::size_t k = 1; k < inner.size(); ++k) per_row *= inner[k];
+    const std::uint64_t most = std::max<std::uint64_t>(1, budget / per_row);
+    const std::uint64_t pieces = (inner[0] + most - 1) / most;
+    chunk[1] = (inner[0] + pieces - 1) / pieces;
+  }
+  c->chunk_rows = chunk[0];
+  c->buffered = 0;
+  c->buffer.clear();
+  c->buffer.reserve(c->chunk_rows * c->frame_bytes);
+  c->stream = file_->OpenStream(group_ + "/" + name, type, inner, chunk, options_.deflate_level);
+}
 
 void H5TraceSink::Begin(const TraceInfo& info) {
   info_ = info;
   group_ = "/" + info.run_name;
-  const std::uint64_t na = info.num_agents, n = info.dim, c = chunk_;
+  const OutputConfig& out = options_.output;
+  // Recorded agents as index ranges, and their states' ranges in z.
+  std::vector<int> zoff = {0};
+  for (int sd : info.state_dims) zoff.push_back(zoff.back() + sd);
+  agent_ranges_.clear();
+  state_ranges_.clear();
+  std::vector<std::string> names;
+  std::vector<std::int64_t> indices;
+  std::vector<double> offsets = {0};
+  bad_selection_ = false;
+  auto add = [&](int i) {
+    if (i < 0 || i >= info.num_agents) {
+      bad_selection_ = true;
+      return;
+    }
+    if (!agent_ranges_.empty() && agent_ranges_.back().second == i) {
+      ++agent_ranges_.back().second;
+      state_ranges_.back().second = zoff[i + 1];
+    } else {
+      agent_ranges_.push_back({i, i + 1});
+      state_ranges_.push_back({zoff[i], zoff[i + 1]});
+    }
+    names.push_back(i < static_cast<int>(info.agent_names.size()) ? info.agent_names[i] : "");
+    indices.push_back(i);
+    offsets.push_back(offsets.back() + (zoff[i + 1] - zoff[i]));
+  };
+  if (out.agents.empty()) {
+    for (int i = 0; i < info.num_agents; ++i) add(i);
+  } else {
+    for (int i : out.agents) add(i);
+  }
+  const std::uint64_t na = indices.size(), n = info.dim;
+  recorded_state_ = static_cast<std::uint64_t>(offsets.back());
   file_->Group(group_);
   using T = H5Writer::Type;
-  s_t_ = file_->OpenStream(group_ + "/t", T::kDouble, {}, c);
-  s_p_ = file_->OpenStream(group_ + "/p", T::kDouble, {na, n}, c);
-  s_v_ = file_->OpenStream(group_ + "/v", T::kDouble, {na, n}, c);
-  s_vs_ = file_->OpenStream(group_ + "/v_star", T::kDouble, {na, n}, c);
-  s_vc_ = file_->OpenStream(group_ + "/v_c", T::kDouble, {na, n}, c);
-  s_d_ = file_->OpenStream(group_ + "/d", T::kDouble, {na}, c);
-  s_status_ = file_->OpenStream(group_ + "/status", T::kInt8, {na}, c);
-  s_active_ = file_->OpenStream(group_ + "/active", T::kInt32, {na, kMaxQpVars}, c);
-  if (info.total_state > 0) {
-    s_z_ = file_->OpenStream(group_ + "/z", T::kDouble,
-                             {static_cast<std::uint64_t>(info.total_state)}, c);
+  std::vector<std::string> recorded = {"t"};
+  Open(&t_, "t", T::kDouble, {}, sizeof(double));
+  for (int k = 0; k < kNumTraceFields; ++k) {
+    const TraceField f = static_cast<TraceField>(k);
+    Column* c = &fields_[k];
+    c->stream = -1;
+    if (!out.Records(f)) continue;
+    const std::string name = ToString(f);
+    switch (f) {
+      case TraceField::kP:
+      case TraceField::kV:
+      case TraceField::kVStar:
+      case TraceField::kVC:
+        Open(c, name, T::kDouble, {na, n}, sizeof(double));
+        break;
+      case TraceField::kD:
+        Open(c, name, T::kDouble, {na}, sizeof(double));
+        break;
+      case TraceField::kStatus:
+        Open(c, name, T::kInt8, {na}, sizeof(std::int8_t));
+        break;
+      case TraceField::kActive:
+        Open(c, name, T::kInt32, {na, static_cast<std::uint64_t>(kMaxQpVars)},
+             sizeof(std::int32_t));
+        break;
+      case TraceField::kZ:
+        if (recorded_state_ == 0) continue;  // No states: no dataset.
+        Open(c, name, T::kDouble, {recorded_state_}, sizeof(double));
+        break;
+      case TraceField::kMinDistance:
+        Open(c, name, T::kDouble, {}, sizeof(double));
+        break;
+    }
+    recorded.push_back(name);
   }
-  s_min_ = file_->OpenStream(group_ + "/min_distance", T::kDouble, {}, c);
-  file_->Attr(group_, "agent_names", info.agent_names);
-  std::vector<double> offsets;
-  int off = 0;
-  for (int sd : info.state_dims) {
-    offsets.push_back(off);
-    off += sd;
-  }
-  offsets.push_back(off);
+  file_->Attr(group_, "agent_names", names);
+  file_->Attr(group_, "recorded_agents", indices);
+  file_->Attr(group_, "num_agents", static_cast<std::int64_t>(info.num_agents));
+  file_->Attr(group_, "recorded_fields", recorded);
   file_->Attr(group_, "state_offsets", offsets);
   file_->Attr(group_, "filter_type", std::string(ToString(filter_.type)));
   file_->Attr(group_, "D", filter_.barrier.D);
@@ -89,56 +171,143 @@ void H5TraceSink::Begin(const TraceInfo& info) {
     file_->Attr(group_, "c_P", filter_.c_P);
   }
   file_->Attr(group_, "record_every", static_cast<std::int64_t>(info.record_every));
-  const size_t frames = chunk_;
-  t_.reserve(frames);
-  p_.reserve(frames * na * n);
-  v_.reserve(frames * na * n);
-  vs_.reserve(frames * na * n);
-  vc_.reserve(frames * na * n);
-  d_.reserve(frames * na);
-  z_.reserve(frames * info.total_state);
-  min_.reserve(frames);
-  status_.reserve(frames * na);
-  active_.reserve(frames * na * kMaxQpVars);
+  file_->Attr(group_, "record_every_auto",
+              static_cast<std::int64_t>(options_.record_every_auto ? 1 : 0));
+}
+
+void H5TraceSink::Push(Column* c, const void* data, std::size_t bytes) {
+  const auto* b = static_cast<const unsigned char*>(data);
+  c->buffer.insert(c->buffer.end(), b, b + bytes);
+}
+
+void H5TraceSink::Gather(Column* c, const void* data, std::size_t per_agent,
+                         std::size_t elem_bytes) {
+  const auto* b = static_cast<const unsigned char*>(data);
+  const std::size_t stride = per_agent * elem_bytes;
+  for (const auto& [first, last] : agent_ranges_) {
+    Push(c, b + first * stride, (last - first) * stride);
+  }
+}
+
+void H5TraceSink::Flush(Column* c) {
+  if (c->stream < 0 || c->buffered == 0) return;
+  file_->AppendRows(c->stream, c->buffered, c->buffer.data());
+  c->buffer.clear();
+  c->buffered = 0;
 }
 
 bool H5TraceSink::Record(const TraceFrame& f) {
-  const int na = info_.num_agents, n = info_.dim;
-  t_.push_back(f.t);
-  p_.insert(p_.end(), f.p, f.p + na * n);
-  v_.insert(v_.end(), f.v, f.v + na * n);
-  vs_.insert(vs_.end(), f.v_star, f.v_star + na * n);
-  vc_.insert(vc_.end(), f.v_c, f.v_c + na * n);
-  d_.insert(d_.end(), f.d, f.d + na);
-  z_.insert(z_.end(), f.z, f.z + info_.total_state);
-  min_.push_back(f.min_distance);
-  status_.insert(status_.end(), f.status, f.status + na);
-  active_.insert(active_.end(), f.active, f.active + na * kMaxQpVars);
-  if (++buffered_ >= chunk_) Flush();
+  if (bad_selection_) return false;
+  const std::size_t n = info_.dim, db = sizeof(double);
+  auto done = [&](Column* c) {
+    if (++c->buffered >= c->chunk_rows) Flush(c);
+  };
+  Push(&t_, &f.t, db);
+  done(&t_);
+  for (int k = 0; k < kNumTraceFields; ++k) {
+    Column* c = &fields_[k];
+    if (c->stream < 0) continue;
+    switch (static_cast<TraceField>(k)) {
+      case TraceField::kP:
+        Gather(c, f.p, n, db);
+        break;
+      case TraceField::kV:
+        Gather(c, f.v, n, db);
+        break;
+      case TraceField::kVStar:
+        Gather(c, f.v_star, n, db);
+        break;
+      case TraceField::kVC:
+        Gather(c, f.v_c, n, db);
+        break;
+      case TraceField::kD:
+        Gather(c, f.d, 1, db);
+        break;
+      case TraceField::kStatus:
+        Gather(c, f.status, 1, sizeof(std::int8_t));
+        break;
+      case TraceField::kActive:
+        Gather(c, f.active, kMaxQpVars, sizeof(std::int32_t));
+        break;
+      case TraceField::kZ:
+        for (const auto& [first, last] : state_ranges_) {
+          Push(c, f.z + first, (last - first) * db);
+        }
+        break;
+      case TraceField::kMinDistance:
+        Push(c, &f.min_distance, db);
+        break;
+    }
+    done(c);
+  }
   return file_->ok();
 }
 
-void H5TraceSink::Flush() {
-  if (buffered_ == 0) return;
-  const std::uint64_t r = buffered_;
-  file_->AppendRows(s_t_, r, t_.data());
-  file_->AppendRows(s_p_, r, p_.data());
-  file_->AppendRows(s_v_, r, v_.data());
-  file_->AppendRows(s_vs_, r, vs_.data());
-  file_->AppendRows(s_vc_, r, vc_.data());
-  file_->AppendRows(s_d_, r, d_.data());
-  file_->AppendRows(s_status_, r, status_.data());
-  file_->AppendRows(s_active_, r, active_.data());
-  if (info_.total_state > 0) file_->AppendRows(s_z_, r, z_.data());
-  file_->AppendRows(s_min_, r, min_.data());
-  t_.clear(), p_.clear(), v_.clear(), vs_.clear(), vc_.clear(), d_.clear(), z_.clear(),
-      min_.clear(), status_.clear(), active_.clear();
-  buffered_ = 0;
+void H5TraceSink::End(const RunSummary& summary) {
+  Flush(&t_);
+  for (Column& c : fields_) Flush(&c);
+  WriteMetricAttrs(file_, group_, summary);
 }
 
-void H5TraceSink::End(const RunSummary& summary) {
-  Flush();
-  WriteMetricAttrs(file_, group_, summary);
+TraceShape RecordedShape(const Scenario& s) {
+  TraceShape shape;
+  shape.dim = s.dimension;
+  shape.fields = s.output.fields;
+  auto states = [](const AgentSpec& a) {
+    return static_cast<std::uint64_t>(a.actuation.StateDim());
+  };
+  if (s.output.agents.empty()) {
+    shape.agents = s.agents.size();
+    for (const AgentSpec& a : s.agents) shape.state += states(a);
+  } else {
+    shape.agents = s.output.agents.size();
+    for (int i : s.output.agents) shape.state += states(s.agents[i]);
+  }
+  return shape;
+}
+
+std::uint64_t TraceFrameBytes(const TraceShape& shape) {
+  const std::uint64_t na = shape.agents, n = static_cast<std::uint64_t>(shape.dim);
+  auto has = [&](TraceField f) { return shape.fields[static_cast<int>(f)]; };
+  std::uint64_t b = 8;  // t
+  for (TraceField f : {TraceField::kP, TraceField::kV, TraceField::kVStar, TraceField::kVC}) {
+    if (has(f)) b += 8 * n * na;
+  }
+  if (has(TraceField::kD)) b += 8 * na;
+  if (has(TraceField::kStatus)) b += na;
+  if (has(TraceField::kActive)) b += 4 * kMaxQpVars * na;
+  if (has(TraceField::kZ)) b += 8 * shape.state;
+  if (has(TraceField::kMinDistance)) b += 8;
+  return b;
+}
+
+std::uint64_t TraceFrames(long steps, int record_every) {
+  const std::uint64_t s = steps > 0 ? static_cast<std::uint64_t>(steps) : 0;
+  const std::uint64_t k = static_cast<std::uint64_t>(std::max(record_every, 1));
+  return (s + k - 1) / k + 1;
+}
+
+std::uint64_t EstimateTraceBytes(const TraceShape& shape, long steps, int record_every,
+                                 int runs) {
+  return TraceFrames(steps, record_every) * TraceFrameBytes(shape) *
+         static_cast<std::uint64_t>(std::max(runs, 0));
+}
+
+int DefaultRecordEvery(const TraceShape& shape, long steps, int runs, std::uint64_t budget) {
+  const std::uint64_t s = steps > 0 ? static_cast<std::uint64_t>(steps) : 0;
+  const std::uint64_t per_frame = TraceFrameBytes(shape) * static_cast<std::uint64_t>(std::max(runs, 1));
+  const std::uint64_t fewest = s > 0 ? s : 1;  // K giving the fewest frames (2, or 1 when s = 0)
+  const std::uint64_t max_frames = budget / per_frame;
+  // TraceFrames = ceil(s / K) + 1 <= max_frames  <=>  K >= ceil(s / (max_frames - 1)).
+  std::uint64_t k = fewest;
+  if (max_frames >= 2) k = std::max<std::uint64_t>(1, (s + (max_frames - 2)) / (max_frames - 1));
+  k = std::min(k, fewest);
+  return static_cast<int>(std::min<std::uint64_t>(k, std::numeric_limits<int>::max()));
+}
+
+int ResolveRecordEvery(const Scenario& s, int runs) {
+  if (!s.record_every_auto) return s.simulation.record_every;
+  return DefaultRecordEvery(RecordedShape(s), s.simulation.Steps(), runs);
 }
 
 }  // namespace safeqp
