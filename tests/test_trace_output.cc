@@ -56,7 +56,9 @@ class H5File {
   }
   H5File(const H5File&) = delete;
   H5File& operator=(const H5File&) = delete;
-  bool Has(const std::string& object) const { return H5Lexists(id, object.c_str(), H5P_DEFAULT) > 0; }
+  bool Has(const std::string& object) const {
+    return H5Lexists(id, object.c_str(), H5P_DEFAULT) > 0;
+  }
   hid_t id = -1;
 };
 
@@ -231,8 +233,8 @@ MemorySink RunBoth(const Scenario& s, const std::string& path,
 /// The reference's per-agent array `all` (frames x agents x per_agent)
 /// restricted to `agents`.
 template <typename T>
-std::vector<T> Select(const std::vector<T>& all, std::size_t frames, int num_agents,
-                      int per_agent, const std::vector<int>& agents) {
+std::vector<T> Select(const std::vector<T>& all, std::size_t frames, int num_agents, int per_agent,
+                      const std::vector<int>& agents) {
   std::vector<T> out;
   for (std::size_t k = 0; k < frames; ++k) {
     for (int a : agents) {
@@ -269,8 +271,8 @@ TEST_CASE("Every trace dataset is chunked, shuffled and deflate-compressed", "[t
   const H5File f(file.path());
   REQUIRE(f.id >= 0);
   const hsize_t frames = mem.t.size();
-  for (const std::string name : {"t", "p", "v", "v_star", "v_c", "d", "status", "active", "z",
-                                 "min_distance"}) {
+  for (const std::string name :
+       {"t", "p", "v", "v_star", "v_c", "d", "status", "active", "z", "min_distance"}) {
     CAPTURE(name);
     REQUIRE(f.Has("/rp/" + name));
     const Storage st = StorageOf(f, "/rp/" + name);
@@ -363,8 +365,9 @@ TEST_CASE("By default the trace holds every field of every agent, equal to the M
 }
 
 TEST_CASE("output.fields and output.agents record exactly the selection", "[trace_output]") {
-  const Scenario s = Load(kFourAgents + "output:\n  fields: [d, z, p, status]\n"
-                                        "  agents: [a3, a2, a4]\n");
+  const Scenario s = Load(kFourAgents +
+                          "output:\n  fields: [d, z, p, status]\n"
+                          "  agents: [a3, a2, a4]\n");
   REQUIRE(s.output.agents == std::vector<int>{1, 2, 3});
   TempFile file("safeqp_trace_selected");
   safeqp::TraceWriterOptions options;
@@ -444,8 +447,8 @@ TEST_CASE("TraceFrameBytes adds the bytes of each recorded dataset", "[trace_out
   const MemorySink m = RunBoth(s, file.path(), raw);
   const H5File f(file.path());
   hsize_t stored = 0;
-  for (const char* name : {"t", "p", "v", "v_star", "v_c", "d", "status", "active", "z",
-                           "min_distance"}) {
+  for (const char* name :
+       {"t", "p", "v", "v_star", "v_c", "d", "status", "active", "z", "min_distance"}) {
     const hid_t set = H5Dopen2(f.id, (std::string("/rp/") + name).c_str(), H5P_DEFAULT);
     stored += H5Dget_storage_size(set);
     H5Dclose(set);
@@ -599,8 +602,7 @@ TEST_CASE("An unknown output field lists the valid ones and suggests the nearest
           "[trace_output][loader]") {
   CheckOnlyError("unknown_field", "output.fields[1]", 19, 15,
                  {"unknown trace field 'v_str'", "did you mean 'v_star'?",
-                  "p, v, v_star, v_c, d, status, active, z, min_distance",
-                  "t is always recorded"});
+                  "p, v, v_star, v_c, d, status, active, z, min_distance", "t is always recorded"});
 }
 
 TEST_CASE("A field listed twice is an error naming the first entry", "[trace_output][loader]") {
@@ -641,8 +643,9 @@ TEST_CASE("output.fields must be a sequence", "[trace_output][loader]") {
 
 TEST_CASE("Every output key is read; t may be listed; agents keep scenario order",
           "[trace_output][loader]") {
-  const Scenario s = Load(kFourAgents + "output:\n  fields: [t, min_distance, v]\n"
-                                        "  agents: [a4, a1]\n");
+  const Scenario s = Load(kFourAgents +
+                          "output:\n  fields: [t, min_distance, v]\n"
+                          "  agents: [a4, a1]\n");
   for (int k = 0; k < safeqp::kNumTraceFields; ++k) {
     const TraceField f = static_cast<TraceField>(k);
     CAPTURE(safeqp::ToString(f));
@@ -679,7 +682,8 @@ TEST_CASE("run refuses a trace larger than the free disk space before simulating
   // 100 agents recording every step of 10^9 steps: ~9.5 TiB before compression.
   std::string text = "name: huge\nsafety: {D: 0.3, D_s: 0.4}\nagents:\n";
   for (int i = 0; i < 100; ++i) {
-    text += "  - {position: [" + std::to_string(i) + ", 0], command: {type: constant, velocity: "
+    text += "  - {position: [" + std::to_string(i) +
+            ", 0], command: {type: constant, velocity: "
             "[0, 1]}}\n";
   }
   text += "filters: [{type: rp}]\nsimulation: {dt: 0.001, duration: 1000000, record_every: 1}\n";

@@ -73,8 +73,8 @@ std::string RunPlanProblem(const RunPlan& p) {
   if (p.free_bytes > 0 && p.trace_bytes > p.free_bytes) {
     return "the trace needs up to " + FormatBytes(p.trace_bytes) + " (" + std::to_string(p.runs) +
            " run(s) x " + std::to_string(p.frames) + " frames x " + FormatBytes(p.frame_bytes) +
-           " per frame before compression, plus partly filled chunks) but " + p.directory + " has " +
-           FormatBytes(p.free_bytes) +
+           " per frame before compression, plus partly filled chunks) but " + p.directory +
+           " has " + FormatBytes(p.free_bytes) +
            " free; record fewer frames (simulation.record_every or --record-every; now " +
            std::to_string(p.record_every) +
            "), fewer fields (output.fields) or fewer agents (output.agents)";

@@ -33,10 +33,10 @@ struct RunPlan {
   /// the uncompressed data of every run (EstimateTraceBytes) plus one whole
   /// chunk per dataset of every run (the last chunk may be partly filled).
   std::uint64_t trace_bytes = 0;
-  std::string directory;            ///< Where the trace is written.
-  std::uint64_t free_bytes = 0;     ///< Available there; 0 when unknown.
-  std::uint64_t memory_bytes = 0;   ///< EstimateRunMemory.
-  std::uint64_t physical_bytes = 0; ///< Physical memory; 0 when unknown.
+  std::string directory;             ///< Where the trace is written.
+  std::uint64_t free_bytes = 0;      ///< Available there; 0 when unknown.
+  std::uint64_t memory_bytes = 0;    ///< EstimateRunMemory.
+  std::uint64_t physical_bytes = 0;  ///< Physical memory; 0 when unknown.
 };
 
 /// Rough memory a run of `s` allocates once the scenario is loaded, bytes:

@@ -64,8 +64,9 @@ void H5TraceSink::Open(Column* c, const std::string& name, H5Writer::Type type,
   std::vector<std::uint64_t> chunk = {1};
   chunk.insert(chunk.end(), inner.begin(), inner.end());
   if (c->frame_bytes <= budget) {
-    chunk[0] = std::max<std::uint64_t>(
-        1, std::min({kTraceMaxChunkFrames, frames, budget / std::max<std::size_t>(c->frame_bytes, 1)}));
+    chunk[0] =
+        std::max<std::uint64_t>(1, std::min({kTraceMaxChunkFrames, frames,
+                                             budget / std::max<std::size_t>(c->frame_bytes, 1)}));
   } else {
     // One frame is too big for a chunk: split the first inner axis (agents,
     // or z's states) into equal pieces within the budget.
@@ -287,15 +288,15 @@ std::uint64_t TraceFrames(long steps, int record_every) {
   return (s + k - 1) / k + 1;
 }
 
-std::uint64_t EstimateTraceBytes(const TraceShape& shape, long steps, int record_every,
-                                 int runs) {
+std::uint64_t EstimateTraceBytes(const TraceShape& shape, long steps, int record_every, int runs) {
   return TraceFrames(steps, record_every) * TraceFrameBytes(shape) *
          static_cast<std::uint64_t>(std::max(runs, 0));
 }
 
 int DefaultRecordEvery(const TraceShape& shape, long steps, int runs, std::uint64_t budget) {
   const std::uint64_t s = steps > 0 ? static_cast<std::uint64_t>(steps) : 0;
-  const std::uint64_t per_frame = TraceFrameBytes(shape) * static_cast<std::uint64_t>(std::max(runs, 1));
+  const std::uint64_t per_frame =
+      TraceFrameBytes(shape) * static_cast<std::uint64_t>(std::max(runs, 1));
   const std::uint64_t fewest = s > 0 ? s : 1;  // K giving the fewest frames (2, or 1 when s = 0)
   const std::uint64_t max_frames = budget / per_frame;
   // TraceFrames = ceil(s / K) + 1 <= max_frames  <=>  K >= ceil(s / (max_frames - 1)).

@@ -86,7 +86,7 @@ void WriteMetricAttrs(H5Writer* file, const std::string& group, const RunSummary
 struct TraceWriterOptions {
   OutputConfig output;             ///< Fields and agents recorded (agent indices < num_agents).
   bool record_every_auto = false;  ///< Stored as attribute record_every_auto.
-  int deflate_level = kTraceDeflateLevel;  ///< 1..9; 0 stores chunks uncompressed.
+  int deflate_level = kTraceDeflateLevel;        ///< 1..9; 0 stores chunks uncompressed.
   std::uint64_t chunk_bytes = kTraceChunkBytes;  ///< >= 1.
 };
 
@@ -138,8 +138,8 @@ class H5TraceSink final : public TraceSink {
 /// The per-frame content of one run's trace, as the size estimates see it.
 struct TraceShape {
   int dim = 2;
-  std::uint64_t agents = 0;  ///< Recorded agents.
-  std::uint64_t state = 0;   ///< Actuation states of the recorded agents, summed.
+  std::uint64_t agents = 0;                    ///< Recorded agents.
+  std::uint64_t state = 0;                     ///< Actuation states of the recorded agents, summed.
   std::array<bool, kNumTraceFields> fields{};  ///< As OutputConfig::fields.
 };
 
