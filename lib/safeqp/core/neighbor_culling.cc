@@ -13,6 +13,28 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // Margin covering the rounding of phi and of its bounds (file comment).
 constexpr double kPhiMargin = 1e-12;
 
+// pt = p - x and |pt|^2, in the operation order of SafetyFilter::Geometry, so
+// the culled rows and phi_kj are the bits the filter computes.
+inline double Relative(const double* p, const double* x, int n, double* pt) {
+  double d2 = 0.0;
+  for (int a = 0; a < n; ++a) {
+    pt[a] = p[a] - x[a];
+    d2 += pt[a] * pt[a];
+  }
+  return d2;
+}
+
+// phat = pt / dist (Geometry's order) and K = A^r_k^T (-phat).
+inline void Unit(const double* pt, double dist, int n, double* ph) {
+  const double inv = 1.0 / dist;
+  for (int a = 0; a < n; ++a) ph[a] = pt[a] * inv;
+}
+inline double RowK(const double* ak, const double* ph, int n) {
+  double K = 0.0;
+  for (int a = 0; a < n; ++a) K -= ak[a] * ph[a];
+  return K;
+}
+
 std::string Num(double v) {
   std::ostringstream os;
   os << v;
@@ -209,12 +231,7 @@ struct QpCertifier {
     const double* x = tree.Point(slot);
     // The row as Geometry builds it, tested as the solver tests it.
     double pt[kMaxDim];
-    double d2 = 0.0;
-    for (int a = 0; a < n; ++a) {
-      pt[a] = p[a] - x[a];
-      d2 += pt[a] * pt[a];
-    }
-    const double dist = std::sqrt(d2);
+    const double dist = std::sqrt(Relative(p, x, n, pt));
     const double inv = 1.0 / dist;
     const double as = barrier.Offset(dist) * inv_scale;
     double gx = 0.0, g2 = 0.0;
@@ -288,23 +305,15 @@ struct RprfCertifier {
     if (cert == nullptr && s->stamp[id] == s->epoch) return;
     const double* x = tree.Point(slot);
     double pt[kMaxDim], ph[kMaxDim];
-    double d2 = 0.0;
-    for (int a = 0; a < n; ++a) {
-      pt[a] = p[a] - x[a];
-      d2 += pt[a] * pt[a];
-    }
+    const double d2 = Relative(p, x, n, pt);
     if (d2 <= R2) return;  // near for the certificate's lifetime
     const double dist = std::sqrt(d2);
-    const double inv = 1.0 / dist;
-    for (int a = 0; a < n; ++a) ph[a] = pt[a] * inv;
+    Unit(pt, dist, n, ph);
     const double as = barrier.Offset(dist) * inv_scale;
     const double drift = rho > 0.0 ? culler.PhiLipschitz(dist - rho) * rho : 0.0;
     bool keep = false;
     for (int k : s->open) {
-      const double* ak = rows + k * n;
-      double K = 0.0;
-      for (int a = 0; a < n; ++a) K -= ak[a] * ph[a];
-      const double phi = ReshapingTerm(K, as, c_A, c_K, cp);
+      const double phi = ReshapingTerm(RowK(rows + k * n, ph, n), as, c_A, c_K, cp);
       if (phi > s->best[k]) {
         s->best[k] = phi;
         s->argmax[k] = id;
@@ -491,24 +500,15 @@ void NeighborCuller::EvaluateRprf(int i, const KdTree& tree, const double* all, 
   for (int q = 0; q < m0 && !singular; ++q) {
     const double* x = &s->coords[static_cast<size_t>(q) * n];
     double pt[kMaxDim], ph[kMaxDim];
-    double d2 = 0.0;
-    for (int a = 0; a < n; ++a) {
-      pt[a] = p[a] - x[a];
-      d2 += pt[a] * pt[a];
-    }
-    const double dist = std::sqrt(d2);
+    const double dist = std::sqrt(Relative(p, x, n, pt));
     if (!(dist > kSingularDistance)) {
       singular = true;
       break;
     }
-    const double inv = 1.0 / dist;
-    for (int a = 0; a < n; ++a) ph[a] = pt[a] * inv;
+    Unit(pt, dist, n, ph);
     const double as = b.Offset(dist) * inv_scale;
     for (int k = 0; k < n_p; ++k) {
-      const double* ak = rows + k * n;
-      double K = 0.0;
-      for (int a = 0; a < n; ++a) K -= ak[a] * ph[a];
-      const double phi = ReshapingTerm(K, as, c_A, c_K, cp);
+      const double phi = ReshapingTerm(RowK(rows + k * n, ph, n), as, c_A, c_K, cp);
       if (phi > s->best[k]) {
         s->best[k] = phi;
         s->argmax[k] = s->ids[q];
