@@ -39,7 +39,6 @@
 // Random configurations come from fixed-seed std::mt19937_64 generators.
 #include <algorithm>
 #include <array>
-#include <chrono>
 #include <cmath>
 #include <functional>
 #include <iomanip>
@@ -832,10 +831,6 @@ Tally RunOracle(const OracleRun& run) {
   return total;
 }
 
-double Seconds(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
 }  // namespace
 
 // ---------------------------------------------------------------------------
@@ -966,11 +961,10 @@ TEST_CASE("global_phi_bound covers phi of every culled neighbour", "[culling]") 
 }
 
 TEST_CASE("Exact culling equals every-neighbour evaluation: conventional QP", "[culling]") {
-  const auto t0 = std::chrono::steady_clock::now();
   Tally t;
   t.Add(RunOracle({FilterType::kConventional, 2, 1, {1, 2, 6, 20, 60, 150, 500}, 101}));
   t.Add(RunOracle({FilterType::kConventional, 3, 1, {3, 30, 120, 300}, 102}));
-  WARN("conventional: " << t.Summary() << "\n  " << Seconds(t0) << " s");
+  WARN("conventional: " << t.Summary());
   CHECK(t.status[static_cast<int>(FilterStatus::kInfeasible)] > 0);
   CHECK(t.status[static_cast<int>(FilterStatus::kOk)] > 0);
   CHECK(t.conflicts_checked > 0);
@@ -979,11 +973,10 @@ TEST_CASE("Exact culling equals every-neighbour evaluation: conventional QP", "[
 }
 
 TEST_CASE("Exact culling equals every-neighbour evaluation: RP", "[culling]") {
-  const auto t0 = std::chrono::steady_clock::now();
   Tally t;
   t.Add(RunOracle({FilterType::kRp, 2, 1, {1, 2, 6, 20, 60, 150, 500}, 201}));
   t.Add(RunOracle({FilterType::kRp, 3, 1, {3, 30, 120, 300}, 202}));
-  WARN("RP: " << t.Summary() << "\n  " << Seconds(t0) << " s");
+  WARN("RP: " << t.Summary());
   CHECK(t.status[static_cast<int>(FilterStatus::kOk)] > 0);
   CHECK(t.stats.fallbacks > 0);
   CHECK(t.stats.added > 0);
@@ -992,9 +985,8 @@ TEST_CASE("Exact culling equals every-neighbour evaluation: RP", "[culling]") {
 }
 
 TEST_CASE("Exact culling equals every-neighbour evaluation bitwise: RPRF 2-D", "[culling]") {
-  const auto t0 = std::chrono::steady_clock::now();
   Tally t = RunOracle({FilterType::kRprf, 2, 1, {1, 2, 6, 20, 60, 150, 500}, 301});
-  WARN("RPRF 2-D: " << t.Summary() << "\n  " << Seconds(t0) << " s");
+  WARN("RPRF 2-D: " << t.Summary());
   CHECK(t.status[static_cast<int>(FilterStatus::kOk)] > 0);
   CHECK(t.status[static_cast<int>(FilterStatus::kBraking)] > 0);
   CHECK(t.stats.fallbacks > 0);
@@ -1003,16 +995,14 @@ TEST_CASE("Exact culling equals every-neighbour evaluation bitwise: RPRF 2-D", "
 
 TEST_CASE("Exact culling equals every-neighbour evaluation bitwise: RPRF 3-D fibonacci",
           "[culling]") {
-  const auto t0 = std::chrono::steady_clock::now();
   Tally t = RunOracle({FilterType::kRprf, 3, 1, {1, 4, 30, 120, 300}, 401});
-  WARN("RPRF 3-D: " << t.Summary() << "\n  " << Seconds(t0) << " s");
+  WARN("RPRF 3-D: " << t.Summary());
   CHECK(t.status[static_cast<int>(FilterStatus::kOk)] > 0);
   CHECK(t.stats.fallbacks > 0);
 }
 
 TEST_CASE("Exact culling equals every-neighbour evaluation on 500-agent snapshots",
           "[culling][slow]") {
-  const auto t0 = std::chrono::steady_clock::now();
   for (const FilterType type : {FilterType::kConventional, FilterType::kRp, FilterType::kRprf}) {
     for (const int dim : {2, 3}) {
       Tally t = RunOracle({type,
@@ -1024,7 +1014,6 @@ TEST_CASE("Exact culling equals every-neighbour evaluation on 500-agent snapshot
       CHECK(t.status[static_cast<int>(FilterStatus::kSolverFailure)] == 0);
     }
   }
-  WARN(Seconds(t0) << " s");
 }
 
 // ---------------------------------------------------------------------------
@@ -1556,7 +1545,6 @@ struct Trajectory {
 }  // namespace
 
 TEST_CASE("RPRF certificates carried along trajectories keep every answer bitwise", "[culling]") {
-  const auto t0 = std::chrono::steady_clock::now();
   std::mt19937_64 rng(6161);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   std::normal_distribution<double> g(0.0, 1.0);
@@ -1607,7 +1595,7 @@ TEST_CASE("RPRF certificates carried along trajectories keep every answer bitwis
       }
     }
   }
-  WARN("RPRF with certificates: " << total.Summary() << "\n  " << Seconds(t0) << " s");
+  WARN("RPRF with certificates: " << total.Summary());
   CHECK(total.live_certificates > 0);
 }
 
@@ -1740,7 +1728,6 @@ void CheckCertificate(const SafetyFilter& f, const NeighborCuller& culler, const
 
 TEST_CASE("RPRF certificates: no neighbour left out can overtake a row bound within the lifetime",
           "[culling]") {
-  const auto t0 = std::chrono::steady_clock::now();
   std::mt19937_64 rng(7272);
   long certificates = 0, pairs = 0, adversarial_moves = 0;
   Tally total;
@@ -1808,7 +1795,7 @@ TEST_CASE("RPRF certificates: no neighbour left out can overtake a row bound wit
   }
   WARN("certificates checked " << certificates << ", (neighbour, row) pairs examined " << pairs
                                << ", adversarial moves " << adversarial_moves << "\n  "
-                               << total.Summary() << "\n  " << Seconds(t0) << " s");
+                               << total.Summary());
   CHECK(certificates > 0);
   CHECK(pairs > 0);
 }
