@@ -379,6 +379,79 @@ TEST_CASE("KdTree Search visits every point once when Visit always returns true"
   }
 }
 
+TEST_CASE("KdTree SearchOpen answers each query as a brute-force scan does", "[culling][kdtree]") {
+  // Query k: the points with |x - c_k|^2 <= r_k^2 (a ball per query). A node
+  // keeps the queries whose ball meets its box; a point reports each open
+  // query it satisfies. Expected: a scan of every point for every query.
+  struct Balls {
+    const KdTree& tree;
+    const std::vector<double>& centres;  // queries x dim
+    const std::vector<double>& r2;
+    int dim;
+    std::vector<std::vector<int>> found;  // per query: ids
+    long tests = 0;
+    int Visit(const KdTree::Node& nd, const int* open, int n_open, int* still) {
+      int count = 0;
+      for (int q = 0; q < n_open; ++q) {
+        ++tests;
+        if (tree.BoxDistance2(nd, &centres[open[q] * dim]) <= r2[open[q]]) still[count++] = open[q];
+      }
+      return count;
+    }
+    void Point(int slot, const int* open, int n_open) {
+      const double* x = tree.Point(slot);
+      for (int q = 0; q < n_open; ++q) {
+        const double* c = &centres[open[q] * dim];
+        double d2 = 0.0;
+        for (int a = 0; a < dim; ++a) d2 += (x[a] - c[a]) * (x[a] - c[a]);
+        if (d2 <= r2[open[q]]) found[open[q]].push_back(tree.Id(slot));
+      }
+    }
+  };
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> u(-1.2, 1.2), rad(0.0, 0.5);
+  for (const int dim : {2, 3}) {
+    for (const Layout layout : {Layout::kUniform, Layout::kClustered, Layout::kLattice}) {
+      for (const int num : {0, 1, KdTree::kLeafSize + 1, 300, 2000}) {
+        INFO("dim " << dim << ", " << Name(layout) << ", " << num << " points");
+        const std::vector<double> pts = MakePoints(rng, num, dim, layout);
+        KdTree tree;
+        tree.Build(pts.data(), num, dim);
+        const int queries = 23;
+        std::vector<double> centres(queries * dim), r2(queries);
+        for (double& c : centres) c = u(rng);
+        for (double& r : r2) r = rad(rng) * rad(rng);
+        // A subset of the queries, in a scrambled order, is searched.
+        std::vector<int> first;
+        for (int k = queries - 1; k >= 0; k -= 2) first.push_back(k);
+        std::vector<int> pool(tree.PoolSize(static_cast<int>(first.size())));
+        std::copy(first.begin(), first.end(), pool.begin());
+        Balls v{tree, centres, r2, dim, std::vector<std::vector<int>>(queries)};
+        tree.SearchOpen(centres.data(), v, pool.data(), static_cast<int>(first.size()));
+        long brute_tests = 0;
+        for (int k = 0; k < queries; ++k) {
+          std::vector<int> want;
+          const bool searched = std::find(first.begin(), first.end(), k) != first.end();
+          for (int id = 0; id < num && searched; ++id) {
+            double d2 = 0.0;
+            for (int a = 0; a < dim; ++a) {
+              d2 += (pts[id * dim + a] - centres[k * dim + a]) * (pts[id * dim + a] - centres[k * dim + a]);
+            }
+            if (d2 <= r2[k]) want.push_back(id);
+            ++brute_tests;
+          }
+          std::vector<int> got = v.found[k];
+          std::sort(got.begin(), got.end());
+          CAPTURE(k);
+          CHECK(got == want);
+        }
+        // Pruning per query: far fewer node tests than a scan of every point.
+        if (num >= 2000) CHECK(v.tests < brute_tests / 4);
+      }
+    }
+  }
+}
+
 TEST_CASE("KdTree box distances bound every point of the box", "[culling][kdtree]") {
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> u(-8.0, 8.0);

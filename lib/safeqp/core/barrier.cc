@@ -13,31 +13,6 @@ const char* ToString(AlphaFamily f) {
   return f == AlphaFamily::kLinear ? "linear" : "cubic";
 }
 
-double BarrierParams::Mu(double s) const {
-  switch (mu) {
-    case MuFamily::kInverse:
-      return 1.0 / (s + D_s);
-    case MuFamily::kExponential:
-      return std::exp(-mu_k * s) / D_s;
-  }
-  return 0.0;
-}
-
-double BarrierParams::Alpha(double r) const {
-  switch (alpha) {
-    case AlphaFamily::kLinear:
-      return alpha_c * r;
-    case AlphaFamily::kCubic:
-      return alpha_c * r + alpha_c3 * r * r * r;
-  }
-  return 0.0;
-}
-
-double BarrierParams::Offset(double dist) const {
-  const double mu0 = 1.0 / D_s;  // mu(0) for both families.
-  return Alpha(Mu(dist - D_s) - mu0);
-}
-
 namespace {
 bool Finite(double v) { return std::isfinite(v); }
 std::string Num(double v) {

@@ -14,6 +14,7 @@
 #ifndef SAFEQP_CORE_BARRIER_H_
 #define SAFEQP_CORE_BARRIER_H_
 
+#include <cmath>
 #include <string>
 
 #include "safeqp/core/problem.h"
@@ -49,6 +50,20 @@ struct BarrierParams {
 /// Name of a family as used in scenario files.
 const char* ToString(MuFamily f);
 const char* ToString(AlphaFamily f);
+
+// Inline: the filters and the culling evaluate these for every neighbour row.
+inline double BarrierParams::Mu(double s) const {
+  return mu == MuFamily::kInverse ? 1.0 / (s + D_s) : std::exp(-mu_k * s) / D_s;
+}
+
+inline double BarrierParams::Alpha(double r) const {
+  return alpha == AlphaFamily::kLinear ? alpha_c * r : alpha_c * r + alpha_c3 * r * r * r;
+}
+
+inline double BarrierParams::Offset(double dist) const {
+  const double mu0 = 1.0 / D_s;  // mu(0) for both families.
+  return Alpha(Mu(dist - D_s) - mu0);
+}
 
 }  // namespace safeqp
 

@@ -72,6 +72,10 @@ CullingScratch::CullingScratch(int num_points, int dim, int basis_rows) {
   kept.assign(num_points, 0u);
   violated.reserve(num_points);
   open.reserve(std::max(basis_rows, 0));
+  // KdTree::PoolSize: median splits give a height of at most log2(num) + 2.
+  int levels = 3;
+  while ((1 << (levels - 3)) < num_points && levels < 40) ++levels;
+  row_pool.assign(static_cast<size_t>(levels + 2) * std::max(basis_rows, 0), 0);
 }
 
 NeighborCuller::NeighborCuller(const SafetyFilter& filter, const CullingConfig& config,
@@ -270,9 +274,10 @@ struct RprfCertifier {
   int n;
   bool overflow = false;
 
-  bool Visit(const KdTree::Node& nd) const {
+  // Writes the rows of `open` the node cannot prune to `still_open`.
+  int Visit(const KdTree::Node& nd, const int* open, int n_open, int* still_open) const {
     const double far2 = tree.BoxFarDistance2(nd, p);
-    if (far2 <= R2) return false;
+    if (far2 <= R2) return 0;
     const double r_lo = std::max(std::sqrt(tree.BoxDistance2(nd, p)), R);
     const double r_hi = std::sqrt(far2);
     const double a_hi = barrier.Offset(r_lo) * inv_scale;
@@ -282,7 +287,9 @@ struct RprfCertifier {
     const double peak_hi = negative ? culler.PhiPeak(a_hi) : 0.0;
     const double peak_lo = negative ? culler.PhiPeak(a_lo) : 0.0;
     const double drift = rho > 0.0 ? culler.PhiLipschitz(r_lo - rho) * rho : 0.0;
-    for (int k : s->open) {
+    int count = 0;
+    for (int q = 0; q < n_open; ++q) {
+      const int k = open[q];
       const double* ak = rows + k * n;
       double c = 0.0, e = 0.0;
       for (int a = 0; a < n; ++a) {
@@ -296,11 +303,14 @@ struct RprfCertifier {
       const double bound =
           negative ? culler.PhiUpperBoundNegative(K_lo, K_hi, a_lo, a_hi, peak_lo, peak_hi)
                    : culler.PhiUpperBound(K_lo, K_hi, a_lo, a_hi);
-      if (bound + drift + kPhiMargin * (std::fabs(target) + cp) > target) return true;
+      if (bound + drift + kPhiMargin * (std::fabs(target) + cp) > target) still_open[count++] = k;
     }
-    return false;
+    return count;
   }
-  void Point(int slot) {
+  // A row pruned at an ancestor box has phi_kj + drift below its target for
+  // every point of the box (targets only rise): it cannot raise the row's
+  // maximum nor need the point kept, so only the leaf's open rows are tested.
+  void Point(int slot, const int* open, int n_open) {
     const int id = tree.Id(slot);
     if (cert == nullptr && s->stamp[id] == s->epoch) return;
     const double* x = tree.Point(slot);
@@ -312,7 +322,8 @@ struct RprfCertifier {
     const double as = barrier.Offset(dist) * inv_scale;
     const double drift = rho > 0.0 ? culler.PhiLipschitz(dist - rho) * rho : 0.0;
     bool keep = false;
-    for (int k : s->open) {
+    for (int q = 0; q < n_open; ++q) {
+      const int k = open[q];
       const double phi = ReshapingTerm(RowK(rows + k * n, ph, n), as, c_A, c_K, cp);
       if (phi > s->best[k]) {
         s->best[k] = phi;
@@ -335,6 +346,22 @@ struct RprfCertifier {
 }  // namespace
 
 namespace {
+
+// Raises best[k] to phi_kj of neighbour `id` (unit vector ph, a^s_j = as) over
+// every row, recording the maximiser; branch-free so the loop vectorises. The
+// same operations in the same order as RowK and ReshapingTerm.
+template <int N>
+void RaiseMaxima(const double* rows, int n_p, const double* ph, double as, double c_A, double c_K,
+                 double cp, int id, double* best, int* argmax) {
+  for (int k = 0; k < n_p; ++k) {
+    double K = 0.0;
+    for (int a = 0; a < N; ++a) K -= rows[k * N + a] * ph[a];
+    const double phi = ReshapingTerm(K, as, c_A, c_K, cp);
+    const bool up = phi > best[k];
+    best[k] = up ? phi : best[k];
+    argmax[k] = up ? id : argmax[k];
+  }
+}
 
 // Adds the remembered neighbours to S (those not in it yet).
 void AddMemory(int i, const int* memory, int size, int num_points, const double* all, int n,
@@ -507,12 +534,10 @@ void NeighborCuller::EvaluateRprf(int i, const KdTree& tree, const double* all, 
     }
     Unit(pt, dist, n, ph);
     const double as = b.Offset(dist) * inv_scale;
-    for (int k = 0; k < n_p; ++k) {
-      const double phi = ReshapingTerm(RowK(rows + k * n, ph, n), as, c_A, c_K, cp);
-      if (phi > s->best[k]) {
-        s->best[k] = phi;
-        s->argmax[k] = s->ids[q];
-      }
+    if (n == 2) {
+      RaiseMaxima<2>(rows, n_p, ph, as, c_A, c_K, cp, s->ids[q], s->best.data(), s->argmax.data());
+    } else {
+      RaiseMaxima<3>(rows, n_p, ph, as, c_A, c_K, cp, s->ids[q], s->best.data(), s->argmax.data());
     }
   }
   if (!singular && m0 < na_ - 1 + no_) {
@@ -556,7 +581,12 @@ void NeighborCuller::EvaluateRprf(int i, const KdTree& tree, const double* all, 
       RprfCertifier search{tree,  *this, b,    rows, c_A,    c_K,  cp,
                            inv_scale, p, region, region * region,
                            certify ? rho_ : 0.0, certify ? cert : nullptr, s, n};
-      tree.Search(p, search);
+      const int n_open = static_cast<int>(s->open.size());
+      if (static_cast<int>(s->row_pool.size()) < tree.PoolSize(n_open)) {
+        s->row_pool.resize(tree.PoolSize(n_p));  // once per world size
+      }
+      std::copy(s->open.begin(), s->open.end(), s->row_pool.begin());
+      tree.SearchOpen(p, search, s->row_pool.data(), n_open);
       for (int k : s->open) {
         const int id = s->argmax[k];
         if (id >= 0 && s->stamp[id] != s->epoch) {

@@ -140,6 +140,7 @@ struct CullingScratch {
   std::vector<double> sigma;     ///< Slack a certificate leaves row k (RPRF).
   std::vector<unsigned> kept;    ///< kept[id] == epoch: id joined the certificate.
   std::vector<int> open;         ///< Rows k not yet certified (RPRF).
+  std::vector<int> row_pool;     ///< Open-row lists of KdTree::SearchOpen (RPRF).
   std::vector<std::pair<double, int>> violated;  ///< Culled rows violated (RP).
 };
 

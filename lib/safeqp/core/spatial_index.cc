@@ -14,9 +14,10 @@ void KdTree::Build(const double* points, int num, int dim) {
   ids_.resize(num);
   for (int i = 0; i < num; ++i) ids_[i] = i;
   nodes_.clear();  // keeps capacity
+  height_ = 0;
   if (num > 0) {
     nodes_.reserve(4 * (num / kLeafSize + 1) + 1);  // a leaf holds >= kLeafSize / 2 points
-    BuildNode(0, num);
+    BuildNode(0, num, 1);
   }
   pts_.resize(static_cast<size_t>(num) * dim);
   for (int s = 0; s < num; ++s) {
@@ -25,8 +26,9 @@ void KdTree::Build(const double* points, int num, int dim) {
   src_ = nullptr;
 }
 
-int KdTree::BuildNode(int begin, int end) {
+int KdTree::BuildNode(int begin, int end, int depth) {
   const int n = dim_;
+  height_ = std::max(height_, depth);
   const int k = static_cast<int>(nodes_.size());
   nodes_.push_back(Node{});
   Node nd;
@@ -58,8 +60,8 @@ int KdTree::BuildNode(int begin, int end) {
                        const double xi = src[i * n + axis], xj = src[j * n + axis];
                        return xi < xj || (xi == xj && i < j);
                      });
-    nd.left = BuildNode(begin, mid);
-    nd.right = BuildNode(mid, end);
+    nd.left = BuildNode(begin, mid, depth + 1);
+    nd.right = BuildNode(mid, end, depth + 1);
   }
   nodes_[k] = nd;
   return k;

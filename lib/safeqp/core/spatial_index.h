@@ -80,16 +80,57 @@ class KdTree {
     }
   }
 
+  /// Branch-and-bound for several queries at once (the rows of A^r in the
+  /// culling): a query pruned at a node stays pruned in its subtree, so deeper
+  /// nodes and the points test only the queries still open.
+  /// `v.Visit(const Node&, const int* open, int n_open, int* still_open)` writes
+  /// the queries of `open` that the node cannot prune to `still_open` and
+  /// returns their number (0 prunes the node); `v.Point(slot, const int* open,
+  /// int n_open)` is called for every point of a visited leaf with the leaf's
+  /// open queries. `pool` holds the first `n0` queries and must have room for
+  /// PoolSize(n0) entries (lists of the nodes on the current path). Children
+  /// are visited nearer-to-`q` first, as in Search.
+  template <class Visitor>
+  void SearchOpen(const double* q, Visitor& v, int* pool, int n0) const {
+    if (num_ == 0 || n0 <= 0) return;
+    struct Entry {
+      int node, off, count;  // the parent's open list is pool[off, off + count)
+    };
+    Entry stack[128];
+    int top = 0;
+    stack[top++] = Entry{0, 0, n0};
+    while (top > 0) {
+      const Entry e = stack[--top];
+      const Node& nd = nodes_[e.node];
+      int* open = pool + e.off + e.count;
+      const int count = v.Visit(nd, pool + e.off, e.count, open);
+      if (count == 0) continue;
+      if (nd.left < 0) {
+        for (int s = nd.begin; s < nd.end; ++s) v.Point(s, open, count);
+        continue;
+      }
+      const int off = e.off + e.count;
+      const bool left_first = BoxDistance2(nodes_[nd.left], q) <= BoxDistance2(nodes_[nd.right], q);
+      stack[top++] = Entry{left_first ? nd.right : nd.left, off, count};
+      stack[top++] = Entry{left_first ? nd.left : nd.right, off, count};
+    }
+  }
+  /// Entries SearchOpen needs in its pool for n0 queries: one list per level.
+  int PoolSize(int n0) const { return (height_ + 2) * n0; }
+  /// Levels of the tree (1 for a single leaf).
+  int height() const { return height_; }
+
   /// Squared distance from q to the node's box (0 inside).
   double BoxDistance2(const Node& nd, const double* q) const;
   /// Squared distance from q to the farthest corner of the node's box.
   double BoxFarDistance2(const Node& nd, const double* q) const;
 
  private:
-  int BuildNode(int begin, int end);
+  int BuildNode(int begin, int end, int depth);
 
   int dim_ = 2;
   int num_ = 0;
+  int height_ = 0;
   const double* src_ = nullptr;  // valid during Build only
   std::vector<double> pts_;
   std::vector<int> ids_;
