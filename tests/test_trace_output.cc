@@ -264,10 +264,13 @@ const char* const kAllFields[] = {"p",      "v",      "v_star", "v_c",         "
 
 // --- Storage -----------------------------------------------------------------
 
-TEST_CASE("Every trace dataset is chunked, shuffled and deflate-compressed", "[trace_output]") {
+TEST_CASE("With compression on, every trace dataset is chunked, shuffled and deflated",
+          "[trace_output]") {
   const Scenario s = Load(kFourAgents);
   TempFile file("safeqp_trace_storage");
-  const MemorySink mem = RunBoth(s, file.path(), safeqp::TraceWriterOptions());
+  safeqp::TraceWriterOptions deflate;
+  deflate.deflate_level = safeqp::kTraceDeflateLevel;
+  const MemorySink mem = RunBoth(s, file.path(), deflate);
   const H5File f(file.path());
   REQUIRE(f.id >= 0);
   const hsize_t frames = mem.t.size();
@@ -428,6 +431,32 @@ TEST_CASE("TraceFrames counts the frames the simulator records", "[trace_output]
     MemorySink mem;
     safeqp::Simulate(world, *filter, s.simulation, &mem);
     CHECK(mem.t.size() == safeqp::TraceFrames(s.simulation.Steps(), k));
+  }
+}
+
+TEST_CASE("By default, datasets of at least kTraceCompressMinBytes are compressed, smaller ones "
+          "stored raw",
+          "[trace_output]") {
+  // 4 agents in 2-D for 700 s at 10 ms: p holds 70,001 frames x 64 bytes,
+  // above 4 MiB; status 70,001 x 4 bytes, below.
+  const Scenario s = Load(kFourAgents, {"simulation.duration=700", "output.fields=[p, status]"});
+  TempFile file("safeqp_trace_auto");
+  const MemorySink mem = RunBoth(s, file.path(), safeqp::TraceWriterOptions());
+  const H5File f(file.path());
+  REQUIRE(f.id >= 0);
+  const hsize_t frames = mem.t.size();
+  REQUIRE(frames * 4 * 2 * sizeof(double) >= safeqp::kTraceCompressMinBytes);
+  REQUIRE(frames * 4 < safeqp::kTraceCompressMinBytes);
+  const Storage p = StorageOf(f, "/rp/p");
+  REQUIRE(p.filters.size() == 2);
+  CHECK(p.filters[0] == H5Z_FILTER_SHUFFLE);
+  CHECK(p.filters[1] == H5Z_FILTER_DEFLATE);
+  CHECK(p.deflate_level == static_cast<unsigned>(safeqp::kTraceDeflateLevel));
+  for (const char* name : {"/rp/status", "/rp/t"}) {
+    CAPTURE(name);
+    const Storage st = StorageOf(f, name);
+    CHECK(st.chunked);
+    CHECK(st.filters.empty());
   }
 }
 

@@ -80,7 +80,11 @@ void H5TraceSink::Open(Column* c, const std::string& name, H5Writer::Type type,
   c->buffered = 0;
   c->buffer.clear();
   c->buffer.reserve(c->chunk_rows * c->frame_bytes);
-  c->stream = file_->OpenStream(group_ + "/" + name, type, inner, chunk, options_.deflate_level);
+  int level = options_.deflate_level;
+  if (level == kTraceDeflateAuto) {
+    level = frames * c->frame_bytes >= kTraceCompressMinBytes ? kTraceDeflateLevel : 0;
+  }
+  c->stream = file_->OpenStream(group_ + "/" + name, type, inner, chunk, level);
 }
 
 void H5TraceSink::Begin(const TraceInfo& info) {

@@ -27,8 +27,12 @@
 // datasets present follow the scenario's `output:` (OutputConfig; default:
 // every agent, every field); a field left out has no dataset.
 //
-// Storage. Every dataset is chunked and compressed: the shuffle filter, then
-// deflate at kTraceDeflateLevel. A chunk holds R whole frames of every
+// Storage. Every dataset is chunked; a dataset whose complete run holds at
+// least kTraceCompressMinBytes is compressed (the shuffle filter, then deflate
+// at kTraceDeflateLevel), a smaller one is stored raw: deflate costs more CPU
+// than the simulation of a few agents (about 5 us per frame of the paper's
+// Sec. VI-B run) and saves a megabyte or two there. TraceWriterOptions::
+// deflate_level forces either way. A chunk holds R whole frames of every
 // recorded agent, R = min(kTraceMaxChunkFrames, frames of a complete run,
 // floor(kTraceChunkBytes / bytes of one frame of the dataset)), R >= 1; e.g.
 // p of 3 agents in 2-D: 4096 frames (192 KiB), of 1000 agents: 65 frames
@@ -69,6 +73,11 @@ constexpr std::uint64_t kTraceMaxChunkFrames = 4096;
 /// zlib level of the trace datasets: 4 compresses within a few percent of 9
 /// at a fraction of its CPU time.
 constexpr int kTraceDeflateLevel = 4;
+/// TraceWriterOptions::deflate_level: compress the datasets of at least
+/// kTraceCompressMinBytes (file comment).
+constexpr int kTraceDeflateAuto = -1;
+/// Expected bytes of a dataset from which kTraceDeflateAuto compresses it.
+constexpr std::uint64_t kTraceCompressMinBytes = std::uint64_t{4} << 20;
 /// Uncompressed bytes the automatic decimation allows for all runs of one
 /// trace file (128 MiB = 134 MB).
 constexpr std::uint64_t kTraceBudgetBytes = std::uint64_t{128} << 20;
@@ -86,7 +95,8 @@ void WriteMetricAttrs(H5Writer* file, const std::string& group, const RunSummary
 struct TraceWriterOptions {
   OutputConfig output;             ///< Fields and agents recorded (agent indices < num_agents).
   bool record_every_auto = false;  ///< Stored as attribute record_every_auto.
-  int deflate_level = kTraceDeflateLevel;        ///< 1..9; 0 stores chunks uncompressed.
+  /// kTraceDeflateAuto, or 1..9 for every dataset, or 0 for none.
+  int deflate_level = kTraceDeflateAuto;
   std::uint64_t chunk_bytes = kTraceChunkBytes;  ///< >= 1.
 };
 
