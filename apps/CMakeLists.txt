@@ -12,7 +12,7 @@ add_executable(safeqp
 find_package(Threads REQUIRED)
 target_link_libraries(safeqp PRIVATE safeqp_io safeqp_core Threads::Threads)
 if(SAFEQP_BUILD_IDENT)
-  target_sources(safeqp PRIVATE cmd_verify.cc cmd_identify.cc)
+  target_sources(safeqp PRIVATE cmd_verify.cc cmd_identify.cc cmd_replay.cc)
   target_link_libraries(safeqp PRIVATE safeqp_ident)
   target_compile_definitions(safeqp PRIVATE SAFEQP_WITH_IDENT)
 endif()

@@ -22,9 +22,10 @@ int main(int argc, char** argv) {
 #ifdef SAFEQP_WITH_IDENT
   safeqp::app::AddVerifyCommand(app, &exit_code);
   safeqp::app::AddIdentifyCommand(app, &exit_code);
+  safeqp::app::AddReplayCommand(app, &exit_code);
 #else
   // Built without the identification module: say so instead of "unknown command".
-  for (const char* name : {"verify", "identify"}) {
+  for (const char* name : {"verify", "identify", "replay"}) {
     CLI::App* cmd = app.add_subcommand(name, "(not built: needs -DSAFEQP_BUILD_IDENT=ON and libceres-dev)");
     cmd->allow_extras();
     cmd->callback([&exit_code, name]() {
