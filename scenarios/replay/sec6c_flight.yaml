@@ -3,7 +3,9 @@
 # authors (identification/data/crazyflie_replay.txt: the rows of phases 55 and 56
 # and the used columns of ../shared/data/crazyflie-3-agents/CA_210928_152943.txt).
 # Each agent starts at its measured position, driven by the logged references
-# through v^c = -1.7 (p - p^r) + dp^r/dt, the phase's filter (D_s and alpha_V from
+# through v^c = -1.7 sat_0.4(p - p^r) + dp^r/dt (the onboard controller: the logged
+# commands show the tracking error clamped per axis at 0.4 m and dp^r/dt as the
+# backward difference of the logged references), the phase's filter (D_s and alpha_V from
 # the log's SAFE_DS and ALPHA_V columns) and each actuation model; the filter is
 # also recomputed from the logged positions and commands. Add an identified model
 # with `--model NAME=FILE` (a file written by `safeqp identify`).
@@ -22,7 +24,7 @@ agents: 3
 controller:
   gain: 1.7
   reference_rate: backward
-  command_limit: 0
+  error_limit: 0.4
 safety: {D: 0.2, delta: 100}
 phases:
   - {name: rp, value: 55, filter: rp}
@@ -31,5 +33,5 @@ models:
   - {name: paper, type: paper}
   - {name: ideal, type: ideal}
 search:
-  D_s: [0.24, 0.26, 0.28, 0.30, 0.32, 0.34, 0.36]
-  alpha_V: [0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.5]
+  D_s: [0.26, 0.28, 0.29, 0.30, 0.31, 0.32, 0.34]
+  alpha_V: [0.1, 0.125, 0.14, 0.15, 0.16, 0.175, 0.2, 0.25, 0.3, 0.4]

@@ -121,18 +121,21 @@ Peak MinDistance(const PhaseLog& log, const std::vector<double>& p) {
   return out;
 }
 
-/// Per agent: max over segments' inner samples of |v*_k - v*_{k-1}| / h_{k-1}.
+/// Per segment and agent (segment-major): max over the segment's samples of
+/// |v*_k - v*_{k-1}| / h_{k-1}.
 std::vector<Peak> VstarJumps(const PhaseLog& log, const std::vector<double>& v) {
   const int n = log.dim, N = log.agents;
-  std::vector<Peak> out(N);
+  std::vector<Peak> out(static_cast<size_t>(log.segments()) * N);
   for (int s = 0; s < log.segments(); ++s) {
+    for (int i = 0; i < N; ++i) out[static_cast<size_t>(s) * N + i].time = log.t[log.segment_start[s]];
     for (int k = log.segment_start[s] + 1; k < log.segment_start[s + 1]; ++k) {
       const double h = log.t[k] - log.t[k - 1];
       for (int i = 0; i < N; ++i) {
         const double* a = v.data() + (static_cast<size_t>(k) * N + i) * n;
         const double* b = v.data() + (static_cast<size_t>(k - 1) * N + i) * n;
         const double rate = Dist(a, b, n) / h;
-        if (rate > out[i].value) out[i] = {rate, log.t[k]};
+        Peak& p = out[static_cast<size_t>(s) * N + i];
+        if (rate > p.value) p = {rate, log.t[k]};
       }
     }
   }
@@ -182,8 +185,9 @@ std::vector<double> ReferenceRates(const ReplayConfig& c, const PhaseLog& log) {
 
 void Command(const ReplayConfig& c, const double* p, const double* pr, const double* rate, int n, double* v) {
   for (int a = 0; a < n; ++a) {
-    v[a] = -c.gain * (p[a] - pr[a]) + rate[a];
-    if (c.command_limit > 0) v[a] = std::min(std::max(v[a], -c.command_limit), c.command_limit);
+    double e = p[a] - pr[a];
+    if (c.error_limit > 0) e = std::min(std::max(e, -c.error_limit), c.error_limit);
+    v[a] = -c.gain * e + rate[a];
   }
 }
 
@@ -617,6 +621,11 @@ PhaseReplay ReplayPhase(const ReplayConfig& c, const PhaseLog& log, const std::v
     mr.name = m.name;
     mr.source = m.source;
     RunClosedLoop(c, log, out.filter, rate, *m.model, &mr.closed);
+    if (!out.search.rms.empty() && std::isfinite(out.search.best_rms)) {
+      mr.has_matched = true;
+      RunClosedLoop(c, log, MakeFilterParams(c, log, out.search.best_D_s, out.search.best_alpha_V), rate, *m.model,
+                    &mr.matched);
+    }
     RunOpenLoop(c, log, *m.model, &mr.open);
     out.models.push_back(std::move(mr));
   }
@@ -628,12 +637,20 @@ PhaseReplay ReplayPhase(const ReplayConfig& c, const PhaseLog& log, const std::v
 
 namespace {
 
-std::string PeakList(const std::vector<Peak>& v, int precision_value = 3) {
+/// "segment 1 (from 37.00 s): 10.027 at 49.25 s (+12.25 s), ..." per segment.
+std::string PeakList(const PhaseLog& log, const std::vector<Peak>& v) {
   std::ostringstream o;
-  for (size_t i = 0; i < v.size(); ++i) {
-    char buf[64];
-    std::snprintf(buf, sizeof(buf), "%s%.*f at %.2f s", i ? ", " : "", precision_value, v[i].value, v[i].time);
+  const int N = log.agents;
+  for (int s = 0; s < log.segments(); ++s) {
+    const double t0 = log.t[log.segment_start[s]];
+    char buf[96];
+    std::snprintf(buf, sizeof(buf), "%ssegment %d (from %.2f s):", s ? "; " : "", s + 1, t0);
     o << buf;
+    for (int i = 0; i < N; ++i) {
+      const Peak& p = v[static_cast<size_t>(s) * N + i];
+      std::snprintf(buf, sizeof(buf), "%s %.3f at %.2f s (+%.2f)", i ? "," : "", p.value, p.time, p.time - t0);
+      o << buf;
+    }
   }
   return o.str();
 }
@@ -665,8 +682,8 @@ std::string ReplayText(const ReplayConfig& c, const std::vector<PhaseReplay>& ph
   std::ostringstream o;
   char buf[512];
   o << "replay of " << c.log_file << " (" << c.agents << " agents; v^c = -" << Num(c.gain)
-    << " (p - p^r) + dp^r/dt, " << RateName(c.reference_rate) << " difference"
-    << (c.command_limit > 0 ? ", clamped to +-" + Num(c.command_limit) + " m/s" : std::string()) << ")\n";
+    << (c.error_limit > 0 ? " sat_" + Num(c.error_limit) + "(p - p^r)" : std::string(" (p - p^r)"))
+    << " + dp^r/dt, " << RateName(c.reference_rate) << " difference)\n";
   for (const PhaseReplay& ph : phases) {
     const PhaseLog& log = *ph.log;
     std::snprintf(buf, sizeof(buf),
@@ -679,7 +696,7 @@ std::string ReplayText(const ReplayConfig& c, const std::vector<PhaseReplay>& ph
     std::snprintf(buf, sizeof(buf), "  measured min distance %.4f m at %.2f s\n", ph.min_distance_measured.value,
                   ph.min_distance_measured.time);
     o << buf;
-    o << "  logged v* jump per agent (max |dv*|/h, m/s^2): " << PeakList(ph.vstar_jump_logged) << "\n";
+    o << "  logged v* jump per agent (max |dv*|/h, m/s^2, time since the segment's start): " << PeakList(log, ph.vstar_jump_logged) << "\n";
     std::snprintf(buf, sizeof(buf), "  command check: |v^c recomputed - logged| rms %.4g, max %.4g m/s\n",
                   ph.command_rms, ph.command_max);
     o << buf;
@@ -691,7 +708,7 @@ std::string ReplayText(const ReplayConfig& c, const std::vector<PhaseReplay>& ph
                   f.rms, f.logged_rms, f.max, f.max_time, f.max_agent, 100.0 * f.agree_fraction, c.agree_tolerance,
                   f.active_logged, f.active_recomputed, f.active_both, f.count);
     o << buf;
-    o << "  recomputed v* jump per agent: " << PeakList(f.vstar_jump) << "\n";
+    o << "  recomputed v* jump per agent: " << PeakList(log, f.vstar_jump) << "\n";
     if (!ph.search.rms.empty()) {
       std::snprintf(buf, sizeof(buf),
                     "  parameter search over %zu x %zu (D_s, alpha_V): best D_s = %g, alpha_V = %g: rms %.4g m/s, "
@@ -713,7 +730,20 @@ std::string ReplayText(const ReplayConfig& c, const std::vector<PhaseReplay>& ph
         std::snprintf(buf, sizeof(buf), " %.4f / %.4f", m.closed.agent_rms[i], m.closed.agent_max[i]);
         o << buf << (i + 1 < log.agents ? "," : "");
       }
-      o << "\n      simulated v* jump per agent: " << PeakList(m.closed.vstar_jump) << "\n";
+      o << "\n      simulated v* jump per agent: " << PeakList(log, m.closed.vstar_jump) << "\n";
+      if (m.has_matched) {
+        std::snprintf(buf, sizeof(buf),
+                      "    closed loop with the search's D_s = %g, alpha_V = %g: position error rms %.4f m, max %.4f m; "
+                      "min distance %.4f m at %.2f s\n",
+                      ph.search.best_D_s, ph.search.best_alpha_V, m.matched.rms, m.matched.max,
+                      m.matched.min_distance.value, m.matched.min_distance.time);
+        o << buf << "      per agent rms / max (m):";
+        for (int i = 0; i < log.agents; ++i) {
+          std::snprintf(buf, sizeof(buf), " %.4f / %.4f", m.matched.agent_rms[i], m.matched.agent_max[i]);
+          o << buf << (i + 1 < log.agents ? "," : "");
+        }
+        o << "\n      simulated v* jump per agent: " << PeakList(log, m.matched.vstar_jump) << "\n";
+      }
       o << "    open loop (logged v*): fit % of step-mean velocity";
       for (int a = 0; a < log.dim; ++a) {
         std::snprintf(buf, sizeof(buf), " %s%.1f", a ? "/ " : "", m.open.fit[a]);
@@ -730,7 +760,7 @@ std::string ReplayJson(const ReplayConfig& c, const std::vector<PhaseReplay>& ph
   std::ostringstream o;
   o << "{\"log\":" << JsonString(c.log_file) << ",\"agents\":" << c.agents << ",\"gain\":" << JsonNumber(c.gain)
     << ",\"reference_rate\":" << JsonString(RateName(c.reference_rate))
-    << ",\"command_limit\":" << JsonNumber(c.command_limit) << ",\"phases\":[";
+    << ",\"error_limit\":" << JsonNumber(c.error_limit) << ",\"phases\":[";
   for (size_t q = 0; q < phases.size(); ++q) {
     const PhaseReplay& ph = phases[q];
     const PhaseLog& log = *ph.log;
@@ -764,7 +794,17 @@ std::string ReplayJson(const ReplayConfig& c, const std::vector<PhaseReplay>& ph
         << ",\"agent_rms\":" << JsonArray(mr.closed.agent_rms) << ",\"agent_max\":" << JsonArray(mr.closed.agent_max)
         << ",\"min_distance\":" << JsonPeak(mr.closed.min_distance)
         << ",\"braking_samples\":" << mr.closed.braking_samples
-        << ",\"vstar_jump\":" << JsonPeaks(mr.closed.vstar_jump) << "},\"open_loop\":{\"fit\":" << JsonArray(mr.open.fit)
+        << ",\"vstar_jump\":" << JsonPeaks(mr.closed.vstar_jump) << "}";
+      if (mr.has_matched) {
+        o << ",\"closed_loop_matched\":{\"D_s\":" << JsonNumber(ph.search.best_D_s)
+          << ",\"alpha_V\":" << JsonNumber(ph.search.best_alpha_V) << ",\"rms\":" << JsonNumber(mr.matched.rms)
+          << ",\"max\":" << JsonNumber(mr.matched.max) << ",\"agent_rms\":" << JsonArray(mr.matched.agent_rms)
+          << ",\"agent_max\":" << JsonArray(mr.matched.agent_max)
+          << ",\"min_distance\":" << JsonPeak(mr.matched.min_distance)
+          << ",\"braking_samples\":" << mr.matched.braking_samples
+          << ",\"vstar_jump\":" << JsonPeaks(mr.matched.vstar_jump) << "}";
+      }
+      o << ",\"open_loop\":{\"fit\":" << JsonArray(mr.open.fit)
         << ",\"agent_fit\":" << JsonArray(mr.open.agent_fit)
         << ",\"position_rms\":" << JsonNumber(mr.open.position_rms) << "}}";
     }
@@ -781,7 +821,7 @@ bool WriteReplayH5(const std::string& path, const ReplayConfig& c, const std::ve
   w.Attr("/", "config", c.config_file);
   w.Attr("/", "gain", c.gain);
   w.Attr("/", "reference_rate", std::string(RateName(c.reference_rate)));
-  w.Attr("/", "command_limit", c.command_limit);
+  w.Attr("/", "error_limit", c.error_limit);
   std::vector<std::string> names;
   for (const PhaseReplay& ph : phases) names.push_back(ph.log->spec.name);
   w.Attr("/", "phases", names);
@@ -837,24 +877,31 @@ bool WriteReplayH5(const std::string& path, const ReplayConfig& c, const std::ve
       const std::string mg = g + "/models/" + m.name;
       w.Group(mg);
       w.Attr(mg, "source", m.source);
-      const std::string cl = mg + "/closed_loop";
-      w.Group(cl);
-      w.Write(cl + "/p", {T, N, n}, m.closed.p.data());
-      w.Write(cl + "/v_c", {T, N, n}, m.closed.v_c.data());
-      w.Write(cl + "/v_star", {T, N, n}, m.closed.v_star.data());
-      w.Write(cl + "/d", {T, N}, m.closed.d.data());
-      w.Write(cl + "/status", {T, N}, m.closed.status.data());
-      w.Write(cl + "/error", {T, N}, m.closed.error.data());
-      w.Attr(cl, "rms", m.closed.rms);
-      w.Attr(cl, "max", m.closed.max);
-      w.Attr(cl, "agent_rms", m.closed.agent_rms);
-      w.Attr(cl, "agent_max", m.closed.agent_max);
-      w.Attr(cl, "min_distance", m.closed.min_distance.value);
-      w.Attr(cl, "min_distance_time", m.closed.min_distance.time);
-      std::vector<double> st, sv;
-      for (const Peak& p : m.closed.vstar_jump) sv.push_back(p.value), st.push_back(p.time);
-      w.Attr(cl, "vstar_jump", sv);
-      w.Attr(cl, "vstar_jump_time", st);
+      auto closed = [&](const std::string& cl, const ClosedLoop& x) {
+        w.Group(cl);
+        w.Write(cl + "/p", {T, N, n}, x.p.data());
+        w.Write(cl + "/v_c", {T, N, n}, x.v_c.data());
+        w.Write(cl + "/v_star", {T, N, n}, x.v_star.data());
+        w.Write(cl + "/d", {T, N}, x.d.data());
+        w.Write(cl + "/status", {T, N}, x.status.data());
+        w.Write(cl + "/error", {T, N}, x.error.data());
+        w.Attr(cl, "rms", x.rms);
+        w.Attr(cl, "max", x.max);
+        w.Attr(cl, "agent_rms", x.agent_rms);
+        w.Attr(cl, "agent_max", x.agent_max);
+        w.Attr(cl, "min_distance", x.min_distance.value);
+        w.Attr(cl, "min_distance_time", x.min_distance.time);
+        std::vector<double> st, sv;
+        for (const Peak& p : x.vstar_jump) sv.push_back(p.value), st.push_back(p.time);
+        w.Attr(cl, "vstar_jump", sv);
+        w.Attr(cl, "vstar_jump_time", st);
+      };
+      closed(mg + "/closed_loop", m.closed);
+      if (m.has_matched) {
+        closed(mg + "/closed_loop_matched", m.matched);
+        w.Attr(mg + "/closed_loop_matched", "D_s", ph.search.best_D_s);
+        w.Attr(mg + "/closed_loop_matched", "alpha_V", ph.search.best_alpha_V);
+      }
       const std::string ol = mg + "/open_loop";
       w.Group(ol);
       w.Write(ol + "/p", {T, N, n}, m.open.p.data());

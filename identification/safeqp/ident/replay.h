@@ -14,8 +14,10 @@
 //                   rate_ik  = dp^r_i/dt from the logged p^r (backward difference
 //                              (p^r_k - p^r_{k-1}) / h_{k-1}, 0 at a segment's first
 //                              sample; or forward / central, `reference_rate`)
-//                   v^c_i    = sat_L(-k (p_i - p^r_ik) + rate_ik)   (Sec. VI-C; sat_L
-//                              clamps each component to [-L, L], no clamp when L = 0)
+//                   v^c_i    = -k sat_L(p_i - p^r_ik) + rate_ik     (Sec. VI-C; sat_L
+//                              clamps each component of the tracking error to [-L, L],
+//                              no clamp when L = 0: the onboard controller of the
+//                              paper's flight clamps at L = 0.4 m)
 //                   v*_i     = filter(p_i, {p_j, j != i}, v^c_i)     (every agent from
 //                              the same snapshot; filter state per agent, per segment)
 //                   (p_i, z_i) advanced over h_k with v*_i held (ZOH; exact for
@@ -28,11 +30,13 @@
 //   filter check  v*_ik recomputed from the logged positions and the logged v^c_ik
 //                 (filter state carried along each segment) against the logged
 //                 v*_ik; optionally over a grid of (D_s, alpha_V) to find the
-//                 parameters that bring them closest.
+//                 parameters that bring them closest (the closed loop is then
+//                 flown a second time with those).
 //   command check v^c_ik recomputed from the logged p, p^r against the logged v^c.
 //
 // Distances are measured at the samples. The "sudden change" of v* is, per
-// agent, the sample with the largest |v*_k - v*_{k-1}| / h_{k-1} inside a segment.
+// segment and agent, the sample with the largest |v*_k - v*_{k-1}| / h_{k-1}
+// (vstar_jump arrays: segments x agents, segment-major).
 // Not thread-safe per call (no shared state between calls).
 #ifndef SAFEQP_IDENT_REPLAY_H_
 #define SAFEQP_IDENT_REPLAY_H_
@@ -90,7 +94,7 @@ struct ReplayConfig {
   double gain = 1.7;  ///< k, 1/s.
   enum class Rate { kBackward, kForward, kCentral };
   Rate reference_rate = Rate::kBackward;
-  double command_limit = 0.0;  ///< L, m/s; 0 = no clamp.
+  double error_limit = 0.0;  ///< L, m; 0 = no clamp.
   // safety (used where the log has no column)
   double D = 0.2, D_s = 0.3, delta = 100.0, alpha_V = 0.3;
   enum class Initial { kRest, kSteady };
@@ -155,7 +159,7 @@ struct ClosedLoop {
   std::vector<double> agent_rms, agent_max;  ///< Per agent, m.
   double rms = 0, max = 0;                   ///< Over agents and samples, m.
   Peak min_distance;                         ///< Simulated, m.
-  std::vector<Peak> vstar_jump;              ///< Per agent: max |dv*|/h, m/s^2.
+  std::vector<Peak> vstar_jump;              ///< Segments x agents: max |dv*|/h, m/s^2.
   long braking_samples = 0;
 };
 
@@ -169,7 +173,12 @@ struct OpenLoop {
 
 struct ModelReplay {
   std::string name, source;
-  ClosedLoop closed;
+  ClosedLoop closed;   ///< Filter parameters of the log (or the config).
+  /// With a search grid: the closed loop again with the search's best
+  /// (D_s, alpha_V), the parameters under which safeqp's filter is closest to
+  /// the onboard one.
+  bool has_matched = false;
+  ClosedLoop matched;
   OpenLoop open;
 };
 
@@ -185,7 +194,7 @@ struct FilterCheck {
   double logged_rms = 0;            ///< RMS |v*_log|, m/s (scale of the figures).
   /// Filter active (|v* - v^c| > agree_tolerance): logged / recomputed / both.
   long active_logged = 0, active_recomputed = 0, active_both = 0, count = 0;
-  std::vector<Peak> vstar_jump;     ///< Per agent, recomputed.
+  std::vector<Peak> vstar_jump;     ///< Segments x agents, recomputed.
 };
 
 /// The grid of 2(b): rms of the filter check at each (D_s, alpha_V).
@@ -199,7 +208,7 @@ struct PhaseReplay {
   const PhaseLog* log = nullptr;
   FilterParams filter;
   Peak min_distance_measured;
-  std::vector<Peak> vstar_jump_logged;  ///< Per agent.
+  std::vector<Peak> vstar_jump_logged;  ///< Segments x agents.
   double command_rms = 0, command_max = 0;  ///< Logged v^c vs recomputed, m/s.
   FilterCheck check;
   FilterSearch search;

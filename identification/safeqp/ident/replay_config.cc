@@ -118,7 +118,7 @@ bool ReadReplayConfig(const std::string& path, ReplayConfig* out, std::vector<Lo
   }
   if (const YamlValue* cv = r.Find(top, "controller")) {
     YamlFields f;
-    if (r.Mapping(*cv, {"gain", "reference_rate", "command_limit"}, &f)) {
+    if (r.Mapping(*cv, {"gain", "reference_rate", "error_limit"}, &f)) {
       if (const YamlValue* v = r.Find(f, "gain")) Positive(r, *v, &out->gain);
       if (const YamlValue* v = r.Find(f, "reference_rate")) {
         std::string s;
@@ -128,9 +128,9 @@ bool ReadReplayConfig(const std::string& path, ReplayConfig* out, std::vector<Lo
                                                  : ReplayConfig::Rate::kBackward;
         }
       }
-      if (const YamlValue* v = r.Find(f, "command_limit")) {
-        if (r.Number(*v, &out->command_limit) && !(out->command_limit >= 0 && std::isfinite(out->command_limit))) {
-          r.Error(*v, "must be a finite number >= 0 (m/s; 0 = no clamp)");
+      if (const YamlValue* v = r.Find(f, "error_limit")) {
+        if (r.Number(*v, &out->error_limit) && !(out->error_limit >= 0 && std::isfinite(out->error_limit))) {
+          r.Error(*v, "must be a finite number >= 0 (m; 0 = no clamp)");
         }
       }
     }
