@@ -34,6 +34,7 @@
 #include "sweep_command.h"
 #ifdef SAFEQP_WITH_IDENT
 #include "safeqp/ident/identify.h"
+#include "safeqp/ident/replay.h"
 #endif
 
 #ifndef SAFEQP_DEFAULT_SOURCE_DIR
@@ -244,6 +245,63 @@ bool IdentifyAndFly(const ReproduceOptions& opt, const std::string& config_path,
     *why = sweep_path + ": the sweep failed (see above)";
     return false;
   }
+  return true;
+}
+
+// Sec. VI-C's real flight replayed against the simulation with the paper's
+// model and each identified one (a measurement: the paper makes no claim about
+// it). Writes DIR/sec6c_flight_replay.{h5,json} and a table; false on failure.
+bool ReproduceReplay(const ReproduceOptions& opt, std::ostream& md, const std::vector<std::string>& identified) {
+  const std::string path = opt.scenarios + "/replay/sec6c_flight.yaml";
+  ident::ReplayConfig config;
+  std::vector<LoadMessage> errors, warnings;
+  bool ok = ident::ReadReplayConfig(path, &config, &errors);
+  for (const std::string& stem : identified) {
+    std::string why;
+    ok = ok && ident::AddReplayModel(stem + "=" + opt.out + "/" + stem + ".yaml", &config, &why);
+  }
+  std::vector<ident::ReplayModel> models;
+  std::vector<ident::PhaseLog> logs;
+  ok = ok && ident::BuildReplayModels(config, &models, &errors) && ident::ReadReplayLog(config, &logs, &errors, &warnings);
+  if (!ok) {
+    for (const LoadMessage& e : errors) std::cerr << e.ToString() << "\n";
+    md << "## Sec. VI-C: the real flight replayed\n\nNot run: " << path << " (see the errors on stderr).\n\n";
+    return false;
+  }
+  std::vector<ident::PhaseReplay> phases;
+  for (const ident::PhaseLog& log : logs) phases.push_back(ident::ReplayPhase(config, log, models));
+  std::string why;
+  if (!ident::WriteReplayH5(opt.out + "/sec6c_flight_replay.h5", config, phases, &why) ||
+      !WriteFile(opt.out + "/sec6c_flight_replay.json", ident::ReplayJson(config, phases) + "\n")) {
+    std::cerr << "reproduce: " << (why.empty() ? "sec6c_flight_replay.json: cannot write" : why) << "\n";
+    return false;
+  }
+  md << "## Sec. VI-C: the real flight replayed (a measurement, not a claim of the paper)\n\n"
+     << "`safeqp replay " << path << "`: each agent starts at its measured position at the start of each "
+        "segment and is flown by the logged references through the onboard controller, the phase's filter "
+        "and a model; the open loop feeds the logged v* to the model; the filter check recomputes v* from "
+        "the logged positions and commands. Filter parameters from the log (D_s, alpha_V), and the pair of "
+        "the search grid closest to the onboard filter.\n\n"
+     << "| phase | model | closed loop rms / max (m) | min distance sim / measured (m) | closed loop, best "
+        "(D_s, alpha_V): rms / max (m) | open-loop fit % x / y | filter check rms (m/s), within tolerance | "
+        "best (D_s, alpha_V): rms (m/s), within |\n|---|---|---|---|---|---|---|---|\n";
+  for (const ident::PhaseReplay& ph : phases) {
+    for (const ident::ModelReplay& m : ph.models) {
+      md << "| " << ph.log->spec.name << " | " << m.name << " | " << Fixed(m.closed.rms, 3) << " / "
+         << Fixed(m.closed.max, 3) << " | " << Fixed(m.closed.min_distance.value, 3) << " / "
+         << Fixed(ph.min_distance_measured.value, 3) << " | "
+         << (m.has_matched ? Fixed(m.matched.rms, 3) + " / " + Fixed(m.matched.max, 3) : std::string("-")) << " | "
+         << Fixed(m.open.fit[0], 1) << " / " << Fixed(m.open.fit[1], 1) << " | " << Fmt(ph.check.rms, 3) << ", "
+         << Fixed(100 * ph.check.agree_fraction, 1) << " % | ";
+      if (ph.search.rms.empty()) {
+        md << "- |\n";
+      } else {
+        md << "(" << Fmt(ph.search.best_D_s) << ", " << Fmt(ph.search.best_alpha_V) << "): " << Fmt(ph.search.best_rms, 3)
+           << ", " << Fixed(100 * ph.search.best_agree_fraction, 1) << " % |\n";
+      }
+    }
+  }
+  md << "\n";
   return true;
 }
 
@@ -562,6 +620,8 @@ int RunReproduce(const ReproduceOptions& opt) {
 #ifdef SAFEQP_WITH_IDENT
   std::vector<std::string> identified;  // Stems of the identified models' files.
   ReproduceIdentification(opt, md, claim, &identified);
+  const bool replayed = ReproduceReplay(opt, md, identified);
+  if (!replayed) ok = false;
 #else
   const std::vector<std::string> identified;
   md << "## Sec. VI-A: identification\n\nNot run: this safeqp was built without the identification "
@@ -592,6 +652,9 @@ int RunReproduce(const ReproduceOptions& opt) {
     run("plot_trace.py", "sec6b.h5");
     run("plot_trace.py", "sec6c.h5");
     run("plot_sweep.py", "sec6b_start_small.h5");
+#ifdef SAFEQP_WITH_IDENT
+    if (replayed) run("plot_replay.py", "sec6c_flight_replay.h5");
+#endif
     for (const std::string& stem : identified) {
       run("plot_identification.py", stem + ".h5");
       run("plot_sweep.py", stem + "_sec6b_start.h5");
@@ -604,6 +667,9 @@ int RunReproduce(const ReproduceOptions& opt) {
       md << ", " << stem << "_signals.png and " << stem << "_orders.png (Sec. VI-A), " << stem
          << "_sec6b_start_heatmap.png";
     }
+#ifdef SAFEQP_WITH_IDENT
+    if (replayed) md << ", sec6c_flight_replay_{rp,rprf}_{trajectories,vstar,error}.png (Sec. VI-C flight replayed)";
+#endif
     md << ".\n";
   }
   WriteFile(opt.out + "/summary.md", md.str());

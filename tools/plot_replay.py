@@ -5,7 +5,8 @@ usage: tools/plot_replay.py OUT.h5 [-o PREFIX] [--model NAME]
 
 writes, per phase, PREFIX_<phase>_trajectories.png: measured against simulated
 (closed-loop) x-y trajectories per agent for the chosen model (default: the
-first); PREFIX_<phase>_vstar.png: the components of v* over time per agent,
+first; with a search grid also the closed loop with the best (D_s, alpha_V));
+PREFIX_<phase>_vstar.png: the components of v* over time per agent,
 logged against recomputed from the logged positions and commands (and the
 closed loop's); PREFIX_<phase>_error.png: the closed-loop position error over
 time per agent for every model. Segments (the log cut at long steps) are drawn
@@ -42,10 +43,14 @@ def main():
             g = f[name]
             t, p, vs = g["t"][()], g["p"][()], g["v_star"][()]
             vs_rec = g["filter_check/v_star"][()]
-            models = list(g["models"].keys())
+            models = [text(x) for x in g.attrs["models"]] if "models" in g.attrs else list(g["models"].keys())
             model = args.model or models[0]
             cl = g["models/" + model + "/closed_loop"]
             p_sim, vs_sim = cl["p"][()], cl["v_star"][()]
+            matched = g.get("models/" + model + "/closed_loop_matched")
+            if matched is not None:
+                p_best, vs_best = matched["p"][()], matched["v_star"][()]
+                best = "D_s = %g, alpha_V = %g" % (matched.attrs["D_s"], matched.attrs["alpha_V"])
             agents = p.shape[1]
             title = "%s (%s, D_s = %g, alpha_V = %g)" % (name, text(g.attrs["filter"]), g.attrs["D_s"],
                                                          g.attrs["alpha_V"])
@@ -58,6 +63,9 @@ def main():
                     ax.plot(p[s, i, 0], p[s, i, 1], "k-", lw=1.2, label="measured" if q == 0 else None)
                     ax.plot(p_sim[s, i, 0], p_sim[s, i, 1], "C0--", lw=1.2,
                             label="simulated (%s)" % model if q == 0 else None)
+                    if matched is not None:
+                        ax.plot(p_best[s, i, 0], p_best[s, i, 1], "C2:", lw=1.4,
+                                label="simulated, %s" % best if q == 0 else None)
                     ax.plot(p[s.start, i, 0], p[s.start, i, 1], "ko", ms=4)
                 ax.set_title("agent %d" % i)
                 ax.set_xlabel("x (m)")
@@ -81,6 +89,9 @@ def main():
                                 label="recomputed from the log" if first else None)
                         ax.plot(t[s], vs_sim[s, i, a], "C0:", lw=1.0,
                                 label="closed loop (%s)" % model if first else None)
+                        if matched is not None:
+                            ax.plot(t[s], vs_best[s, i, a], "C2-", lw=0.8, alpha=0.7,
+                                    label="closed loop, %s" % best if first else None)
                     ax.set_ylabel("agent %d v*_%s (m/s)" % (i, "xy"[a]))
                     ax.grid(alpha=0.3)
             axes[0, 0].legend(fontsize=7)

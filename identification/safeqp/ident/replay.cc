@@ -873,6 +873,9 @@ bool WriteReplayH5(const std::string& path, const ReplayConfig& c, const std::ve
       w.Attr(s, "best_rms", ph.search.best_rms);
     }
     w.Group(g + "/models");
+    std::vector<std::string> model_names;
+    for (const ModelReplay& m : ph.models) model_names.push_back(m.name);
+    w.Attr(g, "models", model_names);
     for (const ModelReplay& m : ph.models) {
       const std::string mg = g + "/models/" + m.name;
       w.Group(mg);
