@@ -50,8 +50,8 @@ FilterParams Filter(FilterType type) {
 }
 
 /// Simulates the swap with `filter` at dt = dt_control = 0.05 s and the paper's
-/// model; references are waypoints at the samples (so dp^r/dt is the forward
-/// difference the replay is told to use).
+/// model; references are waypoints at the logged samples (so dp^r/dt is the
+/// forward difference the replay is told to use, 0 at the last sample).
 safeqp::MemorySink SimulateSwap(FilterType type) {
   Eigen::MatrixXd A, B, C;
   safeqp::CrazyflieModel(&A, &B, &C);
@@ -67,7 +67,10 @@ safeqp::MemorySink SimulateSwap(FilterType type) {
     a.command.type = safeqp::CommandSpec::Type::kTracking;
     a.command.reference = safeqp::CommandSpec::Reference::kWaypoints;
     a.command.gain = 1.7;
-    for (int k = 0; k <= kSteps; ++k) {
+    // The logged samples, and one before the first (a waypoint reference is held,
+    // dp^r/dt = 0, at and before its first point and from its last one on; the
+    // replay's forward difference is 0 only at the last sample).
+    for (int k = -1; k < kSteps; ++k) {
       a.command.waypoint_times.push_back(k * kDt);
       a.command.waypoints.push_back(Reference(i, k * kDt));
     }
@@ -161,10 +164,9 @@ TEST_CASE("Replay reproduces a log written from a safeqp simulation", "[ident][r
     CHECK(log.D_s_logged);
     CHECK(log.D_s == 0.3);
     const safeqp::ident::PhaseReplay r = safeqp::ident::ReplayPhase(config, log, models);
-    // The onboard command is the controller's: recomputing it from the logged
-    // positions gives it back (up to the last sample, where the forward
-    // difference has no next reference and the simulation's had one).
-    CHECK(r.command_max < 0.5);
+    // The logged command is the controller's: recomputing it from the logged
+    // positions gives it back.
+    CHECK(r.command_max < 1e-12);
     // The filter recomputed from the logged positions and commands is the
     // simulation's filter: it agrees everywhere.
     CHECK(r.check.max < 1e-9);
@@ -181,7 +183,7 @@ TEST_CASE("Replay reproduces a log written from a safeqp simulation", "[ident][r
       CHECK(paper.closed.vstar_jump[i].time == Approx(r.vstar_jump_logged[i].time).margin(1e-9));
       CHECK(paper.closed.vstar_jump[i].value == Approx(r.vstar_jump_logged[i].value).epsilon(1e-6));
     }
-    for (int k = 0; k + 1 < log.samples(); ++k) {
+    for (int k = 0; k < log.samples(); ++k) {
       for (int q = 0; q < 6; ++q) {
         const size_t at = static_cast<size_t>(k) * 6 + q;
         REQUIRE(std::fabs(paper.closed.v_star[at] - log.v_star[at]) < 1e-9);
