@@ -322,6 +322,11 @@ TEST_CASE("reproduce: every claim of the paper holds and every result file is wr
     CHECK(fs::exists(box.work() / "results" / f));
   }
 #ifdef SAFEQP_WITH_IDENT
+  // The real flight is replayed with every model, as a measurement (no claim).
+  CHECK_THAT(summary, Contains("## Sec. VI-C: the real flight replayed"));
+  CHECK_THAT(summary, Contains("| rprf | crazyflie_identified_diagonal |"));
+  CHECK(fs::exists(box.work() / "results" / "sec6c_flight_replay.h5"));
+  CHECK(fs::exists(box.work() / "results" / "sec6c_flight_replay.json"));
   // The identified model files load into a scenario as they are.
   for (const char* stem : {"crazyflie_identified", "crazyflie_identified_diagonal"}) {
     const fs::path model = box.work() / "results" / (std::string(stem) + ".yaml");
