@@ -65,14 +65,18 @@ void AddReplayCommand(CLI::App& app, int* exit_code) {
   auto opt = std::make_shared<ReplayCmdOptions>();
   CLI::App* cmd = app.add_subcommand(
       "replay",
-      "Replay a logged flight against the simulation: closed loop from the measured start with the logged "
+      "Replay a logged flight against the simulation: closed loop from the measured start with the "
+      "logged "
       "references, open-loop prediction with the logged v*, the filter recomputed from the log");
-  cmd->add_option("config", opt->config, "Replay config YAML (scenarios/README.md, Replay configs)")->required();
-  cmd->add_option("-o,--output", opt->output, "HDF5 file to write (measured, simulated and recomputed signals)")
+  cmd->add_option("config", opt->config, "Replay config YAML (scenarios/README.md, Replay configs)")
       ->required();
-  cmd->add_option("--model", opt->models,
-                  "Also fly this actuation model: NAME=FILE (a linear model file, e.g. from identify), "
-                  "NAME=paper or NAME=ideal; repeatable");
+  cmd->add_option("-o,--output", opt->output,
+                  "HDF5 file to write (measured, simulated and recomputed signals)")
+      ->required();
+  cmd->add_option(
+      "--model", opt->models,
+      "Also fly this actuation model: NAME=FILE (a linear model file, e.g. from identify), "
+      "NAME=paper or NAME=ideal; repeatable");
   cmd->add_flag("--json", opt->json, "Print one JSON object instead of text");
   cmd->callback([opt, exit_code]() { *exit_code = RunReplay(*opt); });
 }

@@ -4,14 +4,13 @@
 // to the logged v*, the open-loop prediction exact. Bad inputs (missing columns,
 // a sample without every agent, agent counts that disagree) are located errors
 // with exit code 2.
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>
 #include <vector>
-
-#include <catch2/catch.hpp>
 
 #include "cli_sandbox.h"
 #include "safeqp/core/actuation.h"
@@ -101,33 +100,40 @@ void AppendLog(std::ofstream& out, int state, const safeqp::MemorySink& sink, in
       if (row == skip_row) continue;
       const size_t at = (static_cast<size_t>(k) * 3 + i) * 2;
       const Eigen::Vector2d pr = Reference(i, k * kDt);
-      std::snprintf(buf, sizeof(buf), "%d %d %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g 0.3 0.3\n", state,
-                    i, sink.t[k], sink.p[at], sink.p[at + 1], pr[0], pr[1], sink.v_c[at], sink.v_c[at + 1],
-                    sink.v_star[at], sink.v_star[at + 1]);
+      std::snprintf(buf, sizeof(buf),
+                    "%d %d %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g 0.3 0.3\n", state,
+                    i, sink.t[k], sink.p[at], sink.p[at + 1], pr[0], pr[1], sink.v_c[at],
+                    sink.v_c[at + 1], sink.v_star[at], sink.v_star[at + 1]);
       out << buf;
     }
   }
 }
 
-const char* kHeader = "state No tNow realX realY aimX aimY ubarX ubarY uresX uresY SAFE_DS ALPHA_V\n";
+const char* kHeader =
+    "state No tNow realX realY aimX aimY ubarX ubarY uresX uresY SAFE_DS ALPHA_V\n";
 
 std::string Config(const std::string& log, int agents = 3, const std::string& extra_models = "") {
   return "log:\n"
-         "  file: " + log + "\n"
+         "  file: " +
+         log +
+         "\n"
          "  position: [realX, realY]\n"
          "  reference: [aimX, aimY]\n"
          "  command: [ubarX, ubarY]\n"
          "  safe_velocity: [uresX, uresY]\n"
          "  D_s: SAFE_DS\n"
          "  alpha_V: ALPHA_V\n"
-         "agents: " + std::to_string(agents) + "\n"
+         "agents: " +
+         std::to_string(agents) +
+         "\n"
          "controller: {gain: 1.7, reference_rate: forward}\n"
          "safety: {D: 0.2, delta: 100}\n"
          "phases:\n"
          "  - {name: rp, value: 55, filter: rp}\n"
          "  - {name: rprf, value: 56, filter: rprf, n_p: 11, c_K: 1, c_P: 1}\n"
          "models:\n"
-         "  - {name: paper, type: paper}\n" + extra_models;
+         "  - {name: paper, type: paper}\n" +
+         extra_models;
 }
 
 void WriteFile(const fs::path& path, const std::string& text) {
@@ -209,7 +215,8 @@ TEST_CASE("Replay search finds the log's filter parameters", "[ident][replay]") 
   std::string cfg = Config("log.txt");
   cfg.replace(cfg.find("  D_s: SAFE_DS\n"), 15, "");
   cfg.replace(cfg.find("  alpha_V: ALPHA_V\n"), 19, "");
-  cfg.replace(cfg.find("safety: {D: 0.2, delta: 100}"), 28, "safety: {D: 0.2, D_s: 0.34, alpha_V: 0.2, delta: 100}");
+  cfg.replace(cfg.find("safety: {D: 0.2, delta: 100}"), 28,
+              "safety: {D: 0.2, D_s: 0.34, alpha_V: 0.2, delta: 100}");
   cfg += "search: {D_s: [0.26, 0.3, 0.34], alpha_V: [0.2, 0.3, 0.4]}\n";
   WriteFile(box.work() / "replay.yaml", cfg);
   Result r = box.Run({"replay", "replay.yaml", "-o", "out.h5", "--json"});
@@ -245,7 +252,8 @@ TEST_CASE("Replay bad input: located errors, exit 2", "[ident][replay]") {
     WriteFile(box.work() / "replay.yaml", Config("log.txt", 4));
     Result r = box.Run({"replay", "replay.yaml", "-o", "out.h5"});
     CHECK(r.code == 2);
-    CHECK_THAT(r.err, Contains("replay.yaml:9:9: agents: phase 'rp' (state == 55): the log has 3 agents"));
+    CHECK_THAT(r.err,
+               Contains("replay.yaml:9:9: agents: phase 'rp' (state == 55): the log has 3 agents"));
     CHECK_THAT(r.err, Contains("the config expects 4"));
   }
   SECTION("a phase the log does not have") {
@@ -279,7 +287,8 @@ TEST_CASE("Replay bad input: located errors, exit 2", "[ident][replay]") {
 
 TEST_CASE("Replay of the paper's flight runs and writes every part", "[ident][replay]") {
   Sandbox box;
-  Result r = box.Run({"replay", SourcePath("scenarios/replay/sec6c_flight.yaml"), "-o", "flight.h5", "--json"});
+  Result r = box.Run(
+      {"replay", SourcePath("scenarios/replay/sec6c_flight.yaml"), "-o", "flight.h5", "--json"});
   INFO(r.out << r.err);
   REQUIRE(r.code == 0);
   CHECK_THAT(r.out, Contains("\"name\":\"rp\",\"value\":55,\"filter\":\"rp\""));

@@ -8,9 +8,9 @@
 #include <sstream>
 #include <tuple>
 
-#include "safeqp/io/h5_writer.h"
 #include "safeqp/ident/json.h"
 #include "safeqp/ident/model_file.h"
+#include "safeqp/io/h5_writer.h"
 
 namespace safeqp::ident {
 
@@ -18,7 +18,8 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-LoadMessage At(const std::string& file, const ConfigPlace& p, const std::string& message, bool warning = false) {
+LoadMessage At(const std::string& file, const ConfigPlace& p, const std::string& message,
+               bool warning = false) {
   LoadMessage m;
   m.file = file;
   m.line = p.line;
@@ -59,10 +60,12 @@ class FilterRunner {
       int m = 0;
       for (int j = 0; j < agents_; ++j) {
         if (j == i) continue;
-        for (int a = 0; a < dim_; ++a) neighbors_[static_cast<size_t>(m) * dim_ + a] = p[j * dim_ + a];
+        for (int a = 0; a < dim_; ++a)
+          neighbors_[static_cast<size_t>(m) * dim_ + a] = p[j * dim_ + a];
         ++m;
       }
-      filter_->Evaluate(p + i * dim_, neighbors_.data(), m, v_c + i * dim_, &states_[i], &ws_, &result_);
+      filter_->Evaluate(p + i * dim_, neighbors_.data(), m, v_c + i * dim_, &states_[i], &ws_,
+                        &result_);
       for (int a = 0; a < dim_; ++a) v_star[i * dim_ + a] = result_.v_star[a];
       d[i] = result_.d;
       status[i] = static_cast<std::int8_t>(result_.status);
@@ -127,7 +130,8 @@ std::vector<Peak> VstarJumps(const PhaseLog& log, const std::vector<double>& v) 
   const int n = log.dim, N = log.agents;
   std::vector<Peak> out(static_cast<size_t>(log.segments()) * N);
   for (int s = 0; s < log.segments(); ++s) {
-    for (int i = 0; i < N; ++i) out[static_cast<size_t>(s) * N + i].time = log.t[log.segment_start[s]];
+    for (int i = 0; i < N; ++i)
+      out[static_cast<size_t>(s) * N + i].time = log.t[log.segment_start[s]];
     for (int k = log.segment_start[s] + 1; k < log.segment_start[s + 1]; ++k) {
       const double h = log.t[k] - log.t[k - 1];
       for (int i = 0; i < N; ++i) {
@@ -142,7 +146,8 @@ std::vector<Peak> VstarJumps(const PhaseLog& log, const std::vector<double>& v) 
   return out;
 }
 
-FilterParams MakeFilterParams(const ReplayConfig& c, const PhaseLog& log, double D_s, double alpha) {
+FilterParams MakeFilterParams(const ReplayConfig& c, const PhaseLog& log, double D_s,
+                              double alpha) {
   FilterParams fp;
   fp.name = log.spec.name;
   fp.type = log.spec.filter;
@@ -160,14 +165,20 @@ FilterParams MakeFilterParams(const ReplayConfig& c, const PhaseLog& log, double
 std::vector<double> ReferenceRates(const ReplayConfig& c, const PhaseLog& log) {
   const int n = log.dim, N = log.agents;
   std::vector<double> rate(log.p_ref.size(), 0.0);
-  auto pr = [&](int k, int i, int a) { return log.p_ref[(static_cast<size_t>(k) * N + i) * n + a]; };
+  auto pr = [&](int k, int i, int a) {
+    return log.p_ref[(static_cast<size_t>(k) * N + i) * n + a];
+  };
   for (int s = 0; s < log.segments(); ++s) {
     const int s0 = log.segment_start[s], s1 = log.segment_start[s + 1];
     for (int k = s0; k < s1; ++k) {
       int lo = k, hi = k;
       switch (c.reference_rate) {
-        case ReplayConfig::Rate::kBackward: lo = k - 1; break;
-        case ReplayConfig::Rate::kForward: hi = k + 1; break;
+        case ReplayConfig::Rate::kBackward:
+          lo = k - 1;
+          break;
+        case ReplayConfig::Rate::kForward:
+          hi = k + 1;
+          break;
         case ReplayConfig::Rate::kCentral:
           lo = std::max(k - 1, s0);
           hi = std::min(k + 1, s1 - 1);
@@ -176,14 +187,16 @@ std::vector<double> ReferenceRates(const ReplayConfig& c, const PhaseLog& log) {
       if (lo < s0 || hi >= s1 || lo == hi) continue;  // no neighbour sample: 0
       const double h = log.t[hi] - log.t[lo];
       for (int i = 0; i < N; ++i) {
-        for (int a = 0; a < n; ++a) rate[(static_cast<size_t>(k) * N + i) * n + a] = (pr(hi, i, a) - pr(lo, i, a)) / h;
+        for (int a = 0; a < n; ++a)
+          rate[(static_cast<size_t>(k) * N + i) * n + a] = (pr(hi, i, a) - pr(lo, i, a)) / h;
       }
     }
   }
   return rate;
 }
 
-void Command(const ReplayConfig& c, const double* p, const double* pr, const double* rate, int n, double* v) {
+void Command(const ReplayConfig& c, const double* p, const double* pr, const double* rate, int n,
+             double* v) {
   for (int a = 0; a < n; ++a) {
     double e = p[a] - pr[a];
     if (c.error_limit > 0) e = std::min(std::max(e, -c.error_limit), c.error_limit);
@@ -191,7 +204,8 @@ void Command(const ReplayConfig& c, const double* p, const double* pr, const dou
   }
 }
 
-void InitialState(const ReplayConfig& c, const ActuationModel& model, const double* v_star, double* z) {
+void InitialState(const ReplayConfig& c, const ActuationModel& model, const double* v_star,
+                  double* z) {
   std::vector<double> zero(model.dim(), 0.0);
   model.SteadyState(c.initial_state == ReplayConfig::Initial::kSteady ? v_star : zero.data(), z);
 }
@@ -206,26 +220,30 @@ void RunClosedLoop(const ReplayConfig& c, const PhaseLog& log, const FilterParam
   out->status.assign(static_cast<size_t>(T) * N, 0);
   FilterRunner runner(fp, n, N);
   StepperCache steppers(model);
-  std::vector<double> pos(static_cast<size_t>(N) * n), z(static_cast<size_t>(N) * std::max(nz, 1), 0.0);
+  std::vector<double> pos(static_cast<size_t>(N) * n),
+      z(static_cast<size_t>(N) * std::max(nz, 1), 0.0);
   for (int s = 0; s < log.segments(); ++s) {
     const int s0 = log.segment_start[s], s1 = log.segment_start[s + 1];
     std::copy_n(log.p.begin() + static_cast<size_t>(s0) * N * n, N * n, pos.begin());
     for (int i = 0; i < N; ++i) {
-      InitialState(c, model, log.v_star.data() + (static_cast<size_t>(s0) * N + i) * n, z.data() + i * nz);
+      InitialState(c, model, log.v_star.data() + (static_cast<size_t>(s0) * N + i) * n,
+                   z.data() + i * nz);
     }
     runner.Reset();
     for (int k = s0; k < s1; ++k) {
       const size_t base = static_cast<size_t>(k) * N * n;
       std::copy(pos.begin(), pos.end(), out->p.begin() + base);
       for (int i = 0; i < N; ++i) {
-        Command(c, pos.data() + i * n, log.p_ref.data() + base + i * n, rate.data() + base + i * n, n,
-                out->v_c.data() + base + i * n);
+        Command(c, pos.data() + i * n, log.p_ref.data() + base + i * n, rate.data() + base + i * n,
+                n, out->v_c.data() + base + i * n);
       }
       runner.Run(pos.data(), out->v_c.data() + base, out->v_star.data() + base,
-                 out->d.data() + static_cast<size_t>(k) * N, out->status.data() + static_cast<size_t>(k) * N);
+                 out->d.data() + static_cast<size_t>(k) * N,
+                 out->status.data() + static_cast<size_t>(k) * N);
       if (k + 1 == s1) break;
       const ActuationStepper& step = steppers.For(log.t[k + 1] - log.t[k]);
-      for (int i = 0; i < N; ++i) step.Step(pos.data() + i * n, z.data() + i * nz, out->v_star.data() + base + i * n);
+      for (int i = 0; i < N; ++i)
+        step.Step(pos.data() + i * n, z.data() + i * nz, out->v_star.data() + base + i * n);
     }
   }
   out->error.assign(static_cast<size_t>(T) * N, 0.0);
@@ -241,7 +259,8 @@ void RunClosedLoop(const ReplayConfig& c, const PhaseLog& log, const FilterParam
       out->agent_max[i] = std::max(out->agent_max[i], e);
       out->max = std::max(out->max, e);
       sum += e * e;
-      if (out->status[at] == static_cast<std::int8_t>(FilterStatus::kBraking)) ++out->braking_samples;
+      if (out->status[at] == static_cast<std::int8_t>(FilterStatus::kBraking))
+        ++out->braking_samples;
     }
   }
   for (double& r : out->agent_rms) r = std::sqrt(r / T);
@@ -264,18 +283,21 @@ double FitPercent(const std::vector<double>& y, const std::vector<double>& yhat)
   return den > 0 ? 100.0 * (1.0 - std::sqrt(num / den)) : kNaN;
 }
 
-void RunOpenLoop(const ReplayConfig& c, const PhaseLog& log, const ActuationModel& model, OpenLoop* out) {
+void RunOpenLoop(const ReplayConfig& c, const PhaseLog& log, const ActuationModel& model,
+                 OpenLoop* out) {
   const int n = log.dim, N = log.agents, T = log.samples(), nz = model.state_dim();
   out->p.assign(static_cast<size_t>(T) * N * n, 0.0);
   StepperCache steppers(model);
-  std::vector<double> pos(static_cast<size_t>(N) * n), z(static_cast<size_t>(N) * std::max(nz, 1), 0.0);
+  std::vector<double> pos(static_cast<size_t>(N) * n),
+      z(static_cast<size_t>(N) * std::max(nz, 1), 0.0);
   // Step-mean velocities, pooled per axis and per agent and axis.
   std::vector<std::vector<double>> y(n), yhat(n), ya(static_cast<size_t>(N) * n), yahat(ya.size());
   for (int s = 0; s < log.segments(); ++s) {
     const int s0 = log.segment_start[s], s1 = log.segment_start[s + 1];
     std::copy_n(log.p.begin() + static_cast<size_t>(s0) * N * n, N * n, pos.begin());
     for (int i = 0; i < N; ++i) {
-      InitialState(c, model, log.v_star.data() + (static_cast<size_t>(s0) * N + i) * n, z.data() + i * nz);
+      InitialState(c, model, log.v_star.data() + (static_cast<size_t>(s0) * N + i) * n,
+                   z.data() + i * nz);
     }
     for (int k = s0; k < s1; ++k) {
       const size_t base = static_cast<size_t>(k) * N * n;
@@ -310,7 +332,8 @@ void RunOpenLoop(const ReplayConfig& c, const PhaseLog& log, const ActuationMode
   out->position_rms = std::sqrt(sum / (static_cast<double>(T) * N));
 }
 
-void RunFilterCheck(const ReplayConfig& c, const PhaseLog& log, const FilterParams& fp, FilterCheck* out) {
+void RunFilterCheck(const ReplayConfig& c, const PhaseLog& log, const FilterParams& fp,
+                    FilterCheck* out) {
   const int n = log.dim, N = log.agents, T = log.samples();
   out->D_s = fp.barrier.D_s;
   out->alpha_V = fp.barrier.alpha_c;
@@ -323,7 +346,8 @@ void RunFilterCheck(const ReplayConfig& c, const PhaseLog& log, const FilterPara
     for (int k = log.segment_start[s]; k < log.segment_start[s + 1]; ++k) {
       const size_t base = static_cast<size_t>(k) * N * n;
       runner.Run(log.p.data() + base, log.v_c.data() + base, out->v_star.data() + base,
-                 out->d.data() + static_cast<size_t>(k) * N, out->status.data() + static_cast<size_t>(k) * N);
+                 out->d.data() + static_cast<size_t>(k) * N,
+                 out->status.data() + static_cast<size_t>(k) * N);
     }
   }
   double sum = 0, sum_log = 0;
@@ -352,8 +376,8 @@ void RunFilterCheck(const ReplayConfig& c, const PhaseLog& log, const FilterPara
 
 }  // namespace
 
-bool ReadReplayLog(const ReplayConfig& c, std::vector<PhaseLog>* out, std::vector<LoadMessage>* errors,
-                   std::vector<LoadMessage>* warnings) {
+bool ReadReplayLog(const ReplayConfig& c, std::vector<PhaseLog>* out,
+                   std::vector<LoadMessage>* errors, std::vector<LoadMessage>* warnings) {
   out->clear();
   const int n = c.dim();
   std::vector<std::string> wanted = {c.phase, c.agent, c.time};
@@ -389,7 +413,8 @@ bool ReadReplayLog(const ReplayConfig& c, std::vector<PhaseLog>* out, std::vecto
       if (val(r, 0) == spec.value) rows.push_back(r);
     }
     if (rows.empty()) {
-      errors->push_back(At(c.config_file, spec.place, label + ": the log " + c.log_file + " has no such rows"));
+      errors->push_back(
+          At(c.config_file, spec.place, label + ": the log " + c.log_file + " has no such rows"));
       continue;
     }
     PhaseLog log;
@@ -411,8 +436,9 @@ bool ReadReplayLog(const ReplayConfig& c, std::vector<PhaseLog>* out, std::vecto
       std::string ids;
       for (double id : log.agent_ids) ids += (ids.empty() ? "" : ", ") + Num(id);
       errors->push_back(At(c.config_file, c.agents_place,
-                           label + ": the log has " + std::to_string(log.agents) + " agents (" + c.agent + " = " +
-                               ids + "), the config expects " + std::to_string(c.agents)));
+                           label + ": the log has " + std::to_string(log.agents) + " agents (" +
+                               c.agent + " = " + ids + "), the config expects " +
+                               std::to_string(c.agents)));
       continue;
     }
     const int N = log.agents;
@@ -427,28 +453,33 @@ bool ReadReplayLog(const ReplayConfig& c, std::vector<PhaseLog>* out, std::vecto
       while (e < rows.size()) {
         const int r = rows[e];
         const int i = static_cast<int>(
-            std::lower_bound(log.agent_ids.begin(), log.agent_ids.end(), val(r, 1)) - log.agent_ids.begin());
-        if (member[i] >= 0 || !(std::fabs(val(r, 2) - t0) <= 1e-6 * std::max(1.0, std::fabs(t0)))) break;
+            std::lower_bound(log.agent_ids.begin(), log.agent_ids.end(), val(r, 1)) -
+            log.agent_ids.begin());
+        if (member[i] >= 0 || !(std::fabs(val(r, 2) - t0) <= 1e-6 * std::max(1.0, std::fabs(t0))))
+          break;
         member[i] = r;
         ++e;
       }
-      const int present = static_cast<int>(std::count_if(member.begin(), member.end(), [](int r) { return r >= 0; }));
+      const int present = static_cast<int>(
+          std::count_if(member.begin(), member.end(), [](int r) { return r >= 0; }));
       if (present < N) {
         std::string missing;
         for (int i = 0; i < N; ++i) {
           if (member[i] < 0) missing += (missing.empty() ? "" : ", ") + Num(log.agent_ids[i]);
         }
-        errors->push_back(table.Where(r0, index[2],
-                                      label + ": the sample at " + c.time + " = " + Num(t0) + " has " +
-                                          std::to_string(present) + " of the " + std::to_string(N) +
-                                          " agents (missing " + c.agent + " = " + missing +
-                                          "); every sample must hold every agent once"));
+        errors->push_back(table.Where(
+            r0, index[2],
+            label + ": the sample at " + c.time + " = " + Num(t0) + " has " +
+                std::to_string(present) + " of the " + std::to_string(N) + " agents (missing " +
+                c.agent + " = " + missing + "); every sample must hold every agent once"));
         bad = true;
         break;
       }
       if (!log.t.empty() && !(t0 > log.t.back())) {
-        errors->push_back(table.Where(r0, index[2], label + ": time " + Num(t0) + " does not increase (previous " +
-                                                        Num(log.t.back()) + ")"));
+        errors->push_back(table.Where(r0, index[2],
+                                      label + ": time " + Num(t0) +
+                                          " does not increase (previous " + Num(log.t.back()) +
+                                          ")"));
         bad = true;
         break;
       }
@@ -463,7 +494,10 @@ bool ReadReplayLog(const ReplayConfig& c, std::vector<PhaseLog>* out, std::vecto
               errors->push_back(table.Where(r, index[base + a], label + ": not a finite number"));
               bad = true;
             }
-            std::vector<double>& dst = base == c_p ? log.p : base == c_pr ? log.p_ref : base == c_vc ? log.v_c : log.v_star;
+            std::vector<double>& dst = base == c_p    ? log.p
+                                       : base == c_pr ? log.p_ref
+                                       : base == c_vc ? log.v_c
+                                                      : log.v_star;
             dst.push_back(x);
           }
         }
@@ -494,7 +528,8 @@ bool ReadReplayLog(const ReplayConfig& c, std::vector<PhaseLog>* out, std::vecto
       if (col < 0) continue;
       const double first = val(rows[0], col);
       if (!(first > 0) || !std::isfinite(first)) {
-        errors->push_back(table.Where(rows[0], index[col], label + ": " + what + " must be a finite number > 0"));
+        errors->push_back(
+            table.Where(rows[0], index[col], label + ": " + what + " must be a finite number > 0"));
         bad = true;
         continue;
       }
@@ -502,10 +537,11 @@ bool ReadReplayLog(const ReplayConfig& c, std::vector<PhaseLog>* out, std::vecto
       *logged = true;
       for (int r : rows) {
         if (val(r, col) != first) {
-          warnings->push_back(table.Where(r, index[col],
-                                          label + ": " + what + " changes inside the phase; the replay uses the first value " +
-                                              Num(first),
-                                          true));
+          warnings->push_back(table.Where(
+              r, index[col],
+              label + ": " + what + " changes inside the phase; the replay uses the first value " +
+                  Num(first),
+              true));
           break;
         }
       }
@@ -513,7 +549,8 @@ bool ReadReplayLog(const ReplayConfig& c, std::vector<PhaseLog>* out, std::vecto
     if (bad) continue;
     const Problems ps = MakeFilterParams(c, log, log.D_s, log.alpha_V).Validate(n);
     for (const Problem& p : ps) {
-      LoadMessage m = At(c.config_file, spec.place, label + ": filter " + p.path + ": " + p.message, p.warning);
+      LoadMessage m =
+          At(c.config_file, spec.place, label + ": filter " + p.path + ": " + p.message, p.warning);
       (p.warning ? warnings : errors)->push_back(m);
     }
     if (HasErrors(ps)) continue;
@@ -522,7 +559,8 @@ bool ReadReplayLog(const ReplayConfig& c, std::vector<PhaseLog>* out, std::vecto
   return errors->size() == errors_before;
 }
 
-bool BuildReplayModels(const ReplayConfig& c, std::vector<ReplayModel>* out, std::vector<LoadMessage>* errors) {
+bool BuildReplayModels(const ReplayConfig& c, std::vector<ReplayModel>* out,
+                       std::vector<LoadMessage>* errors) {
   out->clear();
   const int n = c.dim();
   bool ok = true;
@@ -534,7 +572,9 @@ bool BuildReplayModels(const ReplayConfig& c, std::vector<ReplayModel>* out, std
       rm.model = MakeIdealModel(n);
     } else if (m.kind == "paper") {
       if (n != 2) {
-        errors->push_back(At(c.config_file, m.place, "the paper's model is planar; the log has " + std::to_string(n) + " axes"));
+        errors->push_back(
+            At(c.config_file, m.place,
+               "the paper's model is planar; the log has " + std::to_string(n) + " axes"));
         ok = false;
         continue;
       }
@@ -552,14 +592,15 @@ bool BuildReplayModels(const ReplayConfig& c, std::vector<ReplayModel>* out, std
       }
       if (f.C.rows() != n) {
         errors->push_back(At(c.config_file, m.place,
-                             m.file + ": the model has " + std::to_string(f.C.rows()) + " outputs; the log has " +
-                                 std::to_string(n) + " axes"));
+                             m.file + ": the model has " + std::to_string(f.C.rows()) +
+                                 " outputs; the log has " + std::to_string(n) + " axes"));
         ok = false;
         continue;
       }
       const Problems ps = ValidateLinear(f.A, f.B, f.C, n);
       if (HasErrors(ps)) {
-        for (const Problem& p : ps) errors->push_back(At(c.config_file, m.place, m.file + ": " + p.path + ": " + p.message));
+        for (const Problem& p : ps)
+          errors->push_back(At(c.config_file, m.place, m.file + ": " + p.path + ": " + p.message));
         ok = false;
         continue;
       }
@@ -571,7 +612,8 @@ bool BuildReplayModels(const ReplayConfig& c, std::vector<ReplayModel>* out, std
   return ok;
 }
 
-PhaseReplay ReplayPhase(const ReplayConfig& c, const PhaseLog& log, const std::vector<ReplayModel>& models) {
+PhaseReplay ReplayPhase(const ReplayConfig& c, const PhaseLog& log,
+                        const std::vector<ReplayModel>& models) {
   PhaseReplay out;
   out.log = &log;
   out.filter = MakeFilterParams(c, log, log.D_s, log.alpha_V);
@@ -623,8 +665,8 @@ PhaseReplay ReplayPhase(const ReplayConfig& c, const PhaseLog& log, const std::v
     RunClosedLoop(c, log, out.filter, rate, *m.model, &mr.closed);
     if (!out.search.rms.empty() && std::isfinite(out.search.best_rms)) {
       mr.has_matched = true;
-      RunClosedLoop(c, log, MakeFilterParams(c, log, out.search.best_D_s, out.search.best_alpha_V), rate, *m.model,
-                    &mr.matched);
+      RunClosedLoop(c, log, MakeFilterParams(c, log, out.search.best_D_s, out.search.best_alpha_V),
+                    rate, *m.model, &mr.matched);
     }
     RunOpenLoop(c, log, *m.model, &mr.open);
     out.models.push_back(std::move(mr));
@@ -648,7 +690,8 @@ std::string PeakList(const PhaseLog& log, const std::vector<Peak>& v) {
     o << buf;
     for (int i = 0; i < N; ++i) {
       const Peak& p = v[static_cast<size_t>(s) * N + i];
-      std::snprintf(buf, sizeof(buf), "%s %.3f at %.2f s (+%.2f)", i ? "," : "", p.value, p.time, p.time - t0);
+      std::snprintf(buf, sizeof(buf), "%s %.3f at %.2f s (+%.2f)", i ? "," : "", p.value, p.time,
+                    p.time - t0);
       o << buf;
     }
   }
@@ -658,7 +701,8 @@ std::string PeakList(const PhaseLog& log, const std::vector<Peak>& v) {
 std::string JsonPeaks(const std::vector<Peak>& v) {
   std::string s = "[";
   for (size_t i = 0; i < v.size(); ++i) {
-    s += (i ? "," : "") + std::string("{\"value\":") + JsonNumber(v[i].value) + ",\"time\":" + JsonNumber(v[i].time) + "}";
+    s += (i ? "," : "") + std::string("{\"value\":") + JsonNumber(v[i].value) +
+         ",\"time\":" + JsonNumber(v[i].time) + "}";
   }
   return s + "]";
 }
@@ -669,9 +713,12 @@ std::string JsonPeak(const Peak& p) {
 
 const char* RateName(ReplayConfig::Rate r) {
   switch (r) {
-    case ReplayConfig::Rate::kForward: return "forward";
-    case ReplayConfig::Rate::kCentral: return "central";
-    case ReplayConfig::Rate::kBackward: break;
+    case ReplayConfig::Rate::kForward:
+      return "forward";
+    case ReplayConfig::Rate::kCentral:
+      return "central";
+    case ReplayConfig::Rate::kBackward:
+      break;
   }
   return "backward";
 }
@@ -687,59 +734,70 @@ std::string ReplayText(const ReplayConfig& c, const std::vector<PhaseReplay>& ph
   for (const PhaseReplay& ph : phases) {
     const PhaseLog& log = *ph.log;
     std::snprintf(buf, sizeof(buf),
-                  "\n%s: filter %s, D = %g, D_s = %g%s, alpha_V = %g%s, delta = %g; %d samples, %d segment(s), "
+                  "\n%s: filter %s, D = %g, D_s = %g%s, alpha_V = %g%s, delta = %g; %d samples, %d "
+                  "segment(s), "
                   "t = %.2f .. %.2f s\n",
                   PhaseLabel(c, log.spec).c_str(), ToString(log.spec.filter), c.D, log.D_s,
-                  log.D_s_logged ? " (log)" : "", log.alpha_V, log.alpha_logged ? " (log)" : "", c.delta,
-                  log.samples(), log.segments(), log.t.front(), log.t.back());
+                  log.D_s_logged ? " (log)" : "", log.alpha_V, log.alpha_logged ? " (log)" : "",
+                  c.delta, log.samples(), log.segments(), log.t.front(), log.t.back());
     o << buf;
-    std::snprintf(buf, sizeof(buf), "  measured min distance %.4f m at %.2f s\n", ph.min_distance_measured.value,
-                  ph.min_distance_measured.time);
+    std::snprintf(buf, sizeof(buf), "  measured min distance %.4f m at %.2f s\n",
+                  ph.min_distance_measured.value, ph.min_distance_measured.time);
     o << buf;
-    o << "  logged v* jump per agent (max |dv*|/h, m/s^2, time since the segment's start): " << PeakList(log, ph.vstar_jump_logged) << "\n";
-    std::snprintf(buf, sizeof(buf), "  command check: |v^c recomputed - logged| rms %.4g, max %.4g m/s\n",
+    o << "  logged v* jump per agent (max |dv*|/h, m/s^2, time since the segment's start): "
+      << PeakList(log, ph.vstar_jump_logged) << "\n";
+    std::snprintf(buf, sizeof(buf),
+                  "  command check: |v^c recomputed - logged| rms %.4g, max %.4g m/s\n",
                   ph.command_rms, ph.command_max);
     o << buf;
     const FilterCheck& f = ph.check;
     std::snprintf(buf, sizeof(buf),
-                  "  filter check (v* from logged p, v^c): rms %.4g m/s (logged |v*| rms %.4g), max %.4g m/s at "
-                  "%.2f s (agent %d); %.1f %% of agent-samples within %g m/s; active logged %ld, recomputed %ld, "
+                  "  filter check (v* from logged p, v^c): rms %.4g m/s (logged |v*| rms %.4g), "
+                  "max %.4g m/s at "
+                  "%.2f s (agent %d); %.1f %% of agent-samples within %g m/s; active logged %ld, "
+                  "recomputed %ld, "
                   "both %ld of %ld\n",
-                  f.rms, f.logged_rms, f.max, f.max_time, f.max_agent, 100.0 * f.agree_fraction, c.agree_tolerance,
-                  f.active_logged, f.active_recomputed, f.active_both, f.count);
+                  f.rms, f.logged_rms, f.max, f.max_time, f.max_agent, 100.0 * f.agree_fraction,
+                  c.agree_tolerance, f.active_logged, f.active_recomputed, f.active_both, f.count);
     o << buf;
     o << "  recomputed v* jump per agent: " << PeakList(log, f.vstar_jump) << "\n";
     if (!ph.search.rms.empty()) {
       std::snprintf(buf, sizeof(buf),
-                    "  parameter search over %zu x %zu (D_s, alpha_V): best D_s = %g, alpha_V = %g: rms %.4g m/s, "
+                    "  parameter search over %zu x %zu (D_s, alpha_V): best D_s = %g, alpha_V = "
+                    "%g: rms %.4g m/s, "
                     "%.1f %% within tolerance\n",
-                    ph.search.D_s.size(), ph.search.alpha_V.size(), ph.search.best_D_s, ph.search.best_alpha_V,
-                    ph.search.best_rms, 100.0 * ph.search.best_agree_fraction);
+                    ph.search.D_s.size(), ph.search.alpha_V.size(), ph.search.best_D_s,
+                    ph.search.best_alpha_V, ph.search.best_rms,
+                    100.0 * ph.search.best_agree_fraction);
       o << buf;
     }
     for (const ModelReplay& m : ph.models) {
       o << "  model " << m.name << " (" << m.source << ")\n";
-      std::snprintf(buf, sizeof(buf),
-                    "    closed loop: position error rms %.4f m, max %.4f m; min distance %.4f m at %.2f s "
-                    "(measured %.4f m); braking samples %ld\n",
-                    m.closed.rms, m.closed.max, m.closed.min_distance.value, m.closed.min_distance.time,
-                    ph.min_distance_measured.value, m.closed.braking_samples);
+      std::snprintf(
+          buf, sizeof(buf),
+          "    closed loop: position error rms %.4f m, max %.4f m; min distance %.4f m at %.2f s "
+          "(measured %.4f m); braking samples %ld\n",
+          m.closed.rms, m.closed.max, m.closed.min_distance.value, m.closed.min_distance.time,
+          ph.min_distance_measured.value, m.closed.braking_samples);
       o << buf;
       o << "      per agent rms / max (m):";
       for (int i = 0; i < log.agents; ++i) {
-        std::snprintf(buf, sizeof(buf), " %.4f / %.4f", m.closed.agent_rms[i], m.closed.agent_max[i]);
+        std::snprintf(buf, sizeof(buf), " %.4f / %.4f", m.closed.agent_rms[i],
+                      m.closed.agent_max[i]);
         o << buf << (i + 1 < log.agents ? "," : "");
       }
       o << "\n      simulated v* jump per agent: " << PeakList(log, m.closed.vstar_jump) << "\n";
       if (m.has_matched) {
         std::snprintf(buf, sizeof(buf),
-                      "    closed loop with the search's D_s = %g, alpha_V = %g: position error rms %.4f m, max %.4f m; "
+                      "    closed loop with the search's D_s = %g, alpha_V = %g: position error "
+                      "rms %.4f m, max %.4f m; "
                       "min distance %.4f m at %.2f s\n",
                       ph.search.best_D_s, ph.search.best_alpha_V, m.matched.rms, m.matched.max,
                       m.matched.min_distance.value, m.matched.min_distance.time);
         o << buf << "      per agent rms / max (m):";
         for (int i = 0; i < log.agents; ++i) {
-          std::snprintf(buf, sizeof(buf), " %.4f / %.4f", m.matched.agent_rms[i], m.matched.agent_max[i]);
+          std::snprintf(buf, sizeof(buf), " %.4f / %.4f", m.matched.agent_rms[i],
+                        m.matched.agent_max[i]);
           o << buf << (i + 1 < log.agents ? "," : "");
         }
         o << "\n      simulated v* jump per agent: " << PeakList(log, m.matched.vstar_jump) << "\n";
@@ -758,30 +816,36 @@ std::string ReplayText(const ReplayConfig& c, const std::vector<PhaseReplay>& ph
 
 std::string ReplayJson(const ReplayConfig& c, const std::vector<PhaseReplay>& phases) {
   std::ostringstream o;
-  o << "{\"log\":" << JsonString(c.log_file) << ",\"agents\":" << c.agents << ",\"gain\":" << JsonNumber(c.gain)
+  o << "{\"log\":" << JsonString(c.log_file) << ",\"agents\":" << c.agents
+    << ",\"gain\":" << JsonNumber(c.gain)
     << ",\"reference_rate\":" << JsonString(RateName(c.reference_rate))
     << ",\"error_limit\":" << JsonNumber(c.error_limit) << ",\"phases\":[";
   for (size_t q = 0; q < phases.size(); ++q) {
     const PhaseReplay& ph = phases[q];
     const PhaseLog& log = *ph.log;
     const FilterCheck& f = ph.check;
-    o << (q ? "," : "") << "{\"name\":" << JsonString(log.spec.name) << ",\"value\":" << JsonNumber(log.spec.value)
+    o << (q ? "," : "") << "{\"name\":" << JsonString(log.spec.name)
+      << ",\"value\":" << JsonNumber(log.spec.value)
       << ",\"filter\":" << JsonString(ToString(log.spec.filter)) << ",\"D\":" << JsonNumber(c.D)
       << ",\"D_s\":" << JsonNumber(log.D_s) << ",\"alpha_V\":" << JsonNumber(log.alpha_V)
       << ",\"samples\":" << log.samples() << ",\"segments\":" << log.segments()
       << ",\"t_start\":" << JsonNumber(log.t.front()) << ",\"t_end\":" << JsonNumber(log.t.back())
       << ",\"min_distance_measured\":" << JsonPeak(ph.min_distance_measured)
       << ",\"vstar_jump_logged\":" << JsonPeaks(ph.vstar_jump_logged)
-      << ",\"command_check\":{\"rms\":" << JsonNumber(ph.command_rms) << ",\"max\":" << JsonNumber(ph.command_max)
+      << ",\"command_check\":{\"rms\":" << JsonNumber(ph.command_rms)
+      << ",\"max\":" << JsonNumber(ph.command_max)
       << "},\"filter_check\":{\"rms\":" << JsonNumber(f.rms) << ",\"max\":" << JsonNumber(f.max)
       << ",\"max_time\":" << JsonNumber(f.max_time) << ",\"max_agent\":" << f.max_agent
-      << ",\"agree_fraction\":" << JsonNumber(f.agree_fraction) << ",\"tolerance\":" << JsonNumber(c.agree_tolerance)
+      << ",\"agree_fraction\":" << JsonNumber(f.agree_fraction)
+      << ",\"tolerance\":" << JsonNumber(c.agree_tolerance)
       << ",\"logged_rms\":" << JsonNumber(f.logged_rms) << ",\"active_logged\":" << f.active_logged
       << ",\"active_recomputed\":" << f.active_recomputed << ",\"active_both\":" << f.active_both
       << ",\"count\":" << f.count << ",\"vstar_jump\":" << JsonPeaks(f.vstar_jump) << "}";
     if (!ph.search.rms.empty()) {
-      o << ",\"search\":{\"D_s\":" << JsonArray(ph.search.D_s) << ",\"alpha_V\":" << JsonArray(ph.search.alpha_V)
-        << ",\"rms\":" << JsonArray(ph.search.rms) << ",\"best_D_s\":" << JsonNumber(ph.search.best_D_s)
+      o << ",\"search\":{\"D_s\":" << JsonArray(ph.search.D_s)
+        << ",\"alpha_V\":" << JsonArray(ph.search.alpha_V)
+        << ",\"rms\":" << JsonArray(ph.search.rms)
+        << ",\"best_D_s\":" << JsonNumber(ph.search.best_D_s)
         << ",\"best_alpha_V\":" << JsonNumber(ph.search.best_alpha_V)
         << ",\"best_rms\":" << JsonNumber(ph.search.best_rms)
         << ",\"best_agree_fraction\":" << JsonNumber(ph.search.best_agree_fraction) << "}";
@@ -789,16 +853,20 @@ std::string ReplayJson(const ReplayConfig& c, const std::vector<PhaseReplay>& ph
     o << ",\"models\":[";
     for (size_t m = 0; m < ph.models.size(); ++m) {
       const ModelReplay& mr = ph.models[m];
-      o << (m ? "," : "") << "{\"name\":" << JsonString(mr.name) << ",\"source\":" << JsonString(mr.source)
-        << ",\"closed_loop\":{\"rms\":" << JsonNumber(mr.closed.rms) << ",\"max\":" << JsonNumber(mr.closed.max)
-        << ",\"agent_rms\":" << JsonArray(mr.closed.agent_rms) << ",\"agent_max\":" << JsonArray(mr.closed.agent_max)
+      o << (m ? "," : "") << "{\"name\":" << JsonString(mr.name)
+        << ",\"source\":" << JsonString(mr.source)
+        << ",\"closed_loop\":{\"rms\":" << JsonNumber(mr.closed.rms)
+        << ",\"max\":" << JsonNumber(mr.closed.max)
+        << ",\"agent_rms\":" << JsonArray(mr.closed.agent_rms)
+        << ",\"agent_max\":" << JsonArray(mr.closed.agent_max)
         << ",\"min_distance\":" << JsonPeak(mr.closed.min_distance)
         << ",\"braking_samples\":" << mr.closed.braking_samples
         << ",\"vstar_jump\":" << JsonPeaks(mr.closed.vstar_jump) << "}";
       if (mr.has_matched) {
         o << ",\"closed_loop_matched\":{\"D_s\":" << JsonNumber(ph.search.best_D_s)
-          << ",\"alpha_V\":" << JsonNumber(ph.search.best_alpha_V) << ",\"rms\":" << JsonNumber(mr.matched.rms)
-          << ",\"max\":" << JsonNumber(mr.matched.max) << ",\"agent_rms\":" << JsonArray(mr.matched.agent_rms)
+          << ",\"alpha_V\":" << JsonNumber(ph.search.best_alpha_V)
+          << ",\"rms\":" << JsonNumber(mr.matched.rms) << ",\"max\":" << JsonNumber(mr.matched.max)
+          << ",\"agent_rms\":" << JsonArray(mr.matched.agent_rms)
           << ",\"agent_max\":" << JsonArray(mr.matched.agent_max)
           << ",\"min_distance\":" << JsonPeak(mr.matched.min_distance)
           << ",\"braking_samples\":" << mr.matched.braking_samples
@@ -814,8 +882,8 @@ std::string ReplayJson(const ReplayConfig& c, const std::vector<PhaseReplay>& ph
   return o.str();
 }
 
-bool WriteReplayH5(const std::string& path, const ReplayConfig& c, const std::vector<PhaseReplay>& phases,
-                   std::string* error) {
+bool WriteReplayH5(const std::string& path, const ReplayConfig& c,
+                   const std::vector<PhaseReplay>& phases, std::string* error) {
   H5Writer w(path);
   w.Attr("/", "log", c.log_file);
   w.Attr("/", "config", c.config_file);

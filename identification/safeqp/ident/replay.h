@@ -62,10 +62,10 @@ struct ConfigPlace {
 /// One phase to replay.
 struct ReplayPhaseSpec {
   std::string name;
-  double value = 0;                      ///< Value of the phase column.
-  FilterType filter = FilterType::kRp;   ///< rp or rprf.
-  int n_p = 11;                          ///< RPRF polygon rows (odd >= 5).
-  double c_K = 1.0, c_P = 1.0;           ///< RPRF; > 0.
+  double value = 0;                     ///< Value of the phase column.
+  FilterType filter = FilterType::kRp;  ///< rp or rprf.
+  int n_p = 11;                         ///< RPRF polygon rows (odd >= 5).
+  double c_K = 1.0, c_P = 1.0;          ///< RPRF; > 0.
   ConfigPlace place;
 };
 
@@ -99,8 +99,8 @@ struct ReplayConfig {
   double D = 0.2, D_s = 0.3, delta = 100.0, alpha_V = 0.3;
   enum class Initial { kRest, kSteady };
   Initial initial_state = Initial::kRest;
-  double max_gap = 0.5;          ///< s: a longer step starts a new segment.
-  double agree_tolerance = 1e-3; ///< m/s: |v*_rec - v*_log| below it counts as agreeing.
+  double max_gap = 0.5;           ///< s: a longer step starts a new segment.
+  double agree_tolerance = 1e-3;  ///< m/s: |v*_rec - v*_log| below it counts as agreeing.
   std::vector<ReplayPhaseSpec> phases;
   std::vector<ReplayModelSpec> models;
   std::vector<double> search_D_s, search_alpha_V;  ///< Filter-check grid; empty: none.
@@ -124,7 +124,7 @@ struct PhaseLog {
   std::vector<int> line;           ///< Source line of each sample's first row.
   std::vector<int> segment_start;  ///< First sample of each segment, then T.
   std::vector<double> p, p_ref, v_c, v_star;
-  double D_s = 0, alpha_V = 0;     ///< From the log's columns (first sample) or the config.
+  double D_s = 0, alpha_V = 0;  ///< From the log's columns (first sample) or the config.
   bool D_s_logged = false, alpha_logged = false;
   int samples() const { return static_cast<int>(t.size()); }
   int segments() const { return static_cast<int>(segment_start.size()) - 1; }
@@ -153,9 +153,9 @@ struct Peak {
 
 /// Closed-loop replay of one model on one phase.
 struct ClosedLoop {
-  std::vector<double> p, v_c, v_star, d;  ///< T x agents x dim (d: T x agents).
-  std::vector<std::int8_t> status;        ///< FilterStatus, T x agents.
-  std::vector<double> error;              ///< |p_sim - p_meas|, T x agents, m.
+  std::vector<double> p, v_c, v_star, d;     ///< T x agents x dim (d: T x agents).
+  std::vector<std::int8_t> status;           ///< FilterStatus, T x agents.
+  std::vector<double> error;                 ///< |p_sim - p_meas|, T x agents, m.
   std::vector<double> agent_rms, agent_max;  ///< Per agent, m.
   double rms = 0, max = 0;                   ///< Over agents and samples, m.
   Peak min_distance;                         ///< Simulated, m.
@@ -165,15 +165,15 @@ struct ClosedLoop {
 
 /// Open-loop prediction with the logged v*.
 struct OpenLoop {
-  std::vector<double> p;            ///< T x agents x dim.
-  std::vector<double> fit;          ///< Per axis, %, all agents.
-  std::vector<double> agent_fit;    ///< agents x dim, %.
-  double position_rms = 0;          ///< |p_pred - p_meas| RMS, m.
+  std::vector<double> p;          ///< T x agents x dim.
+  std::vector<double> fit;        ///< Per axis, %, all agents.
+  std::vector<double> agent_fit;  ///< agents x dim, %.
+  double position_rms = 0;        ///< |p_pred - p_meas| RMS, m.
 };
 
 struct ModelReplay {
   std::string name, source;
-  ClosedLoop closed;   ///< Filter parameters of the log (or the config).
+  ClosedLoop closed;  ///< Filter parameters of the log (or the config).
   /// With a search grid: the closed loop again with the search's best
   /// (D_s, alpha_V), the parameters under which safeqp's filter is closest to
   /// the onboard one.
@@ -185,16 +185,16 @@ struct ModelReplay {
 /// v* recomputed from the log against the logged v*.
 struct FilterCheck {
   double D_s = 0, alpha_V = 0;
-  std::vector<double> v_star, d;    ///< T x agents x dim, T x agents.
+  std::vector<double> v_star, d;  ///< T x agents x dim, T x agents.
   std::vector<std::int8_t> status;
-  double rms = 0, max = 0;          ///< |v*_rec - v*_log|, m/s.
+  double rms = 0, max = 0;  ///< |v*_rec - v*_log|, m/s.
   double max_time = 0;
   int max_agent = 0;
-  double agree_fraction = 0;        ///< Fraction of agent-samples within agree_tolerance.
-  double logged_rms = 0;            ///< RMS |v*_log|, m/s (scale of the figures).
+  double agree_fraction = 0;  ///< Fraction of agent-samples within agree_tolerance.
+  double logged_rms = 0;      ///< RMS |v*_log|, m/s (scale of the figures).
   /// Filter active (|v* - v^c| > agree_tolerance): logged / recomputed / both.
   long active_logged = 0, active_recomputed = 0, active_both = 0, count = 0;
-  std::vector<Peak> vstar_jump;     ///< Segments x agents, recomputed.
+  std::vector<Peak> vstar_jump;  ///< Segments x agents, recomputed.
 };
 
 /// The grid of 2(b): rms of the filter check at each (D_s, alpha_V).
@@ -208,7 +208,7 @@ struct PhaseReplay {
   const PhaseLog* log = nullptr;
   FilterParams filter;
   Peak min_distance_measured;
-  std::vector<Peak> vstar_jump_logged;  ///< Segments x agents.
+  std::vector<Peak> vstar_jump_logged;      ///< Segments x agents.
   double command_rms = 0, command_max = 0;  ///< Logged v^c vs recomputed, m/s.
   FilterCheck check;
   FilterSearch search;

@@ -50,7 +50,8 @@ void Grid(YamlReader& r, const YamlValue& v, std::vector<double>* out) {
 
 }  // namespace
 
-bool ReadReplayConfig(const std::string& path, ReplayConfig* out, std::vector<LoadMessage>* errors) {
+bool ReadReplayConfig(const std::string& path, ReplayConfig* out,
+                      std::vector<LoadMessage>* errors) {
   *out = ReplayConfig();
   out->config_file = path;
   const std::string dir = DirOf(path);
@@ -58,8 +59,9 @@ bool ReadReplayConfig(const std::string& path, ReplayConfig* out, std::vector<Lo
   YamlValue root;
   YamlFields top;
   if (!r.LoadFile(path, &root) ||
-      !r.Mapping(root, {"log", "agents", "controller", "safety", "initial_state", "max_gap",
-                        "agree_tolerance", "phases", "models", "search"},
+      !r.Mapping(root,
+                 {"log", "agents", "controller", "safety", "initial_state", "max_gap",
+                  "agree_tolerance", "phases", "models", "search"},
                  &top)) {
     *errors = r.errors();
     return false;
@@ -67,8 +69,9 @@ bool ReadReplayConfig(const std::string& path, ReplayConfig* out, std::vector<Lo
   if (const YamlValue* lv = r.Required(top, root, "log")) {
     out->log_place = Place(*lv);
     YamlFields f;
-    if (r.Mapping(*lv, {"file", "delimiter", "time", "agent", "phase", "position", "reference", "command",
-                        "safe_velocity", "D_s", "alpha_V"},
+    if (r.Mapping(*lv,
+                  {"file", "delimiter", "time", "agent", "phase", "position", "reference",
+                   "command", "safe_velocity", "D_s", "alpha_V"},
                   &f)) {
       if (const YamlValue* v = r.Required(f, *lv, "file")) {
         if (r.String(*v, &out->log_file)) out->log_file = Resolve(dir, out->log_file);
@@ -129,7 +132,8 @@ bool ReadReplayConfig(const std::string& path, ReplayConfig* out, std::vector<Lo
         }
       }
       if (const YamlValue* v = r.Find(f, "error_limit")) {
-        if (r.Number(*v, &out->error_limit) && !(out->error_limit >= 0 && std::isfinite(out->error_limit))) {
+        if (r.Number(*v, &out->error_limit) &&
+            !(out->error_limit >= 0 && std::isfinite(out->error_limit))) {
           r.Error(*v, "must be a finite number >= 0 (m; 0 = no clamp)");
         }
       }
@@ -150,7 +154,8 @@ bool ReadReplayConfig(const std::string& path, ReplayConfig* out, std::vector<Lo
   if (const YamlValue* v = r.Find(top, "initial_state")) {
     std::string s;
     if (r.Enum(*v, {"rest", "steady"}, &s)) {
-      out->initial_state = s == "steady" ? ReplayConfig::Initial::kSteady : ReplayConfig::Initial::kRest;
+      out->initial_state =
+          s == "steady" ? ReplayConfig::Initial::kSteady : ReplayConfig::Initial::kRest;
     }
   }
   if (const YamlValue* v = r.Find(top, "max_gap")) Positive(r, *v, &out->max_gap);
@@ -168,11 +173,13 @@ bool ReadReplayConfig(const std::string& path, ReplayConfig* out, std::vector<Lo
         if (const YamlValue* v = r.Required(f, it, "value")) r.Number(*v, &p.value);
         if (const YamlValue* v = r.Required(f, it, "filter")) {
           std::string s;
-          if (r.Enum(*v, {"rp", "rprf"}, &s)) p.filter = s == "rprf" ? FilterType::kRprf : FilterType::kRp;
+          if (r.Enum(*v, {"rp", "rprf"}, &s))
+            p.filter = s == "rprf" ? FilterType::kRprf : FilterType::kRp;
         }
         for (const char* key : {"n_p", "c_K", "c_P"}) {
           const YamlValue* v = r.Find(f, key);
-          if (v && p.filter != FilterType::kRprf) r.Error(*v, std::string(key) + " applies to filter: rprf only");
+          if (v && p.filter != FilterType::kRprf)
+            r.Error(*v, std::string(key) + " applies to filter: rprf only");
         }
         if (const YamlValue* v = r.Find(f, "n_p")) {
           long n;
@@ -188,7 +195,8 @@ bool ReadReplayConfig(const std::string& path, ReplayConfig* out, std::vector<Lo
         if (const YamlValue* v = r.Find(f, "c_P")) Positive(r, *v, &p.c_P);
         for (const ReplayPhaseSpec& q : out->phases) {
           if (q.name == p.name) r.Error(it, "phase name '" + p.name + "' is used twice");
-          if (q.value == p.value) r.Error(it, "phase value " + std::to_string(p.value) + " is used twice");
+          if (q.value == p.value)
+            r.Error(it, "phase value " + std::to_string(p.value) + " is used twice");
         }
         out->phases.push_back(p);
       }
@@ -204,10 +212,12 @@ bool ReadReplayConfig(const std::string& path, ReplayConfig* out, std::vector<Lo
         ReplayModelSpec m;
         m.place = Place(it);
         if (const YamlValue* v = r.Required(f, it, "name")) r.String(*v, &m.name);
-        if (const YamlValue* v = r.Required(f, it, "type")) r.Enum(*v, {"paper", "ideal", "file"}, &m.kind);
+        if (const YamlValue* v = r.Required(f, it, "type"))
+          r.Enum(*v, {"paper", "ideal", "file"}, &m.kind);
         const YamlValue* fv = r.Find(f, "file");
         if (m.kind == "file") {
-          if (!fv) r.Error(it.line, it.column, it.path, "type file needs 'file' (a linear model file)");
+          if (!fv)
+            r.Error(it.line, it.column, it.path, "type file needs 'file' (a linear model file)");
         } else if (fv) {
           r.Error(*fv, "file applies to type: file only");
         }
@@ -227,7 +237,8 @@ bool ReadReplayConfig(const std::string& path, ReplayConfig* out, std::vector<Lo
       if (a) Grid(r, *a, &out->search_D_s);
       if (b) Grid(r, *b, &out->search_alpha_V);
       for (double ds : out->search_D_s) {
-        if (a && ds <= out->D) r.Error(*a, "every D_s must be > safety.D (" + std::to_string(out->D) + ")");
+        if (a && ds <= out->D)
+          r.Error(*a, "every D_s must be > safety.D (" + std::to_string(out->D) + ")");
         if (ds <= out->D) break;
       }
     }
