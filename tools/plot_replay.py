@@ -9,7 +9,7 @@ first; with a search grid also the closed loop with the best (D_s, alpha_V));
 PREFIX_<phase>_vstar.png: the components of v* over time per agent,
 logged against recomputed from the logged positions and commands (and the
 closed loop's); PREFIX_<phase>_error.png: the closed-loop position error over
-time per agent for every model. Segments (the log cut at long steps) are drawn
+time per agent for every model (dashed: with the search's best parameters). Segments (the log cut at long steps) are drawn
 separately. Needs python3-matplotlib and python3-h5py.
 """
 import argparse
@@ -107,8 +107,12 @@ def main():
                 ax = axes[i, 0]
                 for k, m in enumerate(models):
                     e = g["models/" + m + "/closed_loop/error"][()]
+                    best_e = g.get("models/" + m + "/closed_loop_matched/error")
                     for q, s in enumerate(segs):
                         ax.plot(t[s], e[s, i], color="C%d" % k, lw=1.0, label=m if q == 0 else None)
+                        if best_e is not None:
+                            ax.plot(t[s], best_e[s, i], color="C%d" % k, lw=1.0, ls="--",
+                                    label=m + ", best (D_s, alpha_V)" if q == 0 else None)
                 ax.set_ylabel("agent %d |p_sim - p| (m)" % i)
                 ax.grid(alpha=0.3)
             axes[0, 0].legend(fontsize=8)
