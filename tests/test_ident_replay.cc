@@ -51,7 +51,9 @@ FilterParams Filter(FilterType type) {
 /// Simulates the swap with `filter` at dt = dt_control = 0.05 s and the paper's
 /// model; references are waypoints at the logged samples (so dp^r/dt is the
 /// forward difference the replay is told to use, 0 at the last sample).
-safeqp::MemorySink SimulateSwap(FilterType type) {
+/// `steady`: each agent starts in the model's steady state for its first v*
+/// (found by a first run: v* at t = 0 does not depend on z).
+safeqp::MemorySink SimulateSwap(FilterType type, bool steady = false) {
   Eigen::MatrixXd A, B, C;
   safeqp::CrazyflieModel(&A, &B, &C);
   std::shared_ptr<const safeqp::ActuationModel> model = safeqp::MakeLinearModel(A, B, C);
@@ -63,6 +65,10 @@ safeqp::MemorySink SimulateSwap(FilterType type) {
     a.model = model;
     a.p0 = Reference(i, 0.0);
     a.z0 = Eigen::VectorXd::Zero(model->state_dim());
+    if (steady) {
+      const safeqp::MemorySink first = SimulateSwap(type);
+      model->SteadyState(first.v_star.data() + 2 * i, a.z0.data());
+    }
     a.command.type = safeqp::CommandSpec::Type::kTracking;
     a.command.reference = safeqp::CommandSpec::Reference::kWaypoints;
     a.command.gain = 1.7;
@@ -296,4 +302,34 @@ TEST_CASE("Replay of the paper's flight runs and writes every part", "[ident][re
   CHECK_THAT(r.out, Contains("\"samples\":561,\"segments\":2"));
   CHECK_THAT(r.out, Contains("\"samples\":261,\"segments\":1"));
   CHECK(fs::exists(box.work() / "flight.h5"));
+}
+
+TEST_CASE("Replay starts from the steady state of the first logged v* when asked",
+          "[ident][replay]") {
+  Sandbox box;
+  {
+    std::ofstream log(box.work() / "log.txt");
+    log << kHeader;
+    AppendLog(log, 55, SimulateSwap(FilterType::kRp, true));
+    AppendLog(log, 56, SimulateSwap(FilterType::kRprf, true));
+  }
+  for (const bool steady : {true, false}) {
+    WriteFile(box.work() / "replay.yaml",
+              Config("log.txt") + (steady ? "initial_state: steady\n" : "initial_state: rest\n"));
+    Result r = box.Run({"replay", "replay.yaml", "-o", "out.h5", "--json"});
+    INFO(r.out << r.err);
+    REQUIRE(r.code == 0);
+    // The first phase's closed-loop figures of the paper's model.
+    const std::string json = r.out;
+    const std::string key = "\"closed_loop\":{\"rms\":";
+    const auto at = json.find(key);
+    REQUIRE(at != std::string::npos);
+    const double rms = std::stod(json.substr(at + key.size()));
+    INFO("closed-loop rms " << rms);
+    if (steady) {
+      CHECK(rms < 1e-9);
+    } else {
+      CHECK(rms > 1e-4);  // starting at rest is another flight
+    }
+  }
 }
