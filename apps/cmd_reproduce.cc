@@ -11,7 +11,9 @@
 //                            reports, the validation fit beside the paper's model, and
 //                            *_sec6b_start.{sweep.yaml,h5}: the 25 Sec. VI-B start positions
 //                            flown with it
-//   *.png                    figures, drawn by tools/plot_map.py and tools/plot_trace.py
+//   *.png, *.gif             figures, drawn by tools/plot_map.py, plot_trace.py, plot_sweep.py;
+//                            sec6b.gif, sec6c.gif animations by tools/animate_trace.py;
+//                            *_figures.json: the numbers each figure draws (the tools' --json)
 //   summary.md               the table of numbers behind each claim, with a verdict
 // Exit code 0 when everything ran and every claim holds, 1 otherwise.
 #include <climits>
@@ -579,9 +581,9 @@ int RunReproduce(const ReproduceOptions& opt) {
       for (const char c : x) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
       return q + "'";
     };
-    auto run = [&](const std::string& script, const std::string& file) {
-      const std::string cmd =
-          py + " " + quote(opt.tools + "/" + script) + " " + quote(opt.out + "/" + file) + " > /dev/null";
+    auto run = [&](const std::string& script, const std::string& file, const std::string& extra = "") {
+      const std::string cmd = py + " " + quote(opt.tools + "/" + script) + " " +
+                              quote(opt.out + "/" + file) + extra + " > /dev/null";
       if (std::system(cmd.c_str()) != 0) {
         std::cerr << "reproduce: plotting failed: " << cmd << "\n";
         ok = false;
@@ -589,20 +591,26 @@ int RunReproduce(const ReproduceOptions& opt) {
     };
     run("plot_map.py", "example2.h5");
     run("plot_map.py", "example3.h5");
-    run("plot_trace.py", "sec6b.h5");
-    run("plot_trace.py", "sec6c.h5");
-    run("plot_sweep.py", "sec6b_start_small.h5");
+    // The numbers each figure draws: STEM_figures.json (the tools' --json).
+    auto json_to = [&](const std::string& stem) { return " --json " + quote(opt.out + "/" + stem + "_figures.json"); };
+    run("plot_trace.py", "sec6b.h5", json_to("sec6b"));
+    run("plot_trace.py", "sec6c.h5", json_to("sec6c"));
+    run("plot_sweep.py", "sec6b_start_small.h5", json_to("sec6b_start_small"));
+    // Animations (small GIFs): Sec. VI-B up to t = 6 s (RP's collision is at 4.3 s), Sec. VI-C whole.
+    run("animate_trace.py", "sec6b.h5", " -o " + quote(opt.out + "/sec6b.gif") + " --tmax 6 --max-frames 90");
+    run("animate_trace.py", "sec6c.h5", " -o " + quote(opt.out + "/sec6c.gif") + " --max-frames 100");
     for (const std::string& stem : identified) {
       run("plot_identification.py", stem + ".h5");
-      run("plot_sweep.py", stem + "_sec6b_start.h5");
+      run("plot_sweep.py", stem + "_sec6b_start.h5", json_to(stem + "_sec6b_start"));
     }
     md << "Figures: example2_rp.png (Example 2), example3_rprf.png and example3_feasible_sets.png "
           "(Example 3), sec6b_trajectories.png, sec6b_vstar.png, sec6b_min_distance.png "
           "(Sec. VI-B), sec6c_trajectories.png, sec6c_vstar.png, sec6c_min_distance.png (Sec. VI-C), "
-          "sec6b_start_small_heatmap.png (start-position sweep)";
+          "sec6b_start_small_heatmap_{rp,rprf,rp_minus_rprf}.png (start-position sweep); "
+          "animations sec6b.gif and sec6c.gif (RP and RPRF side by side)";
     for (const std::string& stem : identified) {
       md << ", " << stem << "_signals.png and " << stem << "_orders.png (Sec. VI-A), " << stem
-         << "_sec6b_start_heatmap.png";
+         << "_sec6b_start_heatmap_{rp,rprf,rp_minus_rprf}.png";
     }
     md << ".\n";
   }

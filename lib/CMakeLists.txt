@@ -31,6 +31,7 @@ add_library(safeqp_io
   safeqp/io/run_plan.cc
   safeqp/io/sweep_loader.cc
   safeqp/io/results_table.cc
+  safeqp/io/units.cc
 )
 target_include_directories(safeqp_io PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
   $<BUILD_INTERFACE:${HDF5_INCLUDE_DIRS}>)

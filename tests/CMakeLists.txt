@@ -21,3 +21,10 @@ add_test(NAME unit COMMAND safeqp_tests "~[slow]" --order rand --rng-seed 1)
 set_tests_properties(unit PROPERTIES LABELS "fast")
 add_test(NAME slow COMMAND safeqp_tests "[slow]")
 set_tests_properties(slow PROPERTIES LABELS "slow")
+
+# The figure tools (tools/plot_*.py, animate_trace.py) on files the built safeqp
+# writes, their --json numbers against the tables and traces (pytest, python3-pytest).
+add_test(NAME figures
+  COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test_figures.py)
+set_tests_properties(figures PROPERTIES LABELS "fast"
+  ENVIRONMENT "SAFEQP_BINARY=$<TARGET_FILE:safeqp>;SAFEQP_SOURCE_DIR=${PROJECT_SOURCE_DIR};MPLBACKEND=Agg")

@@ -14,6 +14,7 @@
 #include "safeqp/core/json.h"
 #include "safeqp/core/version.h"
 #include "safeqp/io/h5_writer.h"
+#include "safeqp/io/units.h"
 
 namespace safeqp {
 
@@ -199,6 +200,13 @@ const T* Lookup(const std::vector<std::pair<std::string, T>>& v, const std::stri
   return nullptr;
 }
 
+// Attributes unit (and boolean = 1 for a 0/1 flag) of metric column `name`.
+void WriteUnit(H5Writer* f, const std::string& name) {
+  bool boolean = false;
+  f->Attr("/results/" + name, "unit", MetricUnit(name, &boolean));
+  if (boolean) f->Attr("/results/" + name, "boolean", std::int64_t{1});
+}
+
 bool IsNumber(const std::string& s, double* out) {
   char* end = nullptr;
   *out = std::strtod(s.c_str(), &end);
@@ -246,6 +254,7 @@ bool WriteResults(const std::string& path, const SweepHeader& h, const std::vect
       f.Write(name, text);
     }
     f.Attr(name, "path", h.parameters[k]);
+    f.Attr(name, "unit", FieldUnit(h.parameters[k]));
   }
   const Columns c = Layout(records);
   for (const std::string& n : c.numbers) {
@@ -254,6 +263,7 @@ bool WriteResults(const std::string& path, const SweepHeader& h, const std::vect
       if (const double* v = Lookup(records[i].numbers, n)) col[i] = *v;
     }
     f.Write("/results/" + n, {R}, col.data());
+    WriteUnit(&f, n);
   }
   for (const std::string& n : c.texts) {
     std::vector<std::string> col(R);
@@ -271,6 +281,7 @@ bool WriteResults(const std::string& path, const SweepHeader& h, const std::vect
       }
     }
     f.Write("/results/" + n, {R, static_cast<std::uint64_t>(W)}, col.data());
+    WriteUnit(&f, n);
   }
   f.Attr("/results", "parameter_paths", h.parameters);
   f.Attr("/results", "filter_names", h.filters);

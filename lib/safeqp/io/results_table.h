@@ -11,9 +11,12 @@
 // Results file (OUT.h5, written under a temporary name and renamed):
 //   /results/run, point, filter (int32, R)       run index, point index, filter index
 //   /results/seed (R)                             the point's seed
-//   /results/param/<k> (R)                        parameter k (numeric; or strings)
+//   /results/param/<k> (R)                        parameter k (numeric; or strings: a vector
+//                                                 value is its YAML flow text "[-2, 2]");
+//                                                 attrs path, unit (FieldUnit, io/units.h)
 //   /results/status, message                      strings (R)
-//   /results/<metric> (R) or (R, L)               every metric of `run --json`
+//   /results/<metric> (R) or (R, L)               every metric of `run --json`; attrs unit
+//                                                 (MetricUnit), boolean = 1 on 0/1 flags
 //   /results attrs   parameter_paths, filter_names, fingerprint, shard, runs_total,
 //                    complete (1 when every run of the shard is present)
 //   /journal (uint8)                              the journal text (header + records):
