@@ -36,8 +36,9 @@ def tool(script, *args, code=0):
     return r
 
 
-def tool_json(script, *args):
-    return json.loads(tool(script, *args, "--json").stdout)
+def tool_json(script, *args, stderr=False):
+    r = tool(script, *args, "--json")
+    return (json.loads(r.stdout), r.stderr) if stderr else json.loads(r.stdout)
 
 
 def is_png(path):
@@ -195,7 +196,14 @@ def compare(expected, drawn):
 def test_sweep_components_aggregate_over_the_axes_not_plotted(sweep3, work):
     t = table(sweep3)
     assert t["units"]["agents[0].position"] == "m" and t["units"]["safety.D_s"] == "m"
+    assert t["units"]["filters[1].c_P"] == ""
+    with h5py.File(sweep3, "r") as f:
+        g = f["results"]
+        assert g["min_distance"].attrs["unit"] in ("m", b"m")
+        assert g["max_vstar_rate"].attrs["unit"] in ("m/s^2", b"m/s^2")
+        assert int(g["collision"].attrs["boolean"]) == 1 and "boolean" not in g["min_distance"].attrs
     s = tool_json("plot_sweep.py", sweep3, "-o", str(work / "s3"))
+    assert s["metric_unit"] == "m" and not s["metric_boolean"]
     assert s["x"] == "agents[0].position[0]" and s["y"] == "agents[0].position[1]"
     assert s["aggregated_over"] == ["safety.D_s", "filters[1].c_P"]
     exp = expected_cells(t, lambda r: t["params"][0][r][0], lambda r: t["params"][0][r][1])
@@ -319,12 +327,12 @@ def test_trace_compact_fields_agents_and_decimation(scene3d, work):
            "--set", "output={fields: [p, min_distance]}")
     with h5py.File(out, "r") as f:
         assert int(f["rp"].attrs["record_every"]) == 7 and "v_star" not in f["rp"]
-    s = tool_json("plot_trace.py", out, "-o", str(work / "compact"))
+    s, err = tool_json("plot_trace.py", out, "-o", str(work / "compact"), stderr=True)
     assert [os.path.basename(p) for p in s["figures"]] == [
         "compact_trajectories.png", "compact_min_distance.png"]
-    r = tool("plot_trace.py", out, "-o", str(work / "compact"))
-    assert "did not record 'v_star'" in r.stderr
-    a = tool_json("animate_trace.py", out, "-o", str(work / "compact.gif"), "--max-frames", "10")
+    assert "did not record 'v_star'" in err
+    a = tool_json("animate_trace.py", out, "-o", str(work / "compact.gif"), "--max-frames", "10",
+                  "--dpi", "40")
     assert a["frames"] <= 11
     # One agent of three, no min_distance, in 3-D; v* frames 3 steps apart give no trace jump.
     out2 = str(work / "compact3d.h5")
@@ -337,7 +345,8 @@ def test_trace_compact_fields_agents_and_decimation(scene3d, work):
     assert j["agent"] == "a2" and j["agent_number"] == 2
     assert j["max_vstar_rate"] == pytest.approx(runs_of(scene3d[1])["rp"]["agent_max_vstar_rate"][1], rel=1e-12)
     assert j["trace_max_vstar_rate"] is None
-    a = tool_json("animate_trace.py", out2, "-o", str(work / "compact3d.gif"), "--max-frames", "6")
+    a = tool_json("animate_trace.py", out2, "-o", str(work / "compact3d.gif"), "--max-frames", "6",
+                  "--dpi", "40")
     assert gif_frames(str(work / "compact3d.gif"))[0] == a["frames"]
 
 
@@ -351,13 +360,13 @@ def gif_frames(path):
 def test_animation_side_by_side_and_bounded(sec6b, work):
     path, _ = sec6b
     out = str(work / "b.gif")
-    a = tool_json("animate_trace.py", path, "-o", out, "--max-frames", "25", "--fps", "10")
+    a = tool_json("animate_trace.py", path, "-o", out, "--max-frames", "12", "--fps", "10")
     assert a["runs"] == ["rp", "rprf"]
     n, (w, h) = gif_frames(out)
-    assert n == a["frames"] <= 26 and w > 1.5 * h  # two panels side by side
-    a = tool_json("animate_trace.py", path, "-o", out, "--every", "1000")
+    assert n == a["frames"] <= 13 and w > 1.5 * h  # two panels side by side
+    a = tool_json("animate_trace.py", path, "-o", out, "--every", "1000", "--dpi", "40")
     assert a["every"] == 1000 and gif_frames(out)[0] == a["frames"] == 6  # frames 0..5000 by 1000
-    a = tool_json("animate_trace.py", path, "-o", out, "--every", "500", "--tmax", "2")
+    a = tool_json("animate_trace.py", path, "-o", out, "--every", "500", "--tmax", "2", "--dpi", "40")
     assert a["t_last"] == pytest.approx(2.0) and a["frames"] == 5
     bad = tool("animate_trace.py", path, "-o", str(work / "b.avi"), code=2)
     assert ".gif or .mp4" in bad.stderr
@@ -371,7 +380,7 @@ def test_animation_side_by_side_and_bounded(sec6b, work):
 def test_animation_3d(scene3d, work):
     path, _ = scene3d
     out = str(work / "d3.gif")
-    a = tool_json("animate_trace.py", path, "-o", out, "--max-frames", "8")
+    a = tool_json("animate_trace.py", path, "-o", out, "--max-frames", "8", "--dpi", "40")
     assert gif_frames(out)[0] == a["frames"] and a["dimension"] == 3
 
 

@@ -16,8 +16,8 @@ drawn with mplot3d (agents as points). Scenes of more than 60 agents drop the
 arrows and draw agents as points; beyond 300 agents trails are dropped.
 
 Frames: every --every-th recorded frame; by default the step is chosen so that at
-most --max-frames frames are drawn (a GIF of 120 frames at 60 dpi is a few hundred
-kB). --tmax stops at that time. GIFs are written with Pillow (python3-pil); MP4
+most --max-frames frames are drawn (Sec. VI-B, two runs, 90 frames at 72 dpi: about
+0.6 MB). --tmax stops at that time. GIFs are written with Pillow (python3-pil); MP4
 needs ffmpeg: without it the tool says so and exits with code 2. --json writes
 what was drawn (frames, times, step) to FILE or stdout.
 Needs python3-matplotlib, python3-h5py, python3-pil.
@@ -79,6 +79,8 @@ def frames_for(t, every, max_frames, tmax):
     idx = np.arange(0, last + 1, every)
     if idx[-1] != last:
         idx = np.append(idx, last)
+        if len(idx) > max_frames:
+            idx = np.delete(idx, -2)  # keep the bound; the last frame is always shown
     return idx, every
 
 
@@ -108,7 +110,7 @@ def main():
     ap.add_argument("--tmax", type=float, help="stop at this time (s)")
     ap.add_argument("--trail", type=float, default=2.0, help="trail length (s)")
     ap.add_argument("--runs", help="comma-separated run names (default: every run)")
-    ap.add_argument("--dpi", type=float, default=60)
+    ap.add_argument("--dpi", type=float, default=72)
     ap.add_argument("--json", nargs="?", const="-", metavar="FILE")
     args = ap.parse_args()
     ext = os.path.splitext(args.output)[1].lower()
@@ -158,7 +160,7 @@ def main():
     n_agents = len(runs[0].agents)
     many = n_agents > MANY
     three_d = dim == 3
-    fig = plt.figure(figsize=(4.4 * len(runs), 4.6 if not three_d else 4.8))
+    fig = plt.figure(figsize=(4.3 * len(runs), 4.6))
     panels = []
     for k, r in enumerate(runs):
         ax = fig.add_subplot(1, len(runs), k + 1, projection="3d" if three_d else None)
@@ -213,7 +215,8 @@ def main():
     if not three_d and not many:
         legend += f"; arrows: v* (black), v^c (red), {ARROW_SECONDS} s of travel"
     fig.suptitle(legend, fontsize=7)
-    fig.tight_layout(rect=(0, 0, 1, 0.95))
+    fig.subplots_adjust(left=0.08 if len(runs) == 1 else 0.06, right=0.98, bottom=0.1, top=0.88,
+                        wspace=0.25)
     trail_frames = max(1, int(round(args.trail / max(np.median(np.diff(t)) if len(t) > 1 else 1.0, 1e-12))))
 
     def draw(k):

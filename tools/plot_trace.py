@@ -276,21 +276,16 @@ def plot_trajectories_3d(runs, obstacles, goal_map, prefix, out_json):
 
 
 def trace_jump(r, i):
-    """max |dv*|/dt of recorded agent i between consecutive frames one control
-    period apart, and its time; None when the frames are further apart."""
-    if "v_star" not in r.g or len(r.t) < 2:
-        return None, None
-    dts = np.diff(r.t)
-    if not math.isfinite(r.dt_control):
+    """max |dv*|/dt_control of recorded agent i from the trace's own frames, and
+    its time (the frame holding the new v*); None unless every step is recorded
+    (record_every = 1: v* is held between control updates, so a change between
+    consecutive frames is one update's jump)."""
+    if "v_star" not in r.g or len(r.t) < 2 or r.record_every != 1 or not math.isfinite(r.dt_control):
         return None, None
     vs = r.g["v_star"][:, i, :]
     rate = np.linalg.norm(np.diff(vs, axis=0), axis=1) / r.dt_control
-    usable = np.abs(dts - r.dt_control) <= 1e-9 * max(1.0, r.dt_control)
-    if not usable.any():
-        return None, None
-    rate = np.where(usable, rate, -np.inf)
     k = int(np.argmax(rate))
-    return float(rate[k]), float(r.t[k + 1])  # the frame at t holds the v* computed at t
+    return float(rate[k]), float(r.t[k + 1])
 
 
 def plot_vstar(runs, agent, prefix, out_json, dim):

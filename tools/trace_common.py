@@ -122,7 +122,7 @@ def pair_parts(pair, agent_names):
             if rest.startswith("obstacle "):
                 return a, ("obstacle", rest[len("obstacle "):])
             return a, ("agent", rest)
-    return None, None
+    return None, (None, None)
 
 
 def frame_at(t, when):
