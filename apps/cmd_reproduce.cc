@@ -581,7 +581,8 @@ int RunReproduce(const ReproduceOptions& opt) {
       for (const char c : x) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
       return q + "'";
     };
-    auto run = [&](const std::string& script, const std::string& file, const std::string& extra = "") {
+    auto run = [&](const std::string& script, const std::string& file,
+                   const std::string& extra = "") {
       const std::string cmd = py + " " + quote(opt.tools + "/" + script) + " " +
                               quote(opt.out + "/" + file) + extra + " > /dev/null";
       if (std::system(cmd.c_str()) != 0) {
@@ -592,13 +593,17 @@ int RunReproduce(const ReproduceOptions& opt) {
     run("plot_map.py", "example2.h5");
     run("plot_map.py", "example3.h5");
     // The numbers each figure draws: STEM_figures.json (the tools' --json).
-    auto json_to = [&](const std::string& stem) { return " --json " + quote(opt.out + "/" + stem + "_figures.json"); };
+    auto json_to = [&](const std::string& stem) {
+      return " --json " + quote(opt.out + "/" + stem + "_figures.json");
+    };
     run("plot_trace.py", "sec6b.h5", json_to("sec6b"));
     run("plot_trace.py", "sec6c.h5", json_to("sec6c"));
     run("plot_sweep.py", "sec6b_start_small.h5", json_to("sec6b_start_small"));
-    // Animations (small GIFs): Sec. VI-B up to t = 6 s (RP's collision is at 4.3 s), Sec. VI-C whole.
-    run("animate_trace.py", "sec6b.h5", " -o " + quote(opt.out + "/sec6b.gif") + " --tmax 6 --max-frames 90");
-    run("animate_trace.py", "sec6c.h5", " -o " + quote(opt.out + "/sec6c.gif") + " --max-frames 100");
+    // Animations (small GIFs): Sec. VI-B to t = 6 s (RP collides at 4.3 s), Sec. VI-C whole.
+    run("animate_trace.py", "sec6b.h5",
+        " -o " + quote(opt.out + "/sec6b.gif") + " --tmax 6 --max-frames 90");
+    run("animate_trace.py", "sec6c.h5",
+        " -o " + quote(opt.out + "/sec6c.gif") + " --max-frames 100");
     for (const std::string& stem : identified) {
       run("plot_identification.py", stem + ".h5");
       run("plot_sweep.py", stem + "_sec6b_start.h5", json_to(stem + "_sec6b_start"));
@@ -606,13 +611,13 @@ int RunReproduce(const ReproduceOptions& opt) {
     md << "Figures: example2_rp.png (Example 2), example3_rprf.png and example3_feasible_sets.png "
           "(Example 3), sec6b_trajectories.png, sec6b_vstar.png, sec6b_min_distance.png "
           "(Sec. VI-B), sec6c_trajectories.png, sec6c_vstar.png, sec6c_min_distance.png (Sec. VI-C), "
-          "sec6b_start_small_heatmap_{rp,rprf,rp_minus_rprf}.png (start-position sweep); "
-          "animations sec6b.gif and sec6c.gif (RP and RPRF side by side)";
+          "sec6b_start_small_heatmap_{rp,rprf,rp_minus_rprf}.png (start-position sweep)";
     for (const std::string& stem : identified) {
       md << ", " << stem << "_signals.png and " << stem << "_orders.png (Sec. VI-A), " << stem
          << "_sec6b_start_heatmap_{rp,rprf,rp_minus_rprf}.png";
     }
-    md << ".\n";
+    md << "; animations sec6b.gif and sec6c.gif (RP and RPRF side by side). The numbers each "
+          "figure draws are in *_figures.json.\n";
   }
   WriteFile(opt.out + "/summary.md", md.str());
   std::cout << md.str();

@@ -55,6 +55,7 @@ def work(tmp_path_factory):
 
 # --- files made by the CLI ---------------------------------------------------------------
 
+# Sec. VI-B's scene with the identified Crazyflie model, shortened to 5 s (RP collides at 4.3 s).
 TINY = """name: tiny
 safety: {D: 0.6, D_s: 0.65, alpha_V: 0.75}
 obstacles:
@@ -62,19 +63,19 @@ obstacles:
   - {name: o2, position: [-0.5, -0.5]}
 agents:
   - {name: q1, position: [-2.0, 2.0], command: {type: constant, velocity: [2.0, -2.0]},
-     actuation: {type: first_order, tau: [0.15, 0.15]}}
+     actuation: {type: linear, model: MODEL}}
 filters:
   - {name: rp, type: rp}
   - {name: rprf, type: rprf, basis: {type: polygon, n_p: 11}}
-simulation: {dt: 0.01, duration: 3.0}
-"""
+simulation: {dt: 0.001, duration: 5.0}
+""".replace("MODEL", json.dumps(os.path.abspath(os.path.join(SRC, "scenarios/models/crazyflie.yaml"))))
 
 # Three axes, one of them vector-valued: 3 x 2 x 2 points x 2 filters = 24 runs.
 SWEEP3 = """base: tiny.yaml
 seed: 3
 axes:
-  - {path: "agents[0].position", values: [[-2, 2], [-2, 1.6], [-1.6, 2]]}
-  - {path: "safety.D_s", values: [0.62, 0.9]}
+  - {path: "agents[0].position", values: [[-2, 2], [-2, 1.2], [-1.2, 2]]}
+  - {path: "safety.D_s", values: [0.65, 0.9]}
   - {path: "filters[1].c_P", values: [1.0, 2.8]}
 """
 
@@ -211,6 +212,8 @@ def test_sweep_components_aggregate_over_the_axes_not_plotted(sweep3, work):
         compare(exp[name], drawn_cells(s, name))
         # 2 D_s x 2 c_P runs fall in every cell.
         assert {v[0] for v in exp[name].values()} == {4}
+    # Some cells hold both outcomes, so the rates drawn are real averages.
+    assert any(0 < v[1] < 100 for v in exp["rp"].values())
     # Overall rates are over runs, as the table gives them.
     for name in ("rp", "rprf"):
         rows = [r for r in range(len(t["status"])) if t["filters"][t["filter"][r]] == name]

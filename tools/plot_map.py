@@ -66,6 +66,7 @@ def plot_feasible(f, names, path):
     colors = {"rp": "tab:blue", "rprf": "tab:orange", "conventional": "tab:green"}
     point = None
     box = 3.0
+    outside = []  # tags of rows whose line misses the view
     for name in names:
         g = f[name]
         if "feasible_set" not in g:
@@ -83,19 +84,26 @@ def plot_feasible(f, names, path):
             box = max(box, float(np.abs(verts).max()))
         vs = fs["v_star"][...]
         ax.plot(*vs, "o", color=c, ms=6)
-        # Constraint lines g . v = c.
+        # Constraint lines g . v = c, clipped to the view; a row none of whose
+        # line carries an edge of the set is redundant (dotted, said in its tag).
         for k, (gx, gy, cc) in enumerate(fs["lines"][...]):
-            t = np.linspace(-4, 4, 2)
-            if abs(gy) > abs(gx):
-                xs = t
-                ys = (cc - gx * t) / gy
-            else:
-                ys = t
-                xs = (cc - gy * t) / gx
-            ax.plot(xs, ys, color=c, lw=0.6, ls="--")
+            seg = clip_line(gx, gy, cc, 3.0)
             tag = ("R" if kind == "rprf" else "S") + str(k + 1)
-            mid = np.array([xs.mean(), ys.mean()])
-            ax.annotate(tag, mid, color=c, fontsize=7)
+            on = np.abs(verts @ np.array([gx, gy]) - cc) <= 1e-6 * max(1.0, abs(cc)) if len(verts) else []
+            redundant = len(verts) > 0 and int(np.sum(on)) < 2
+            if seg is None:
+                outside.append(tag + (" (redundant)" if redundant else ""))
+                continue
+            ax.plot(seg[:, 0], seg[:, 1], color=c, lw=0.6, ls=":" if redundant else "--")
+            # The tag sits at the end of the visible segment with the larger y
+            # (then x), staggered along the line so tags of lines through one
+            # corner of the set do not overlap.
+            end = seg[np.lexsort((seg[:, 0], seg[:, 1]))[-1]]
+            other = seg[0] if np.allclose(end, seg[1]) else seg[1]
+            pos = end + (0.06 + 0.07 * (k % 3)) * (other - end)
+            ax.annotate(tag + (" (redundant)" if redundant else ""), pos, color=c, fontsize=7,
+                        ha="center", va="center",
+                        bbox={"facecolor": "white", "edgecolor": "none", "alpha": 0.8, "pad": 0.5})
     vc = f[names[0]].attrs["v_c"]
     ax.plot(*vc, "k*", ms=10, label=r"$v^c$")
     ax.axhline(0, color="0.7", lw=0.5)
@@ -108,9 +116,32 @@ def plot_feasible(f, names, path):
     if point is not None:
         ax.set_title(f"feasible sets at p1 = [{point[0]:g}, {point[1]:g}] (dots: v*)", fontsize=9)
     ax.legend(loc="lower left", fontsize=8)
+    if outside:
+        ax.text(0.98, 0.02, "outside the view: " + ", ".join(outside), transform=ax.transAxes,
+                ha="right", va="bottom", fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=130)
     plt.close(fig)
+
+
+def clip_line(gx, gy, c, half):
+    """The segment of {g . v = c} inside the square [-half, half]^2, or None."""
+    pts = []
+    for fixed in (-half, half):
+        if abs(gy) > 1e-12:  # v_x = fixed
+            y = (c - gx * fixed) / gy
+            if -half <= y <= half:
+                pts.append((fixed, y))
+        if abs(gx) > 1e-12:  # v_y = fixed
+            x = (c - gy * fixed) / gx
+            if -half <= x <= half:
+                pts.append((x, fixed))
+    pts = np.unique(np.round(np.array(pts), 12), axis=0) if pts else np.zeros((0, 2))
+    if len(pts) < 2:
+        return None
+    d = np.linalg.norm(pts[:, None] - pts[None], axis=2)
+    i, j = np.unravel_index(np.argmax(d), d.shape)
+    return pts[[i, j]]
 
 
 def main():

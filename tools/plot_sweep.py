@@ -197,12 +197,13 @@ def aggregate(values, sel, ix, iy, shape, stat):
     return count, out
 
 
-def count_text(count):
+def count_text(count, unit="cell"):
     nz = count[count > 0]
     if nz.size == 0:
         return "no runs"
     lo, hi = int(nz.min()), int(nz.max())
-    return f"{lo} run{'s' if lo != 1 else ''} per cell" if lo == hi else f"{lo}-{hi} runs per cell"
+    return (f"{lo} run{'s' if lo != 1 else ''} per {unit}" if lo == hi
+            else f"{lo}-{hi} runs per {unit}")
 
 
 def draw_grid(ax, fig, xa, ya, grid, count, cmap, label, vmin=None, vmax=None, annotate=True,
@@ -394,7 +395,7 @@ def main():
                 axs[0].plot(xs, rate, "o-", ms=3,
                             label=f"{name}: {pf['collision_rate_pct']:.1f} % of {pf['completed']}")
                 axs[1].plot(xs, mgrid, "o-", ms=3, label=name)
-                n_txt = count_text(count)
+                n_txt = count_text(count, "bin" if xa.binned else "value")
             axs[0].set_ylabel("collision rate (%)")
             axs[0].set_ylim(-3, 103)
             axs[1].set_ylabel(mlabel)

@@ -265,7 +265,8 @@ def plot_trajectories_3d(runs, obstacles, goal_map, prefix, out_json):
         ax.set_zlabel("z (m)")
         ax.legend(fontsize=6, loc="upper left")
         try:
-            ax.set_box_aspect(np.ptp(r.p.reshape(-1, 3), axis=0) + 1e-9)
+            span = np.ptp(r.p.reshape(-1, 3), axis=0)
+            ax.set_box_aspect(np.maximum(span, 0.25 * span.max()) + 1e-9)
         except AttributeError:
             pass
     fig.tight_layout()
