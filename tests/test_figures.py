@@ -255,6 +255,22 @@ def test_sweep_vector_norm_and_chosen_axes(sweep3, work):
         assert {v[0] for v in exp[name].values()} == {3}
 
 
+def test_sweep_leaves_out_runs_that_did_not_complete(sweep3, work):
+    # n_p = 4 is refused by the scenario: those points are bad_input runs of both filters.
+    (work / "badpt.yaml").write_text(
+        'base: tiny.yaml\naxes:\n  - {path: "agents[0].position[0]", values: [-2.0, -1.5]}\n'
+        '  - {path: "filters[1].basis.n_p", values: [5, 4]}\n')
+    out = str(work / "badpt.h5")
+    safeqp("sweep", str(work / "badpt.yaml"), "-o", out, ok=(1,))
+    t = table(out)
+    s = tool_json("plot_sweep.py", out, "-o", str(work / "badpt"))
+    exp = expected_cells(t, lambda r: t["params"][0][r], lambda r: t["params"][1][r])
+    for name in ("rp", "rprf"):
+        assert s["per_filter"][name]["not_completed"] == 2 and s["per_filter"][name]["completed"] == 2
+        compare(exp[name], drawn_cells(s, name))
+        assert all(k[1] == 5 for k in exp[name])
+
+
 def test_sweep_shipped_start_grid(work):
     out = str(work / "start.h5")
     safeqp("sweep", os.path.join(SRC, "scenarios/sweeps/sec6b_start_small.yaml"), "-o", out, "-j", "2")

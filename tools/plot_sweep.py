@@ -225,6 +225,12 @@ def draw_grid(ax, fig, xa, ya, grid, count, cmap, label, vmin=None, vmax=None, a
             step = max(1, len(vals) // 5)
             setter(vals[::step])
             lim([f"{v:.3g}" for v in a.levels[::step]], fontsize=7)
+        elif len(vals) <= 12:
+            setter(vals)
+            lim([f"{v:.4g}" for v in vals], fontsize=8)
+    # Cells without a completed run stay hatched.
+    ax.patch.set_hatch("xx")
+    ax.patch.set_edgecolor("0.85")
     ax.set_xlabel(xa.label)
     ax.set_ylabel(ya.label)
     nz = count[count > 0]
@@ -331,7 +337,7 @@ def main():
                                "metric": clean(mgrid)}
                 fig, axs = plt.subplots(1, 2, figsize=(10.5, 4.3))
                 binary = count.max() <= 1
-                cmap = ListedColormap(["#f4f4f4", "#c0392b"]) if binary else "Reds"
+                cmap = ListedColormap(["#dce9f5", "#c0392b"]) if binary else "Reds"
                 draw_grid(axs[0], fig, xa, ya, rate, count, cmap, "collision" if binary
                           else "collision rate (%)", 0, 100, binary=binary)
                 axs[0].set_title(f"{name}: collision rate {pf['collision_rate_pct']:.1f} % "
