@@ -6,13 +6,12 @@ $SAFEQP_BINARY, sources from $SAFEQP_SOURCE_DIR), and the numbers it reports dra
 table itself, v* jumps and distances from `safeqp run --json` and the trace datasets.
 """
 import json
-import math
 import os
-import re
 import shutil
 import subprocess
 import sys
 from collections import defaultdict
+
 
 import h5py
 import numpy as np
