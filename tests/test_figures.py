@@ -12,7 +12,6 @@ import subprocess
 import sys
 from collections import defaultdict
 
-
 import h5py
 import numpy as np
 import pytest

@@ -117,6 +117,12 @@ class Axis:
     def varies(self):
         return len(self.levels) > 1
 
+    def value_text(self):
+        """The single value of an axis that does not vary."""
+        if self.labels is not None:
+            return self.labels[int(self.levels[0])] if len(self.levels) else "-"
+        return f"{self.levels[0]:.4g}" if len(self.levels) else "-"
+
     def describe(self):
         d = {"name": self.name, "unit": self.unit, "kind": self.kind,
              "binned": self.binned, "levels": clean(self.levels)}
@@ -291,7 +297,10 @@ def main():
         mvals, munit, mbool = metric(args.metric)
         axes = build_axes(g, paths, args.vector)
         varying = [i for i, a in enumerate(axes) if a.varies()]
-        summary = {"file": args.results, "filters": filters, "runs": int(len(status)),
+        fixed = [a for a in axes if not a.varies()]
+        fixed_txt = ("\nfixed: " + ", ".join(f"{a.name} = {a.value_text()}" for a in fixed[:3])
+                     + (", ..." if len(fixed) > 3 else "")) if fixed else ""
+        summary = {"fixed": {a.name: a.value_text() for a in fixed}, "file": args.results, "filters": filters, "runs": int(len(status)),
                    "vector_mode": args.vector, "stat": args.stat, "metric": args.metric,
                    "metric_unit": munit, "metric_boolean": mbool,
                    "axes": [a.describe() for a in axes], "per_filter": {}, "figures": []}
@@ -342,7 +351,7 @@ def main():
                           else "collision rate (%)", 0, 100, binary=binary)
                 axs[0].set_title(f"{name}: collision rate {pf['collision_rate_pct']:.1f} % "
                                  f"({pf['collisions']} of {pf['completed']} runs)\n"
-                                 f"{count_text(count)}, {over_txt}{excluded_note(name)}",
+                                 f"{count_text(count)}, {over_txt}{excluded_note(name)}{fixed_txt}",
                                  fontsize=8)
                 draw_grid(axs[1], fig, xa, ya, mgrid, count, "viridis", mlabel,
                           *((0, 100) if mbool else (None, None)))
