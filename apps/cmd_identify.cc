@@ -1,9 +1,10 @@
 // safeqp identify CONFIG.yaml -o MODEL.yaml [--json] [--report REPORT.h5]:
 // identifies a linear actuation model from logged data (identification/README.md)
 // and writes it as a model file that scenarios load with
-// `actuation: {type: linear, model: MODEL.yaml}`. Exit 0 on success, 1 when the
-// fit did not converge (model and report are still written, marked so), 2 for
-// bad input (config, data, too few samples, non-exciting input).
+// `actuation: {type: linear, model: MODEL.yaml}`. Exit 0 when a model was written
+// (a selected fit that did not converge is a warning, and the model file says
+// so), 1 when the model or report could not be written, 2 for bad input
+// (config, data, too few samples, non-exciting input).
 #include <iostream>
 #include <memory>
 
@@ -53,8 +54,7 @@ int RunIdentify(const IdentifyCmdOptions& opt) {
     std::cout << ident::IdentifyText(report) << "model written to " << opt.output << "\n";
     if (!opt.report.empty()) std::cout << "report written to " << opt.report << "\n";
   }
-  if (rc != 0) std::cerr << "warning: the fit did not converge (" << report.best().fit.termination << ")\n";
-  return rc == 0 ? kExitOk : kExitRunFailed;
+  return kExitOk;
 }
 
 }  // namespace

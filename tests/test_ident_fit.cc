@@ -17,6 +17,7 @@
 
 #include <Eigen/Dense>
 #include <catch2/catch.hpp>
+#include <unsupported/Eigen/MatrixFunctions>
 
 #include "safeqp/core/actuation.h"
 #include "safeqp/ident/evaluate.h"
@@ -44,14 +45,19 @@ IdentConfig LoadConfig(const std::string& name) {
   return c;
 }
 
-// Runs the pipeline; rc 1 (not converged within the iteration limit) is accepted
-// only when `allow_unconverged`.
+// Runs the pipeline (rc 0: a model was identified); unless `allow_unconverged`,
+// every order fitted must report "converged".
 IdentifyReport Run(const IdentConfig& c, bool allow_unconverged = false) {
   IdentifyReport r;
   std::vector<safeqp::LoadMessage> errors;
   const int rc = Identify(c, &r, &errors);
   for (const auto& e : errors) INFO(e.ToString());
-  REQUIRE((rc == 0 || (allow_unconverged && rc == 1)));
+  REQUIRE(rc == 0);
+  for (const OrderResult& o : r.orders) {
+    INFO("order " << o.order << " axis " << o.axis << ": " << o.fit.status << ", " << o.fit.termination);
+    REQUIRE(o.ok);
+    if (!allow_unconverged) CHECK(o.fit.status == "converged");
+  }
   return r;
 }
 
@@ -83,6 +89,85 @@ Segment RandomSegment(int T, int m, int p, std::mt19937& rng) {
 }
 
 }  // namespace
+
+// Reference discretisation of one block by the general matrix exponential, in long
+// double: Van Loan's exp([A I 0; 0 0 I; 0 0 0] h) = [Phi G1 G2; ...], after the
+// similarity diag(1, c) that balances [-s 1; -q -s] (c = sqrt(max(|q|, 1))), which
+// keeps the exponential of the scaled matrix well conditioned.
+using MatL = Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic>;
+void ReferenceBlockStep(int n, long double s, long double q, long double h, MatL X[3]) {
+  const long double c = std::sqrt(std::max(std::fabs(q), 1.0L));
+  MatL M = MatL::Zero(3 * n, 3 * n);
+  M(0, 0) = -s;
+  if (n == 2) M(0, 1) = c, M(1, 0) = -q / c, M(1, 1) = -s;
+  M.block(0, n, n, n).setIdentity();
+  M.block(n, 2 * n, n, n).setIdentity();
+  const MatL E = (M * h).exp();
+  MatL D = MatL::Identity(n, n), Di = MatL::Identity(n, n);
+  if (n == 2) D(1, 1) = c, Di(1, 1) = 1 / c;
+  for (int k = 0; k < 3; ++k) X[k] = D * E.block(0, k * n, n, n) * Di;
+}
+
+double RelErr(int n, const double* x, const MatL& ref) {
+  long double e = 0, r = 0;
+  for (int i = 0; i < n * n; ++i) {
+    const long double v = ref(i / n, i % n);
+    e += (x[i] - v) * (x[i] - v);
+    r += v * v;
+  }
+  return static_cast<double>(std::sqrt(e / std::max(r, 1e-300L)));
+}
+
+TEST_CASE("closed-form block discretisation equals the matrix exponential for any step", "[ident]") {
+  // Random blocks of the parameterisation (s = sigma + e^a, q = e^b - e^{2a}:
+  // complex pairs, real pairs far apart, near-coincident poles) and steps over
+  // eight decades, |lambda| h up to 20.
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> U(0, 1);
+  double worst[3] = {0, 0, 0}, worst_ds = 0, worst_dq = 0;
+  int regimes[4] = {0, 0, 0, 0};  // real mode, near-coincident, real pair, complex pair
+  for (int it = 0; it < 4000; ++it) {
+    const int n = it % 5 == 0 ? 1 : 2;
+    const double a = std::log(1e-3) + U(rng) * std::log(1e6);
+    const double spread = U(rng) < 0.3 ? 1e-7 : 1.0;  // q close to 0 (coincident poles)
+    const double b = 2 * a + (2 * U(rng) - 1) * std::log(1e4) * spread;
+    const double ea = std::exp(a), s = 1e-3 + ea, q = n == 2 ? std::exp(b) - ea * ea : 0.0;
+    double h = std::exp(std::log(1e-4) + U(rng) * std::log(1e4));
+    const double lam = std::max(s, std::sqrt(std::fabs(q)));
+    if (lam * h > 20) h = 20 / lam * (0.05 + 0.95 * U(rng));
+    const double delta = -q * h * h;
+    ++regimes[n == 1 ? 0 : std::fabs(delta) <= 0.25 ? 1 : delta > 0 ? 2 : 3];
+    BlockStep bs;
+    BlockStepExact(n, s, q, h, &bs);
+    MatL X[3];
+    ReferenceBlockStep(n, s, q, h, X);
+    for (int k = 0; k < 3; ++k) {
+      const double e = RelErr(n, bs.X[k], X[k]);
+      INFO("n " << n << " s " << s << " q " << q << " h " << h << " matrix " << k);
+      CHECK(e < 1e-12);
+      worst[k] = std::max(worst[k], e);
+    }
+    // Derivatives against central differences of the reference (long double; steps
+    // at the natural scales 1/h of s and 1/h^2 of q).
+    for (int par = 0; par < n; ++par) {
+      const long double step = par == 0 ? 1e-6L * std::max(s, 1.0 / h)
+                                        : 1e-6L * std::max({std::fabs(q), s * s, 1.0 / (h * h)});
+      MatL P[3], Mn[3];
+      ReferenceBlockStep(n, s + (par == 0 ? step : 0), q + (par == 1 ? step : 0), h, P);
+      ReferenceBlockStep(n, s - (par == 0 ? step : 0), q - (par == 1 ? step : 0), h, Mn);
+      for (int k = 0; k < 3; ++k) {
+        const MatL fd = (P[k] - Mn[k]) / (2 * step);
+        const double e = RelErr(n, par == 0 ? bs.ds[k] : bs.dq[k], fd);
+        INFO("n " << n << " s " << s << " q " << q << " h " << h << " d/d" << (par ? "q" : "s") << " of " << k);
+        CHECK(e < 1e-7);
+        (par == 0 ? worst_ds : worst_dq) = std::max(par == 0 ? worst_ds : worst_dq, e);
+      }
+    }
+  }
+  for (int r : regimes) CHECK(r > 100);  // every branch of the closed form was exercised
+  WARN("worst relative errors: Phi " << worst[0] << ", G1 " << worst[1] << ", G2 " << worst[2] << "; d/ds "
+                                     << worst_ds << ", d/dq " << worst_dq);
+}
 
 TEST_CASE("modal simulation equals the core's matrix-exponential ZOH on uneven steps", "[ident]") {
   std::mt19937 rng(7);
@@ -195,6 +280,31 @@ TEST_CASE("identify recovers the SPEC model from noiseless synthetic positions",
   CHECK(r.verify.hurwitz);
 }
 
+TEST_CASE("identify recovers the SPEC model from irregularly sampled positions", "[ident]") {
+  // Lognormal steps of 16-600 ms, timestamps to 1e-7 s: nearly every step distinct.
+  const IdentConfig c = LoadConfig("synthetic_irregular.yaml");
+  Dataset d;
+  std::vector<safeqp::LoadMessage> errors, warnings;
+  REQUIRE(LoadDataset(c, &d, &errors, &warnings));
+  int distinct = 0, steps = 0;
+  double hmin = INFINITY, hmax = 0.0;
+  for (const Segment& s : d.segments) {
+    const StepPlan plan = MakeStepPlan(s.t);
+    distinct += static_cast<int>(plan.steps.size());
+    steps += s.samples() - 1;
+    for (double h : plan.steps) hmin = std::min(hmin, h), hmax = std::max(hmax, h);
+  }
+  CHECK(distinct > 0.9 * steps);
+  CHECK(hmax > 10 * hmin);
+  const IdentifyReport r = Run(c);
+  MatrixXd A, B, C;
+  safeqp::CrazyflieModel(&A, &B, &C);
+  const OrderResult& m = r.best();
+  CHECK(m.fit.converged);
+  CHECK(WorstPoleError(A, m.fit.A) < 1e-2);
+  for (int a = 0; a < 2; ++a) CHECK(m.eval.set[1].velocity[a].Fit() >= 99.0);
+}
+
 TEST_CASE("identify recovers the SPEC model from noiseless synthetic velocities", "[ident]") {
   const IdentifyReport r = Run(LoadConfig("synthetic_clean_velocity.yaml"));
   MatrixXd A, B, C;
@@ -268,7 +378,7 @@ TEST_CASE("real log: the identified model beats the paper's model on validation"
   // One fixed order keeps this fast; the full order range is the [slow] case below.
   IdentConfig c = LoadConfig("crazyflie_real.yaml");
   c.model.order_min = c.model.order_max = 6;
-  const IdentifyReport r = Run(c, true);
+  const IdentifyReport r = Run(c);
   REQUIRE(r.compared.size() == 1);
   const Evaluation& paper = r.compared[0].eval;
   const Evaluation& id = r.best().eval;
@@ -293,7 +403,7 @@ TEST_CASE("real log: full identification (three agents, both phases) beats the p
   IdentifyReport r;
   std::vector<safeqp::LoadMessage> errors;
   const int rc = Identify(c, &r, &errors);
-  REQUIRE(rc <= 1);
+  REQUIRE(rc == 0);
   for (int a = 0; a < 2; ++a) {
     CHECK(r.best().eval.set[1].velocity[a].Fit() > r.compared[0].eval.set[1].velocity[a].Fit());
   }

@@ -3,6 +3,7 @@
 
 usage: tools/make_synthetic_log.py -o LOG.txt [--agents 3] [--est 600] [--val 300]
            [--rate 20] [--jitter 0.1] [--drop 0.0] [--pos-noise 0] [--vel-noise 0]
+           [--log-jitter 0] [--step-min 0] [--step-max inf] [--tick 1e-4] [--decimals 4]
            [--seed 1] [--model scenarios/models/crazyflie.yaml]
 
 Writes a whitespace-delimited log shaped like the real one
@@ -19,7 +20,13 @@ z' = A z + B u, v = C z, p' = v, simulated *exactly* with u held over each
 step (zero-order hold, matrix exponential of the augmented system per step).
 Sample times are uneven: t_k+1 - t_k = (1 + jitter * U(-1, 1)) / rate, rounded
 to 1e-4 s like a logger's timestamps, and with --drop a fraction of the samples
-is missing (the step doubles). Gaussian
+is missing (the step doubles). With --log-jitter SIGMA the steps are instead
+lognormal, t_k+1 - t_k = exp(SIGMA N(0, 1)) / rate clipped to [--step-min,
+--step-max] (jitter over orders of magnitude, like a radio-linked logger: e.g.
+--log-jitter 0.6 --step-min 0.016 --step-max 0.6), the sample times are
+quantised to --tick seconds and written with --decimals decimals (e.g. --tick
+1e-7 --decimals 7: timestamps to 1e-7 s, almost every step distinct; --tick
+1e-3: about 500 distinct steps in 1200 samples). Gaussian
 noise of standard deviation --pos-noise (m) and --vel-noise (m/s) is added to
 the written p and v (never to u). Needs python3-numpy and python3-scipy.
 """
@@ -66,6 +73,12 @@ def main():
     ap.add_argument("--drop", type=float, default=0.0, help="fraction of missing samples")
     ap.add_argument("--pos-noise", type=float, default=0.0, help="position noise std, m")
     ap.add_argument("--vel-noise", type=float, default=0.0, help="velocity noise std, m/s")
+    ap.add_argument("--log-jitter", type=float, default=0.0,
+                    help="lognormal step jitter sigma (replaces --jitter when > 0)")
+    ap.add_argument("--step-min", type=float, default=0.0, help="shortest step with --log-jitter, s")
+    ap.add_argument("--step-max", type=float, default=float("inf"), help="longest step with --log-jitter, s")
+    ap.add_argument("--tick", type=float, default=1e-4, help="time quantum of the sample times, s")
+    ap.add_argument("--decimals", type=int, default=4, help="decimals of the written timestamps")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--model", help="model file (default: the SPEC section 4 model)")
     a = ap.parse_args()
@@ -91,12 +104,21 @@ def main():
     rows = []
     for agent in range(a.agents):
         # Sample times: jittered steps, some samples dropped.
-        h = (1.0 + a.jitter * rng.uniform(-1, 1, T - 1)) / a.rate
+        if a.log_jitter > 0:
+            h = np.clip(np.exp(a.log_jitter * rng.standard_normal(T - 1)) / a.rate, a.step_min, a.step_max)
+        else:
+            h = (1.0 + a.jitter * rng.uniform(-1, 1, T - 1)) / a.rate
         if a.drop > 0:
             h = h * np.where(rng.uniform(size=T - 1) < a.drop, 2.0, 1.0)
-        # Timestamps with a logger's resolution (1e-4 s, as in the real log); the
-        # simulation uses these rounded times, so the log stays exact.
-        t = np.round(1.0 + agent * 1e-3 + np.concatenate([[0.0], np.cumsum(h)]), 4)
+        # Timestamps with a logger's resolution (default 1e-4 s, as in the real log);
+        # the simulation uses these quantised times, so the log stays exact.
+        t = 1.0 + agent * 1e-3 + np.concatenate([[0.0], np.cumsum(h)])
+        if a.tick == 1e-4:
+            t = np.round(t, 4)
+        else:
+            t = np.round(np.round(t / a.tick) * a.tick, a.decimals)
+        if np.any(np.diff(t) <= 0):
+            raise SystemExit("--tick is too coarse for the shortest step")
         # Piecewise-constant input: random levels held for random durations.
         u = np.zeros((T, m))
         for j in range(m):
@@ -127,7 +149,7 @@ def main():
         f.write("state No t " + " ".join(f"u{c}" for c in "xyz"[:m]) + " " +
                 " ".join(f"p{c}" for c in "xyz"[:n]) + " " + " ".join(f"v{c}" for c in "xyz"[:n]) + "\n")
         for t, agent, state, u, p, v in rows:
-            f.write(f"{state} {agent} {t:.4f} " + " ".join(f"{x:.12g}" for x in u) + " " +
+            f.write(f"{state} {agent} {t:.{a.decimals}f} " + " ".join(f"{x:.12g}" for x in u) + " " +
                     " ".join(f"{x:.12g}" for x in p) + " " + " ".join(f"{x:.12g}" for x in v) + "\n")
     os.replace(tmp, a.output)
 

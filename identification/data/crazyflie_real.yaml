@@ -18,7 +18,7 @@ model:
   name: crazyflie_identified
   description: Crazyflie 2.0 velocity loop identified from the paper's 3-agent log
   order: [2, 10]
-  selection: bic
+  select: bic
   criterion: increment
   dc_gain: unit
   min_damping_rate: 0.5

@@ -14,7 +14,7 @@ model:
   description: Crazyflie 2.0 velocity loop, one model per axis, from the paper's 3-agent log
   order: [1, 5]
   structure: diagonal
-  selection: bic
+  select: bic
   criterion: increment
   dc_gain: unit
   min_damping_rate: 0.5

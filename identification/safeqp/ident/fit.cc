@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <complex>
+#include <limits>
 #include <numeric>
 #include <sstream>
 
@@ -313,7 +314,8 @@ struct SegmentCost {
   const SegData* d;
   template <typename T>
   bool operator()(T const* const* params, T* residuals) const {
-    std::vector<T> y(d->T * s->p);
+    thread_local std::vector<T> y;  // reused: no allocation per evaluation
+    y.resize(d->T * s->p);
     SimulateModal(*s, params[0], params[1], d->plan, d->u.data(), d->T, y.data());
     d->Criterion(y.data(), s->p, residuals);
     for (size_t i = 0; i < d->target.size(); ++i) residuals[i] -= T(d->target[i]);
@@ -415,6 +417,112 @@ void FallbackPoles(const Dataset& data, int order, std::vector<std::complex<doub
   if (order % 2) poles->push_back({-std::sqrt(lo * hi), 0.0});
 }
 
+// One initial point of the output-error fit: the structure, theta and every
+// segment's initial state after the linear least-squares refinement.
+struct Start {
+  std::string name;
+  ModalStructure s;
+  std::vector<double> theta;
+  std::vector<VectorXd> x0;
+  double cost = 0.0;  // after its short Ceres run
+};
+
+// Poles and C in modal coordinates -> a start: modes, then B, C and the initial
+// states by alternating linear least squares (the DC projection applied last).
+Start MakeStart(const std::string& name, const std::vector<std::complex<double>>& poles, const MatrixXd& Cm,
+                const ModalStructure& base, bool unit_dc, const std::vector<SegData>& segs) {
+  Start st;
+  st.name = name;
+  st.s = base;
+  st.s.unit_dc = false;
+  std::vector<double> modes;
+  MatrixXd Cb;
+  SetModes(poles, Cm, base.sigma_min, &st.s, &modes, &Cb);
+  const int nz = st.s.nz();
+  st.theta.assign(st.s.num_params(), 0.0);
+  std::copy(modes.begin(), modes.end(), st.theta.begin());
+  double* C = CPart(st.s, st.theta);
+  for (int a = 0; a < st.s.p; ++a) {
+    for (int j = 0; j < nz; ++j) C[a * nz + j] = Cb(a, j);
+  }
+  if (Cb.isZero()) {
+    for (int j = 0; j < nz; ++j) C[(j % st.s.p) * nz + j] = 1.0;
+  }
+  for (int round = 0; round < 4; ++round) {
+    SolveBAndX0(st.s, &st.theta, segs, &st.x0);
+    SolveC(st.s, &st.theta, segs, &st.x0);
+  }
+  SolveBAndX0(st.s, &st.theta, segs, &st.x0);
+  st.s.unit_dc = unit_dc;
+  if (unit_dc) {
+    // Start from the projected C and refresh B and x0 for it (the model applies
+    // the projection for the new B itself).
+    std::vector<double> Cp(st.s.p * nz);
+    EffectiveC(st.s, st.theta.data(), Cp.data());
+    std::copy(Cp.begin(), Cp.end(), CPart(st.s, st.theta));
+    ModalStructure free = st.s;
+    free.unit_dc = false;
+    SolveBAndX0(free, &st.theta, segs, &st.x0);
+  }
+  return st;
+}
+
+// Ceres Levenberg-Marquardt from the start's current point (updated in place).
+// Bounds: a in [ln 1e-6, ln(5 / h)] (a time constant below a fifth of a step
+// is indistinguishable from a direct feedthrough); for pairs q + e^{2a} = e^b
+// with b <= ln((0.99 pi / h)^2 + (5 / h)^2), so complex poles stay below Nyquist.
+bool SolveStart(Start* st, const std::vector<SegData>& segs, double median_step, const FitOptions& opt,
+                int max_iterations, ceres::Solver::Summary* summary, std::string* why) {
+  ceres::Problem problem;
+  for (size_t i = 0; i < segs.size(); ++i) {
+    auto* cost = new ceres::DynamicAutoDiffCostFunction<SegmentCost, 10>(new SegmentCost{&st->s, &segs[i]});
+    cost->AddParameterBlock(static_cast<int>(st->theta.size()));
+    cost->AddParameterBlock(st->s.x0_size());
+    cost->SetNumResiduals(segs[i].Rows(st->s.p));
+    problem.AddResidualBlock(cost, nullptr, {st->theta.data(), st->x0[i].data()});
+  }
+  const double h = std::max(median_step, 1e-12);
+  const double a_lo = std::log(1e-6), a_hi = std::log(5.0 / h);
+  const double b_lo = std::log(1e-12), b_hi = std::log(std::pow(0.99 * M_PI / h, 2) + std::pow(5.0 / h, 2));
+  int par = 0;
+  for (int b : st->s.blocks) {
+    st->theta[par] = std::clamp(st->theta[par], a_lo, a_hi);
+    problem.SetParameterLowerBound(st->theta.data(), par, a_lo);
+    problem.SetParameterUpperBound(st->theta.data(), par, a_hi);
+    if (b == 2) {
+      st->theta[par + 1] = std::clamp(st->theta[par + 1], b_lo, b_hi);
+      problem.SetParameterLowerBound(st->theta.data(), par + 1, b_lo);
+      problem.SetParameterUpperBound(st->theta.data(), par + 1, b_hi);
+    }
+    par += b;
+  }
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_QR;
+  so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+  so.max_num_iterations = max_iterations;
+  so.num_threads = opt.threads;
+  so.function_tolerance = opt.function_tolerance;
+  so.parameter_tolerance = 1e-10;
+  so.gradient_tolerance = 1e-14;
+  so.logging_type = ceres::SILENT;
+  std::string invalid;
+  if (!so.IsValid(&invalid)) {
+    *why = "invalid solver options: " + invalid;
+    return false;
+  }
+  ceres::Solve(so, &problem, summary);
+  st->cost = summary->final_cost;
+  return true;
+}
+
+// Poles scaled in natural frequency, alternately by `up` and 1 / `up` (the
+// damping ratio kept): a perturbed initial point.
+std::vector<std::complex<double>> Perturbed(const std::vector<std::complex<double>>& poles, double up) {
+  std::vector<std::complex<double>> out = poles;
+  for (size_t i = 0; i < out.size(); ++i) out[i] *= i % 2 == 0 ? up : 1.0 / up;
+  return out;
+}
+
 }  // namespace
 
 SubspaceData Moesp(const Dataset& data, int horizon) {
@@ -500,109 +608,92 @@ bool FitModel(const Dataset& data, const SubspaceData& sub, const FitOptions& op
       return false;
     }
   }
+  // Initial points: the subspace estimate of this order; the subspace estimate
+  // of order - 1 extended by a real pole with a time constant of one step (what
+  // a short dead time looks like); the subspace poles perturbed in frequency
+  // (x 1.5, / 1.5 alternately); generic poles when the subspace step is unavailable.
   std::vector<std::complex<double>> poles;
   MatrixXd Cm;
+  std::vector<Start> starts;
+  const double h = std::max(data.median_step, 1e-12);
   if (SubspaceInit(sub, data, opt.order, opt.sigma_min, &poles, &Cm)) {
-    out->init_method = "PO-MOESP";
+    starts.push_back(MakeStart("PO-MOESP", poles, Cm, s, opt.unit_dc, segs));
+    std::vector<std::complex<double>> lower;
+    MatrixXd Cl;
+    if (opt.starts >= 2 && opt.order >= 2 && SubspaceInit(sub, data, opt.order - 1, opt.sigma_min, &lower, &Cl)) {
+      lower.push_back({-1.0 / h, 0.0});
+      MatrixXd Ce(Cl.rows(), Cl.cols() + 1);
+      Ce << Cl, MatrixXd::Zero(Cl.rows(), 1);
+      starts.push_back(MakeStart("PO-MOESP order " + std::to_string(opt.order - 1) + " + a real pole at -1/h",
+                                 lower, Ce, s, opt.unit_dc, segs));
+    }
+    for (int k = static_cast<int>(starts.size()); k < opt.starts; ++k) {
+      const double up = k % 2 == 0 ? 1.5 : 1.0 / 1.5;
+      starts.push_back(MakeStart(std::string("PO-MOESP poles perturbed (x ") + (k % 2 == 0 ? "1.5" : "1/1.5") +
+                                     " alternately)",
+                                 Perturbed(poles, up), Cm, s, opt.unit_dc, segs));
+    }
   } else {
     FallbackPoles(data, opt.order, &poles);
     Cm = MatrixXd::Zero(data.p, opt.order);
-    out->init_method = "fallback poles (subspace step unavailable: " +
-                       (sub.ok ? std::string("order too high for the horizon") : sub.why) + ")";
-  }
-  std::vector<double> modes;
-  MatrixXd Cb;
-  SetModes(poles, Cm, opt.sigma_min, &s, &modes, &Cb);
-  const int nz = s.nz();
-  std::vector<double> theta(s.num_params(), 0.0);
-  std::copy(modes.begin(), modes.end(), theta.begin());
-  {
-    double* C = CPart(s, theta);
-    for (int a = 0; a < s.p; ++a) {
-      for (int j = 0; j < nz; ++j) C[a * nz + j] = Cb(a, j);
-    }
-    if (Cb.isZero()) {
-      for (int j = 0; j < nz; ++j) C[(j % s.p) * nz + j] = 1.0;
+    starts.push_back(MakeStart("fallback poles (subspace step unavailable: " +
+                                   (sub.ok ? std::string("order too high for the horizon") : sub.why) + ")",
+                               poles, Cm, s, opt.unit_dc, segs));
+    for (int k = 1; k < opt.starts; ++k) {
+      starts.push_back(MakeStart("fallback poles perturbed", Perturbed(poles, k % 2 == 0 ? 1.5 : 1.0 / 1.5), Cm, s,
+                                 opt.unit_dc, segs));
     }
   }
-  std::vector<VectorXd> x0;
-  for (int round = 0; round < 4; ++round) {
-    SolveBAndX0(s, &theta, segs, &x0);
-    SolveC(s, &theta, segs, &x0);
-  }
-  SolveBAndX0(s, &theta, segs, &x0);
-  s.unit_dc = opt.unit_dc;
-  if (s.unit_dc) {
-    // Start from the projected C and refresh B and x0 for it (the model applies
-    // the projection for the new B itself).
-    std::vector<double> Cp(s.p * nz);
-    EffectiveC(s, theta.data(), Cp.data());
-    std::copy(Cp.begin(), Cp.end(), CPart(s, theta));
-    ModalStructure free = s;
-    free.unit_dc = false;
-    SolveBAndX0(free, &theta, segs, &x0);
-  }
-  ModalToMatrices(s, theta.data(), &out->A0, &out->B0, &out->C0);
-
-  ceres::Problem problem;
-  for (size_t i = 0; i < segs.size(); ++i) {
-    auto* cost = new ceres::DynamicAutoDiffCostFunction<SegmentCost, 10>(new SegmentCost{&s, &segs[i]});
-    cost->AddParameterBlock(static_cast<int>(theta.size()));
-    cost->AddParameterBlock(s.x0_size());
-    cost->SetNumResiduals(segs[i].Rows(s.p));
-    problem.AddResidualBlock(cost, nullptr, {theta.data(), x0[i].data()});
-  }
-  // Bounds: a in [ln 1e-6, ln(5 / h)] (a time constant below a fifth of a step
-  // is indistinguishable from a direct feedthrough); for pairs q + e^{2a} = e^b
-  // with b <= ln((0.99 pi / h)^2 + (5 / h)^2), so complex poles stay below Nyquist.
-  {
-    const double h = std::max(data.median_step, 1e-12);
-    const double a_lo = std::log(1e-6), a_hi = std::log(5.0 / h);
-    const double b_lo = std::log(1e-12), b_hi = std::log(std::pow(0.99 * M_PI / h, 2) + std::pow(5.0 / h, 2));
-    int par = 0;
-    for (int b : s.blocks) {
-      theta[par] = std::clamp(theta[par], a_lo, a_hi);
-      problem.SetParameterLowerBound(theta.data(), par, a_lo);
-      problem.SetParameterUpperBound(theta.data(), par, a_hi);
-      if (b == 2) {
-        theta[par + 1] = std::clamp(theta[par + 1], b_lo, b_hi);
-        problem.SetParameterLowerBound(theta.data(), par + 1, b_lo);
-        problem.SetParameterUpperBound(theta.data(), par + 1, b_hi);
+  // With several starts each runs a short fit; the lowest cost continues (ties:
+  // the earlier start) for up to max_iterations more. Everything is sequential:
+  // the result is deterministic.
+  std::vector<Eigen::MatrixXd> A0(starts.size()), B0(starts.size()), C0(starts.size());
+  for (size_t k = 0; k < starts.size(); ++k) ModalToMatrices(starts[k].s, starts[k].theta.data(), &A0[k], &B0[k], &C0[k]);
+  int best = 0, short_iterations = 0;
+  double initial_cost = 0.0;
+  if (starts.size() > 1) {
+    const int short_run = std::min(opt.start_iterations, opt.max_iterations);
+    std::vector<double> initial(starts.size());
+    for (size_t k = 0; k < starts.size(); ++k) {
+      ceres::Solver::Summary sk;
+      if (!SolveStart(&starts[k], segs, h, opt, short_run, &sk, why)) return false;
+      initial[k] = sk.initial_cost;
+      // A start whose cost cannot be evaluated (Ceres FAILURE) is never continued.
+      if (!sk.IsSolutionUsable() || !std::isfinite(starts[k].cost) || starts[k].cost < 0) {
+        starts[k].cost = std::numeric_limits<double>::infinity();
+        starts[k].name += " (failed: " + sk.message + ")";
       }
-      par += b;
+      if (starts[k].cost < starts[best].cost) best = static_cast<int>(k);
+      out->start_names.push_back(starts[k].name);
+      out->start_costs.push_back(starts[k].cost);
+      if (static_cast<int>(k) == best) short_iterations = static_cast<int>(sk.iterations.size()) - 1;
     }
+    initial_cost = initial[best];
   }
-  ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_QR;
-  so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
-  so.max_num_iterations = opt.max_iterations;
-  so.num_threads = opt.threads;
-  so.function_tolerance = opt.function_tolerance;
-  so.parameter_tolerance = 1e-10;
-  so.gradient_tolerance = 1e-14;
-  so.logging_type = ceres::SILENT;
-  std::string invalid;
-  if (!so.IsValid(&invalid)) {
-    *why = "invalid solver options: " + invalid;
-    return false;
-  }
+  Start& st = starts[best];
+  out->A0 = A0[best], out->B0 = B0[best], out->C0 = C0[best];
   ceres::Solver::Summary summary;
-  ceres::Solve(so, &problem, &summary);
-  out->iterations = static_cast<int>(summary.iterations.size()) - 1;
-  out->initial_cost = summary.initial_cost;
+  if (!SolveStart(&st, segs, h, opt, opt.max_iterations, &summary, why)) return false;
+  out->initial_cost = starts.size() > 1 ? initial_cost : summary.initial_cost;
+  out->starts = static_cast<int>(starts.size());
+  out->iterations = short_iterations + static_cast<int>(summary.iterations.size()) - 1;
+  out->init_method = st.name;
   out->final_cost = summary.final_cost;
   out->converged = summary.termination_type == ceres::CONVERGENCE;
+  out->status = out->converged ? "converged"
+                : summary.termination_type == ceres::NO_CONVERGENCE ? "iteration limit"
+                                                                     : "failed";
   out->termination = summary.message;
   out->ceres_brief = summary.BriefReport();
   out->ceres_full = summary.FullReport();
-  out->structure = s;
-  out->theta = theta;
+  out->structure = st.s;
+  out->theta = st.theta;
   out->residuals = residuals;
-  out->free_parameters = s.num_params() - s.gauge() + static_cast<int>(segs.size()) * s.x0_size();
+  out->free_parameters = st.s.num_params() - st.s.gauge() + static_cast<int>(segs.size()) * st.s.x0_size();
 
   MatrixXd A, B, C;
-  ModalToMatrices(s, theta.data(), &A, &B, &C);
-  CanonicalForm(s, &A, &B, &C);
+  ModalToMatrices(st.s, st.theta.data(), &A, &B, &C);
+  CanonicalForm(st.s, &A, &B, &C);
   out->A = A;
   out->B = B;
   out->C = C;

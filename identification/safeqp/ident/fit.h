@@ -63,6 +63,12 @@ struct FitOptions {
   /// uses 1 and runs fits in parallel instead.
   int threads = 1;
   double function_tolerance = 1e-8;
+  /// Initial points (fit.cc): 1 = the subspace estimate only; 2 adds the
+  /// subspace estimate of order - 1 with a fast real pole; more add the subspace
+  /// poles perturbed in frequency. Each runs `start_iterations` iterations, the
+  /// best continues for up to `max_iterations`.
+  int starts = 3;
+  int start_iterations = 20;
 };
 
 /// Result of one order.
@@ -75,6 +81,11 @@ struct FitResult {
   double initial_cost = 0.0, final_cost = 0.0;  ///< 1/2 sum of squared residuals.
   int iterations = 0;
   bool converged = false;     ///< Ceres reported CONVERGENCE.
+  /// "converged", "iteration limit" (Ceres NO_CONVERGENCE) or "failed".
+  std::string status;
+  int starts = 1;                        ///< Initial points tried.
+  std::vector<std::string> start_names;  ///< With several: each start ...
+  std::vector<double> start_costs;       ///< ... and its cost after the short run.
   std::string termination;    ///< Ceres termination message.
   std::string ceres_brief;    ///< Summary::BriefReport().
   std::string ceres_full;     ///< Summary::FullReport().

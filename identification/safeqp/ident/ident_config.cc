@@ -263,9 +263,9 @@ bool ReadIdentConfig(const std::string& path, IdentConfig* out, std::vector<Load
   // model
   if (const YamlValue* mv = r.Find(top, "model")) {
     YamlFields f;
-    if (r.Mapping(*mv, {"name", "description", "order", "selection", "structure", "dc_gain", "offset", "criterion",
-                        "horizon",
-                        "max_iterations", "threads", "function_tolerance", "min_damping_rate"},
+    if (r.Mapping(*mv, {"name", "description", "order", "select", "selection", "structure", "dc_gain", "offset",
+                        "criterion", "horizon", "max_iterations", "starts", "start_iterations", "threads",
+                        "function_tolerance", "min_damping_rate"},
                   &f)) {
       ModelConfig& m = out->model;
       if (const YamlValue* v = r.Find(f, "name")) r.String(*v, &m.name);
@@ -292,7 +292,13 @@ bool ReadIdentConfig(const std::string& path, IdentConfig* out, std::vector<Load
           m.order_max = static_cast<int>(hi);
         }
       }
-      if (const YamlValue* v = r.Find(f, "selection")) {
+      // `select` (`selection` is the older spelling of the same key).
+      const YamlValue* sel = r.Find(f, "select");
+      if (const YamlValue* old = r.Find(f, "selection")) {
+        if (sel) r.Error(*old, "give either select or selection (the same key), not both");
+        else sel = old;
+      }
+      if (const YamlValue* v = sel) {
         std::string s;
         if (r.Enum(*v, {"bic", "aic", "validation"}, &s)) {
           m.selection = s == "aic" ? ModelConfig::Selection::kAic
@@ -333,6 +339,20 @@ bool ReadIdentConfig(const std::string& path, IdentConfig* out, std::vector<Load
         if (r.Int(*v, &n)) {
           if (n < 0 || n > 100000) r.Error(*v, "must be an integer in [0, 100000]");
           else m.max_iterations = static_cast<int>(n);
+        }
+      }
+      if (const YamlValue* v = r.Find(f, "starts")) {
+        long n;
+        if (r.Int(*v, &n)) {
+          if (n < 1 || n > 8) r.Error(*v, "must be an integer in [1, 8] (initial points per order)");
+          else m.starts = static_cast<int>(n);
+        }
+      }
+      if (const YamlValue* v = r.Find(f, "start_iterations")) {
+        long n;
+        if (r.Int(*v, &n)) {
+          if (n < 1 || n > 100000) r.Error(*v, "must be an integer in [1, 100000]");
+          else m.start_iterations = static_cast<int>(n);
         }
       }
       if (const YamlValue* v = r.Find(f, "threads")) {

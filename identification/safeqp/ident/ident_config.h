@@ -70,7 +70,7 @@ struct SplitConfig {
 struct ModelConfig {
   std::string name = "identified";
   std::string description;
-  /// States nz (diagonal: per axis); a range selects by `selection`.
+  /// States nz (diagonal: per axis); a range selects by `select`.
   int order_min = 4, order_max = 4;
   /// bic: N ln(SSE/N) + k ln N on estimation data (N scalar residuals, k free
   /// parameters); aic: N ln(SSE/N) + 2k; validation: best validation fit.
@@ -91,6 +91,10 @@ struct ModelConfig {
   bool increments = true;
   int horizon = 0;            ///< Subspace block rows (0: max(ceil(2.5 nz_max / outputs) + 2, 15)).
   int max_iterations = 200;
+  /// Initial points per order and the iterations of each before the best one
+  /// continues (FitOptions::starts).
+  int starts = 3;
+  int start_iterations = 20;
   /// Fits (orders, axes) run in parallel on this many threads; the result does
   /// not depend on it.
   int threads = 2;

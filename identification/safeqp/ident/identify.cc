@@ -171,6 +171,8 @@ int Identify(const IdentConfig& config, IdentifyReport* r, std::vector<LoadMessa
       fo.max_iterations = mc.max_iterations;
       fo.threads = 1;
       fo.function_tolerance = mc.function_tolerance;
+      fo.starts = mc.starts;
+      fo.start_iterations = mc.start_iterations;
       try {  // An exception must not escape a worker thread (std::terminate).
         o.ok = FitModel(sub, axis_subspace[a], fo, &o.fit, &o.why);
         if (!o.ok) continue;
@@ -255,7 +257,9 @@ int Identify(const IdentConfig& config, IdentifyReport* r, std::vector<LoadMessa
       f.seconds += fa.seconds;
       f.ceres_brief += (a ? "\n  " : "") + data.output_names[a] + ": " + fa.ceres_brief;
       if (!fa.converged) f.termination += data.output_names[a] + ": " + fa.termination + " ";
+      if (!fa.converged) f.status = fa.status;
     }
+    if (f.status.empty()) f.status = "converged";
     if (f.termination.empty()) f.termination = "every axis converged";
     m.eval = EvaluateModel(mc.name, f.A, f.B, f.C, data, mc.offset, mc.increments);
     Score(&m);
@@ -268,8 +272,26 @@ int Identify(const IdentConfig& config, IdentifyReport* r, std::vector<LoadMessa
     c.eval = EvaluateModel(c.name, c.A, c.B, c.C, data, mc.offset, mc.increments);
     c.verify = VerifyLinearModel(c.A, c.B, c.C, vo);
   }
+  // Warnings beside the written model.
+  for (int a = 0; a < axes; ++a) {
+    const OrderResult& o = r->orders[r->chosen[a]];
+    const std::string axis = diagonal ? " for " + data.output_names[a] : "";
+    if (!o.fit.converged) {
+      r->warnings.push_back({config.config_file, 0, 0, "model.max_iterations",
+                             "the selected fit" + axis + " (order " + std::to_string(o.order) + ") did not converge (" +
+                                 o.fit.status + ", cost " + F(o.fit.final_cost, 6) +
+                                 "); the model is written and marked so",
+                             true});
+    }
+    if (mc.order_max > mc.order_min && o.order == mc.order_max) {
+      r->warnings.push_back({config.config_file, 0, 0, "model.order",
+                             "the selected order" + axis + " (" + std::to_string(o.order) +
+                                 ") is the largest offered; a wider range may select a larger one",
+                             true});
+    }
+  }
   r->seconds_total = Seconds(t0);
-  return fit.converged ? 0 : 1;
+  return 0;
 }
 
 namespace {
@@ -361,7 +383,8 @@ std::string IdentifyText(const IdentifyReport& r) {
   os << "orders (fit % of " << (d.position ? "step-mean velocity" : "velocity")
      << ", mean over outputs; selection by " << SelectionName(c.model.selection) << "):\n";
   os << "  " << (c.model.structure == ModelConfig::Structure::kDiagonal ? Pad("axis", 10) : "")
-     << "order   est fit %   val fit %         BIC         AIC  iterations  converged  time s\n";
+     << "order   est fit %   val fit %         BIC         AIC  iterations  status            final cost  starts"
+        "  time s\n";
   for (size_t i = 0; i < r.orders.size(); ++i) {
     const OrderResult& o = r.orders[i];
     const std::string axis = o.axis >= 0 ? Pad(d.output_names[o.axis], 10) : "";
@@ -372,10 +395,15 @@ std::string IdentifyText(const IdentifyReport& r) {
     const bool selected = std::find(r.chosen.begin(), r.chosen.end(), static_cast<int>(i)) != r.chosen.end();
     os << "  " << axis << LPad(std::to_string(o.order), 5) << LPad(Fixed(o.est_fit, 3), 12) << LPad(Fixed(o.val_fit, 3), 12)
        << LPad(Fixed(o.bic, 1), 12) << LPad(Fixed(o.aic, 1), 12) << LPad(std::to_string(o.fit.iterations), 12)
-       << LPad(o.fit.converged ? "yes" : "NO", 11) << LPad(Fixed(o.fit.seconds, 2), 8)
+       << "  " << Pad(o.fit.status, 16) << LPad(F(o.fit.final_cost, 8), 12) << LPad(std::to_string(o.fit.starts), 8)
+       << LPad(Fixed(o.fit.seconds, 2), 8)
        << (selected ? "  <- selected" : "") << "\n";
   }
   const OrderResult& b = r.best();
+  const bool at_top = c.model.order_max > c.model.order_min &&
+                      std::any_of(r.chosen.begin(), r.chosen.end(),
+                                  [&](int i) { return r.orders[i].order == c.model.order_max; });
+  if (at_top) os << "  the selected order is the largest offered (" << c.model.order_max << ")\n";
   os << "model " << c.model.name << ": order " << b.order
      << (c.model.structure == ModelConfig::Structure::kDiagonal ? " (diagonal: one SISO model per axis)" : "")
      << ", initialised by " << b.fit.init_method
@@ -383,7 +411,12 @@ std::string IdentifyText(const IdentifyReport& r) {
      << (c.model.offset ? ", velocity offset per segment" : "")
      << (d.position ? (c.model.increments ? ", criterion: step-mean velocity error" : ", criterion: position error") : "")
      << "\n";
-  os << "ceres: " << b.fit.ceres_brief << "\n";
+  os << "ceres: " << b.fit.status << "; " << b.fit.ceres_brief << "\n";
+  for (size_t i = 0; i < b.fit.start_names.size(); ++i) {
+    os << "  start " << i + 1 << ": " << b.fit.start_names[i] << ", cost after " << c.model.start_iterations
+       << " iterations " << F(b.fit.start_costs[i], 8) << (b.fit.start_names[i] == b.fit.init_method ? "  <- continued" : "")
+       << "\n";
+  }
   os << "  cost " << F(b.fit.initial_cost, 6) << " -> " << F(b.fit.final_cost, 6) << " (1/2 sum of squares, "
      << b.fit.residuals << " residuals, " << b.fit.free_parameters << " free parameters)\n";
   if (d.position) {
@@ -426,19 +459,26 @@ std::string IdentifyJson(const IdentifyReport& r) {
     if (o.ok) {
       os << ",\"estimation_fit\":" << JsonNumber(o.est_fit) << ",\"validation_fit\":" << JsonNumber(o.val_fit)
          << ",\"bic\":" << JsonNumber(o.bic) << ",\"aic\":" << JsonNumber(o.aic) << ",\"iterations\":" << o.fit.iterations
-         << ",\"converged\":" << (o.fit.converged ? "true" : "false") << ",\"seconds\":" << JsonNumber(o.fit.seconds);
+         << ",\"converged\":" << (o.fit.converged ? "true" : "false") << ",\"status\":" << JsonString(o.fit.status)
+         << ",\"final_cost\":" << JsonNumber(o.fit.final_cost) << ",\"starts\":" << o.fit.starts
+         << ",\"init\":" << JsonString(o.fit.init_method) << ",\"seconds\":" << JsonNumber(o.fit.seconds);
     } else {
       os << ",\"why\":" << JsonString(o.why);
     }
     os << "}";
   }
-  os << "],\"selected_order\":" << b.order << ",\"structure\":"
+  const bool at_top = r.config.model.order_max > r.config.model.order_min &&
+                      std::any_of(r.chosen.begin(), r.chosen.end(),
+                                  [&](int i) { return r.orders[i].order == r.config.model.order_max; });
+  os << "],\"selected_order\":" << b.order << ",\"selected_largest_offered\":" << (at_top ? "true" : "false")
+     << ",\"structure\":"
      << JsonString(r.config.model.structure == ModelConfig::Structure::kDiagonal ? "diagonal" : "coupled") << ",\"selection\":" << JsonString(SelectionName(r.config.model.selection))
      << ",\"model\":{\"name\":" << JsonString(r.config.model.name) << ",\"A\":" << JsonMatrix(b.fit.A)
      << ",\"B\":" << JsonMatrix(b.fit.B) << ",\"C\":" << JsonMatrix(b.fit.C)
      << ",\"unit_dc_gain\":" << (r.config.model.unit_dc_gain ? "true" : "false")
      << ",\"init\":" << JsonString(b.fit.init_method) << "},\"ceres\":{\"brief\":" << JsonString(b.fit.ceres_brief)
-     << ",\"termination\":" << JsonString(b.fit.termination) << ",\"converged\":" << (b.fit.converged ? "true" : "false")
+     << ",\"termination\":" << JsonString(b.fit.termination) << ",\"status\":" << JsonString(b.fit.status)
+     << ",\"converged\":" << (b.fit.converged ? "true" : "false")
      << ",\"iterations\":" << b.fit.iterations << ",\"initial_cost\":" << JsonNumber(b.fit.initial_cost)
      << ",\"final_cost\":" << JsonNumber(b.fit.final_cost) << ",\"residuals\":" << b.fit.residuals
      << ",\"free_parameters\":" << b.fit.free_parameters << "},\"fit\":[" << EvalJson(b.eval, d);
@@ -536,7 +576,8 @@ bool WriteIdentifiedModel(const std::string& path, const IdentifyReport& r, std:
   c << "), output v = C z\n";
   c << "fit % (" << (r.data.position ? "step-mean velocity" : "velocity") << ", mean over outputs): estimation "
     << Fixed(b.est_fit, 2) << ", validation " << Fixed(b.val_fit, 2) << "\n";
-  c << "Ceres: " << (b.fit.converged ? "converged" : "NOT converged (" + b.fit.termination + ")") << "\n";
+  c << "Ceres: " << (b.fit.converged ? "converged" : "NOT converged: " + b.fit.status + " (" + b.fit.termination + ")")
+    << "\n";
   c << "|I + C A^-1 B| = " << F(r.verify.dc_residual) << "; Assumption 1 "
     << (r.verify.passes() ? "holds" : "FAILS (set allow_unverified or dc_gain_tolerance to use it)")
     << "; stability margin " << F(r.verify.stability_margin) << " 1/s";

@@ -6,7 +6,8 @@
 //
 // Outcomes: bad input (config, data, compare models, too few samples for every
 // order) are errors with locations; a fit that does not converge is a status in
-// the report (converged: false), not an abort. Not thread-safe per report.
+// the report ("iteration limit" / "failed") and a warning beside the written
+// model, not an abort. Not thread-safe per report.
 #ifndef SAFEQP_IDENT_IDENTIFY_H_
 #define SAFEQP_IDENT_IDENTIFY_H_
 
@@ -56,8 +57,10 @@ struct IdentifyReport {
   const OrderResult& best() const { return model; }
 };
 
-/// Runs the pipeline. Returns 0 (model identified), 1 (no order could be
-/// fitted, or the fit did not converge), 2 (bad input; `errors` filled).
+/// Runs the pipeline. Returns 0 (a model was identified; an unconverged
+/// selected fit or a selected order at the top of the range is a warning in
+/// report->warnings) or 2 (bad input, including too few samples for every
+/// order; `errors` filled).
 int Identify(const IdentConfig& config, IdentifyReport* report, std::vector<LoadMessage>* errors);
 
 /// Text report.

@@ -16,9 +16,10 @@
 // G = A^-1 B:  C = C0 - (C0 G + I) (G^T G)^-1 G^T.
 //
 // Discretisation of one step h per block, input held: Phi = e^{A h},
-// G1 = int_0^h e^{A t} dt, G2 = int_0^h int_0^s e^{A t} dt ds, by a Taylor
-// series at h / 2^k (|A| h / 2^k <= 1/2, 15 terms: truncation < 1e-17) and k
-// doublings Phi(2t) = Phi^2, G1(2t) = (I + Phi) G1, G2(2t) = (I + Phi) G2 + t G1.
+// G1 = int_0^h e^{A t} dt, G2 = int_0^h int_0^s e^{A t} dt ds, in closed form
+// (BlockStepExact: exponentials, sines and cosines of the block's eigenvalues,
+// O(1) per block and step for any h), with their analytic derivatives with
+// respect to the block parameters (Ceres Jets get them by the chain rule).
 // Then z_k+1 = Phi z_k + G1 B u_k, and the position integrates the velocity
 // exactly: p_k+1 = p_k + C (G1 z_k + G2 B u_k). Steps equal to within 1e-9 s
 // share one discretisation.
@@ -72,77 +73,31 @@ void PairParameters(double re1, double re2, double im, double sigma_min, double*
 void ModalToMatrices(const ModalStructure& s, const double* theta, Eigen::MatrixXd* A, Eigen::MatrixXd* B,
                      Eigen::MatrixXd* C);
 
+/// The exact discretisation of one block for one step, and its derivatives
+/// with respect to the block's s and q (ModalStructure, above): X[0] = Phi,
+/// X[1] = G1, X[2] = G2 (row-major n x n, n = 1 or 2), ds[k] = dX[k]/ds,
+/// dq[k] = dX[k]/dq (zero for a real mode).
+struct BlockStep {
+  double X[3][4];
+  double ds[3][4];
+  double dq[3][4];
+};
+
+/// Closed forms (modal_model.cc): for a pair A = -s I + N, N = [0 1; -q 0],
+/// N^2 = -q I, every function of A is alpha I + beta N with alpha, beta the
+/// mean and the divided difference of the scalar function over the eigenvalues
+/// -s +/- sqrt(-q); X[k] = h^k phi_k(A h) with phi_0 = exp, phi_k+1(x) =
+/// (phi_k(x) - 1/k!) / x. Near-coincident eigenvalues (|q| h^2 <= 1/4) use the
+/// Taylor series in N around -s instead of the divided difference. O(1) per
+/// block and step, whatever h.
+void BlockStepExact(int n, double s, double q, double h, BlockStep* out);
+
 namespace modal_internal {
 
 inline double ceres_scalar(double x) { return x; }
 template <typename J>
 inline double ceres_scalar(const J& x) {
   return x.a;
-}
-
-/// Phi, G1, G2 (n x n, row-major, n = 1 or 2) of the block Ab for step h.
-template <typename T>
-void BlockDiscretize(int n, const T* Ab, double h, T* Phi, T* G1, T* G2) {
-  double norm = 0.0;
-  for (int i = 0; i < n; ++i) {
-    double row = 0.0;
-    for (int j = 0; j < n; ++j) row += std::fabs(ceres_scalar(Ab[i * n + j]));
-    norm = std::max(norm, row);
-  }
-  int k = 0;
-  while (norm * h / std::ldexp(1.0, k) > 0.5 && k < 60) ++k;
-  const double t = h / std::ldexp(1.0, k);
-  // X = Ab t; Horner for P_j = sum_i X^i / (i + j)!, j = 0, 1, 2, 15 terms.
-  T X[4], P[3][4], tmp[4];
-  for (int i = 0; i < n * n; ++i) X[i] = Ab[i] * t;
-  static const struct Coef {
-    double inv_fact[18];
-    Coef() {
-      inv_fact[0] = 1.0;
-      for (int i = 1; i < 18; ++i) inv_fact[i] = inv_fact[i - 1] / i;
-    }
-  } coef;
-  for (int j = 0; j < 3; ++j) {
-    for (int i = 0; i < n * n; ++i) P[j][i] = T(0.0);
-    for (int d = 0; d < n; ++d) P[j][d * n + d] = T(coef.inv_fact[14 + j]);
-    for (int term = 13; term >= 0; --term) {
-      // P = X P + I / (term + j)!
-      for (int r = 0; r < n; ++r) {
-        for (int c = 0; c < n; ++c) {
-          T acc = T(0.0);
-          for (int q = 0; q < n; ++q) acc += X[r * n + q] * P[j][q * n + c];
-          tmp[r * n + c] = acc;
-        }
-      }
-      for (int i = 0; i < n * n; ++i) P[j][i] = tmp[i];
-      for (int d = 0; d < n; ++d) P[j][d * n + d] += T(coef.inv_fact[term + j]);
-    }
-  }
-  double tt = t;
-  for (int i = 0; i < n * n; ++i) {
-    Phi[i] = P[0][i];
-    G1[i] = P[1][i] * tt;
-    G2[i] = P[2][i] * (tt * tt);
-  }
-  for (int step = 0; step < k; ++step) {
-    // G2 <- G2 + Phi G2 + t G1;  G1 <- G1 + Phi G1;  Phi <- Phi Phi;  t <- 2 t.
-    T nPhi[4], nG1[4], nG2[4];
-    for (int r = 0; r < n; ++r) {
-      for (int c = 0; c < n; ++c) {
-        T a1 = T(0.0), a2 = T(0.0), a3 = T(0.0);
-        for (int q = 0; q < n; ++q) {
-          a1 += Phi[r * n + q] * Phi[q * n + c];
-          a2 += Phi[r * n + q] * G1[q * n + c];
-          a3 += Phi[r * n + q] * G2[q * n + c];
-        }
-        nPhi[r * n + c] = a1;
-        nG1[r * n + c] = G1[r * n + c] + a2;
-        nG2[r * n + c] = G2[r * n + c] + a3 + G1[r * n + c] * tt;
-      }
-    }
-    for (int i = 0; i < n * n; ++i) Phi[i] = nPhi[i], G1[i] = nG1[i], G2[i] = nG2[i];
-    tt *= 2.0;
-  }
 }
 
 /// The block matrices of theta: Ab[j] (row-major 2x2 or 1x1).
@@ -241,13 +196,31 @@ void SimulateModal(const ModalStructure& s, const T* theta, const T* x0, const S
   const int q = static_cast<int>(s.blocks.size());
   std::vector<std::array<T, 4>> Ab;
   modal_internal::Blocks(s, theta, &Ab);
-  // Per distinct step and block: Phi, G1, G2.
+  // Per distinct step and block: Phi, G1, G2 in closed form (doubles), their
+  // dependence on the block's s and q carried to T by the chain rule.
   const int nsteps = static_cast<int>(plan.steps.size());
-  std::vector<std::array<T, 4>> Phi(nsteps * q), G1(nsteps * q), G2(nsteps * q);
-  for (int i = 0; i < nsteps; ++i) {
-    for (int j = 0; j < q; ++j) {
-      modal_internal::BlockDiscretize(s.blocks[j], Ab[j].data(), plan.steps[i], Phi[i * q + j].data(),
-                                      G1[i * q + j].data(), G2[i * q + j].data());
+  // Per-thread buffers: with Jets the per-step tables are megabytes, and a fresh
+  // allocation per evaluation costs more in page faults than the simulation.
+  thread_local std::vector<std::array<T, 4>> Phi, G1, G2;
+  Phi.resize(nsteps * q);
+  G1.resize(nsteps * q);
+  G2.resize(nsteps * q);
+  for (int j = 0; j < q; ++j) {
+    const int n = s.blocks[j];
+    const T sj = -Ab[j][0];
+    const T qj = n == 2 ? -Ab[j][2] : T(0.0);
+    const double sv = modal_internal::ceres_scalar(sj), qv = modal_internal::ceres_scalar(qj);
+    const T dsj = sj - T(sv), dqj = qj - T(qv);
+    for (int i = 0; i < nsteps; ++i) {
+      BlockStep bs;
+      BlockStepExact(n, sv, qv, plan.steps[i], &bs);
+      std::array<T, 4>* out[3] = {&Phi[i * q + j], &G1[i * q + j], &G2[i * q + j]};
+      for (int k = 0; k < 3; ++k) {
+        for (int e = 0; e < n * n; ++e) {
+          (*out[k])[e] = n == 2 ? T(bs.X[k][e]) + bs.ds[k][e] * dsj + bs.dq[k][e] * dqj
+                                : T(bs.X[k][e]) + bs.ds[k][e] * dsj;
+        }
+      }
     }
   }
   std::vector<T> z(nz), bu(nz), w(nz);
