@@ -11,12 +11,16 @@ temporary directory, the shipped ones from identification/data/):
               (sigma 0.6 around 50 ms, clipped to 16-600 ms, sample clock 0.2 ms,
               timestamps written with 7 decimals: about 500 distinct steps),
               positions with 1 mm noise, order range [2, 10] by BIC
+  irregular_1start  the irregular case with model.starts: 1 (one initial point per
+              order, the fit of the code before the multi-start; the baseline
+              binary runs it without the key)
   regular     the same log generator and seed with constant 50 ms steps (one
               distinct step), same config: what irregular sampling costs
   real        identification/data/crazyflie_real.yaml (the paper's log, [2, 10])
   real_diag   identification/data/crazyflie_real_diagonal.yaml
   synth_clean identification/data/synthetic_clean.yaml (order 8)
   synth_noisy identification/data/synthetic_noisy.yaml (order 8)
+  synth_irregular identification/data/synthetic_irregular.yaml (order 8, 1e-7 s timestamps)
 
 Each repetition runs `safeqp identify CONFIG -o MODEL --json` as a child process;
 its CPU time (user + system, getrusage of the children) and wall time are
@@ -47,36 +51,53 @@ REGULAR = ["--jitter", "0", "--decimals", "7"]
 
 
 def cases(tmp):
-    """name -> config path (logs generated into tmp)."""
+    """name -> (config for the current binary, config for the baseline binary)."""
     out = {}
-    for name, extra in (("irregular", IRREGULAR), ("regular", REGULAR)):
-        log = os.path.join(tmp, name + ".txt")
-        subprocess.run([sys.executable, GEN, "-o", log] + LOG_ARGS + extra, check=True)
-        cfg = os.path.join(tmp, name + ".yaml")
+    for name, log, extra, starts in (("irregular", "irregular", IRREGULAR, None),
+                                     ("irregular_1start", "irregular", IRREGULAR, 1),
+                                     ("regular", "regular", REGULAR, None)):
+        path = os.path.join(tmp, log + ".txt")
+        if not os.path.exists(path):
+            subprocess.run([sys.executable, GEN, "-o", path] + LOG_ARGS + extra, check=True)
         with open(os.path.join(HERE, "irregular.yaml")) as f:
-            text = f.read().replace("file: irregular.txt", "file: " + name + ".txt")
+            text = f.read().replace("file: irregular.txt", "file: " + log + ".txt")
         text = text.replace("SPEC_MODEL", os.path.join(ROOT, "scenarios", "models", "crazyflie.yaml"))
-        with open(cfg, "w") as f:
+        base = os.path.join(tmp, name + "_baseline.yaml")
+        with open(base, "w") as f:
             f.write(text)
-        out[name] = cfg
-    out["real"] = os.path.join(DATA, "crazyflie_real.yaml")
-    out["real_diag"] = os.path.join(DATA, "crazyflie_real_diagonal.yaml")
-    out["synth_clean"] = os.path.join(DATA, "synthetic_clean.yaml")
-    out["synth_noisy"] = os.path.join(DATA, "synthetic_noisy.yaml")
+        cur = base
+        if starts is not None:
+            cur = os.path.join(tmp, name + ".yaml")
+            with open(cur, "w") as f:
+                f.write(text.replace("selection: bic}", f"selection: bic, starts: {starts}}}"))
+        out[name] = (cur, base)
+    for name, cfg in (("real", "crazyflie_real.yaml"), ("real_diag", "crazyflie_real_diagonal.yaml"),
+                      ("synth_clean", "synthetic_clean.yaml"), ("synth_noisy", "synthetic_noisy.yaml"),
+                      ("synth_irregular", "synthetic_irregular.yaml")):
+        path = os.path.join(DATA, cfg)
+        out[name] = (path, path)
     return out
 
 
 def distinct_steps(cfg):
-    """Distinct step lengths (to 1e-9 s) of the log of a generated case."""
-    log = cfg[:-5] + ".txt"
-    if not os.path.exists(log):
+    """Distinct step lengths (to 1e-9 s) and samples of the log of a generated case."""
+    with open(cfg) as f:
+        line = next((l for l in f if l.strip().startswith("file:")), None)
+    if line is None:
+        return None
+    log = os.path.join(os.path.dirname(cfg), line.split(":", 1)[1].split("#")[0].strip())
+    if not os.path.exists(log) or not log.endswith(".txt"):
         return None
     ts = []
     with open(log) as f:
         next(f)
         for line in f:
-            ts.append(float(line.split()[2]))
-    return len({round((b - a) * 1e9) for a, b in zip(ts, ts[1:])}), len(ts)
+            ts.append((line.split()[1], float(line.split()[2])))
+    per = {}
+    for rec, t in ts:
+        per.setdefault(rec, []).append(t)
+    steps = {round((b - a) * 1e9) for t in per.values() for a, b in zip(t, t[1:])}
+    return len(steps), len(ts)
 
 
 def run_once(binary, cfg, tmp):
@@ -122,7 +143,7 @@ def main():
                 results[(name, label)] = []
             for rep in range(a.repetitions):
                 for label, binary in binaries if rep % 2 == 0 else binaries[::-1]:
-                    r = run_once(binary, all_cases[name], tmp)
+                    r = run_once(binary, all_cases[name][0 if label == "current" else 1], tmp)
                     results[(name, label)].append(r)
                     print(f"  {name:12s} {label:9s} rep {rep}: cpu {r['cpu']:7.2f} s wall {r['wall']:7.2f} s "
                           f"order {r['order']} rc {r['rc']}", file=sys.stderr, flush=True)
@@ -133,7 +154,7 @@ def main():
               "val fit % | converged | final cost |")
         print("|---|---|---|---|---|---|---|---|---|---|")
         for name in names:
-            ds = distinct_steps(all_cases[name])
+            ds = distinct_steps(all_cases[name][1])
             for label, _ in binaries:
                 rs = results[(name, label)]
                 r = rs[-1]

@@ -656,6 +656,20 @@ bool FitModel(const Dataset& data, const SubspaceData& sub, const FitOptions& op
     std::vector<double> initial(starts.size());
     for (size_t k = 0; k < starts.size(); ++k) {
       ceres::Solver::Summary sk;
+      bool finite = std::all_of(starts[k].theta.begin(), starts[k].theta.end(), [](double v) { return std::isfinite(v); });
+      for (const VectorXd& x : starts[k].x0) finite = finite && x.allFinite();
+      if (!finite) {
+        // The least squares of this start gave non-finite values (a degenerate
+        // initial model): it is reported and skipped.
+        initial[k] = std::numeric_limits<double>::infinity();
+        starts[k].cost = std::numeric_limits<double>::infinity();
+        starts[k].name += " (failed: non-finite initial model)";
+        out->start_names.push_back(starts[k].name);
+        out->start_costs.push_back(starts[k].cost);
+        if (k == 0) best = -1;
+        continue;
+      }
+      if (best < 0) best = static_cast<int>(k);
       if (!SolveStart(&starts[k], segs, h, opt, short_run, &sk, why)) return false;
       initial[k] = sk.initial_cost;
       // A start whose cost cannot be evaluated (Ceres FAILURE) is never continued.
@@ -668,6 +682,7 @@ bool FitModel(const Dataset& data, const SubspaceData& sub, const FitOptions& op
       out->start_costs.push_back(starts[k].cost);
       if (static_cast<int>(k) == best) short_iterations = static_cast<int>(sk.iterations.size()) - 1;
     }
+    if (best < 0) best = 0;
     initial_cost = initial[best];
   }
   Start& st = starts[best];
