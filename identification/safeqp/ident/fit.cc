@@ -318,8 +318,12 @@ struct SegmentCost {
     y.resize(d->T * s->p);
     SimulateModal(*s, params[0], params[1], d->plan, d->u.data(), d->T, y.data());
     d->Criterion(y.data(), s->p, residuals);
-    for (size_t i = 0; i < d->target.size(); ++i) residuals[i] -= T(d->target[i]);
-    return true;
+    bool finite = true;
+    for (size_t i = 0; i < d->target.size(); ++i) {
+      residuals[i] -= T(d->target[i]);
+      finite = finite && std::isfinite(modal_internal::ceres_scalar(residuals[i]));
+    }
+    return finite;  // a non-finite point is an unsuccessful step for Ceres, not an error
   }
 };
 
@@ -651,11 +655,14 @@ bool FitModel(const Dataset& data, const SubspaceData& sub, const FitOptions& op
   for (size_t k = 0; k < starts.size(); ++k) ModalToMatrices(starts[k].s, starts[k].theta.data(), &A0[k], &B0[k], &C0[k]);
   int best = 0, short_iterations = 0;
   double initial_cost = 0.0;
+  // start_iterations 0: every start runs to the end, the lowest final cost wins.
+  const bool full = opt.start_iterations <= 0;
+  std::vector<ceres::Solver::Summary> summaries(starts.size());
   if (starts.size() > 1) {
-    const int short_run = std::min(opt.start_iterations, opt.max_iterations);
+    const int short_run = full ? opt.max_iterations : std::min(opt.start_iterations, opt.max_iterations);
     std::vector<double> initial(starts.size());
     for (size_t k = 0; k < starts.size(); ++k) {
-      ceres::Solver::Summary sk;
+      ceres::Solver::Summary& sk = summaries[k];
       bool finite = std::all_of(starts[k].theta.begin(), starts[k].theta.end(), [](double v) { return std::isfinite(v); });
       for (const VectorXd& x : starts[k].x0) finite = finite && x.allFinite();
       if (!finite) {
@@ -688,7 +695,12 @@ bool FitModel(const Dataset& data, const SubspaceData& sub, const FitOptions& op
   Start& st = starts[best];
   out->A0 = A0[best], out->B0 = B0[best], out->C0 = C0[best];
   ceres::Solver::Summary summary;
-  if (!SolveStart(&st, segs, h, opt, opt.max_iterations, &summary, why)) return false;
+  if (full && starts.size() > 1 && std::isfinite(st.cost)) {
+    summary = summaries[best];
+    short_iterations = 0;
+  } else if (!SolveStart(&st, segs, h, opt, opt.max_iterations, &summary, why)) {
+    return false;
+  }
   out->initial_cost = starts.size() > 1 ? initial_cost : summary.initial_cost;
   out->starts = static_cast<int>(starts.size());
   out->iterations = short_iterations + static_cast<int>(summary.iterations.size()) - 1;

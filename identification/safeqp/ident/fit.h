@@ -65,10 +65,11 @@ struct FitOptions {
   double function_tolerance = 1e-8;
   /// Initial points (fit.cc): 1 = the subspace estimate only; 2 adds the
   /// subspace estimate of order - 1 with a fast real pole; more add the subspace
-  /// poles perturbed in frequency. Each runs `start_iterations` iterations, the
-  /// best continues for up to `max_iterations`.
+  /// poles perturbed in frequency. start_iterations 0: every start runs up to
+  /// max_iterations and the lowest final cost wins (never worse than the first
+  /// start alone); > 0: each runs that many, the best continues.
   int starts = 3;
-  int start_iterations = 20;
+  int start_iterations = 0;
 };
 
 /// Result of one order.

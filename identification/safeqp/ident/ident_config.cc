@@ -351,7 +351,7 @@ bool ReadIdentConfig(const std::string& path, IdentConfig* out, std::vector<Load
       if (const YamlValue* v = r.Find(f, "start_iterations")) {
         long n;
         if (r.Int(*v, &n)) {
-          if (n < 1 || n > 100000) r.Error(*v, "must be an integer in [1, 100000]");
+          if (n < 0 || n > 100000) r.Error(*v, "must be an integer in [0, 100000] (0: every start to the end)");
           else m.start_iterations = static_cast<int>(n);
         }
       }

@@ -94,7 +94,7 @@ struct ModelConfig {
   /// Initial points per order and the iterations of each before the best one
   /// continues (FitOptions::starts).
   int starts = 3;
-  int start_iterations = 20;
+  int start_iterations = 0;
   /// Fits (orders, axes) run in parallel on this many threads; the result does
   /// not depend on it.
   int threads = 2;

@@ -413,8 +413,9 @@ std::string IdentifyText(const IdentifyReport& r) {
      << "\n";
   os << "ceres: " << b.fit.status << "; " << b.fit.ceres_brief << "\n";
   for (size_t i = 0; i < b.fit.start_names.size(); ++i) {
-    os << "  start " << i + 1 << ": " << b.fit.start_names[i] << ", cost after " << c.model.start_iterations
-       << " iterations " << F(b.fit.start_costs[i], 8) << (b.fit.start_names[i] == b.fit.init_method ? "  <- continued" : "")
+    os << "  start " << i + 1 << ": " << b.fit.start_names[i] << ", cost "
+       << (c.model.start_iterations > 0 ? "after " + std::to_string(c.model.start_iterations) + " iterations " : "")
+       << F(b.fit.start_costs[i], 8) << (b.fit.start_names[i] == b.fit.init_method ? "  <- used" : "")
        << "\n";
   }
   os << "  cost " << F(b.fit.initial_cost, 6) << " -> " << F(b.fit.final_cost, 6) << " (1/2 sum of squares, "
