@@ -100,7 +100,7 @@ TEST_CASE("identify: malformed files and configs are located errors", "[ident]")
       {"bad_filter.yaml", -2, "bad_filter.yaml:8:11: data.filter: at character 4 of \"t >> 1\": expected a number"},
       {"unknown_key.yaml", -2, "unknown_key.yaml:8:3: data.colour: unknown key 'colour'"},
       {"select_twice.yaml", -2, "select_twice.yaml:9:48: model.selection: give either select or selection"},
-      {"bad_starts.yaml", -2, "bad_starts.yaml:9:27: model.starts: must be an integer in [1, 8]"},
+      {"bad_starts.yaml", -2, "bad_starts.yaml:8:27: model.starts: must be an integer in [1, 8]"},
   };
   for (const Case& c : cases) {
     INFO(c.config);

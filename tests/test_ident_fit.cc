@@ -376,8 +376,10 @@ TEST_CASE("the identified model file loads into a scenario", "[ident]") {
 
 TEST_CASE("real log: the identified model beats the paper's model on validation", "[ident]") {
   // One fixed order keeps this fast; the full order range is the [slow] case below.
+  // Order 5: its fit converges (orders 4, 6, 8-10 of this log stop at the iteration
+  // limit, identification/README.md "Iteration limits on real data").
   IdentConfig c = LoadConfig("crazyflie_real.yaml");
-  c.model.order_min = c.model.order_max = 6;
+  c.model.order_min = c.model.order_max = 5;
   const IdentifyReport r = Run(c);
   REQUIRE(r.compared.size() == 1);
   const Evaluation& paper = r.compared[0].eval;
