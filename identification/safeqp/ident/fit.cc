@@ -648,9 +648,9 @@ bool FitModel(const Dataset& data, const SubspaceData& sub, const FitOptions& op
                                  opt.unit_dc, segs));
     }
   }
-  // With several starts each runs a short fit; the lowest cost continues (ties:
-  // the earlier start) for up to max_iterations more. Everything is sequential:
-  // the result is deterministic.
+  // With several starts each is fitted (to the end, or for start_iterations and
+  // then only the best continues); the lowest cost wins, ties to the earlier
+  // start. Everything is sequential: the result is deterministic.
   std::vector<Eigen::MatrixXd> A0(starts.size()), B0(starts.size()), C0(starts.size());
   for (size_t k = 0; k < starts.size(); ++k) ModalToMatrices(starts[k].s, starts[k].theta.data(), &A0[k], &B0[k], &C0[k]);
   int best = 0, short_iterations = 0;

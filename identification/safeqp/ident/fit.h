@@ -17,7 +17,8 @@
 //    squares, a few rounds.
 // 3. Ceres Levenberg-Marquardt on the simulation (output) error of every
 //    estimation segment, exact per-step ZOH, jointly over theta and each
-//    segment's initial state; DENSE_QR, autodiff (DynamicAutoDiffCostFunction).
+//    segment's initial state; DENSE_QR, autodiff (DynamicAutoDiffCostFunction),
+//    from several initial points (FitOptions::starts), the lowest cost kept.
 //
 // Thread-safe: the Dataset is only read.
 #ifndef SAFEQP_IDENT_FIT_H_
