@@ -17,7 +17,8 @@
 //    squares, a few rounds.
 // 3. Ceres Levenberg-Marquardt on the simulation (output) error of every
 //    estimation segment, exact per-step ZOH, jointly over theta and each
-//    segment's initial state; DENSE_QR, autodiff (DynamicAutoDiffCostFunction).
+//    segment's initial state; DENSE_QR, autodiff (DynamicAutoDiffCostFunction),
+//    from several initial points (FitOptions::starts), the lowest cost kept.
 //
 // Thread-safe: the Dataset is only read.
 #ifndef SAFEQP_IDENT_FIT_H_
@@ -63,6 +64,13 @@ struct FitOptions {
   /// uses 1 and runs fits in parallel instead.
   int threads = 1;
   double function_tolerance = 1e-8;
+  /// Initial points (fit.cc): 1 = the subspace estimate only; 2 adds the
+  /// subspace estimate of order - 1 with a fast real pole; more add the subspace
+  /// poles perturbed in frequency. start_iterations 0: every start runs up to
+  /// max_iterations and the lowest final cost wins (never worse than the first
+  /// start alone); > 0: each runs that many, the best continues.
+  int starts = 3;
+  int start_iterations = 0;
 };
 
 /// Result of one order.
@@ -75,6 +83,11 @@ struct FitResult {
   double initial_cost = 0.0, final_cost = 0.0;  ///< 1/2 sum of squared residuals.
   int iterations = 0;
   bool converged = false;     ///< Ceres reported CONVERGENCE.
+  /// "converged", "iteration limit" (Ceres NO_CONVERGENCE) or "failed".
+  std::string status;
+  int starts = 1;                        ///< Initial points tried.
+  std::vector<std::string> start_names;  ///< With several: each start ...
+  std::vector<double> start_costs;       ///< ... and its cost after the short run.
   std::string termination;    ///< Ceres termination message.
   std::string ceres_brief;    ///< Summary::BriefReport().
   std::string ceres_full;     ///< Summary::FullReport().
