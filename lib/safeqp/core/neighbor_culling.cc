@@ -70,6 +70,9 @@ CullingScratch::CullingScratch(int num_points, int dim, int basis_rows) {
   target.assign(std::max(basis_rows, 0), 0.0);
   sigma.assign(std::max(basis_rows, 0), 0.0);
   kept.assign(num_points, 0u);
+  rowmask.reserve(num_points);
+  slot.assign(num_points, 0);
+  row_bits.assign(std::max(basis_rows, 0), 0);
   violated.reserve(num_points);
   open.reserve(std::max(basis_rows, 0));
   // KdTree::PoolSize: median splits give a height of at most log2(num) + 2.
@@ -196,11 +199,25 @@ void Gather(const double* all, int n, CullingScratch* s) {
   for (int id : s->ids) s->coords.insert(s->coords.end(), all + id * n, all + (id + 1) * n);
 }
 
-// Adds id to S.
-void AddToSet(int id, const double* x, int n, CullingScratch* s) {
+constexpr std::uint64_t kAllRows = ~std::uint64_t{0};
+
+// Adds id to S, evaluated on the rows of `mask`.
+void AddToSet(int id, const double* x, int n, CullingScratch* s, std::uint64_t mask = kAllRows) {
   s->stamp[id] = s->epoch;
+  s->slot[id] = static_cast<int>(s->ids.size());
   s->ids.push_back(id);
+  s->rowmask.push_back(mask);
   s->coords.insert(s->coords.end(), x, x + n);
+}
+
+// S := the near set (ids already in s->ids), every row.
+void StartSet(const double* all, int n, CullingScratch* s) {
+  s->rowmask.assign(s->ids.size(), kAllRows);
+  for (int q = 0; q < static_cast<int>(s->ids.size()); ++q) {
+    s->stamp[s->ids[q]] = s->epoch;
+    s->slot[s->ids[q]] = q;
+  }
+  Gather(all, n, s);
 }
 
 // Conventional / RP: finds the culled rows the solution u violates.
@@ -321,7 +338,7 @@ struct RprfCertifier {
     Unit(pt, dist, n, ph);
     const double as = barrier.Offset(dist) * inv_scale;
     const double drift = rho > 0.0 ? culler.PhiLipschitz(dist - rho) * rho : 0.0;
-    bool keep = false;
+    std::uint64_t keep = 0;  // rows the point is kept for (all rows when n_p > 64)
     for (int q = 0; q < n_open; ++q) {
       const int k = open[q];
       const double phi = ReshapingTerm(RowK(rows + k * n, ph, n), as, c_A, c_K, cp);
@@ -330,11 +347,14 @@ struct RprfCertifier {
         s->argmax[k] = id;
         s->target[k] = phi - s->sigma[k];
       }
-      keep = keep || phi + drift + kPhiMargin * (std::fabs(phi) + cp) > s->target[k];
+      if (phi + drift + kPhiMargin * (std::fabs(phi) + cp) > s->target[k]) {
+        keep |= k < 64 ? std::uint64_t{1} << k : kAllRows;
+      }
     }
-    if (cert != nullptr && keep && s->kept[id] != s->epoch) {
+    if (cert != nullptr && keep != 0 && s->kept[id] != s->epoch) {
       if (static_cast<int>(cert->keep.size()) < kMaxKeep) {
         cert->keep.push_back(id);
+        cert->keep_rows.push_back(keep);
         s->kept[id] = s->epoch;
       } else {
         overflow = true;
@@ -363,14 +383,21 @@ void RaiseMaxima(const double* rows, int n_p, const double* ph, double as, doubl
   }
 }
 
-// Adds the remembered neighbours to S (those not in it yet).
-void AddMemory(int i, const int* memory, int size, int num_points, const double* all, int n,
-               CullingScratch* s) {
+// Adds the remembered neighbours to S (those not in it yet), entry q on the
+// rows of masks[q] (every row when masks is null); an id already in S gains
+// the rows.
+void AddMemory(int i, const int* memory, const std::uint64_t* masks, int size, int num_points,
+               const double* all, int n, CullingScratch* s) {
   if (memory == nullptr) return;
   for (int q = 0; q < size; ++q) {
     const int id = memory[q];
-    if (id < 0 || id >= num_points || id == i || s->stamp[id] == s->epoch) continue;
-    AddToSet(id, all + id * n, n, s);
+    if (id < 0 || id >= num_points || id == i) continue;
+    const std::uint64_t mask = masks == nullptr ? kAllRows : masks[q];
+    if (s->stamp[id] == s->epoch) {
+      s->rowmask[s->slot[id]] |= mask;
+    } else {
+      AddToSet(id, all + id * n, n, s, mask);
+    }
   }
 }
 
@@ -386,10 +413,9 @@ void NeighborCuller::EvaluateQp(int i, const KdTree& tree, const double* all, co
   const int m_full = na_ - 1 + no_;
   s->ids.clear();
   tree.RadiusQuery(p, radius2_, i, &s->ids);
-  for (int id : s->ids) s->stamp[id] = s->epoch;
-  Gather(all, n, s);
+  StartSet(all, n, s);
   const int near = static_cast<int>(s->ids.size());
-  AddMemory(i, memory, memory_size_, na_ + no_, all, n, s);
+  AddMemory(i, memory, nullptr, memory_size_, na_ + no_, all, n, s);
   // Warm start: full numbering -> rows of S (the bound rows go after S).
   const int m0 = static_cast<int>(s->ids.size());
   FilterState local;
@@ -510,12 +536,20 @@ void NeighborCuller::EvaluateRprf(int i, const KdTree& tree, const double* all, 
   const double inv_scale = 1.0 / fp.delta;
   s->ids.clear();
   tree.RadiusQuery(p, radius2_, i, &s->ids);
-  for (int id : s->ids) s->stamp[id] = s->epoch;
-  Gather(all, n, s);
+  StartSet(all, n, s);
   const int near = static_cast<int>(s->ids.size());
-  AddMemory(i, memory, memory_size_, na_ + no_, all, n, s);
+  // Per-row S (rows_of[k]: remembered maximiser of row k, kept neighbours on
+  // the rows they were kept for) needs the certificate: every neighbour
+  // beyond R is then either evaluated on row k or bounded by U_k (a culled
+  // one, or one in S for other rows only), and a search revisits S. Without
+  // one the search skips S, so S is evaluated on every row.
+  const bool per_row = cert != nullptr && n_p <= 64;
+  std::uint64_t* rows_of = s->row_bits.data();
+  for (int k = 0; k < memory_size_; ++k) rows_of[k] = per_row ? std::uint64_t{1} << k : kAllRows;
+  AddMemory(i, memory, rows_of, memory_size_, na_ + no_, all, n, s);
   if (cert != nullptr && cert->valid) {
-    AddMemory(i, cert->keep.data(), static_cast<int>(cert->keep.size()), na_ + no_, all, n, s);
+    AddMemory(i, cert->keep.data(), per_row ? cert->keep_rows.data() : nullptr,
+              static_cast<int>(cert->keep.size()), na_ + no_, all, n, s);
   }
   const int m0 = static_cast<int>(s->ids.size());
   // Maxima of phi_kj over S, computed exactly as the filter computes them.
@@ -523,7 +557,7 @@ void NeighborCuller::EvaluateRprf(int i, const KdTree& tree, const double* all, 
     s->best[k] = -kInf;
     s->argmax[k] = -1;
   }
-  bool singular = false;
+  bool singular = false, some_rows = false;  // some entry of S evaluated on some rows only
   for (int q = 0; q < m0 && !singular; ++q) {
     const double* x = &s->coords[static_cast<size_t>(q) * n];
     double pt[kMaxDim], ph[kMaxDim];
@@ -534,13 +568,24 @@ void NeighborCuller::EvaluateRprf(int i, const KdTree& tree, const double* all, 
     }
     Unit(pt, dist, n, ph);
     const double as = b.Offset(dist) * inv_scale;
-    if (n == 2) {
+    const std::uint64_t mask = s->rowmask[q];
+    if (mask != kAllRows) {
+      some_rows = true;
+      for (std::uint64_t m = mask; m != 0; m &= m - 1) {
+        const int k = __builtin_ctzll(m);
+        const double phi = ReshapingTerm(RowK(rows + k * n, ph, n), as, c_A, c_K, cp);
+        if (phi > s->best[k]) {
+          s->best[k] = phi;
+          s->argmax[k] = s->ids[q];
+        }
+      }
+    } else if (n == 2) {
       RaiseMaxima<2>(rows, n_p, ph, as, c_A, c_K, cp, s->ids[q], s->best.data(), s->argmax.data());
     } else {
       RaiseMaxima<3>(rows, n_p, ph, as, c_A, c_K, cp, s->ids[q], s->best.data(), s->argmax.data());
     }
   }
-  if (!singular && m0 < na_ - 1 + no_) {
+  if (!singular && (m0 < na_ - 1 + no_ || some_rows)) {
     // Rows certified by the global bound or by a live certificate.
     const bool live = cert != nullptr && cert->valid && 2.0 * (clock - cert->clock) <= rho_;
     bool all_ok = true;
@@ -575,6 +620,7 @@ void NeighborCuller::EvaluateRprf(int i, const KdTree& tree, const double* all, 
       }
       if (certify) {
         cert->keep.clear();
+        cert->keep_rows.clear();
         cert->valid = false;
       }
       const double region = certify ? radius_ - rho_ : radius_;

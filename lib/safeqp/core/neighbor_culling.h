@@ -80,6 +80,15 @@
 // most rho). rho = 0.0025 (R - D_s); a certificate that would keep more than
 // kMaxKeep neighbours is not issued (the evaluation is still exact).
 //
+// Rows per neighbour (RPRF with a certificate, n_p <= 64). Only the near set
+// (r <= R) is evaluated on every row; a remembered maximiser of row k on row k
+// and a kept neighbour on the rows it was kept for (phi + drift reached T_k).
+// Exact for the same reason as the certificate: beyond R every neighbour is
+// either evaluated on row k or bounded by U_k (culled, or in S for other rows
+// only, or pruned with its box), and the branch-and-bound revisits S; when S
+// holds every neighbour on some rows only, the certification still runs. The
+// search itself carries the rows still open down the tree (KdTree::SearchOpen).
+//
 // Row numbering. Results (active rows, conflicts, singular neighbour) are
 // reported in the full numbering of safety_filter.h: agents other than i in
 // increasing order, then obstacles, then the bound rows.
@@ -141,6 +150,11 @@ struct CullingScratch {
   std::vector<unsigned> kept;    ///< kept[id] == epoch: id joined the certificate.
   std::vector<int> open;         ///< Rows k not yet certified (RPRF).
   std::vector<int> row_pool;     ///< Open-row lists of KdTree::SearchOpen (RPRF).
+  /// Per entry of S: the rows of A^r it is evaluated on (bit k; all bits:
+  /// every row). RPRF with a certificate and n_p <= 64 only; see EvaluateRprf.
+  std::vector<std::uint64_t> rowmask;
+  std::vector<int> slot;         ///< slot[id]: position of id in S (when stamped).
+  std::vector<std::uint64_t> row_bits;  ///< Rows of each remembered maximiser (RPRF).
   std::vector<std::pair<double, int>> violated;  ///< Culled rows violated (RP).
 };
 
@@ -152,21 +166,28 @@ constexpr int kMaxKeep = 64;
 struct CullingCertificate {
   explicit CullingCertificate(int basis_rows = 0) : bound(basis_rows, 0.0) {
     keep.reserve(kMaxKeep);
+    keep_rows.reserve(kMaxKeep);
   }
   // Copies keep the reserved capacity (a vector copy would not).
   CullingCertificate(const CullingCertificate& o) : bound(o.bound), clock(o.clock), valid(o.valid) {
     keep.reserve(kMaxKeep);
+    keep_rows.reserve(kMaxKeep);
     keep = o.keep;
+    keep_rows = o.keep_rows;
   }
   CullingCertificate& operator=(const CullingCertificate& o) {
     keep.reserve(kMaxKeep);
+    keep_rows.reserve(kMaxKeep);
     keep = o.keep;
+    keep_rows = o.keep_rows;
     bound = o.bound;
     clock = o.clock;
     valid = o.valid;
     return *this;
   }
   std::vector<int> keep;      ///< Neighbours held in S while valid.
+  /// Per kept neighbour: the rows it was kept for (bit k; n_p <= 64).
+  std::vector<std::uint64_t> keep_rows;
   std::vector<double> bound;  ///< U_k per row; +inf: row not covered.
   double clock = 0.0;         ///< Displacement clock when issued, m.
   bool valid = false;
