@@ -1,13 +1,16 @@
 add_executable(safeqp
   main.cc
   actions.cc
+  bench_suite.cc
   cmd_bench.cc
+  cmd_compare.cc
   cmd_map.cc
   cmd_qp.cc
   cmd_reproduce.cc
   cmd_run.cc
   cmd_sweep.cc
   common.cc
+  subprocess.cc
 )
 find_package(Threads REQUIRED)
 target_link_libraries(safeqp PRIVATE safeqp_io safeqp_core Threads::Threads)
@@ -17,6 +20,24 @@ if(SAFEQP_BUILD_IDENT)
   target_compile_definitions(safeqp PRIVATE SAFEQP_WITH_IDENT)
 endif()
 target_compile_definitions(safeqp PRIVATE SAFEQP_DEFAULT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# Build identity for `safeqp bench` results: build type, flags, and the commit
+# (regenerated at every build by build_commit.cmake).
+string(TOUPPER "${CMAKE_BUILD_TYPE}" safeqp_build_type_upper)
+get_directory_property(safeqp_compile_options COMPILE_OPTIONS)
+string(REPLACE ";" " " safeqp_compile_options "${safeqp_compile_options}")
+string(STRIP "${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${safeqp_build_type_upper}} ${safeqp_compile_options}"
+  safeqp_build_flags)
+set_source_files_properties(cmd_bench.cc PROPERTIES COMPILE_DEFINITIONS
+  "SAFEQP_BUILD_TYPE=\"${CMAKE_BUILD_TYPE}\";SAFEQP_BUILD_FLAGS=\"${safeqp_build_flags}\"")
+add_custom_target(safeqp_build_commit
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+    -DOUT=${CMAKE_BINARY_DIR}/generated/safeqp_build_commit.h
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/build_commit.cmake
+  BYPRODUCTS ${CMAKE_BINARY_DIR}/generated/safeqp_build_commit.h
+  COMMENT "Recording the commit for safeqp bench")
+add_dependencies(safeqp safeqp_build_commit)
+target_include_directories(safeqp PRIVATE ${CMAKE_BINARY_DIR}/generated)
 if(TARGET CLI11::CLI11)
   target_link_libraries(safeqp PRIVATE CLI11::CLI11)
 endif()

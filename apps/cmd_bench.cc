@@ -1,68 +1,49 @@
-// safeqp bench [-o RESULT.json] [--compare BASELINE.json] [--threshold 0.10]
-//              [--repetitions 7] [--scenarios DIR] [--only NAME]...
+// safeqp bench [-o RESULT.json] [--compare BASELINE.json | --against OTHER_SAFEQP]
+//              [--threshold 0.10] [--resolution 0.03] [--confidence 0.95]
+//              [--rounds N] [--scenarios DIR] [--only NAME]...
 //
-// The regression benchmark suite. Each benchmark runs one warm-up, then
-// `repetitions` timed repetitions of a fixed amount of work (sized during the
-// warm-up to take about 0.2 s); it reports the median, min and max time per
-// operation. With --compare, each benchmark's median is divided by the
-// baseline's and the command exits 1 when one regressed: its median is more
-// than `threshold` above the baseline median AND even its fastest repetition
-// is slower than the baseline median (so one noisy repetition cannot fail it).
+// The regression benchmark suite (cases: bench_suite.cc). Each case is set
+// up, runs one untimed round, then many short timed rounds of a fixed amount
+// of work (`--rounds`, default per case: 20 for the micro-benchmarks, 15 for
+// the simulations, 8 for the sweeps, 6 for the scale cases). A round is timed
+// in CPU time (bench_suite.h), which load on the machine does not inflate;
+// wall time is recorded beside it. Reported per case: the median, min and max
+// per operation, the median wall time, every round's figure.
 //
-//   qp_rprf_shape      one SolveQp of the RPRF shape (3 vars, 13 rows), warm-started
-//                      along a Sec. VI-B path                               ns/solve
-//   filter_rprf        one RPRF evaluation (2 obstacles, n_p = 11) along that path  ns/eval
-//   filter_rp20        one RP evaluation with 20 obstacles along that path          ns/eval
-//   sim_sec6b          Sec. VI-B (8-state model, RPRF, 12 s at 1 ms), trace recorded
-//                      to an HDF5 file                                  ns/agent-step
-//   sim_circle32       32 quadrotors on a circle (RPRF, 2 s at 1 ms), no trace   ns/agent-step
-//   sweep_sec6b_j1/_j2 the 5 x 5 Sec. VI-B start-position sweep (RP + RPRF, no traces)
-//                      on 1 and on 2 threads                                    ms/run
+// Comparison (robust_stats.h): the ratio this / reference is the
+// Hodges-Lehmann estimate on the log scale with a distribution-free interval
+// at `--confidence`, and one verdict: faster, slower, same, or too noisy to
+// tell (Classify: never slower or faster when the interval contains 1, nor
+// when it clears 1 by less than `--resolution`). The exit code is 1 only for
+// a confident regression beyond `--threshold` (the whole interval above
+// 1 + threshold), 0 otherwise, 2 on bad input.
 //
-// Scale cases (issue 9). The circle swap of tools/make_circle_scenario.py N
-// --spacing 1 --obstacles 0 --flow (N quadrotors, the 8-state Crazyflie model,
-// neighbours 1 m apart, D = 0.2, D_s = 0.4; N = 1000 is scenarios/more/circle1000.yaml)
-// is generated in memory; its RPRF filter runs the first 10 steps from rest
-// (10 ms, dt = dt_control = 1 ms), no trace, exact culling unless said. One
-// round is max(1, 4096 / N) such runs, so every round is 40,000-80,000
-// agent-steps; one untimed round, then max(1, repetitions / 2) timed rounds
-// (3 by default); each figure is the median over rounds. CPU time is the calling thread's
-// (CLOCK_THREAD_CPUTIME_ID) for one thread, the process's
-// (CLOCK_PROCESS_CPUTIME_ID) for two; wall time (steady clock) beside it.
-// The median is reported as CPU ns per agent-step (for --compare); the
-// summary prints agent-steps per CPU-second and the load average.
-//   scale_circle128/1000/8192  one thread, N = 128, 1000, 8192    CPU ns/agent-step
-//                      with two or more of them: the growth exponent, the least-squares
-//                      slope of log(CPU time per step) over log N
-//   scale_circle1000_t2  N = 1000 on two threads, rounds alternating with
-//                      one-thread rounds; CPU-normalised speed-up = one-thread
-//                      CPU time / two-thread wall time (a loaded machine can
-//                      only lower it), critical-path speed-up = one-thread CPU /
-//                      the CPU time of the busier thread of the two-thread run
-//                      (the calling thread's, or the rest of the process's: an
-//                      estimate for two free cores), wall speed-up = the ratio
-//                      of wall times, and two-thread process CPU / one-thread
-//                      CPU (overhead)
-//                                                        process CPU ns/agent-step
-//   scale_circle1000_none  N = 1000 with simulation.culling: none (every neighbour),
-//                      rounds alternating with exact culling: the ratio of their
-//                      CPU times is the same-run baseline                CPU ns/agent-step
-//   scale_crossing10000  scenarios/more/crossing10000.yaml (10^4 agents, first-order
-//                      actuation), RPRF, 5 steps, no untimed round; also
-//                      its load time (LoadScenarioFile + BuildWorld) and the
-//                      process's peak resident memory (getrusage ru_maxrss, MiB),
-//                      runs first so the peak is its own      CPU ns/agent-step
-#include <sys/resource.h>
-#include <time.h>
+//   --against OTHER  OTHER and this binary each run as a worker process (the
+//                    hidden `bench --worker`, a line protocol on stdin/stdout: one
+//                    JSON hello line with the suite version and the builds, then
+//                    "setup NAME" / "round" / "quit", one JSON line per answer).
+//                    The rounds alternate OTHER, this, this, OTHER, ... on the same
+//                    inputs (the same --scenarios for both), so both see the same
+//                    load; pair i is round i of each and the interval is the
+//                    paired (signed-rank) one. Exit 2 when OTHER is not a safeqp
+//                    of the same suite version, or crashes or stops answering.
+//   --compare BASE   a result written by -o: the unpaired (rank-sum) interval
+//                    between its rounds and this run's. Exit 2 when it is of
+//                    another suite version; notes when it came from another
+//                    machine (CPU model, cores, host) or another build (compiler,
+//                    flags, commit).
+//
+// The JSON (-o) holds the machine (CPU model, cores, host name, load average
+// before and after), the build (compiler, build type and flags, commit at
+// build time), the statistics' settings and, per case, every round.
+#include <limits.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include <algorithm>
-#include <array>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
-#include <functional>
 #include <iostream>
 #include <limits>
 #include <map>
@@ -73,481 +54,460 @@
 
 #include <yaml-cpp/yaml.h>
 
-#include "actions.h"
+#include "bench_suite.h"
 #include "commands.h"
 #include "common.h"
+#include "safeqp/core/robust_stats.h"
 #include "safeqp/core/version.h"
-#include "safeqp/io/h5_writer.h"
-#include "safeqp/io/scenario_loader.h"
-#include "safeqp/io/trace_writer.h"
-#include "sweep_command.h"
+#include "safeqp_build_commit.h"
+#include "subprocess.h"
 
 #ifndef SAFEQP_DEFAULT_SOURCE_DIR
 #define SAFEQP_DEFAULT_SOURCE_DIR "."
+#endif
+#ifndef SAFEQP_BUILD_TYPE
+#define SAFEQP_BUILD_TYPE "unknown"
+#endif
+#ifndef SAFEQP_BUILD_FLAGS
+#define SAFEQP_BUILD_FLAGS "unknown"
 #endif
 
 namespace safeqp::app {
 
 namespace {
 
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
 struct BenchOptions {
   std::string output;
   std::string compare;
+  std::string against;
   double threshold = 0.10;
-  int repetitions = 7;
+  double resolution = 0.03;
+  double confidence = 0.95;
+  int rounds = 0;
   std::string scenarios = std::string(SAFEQP_DEFAULT_SOURCE_DIR) + "/scenarios";
   std::vector<std::string> only;
+  bool worker = false;
 };
 
-struct Result {
-  std::string name, unit;
-  double median = 0, min = 0, max = 0;
-  long ops = 0;
-  int reps = 0;
-  /// Further figures of a scale case, written to the JSON beside the median.
-  std::vector<std::pair<std::string, double>> extra;
-};
-
-using Clock = std::chrono::steady_clock;
-
-/// `work(n)` performs n operations and returns how many it did.
-Result Measure(const std::string& name, const std::string& unit, double scale, int reps,
-               const std::function<long(long)>& work, long min_ops = 1) {
-  // Warm-up sizes the work to about 0.2 s per repetition.
-  long n = min_ops;
-  for (;;) {
-    const auto t0 = Clock::now();
-    work(n);
-    const double s = std::chrono::duration<double>(Clock::now() - t0).count();
-    if (s > 0.05 || n > (1L << 40)) {
-      n = std::max(min_ops, static_cast<long>(n * 0.2 / std::max(s, 1e-9)));
-      break;
-    }
-    n *= 4;
-  }
-  std::vector<double> per_op;
-  long ops = 0;
-  for (int r = 0; r < reps; ++r) {
-    const auto t0 = Clock::now();
-    const long done = work(n);
-    const double s = std::chrono::duration<double>(Clock::now() - t0).count();
-    per_op.push_back(s / static_cast<double>(std::max(done, 1L)) * scale);
-    ops = done;
-  }
-  std::sort(per_op.begin(), per_op.end());
-  Result res;
-  res.name = name;
-  res.unit = unit;
-  res.median = per_op[per_op.size() / 2];
-  res.min = per_op.front();
-  res.max = per_op.back();
-  res.ops = ops;
-  res.reps = reps;
-  return res;
-}
-
-// Positions along the Sec. VI-B path from [-2, 2] to [2, -2].
-std::vector<std::array<double, 2>> Path(int n) {
-  std::vector<std::array<double, 2>> p(n);
-  for (int k = 0; k < n; ++k) {
-    const double s = static_cast<double>(k) / (n - 1);
-    p[k] = {-2.0 + 4.0 * s, 2.0 - 4.0 * s};
-  }
-  return p;
-}
-
-FilterParams Sec6bParams(FilterType type) {
-  FilterParams fp;
-  fp.type = type;
-  fp.barrier.D = 0.6;
-  fp.barrier.D_s = 0.65;
-  fp.barrier.alpha_c = 0.75;
-  return fp;
-}
-
-std::string CpuModel() {
-  std::ifstream f("/proc/cpuinfo");
-  std::string line;
-  while (std::getline(f, line)) {
-    if (line.rfind("model name", 0) == 0) return line.substr(line.find(':') + 2);
-  }
-  return "unknown";
-}
-
-double ClockSeconds(clockid_t clock) {
-  timespec ts{};
-  clock_gettime(clock, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
-
-/// The 1, 5 and 15 minute load averages (/proc/loadavg); NaN when unreadable.
-std::array<double, 3> LoadAverages() {
-  std::ifstream f("/proc/loadavg");
-  std::array<double, 3> a;
-  if (!(f >> a[0] >> a[1] >> a[2])) a.fill(std::numeric_limits<double>::quiet_NaN());
-  return a;
-}
-
-std::string LoadAverageText() {
-  const std::array<double, 3> a = LoadAverages();
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.2f %.2f %.2f", a[0], a[1], a[2]);
+std::string HostName() {
+  char buf[HOST_NAME_MAX + 1] = {};
+  if (::gethostname(buf, sizeof buf - 1) != 0) return "unknown";
   return buf;
 }
 
-/// Peak resident set size of this process so far, MiB (ru_maxrss is in KiB on Linux).
-double PeakRssMiB() {
-  rusage ru{};
-  getrusage(RUSAGE_SELF, &ru);
-  return static_cast<double>(ru.ru_maxrss) / 1024.0;
+std::string NumberList(const std::vector<double>& v) {
+  std::string s = "[";
+  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + JsonNumber(v[i]);
+  return s + "]";
 }
 
-/// CPU time on `clock`, the calling thread's and the process's CPU time, and
-/// the wall time of one call of `fn`, s.
-struct RoundTimes {
-  double cpu = 0, thread = 0, process = 0, wall = 0;
-};
-RoundTimes TimeRound(clockid_t clock, const std::function<void()>& fn) {
-  const double th0 = ClockSeconds(CLOCK_THREAD_CPUTIME_ID);
-  const double pr0 = ClockSeconds(CLOCK_PROCESS_CPUTIME_ID);
-  const auto t0 = Clock::now();
-  fn();
-  RoundTimes r;
-  r.wall = std::chrono::duration<double>(Clock::now() - t0).count();
-  r.thread = ClockSeconds(CLOCK_THREAD_CPUTIME_ID) - th0;
-  r.process = ClockSeconds(CLOCK_PROCESS_CPUTIME_ID) - pr0;
-  r.cpu = clock == CLOCK_THREAD_CPUTIME_ID ? r.thread : r.process;
-  return r;
-}
-
-/// The median (the upper one for an even count, as Measure reports).
-double Median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
-
-/// A Result in ns per agent-step from per-round seconds.
-Result PerAgentStep(const std::string& name, const std::string& unit,
-                    const std::vector<double>& seconds, long agent_steps) {
-  std::vector<double> ns;
-  for (double x : seconds) ns.push_back(x / static_cast<double>(agent_steps) * 1e9);
-  std::sort(ns.begin(), ns.end());
-  Result r;
-  r.name = name;
-  r.unit = unit;
-  r.median = ns[ns.size() / 2];
-  r.min = ns.front();
-  r.max = ns.back();
-  r.ops = agent_steps;
-  r.reps = static_cast<int>(ns.size());
-  return r;
-}
-
-/// The scenario of tools/make_circle_scenario.py N --spacing 1 --obstacles 0
-/// --flow (same numbers, same rounding), with the Crazyflie model file `model`.
-std::string CircleScene(int n, const std::string& model) {
-  const double kPi = 3.14159265358979323846;
-  const double radius = 1.0 / (2 * std::sin(kPi / n));
-  std::ostringstream os;
-  os << "name: circle" << n << "\nsafety: {D: 0.2, D_s: 0.4, alpha_V: {family: linear, c: 0.3}}\n"
-     << "agents:\n";
-  char buf[512];
-  for (int k = 0; k < n; ++k) {
-    const double t = 2 * kPi * k / n;
-    const double x = radius * std::cos(t), y = radius * std::sin(t);
-    std::snprintf(buf, sizeof buf,
-                  "  - {name: a%d, position: [%.6f, %.6f], command: {type: goto_goal, goal: "
-                  "[%.6f, %.6f], gain: 1.0, vmax: 1.0, tolerance: 0.05}, actuation: {type: "
-                  "linear, model: ",
-                  k + 1, x, y, -x, -y);
-    os << buf << JsonString(model) << "}}\n";
+std::string FiguresJson(const Figures& f) {
+  std::string s = "{";
+  for (std::size_t i = 0; i < f.size(); ++i) {
+    s += (i ? ", " : "") + JsonString(f[i].first) + ": " + JsonNumber(f[i].second);
   }
-  os << "filters:\n  - {name: rp, type: rp, delta: 100}\n"
-     << "  - {name: rprf, type: rprf, delta: 100, basis: {type: polygon, n_p: 11},"
-     << " c_K: 1, c_P: 1}\n"
-     << "simulation: {dt: 0.001, dt_control: 0.001, duration: 20}\n";
-  return os.str();
+  return s + "}";
 }
 
-/// A loaded world with its RPRF filter (the scenario's last filter).
-struct ScaleScene {
-  Scenario scenario;
-  SimWorld world;
-  std::unique_ptr<SafetyFilter> filter;
-  long steps = 0;
-  int agents = 0;
-  /// One Simulate without a trace on `threads` threads.
-  RunSummary Run(int threads) const {
-    ExecutionOptions exec;
-    exec.threads = threads;
-    return Simulate(world, *filter, scenario.simulation, nullptr, nullptr, exec);
-  }
-};
-
-std::optional<ScaleScene> MakeScaleScene(LoadResult r) {
-  for (const LoadMessage& e : r.errors) std::cerr << e.ToString() << "\n";
-  if (!r.ok()) return std::nullopt;
-  ScaleScene s;
-  s.scenario = std::move(r.scenario);
-  s.world = s.scenario.BuildWorld();
-  s.filter = SafetyFilter::Create(s.scenario.filters.back(), s.scenario.dimension);
-  s.steps = s.scenario.simulation.Steps();
-  s.agents = static_cast<int>(s.world.agents.size());
-  return s;
+std::string MachineJson(const std::array<double, 3>& before, const std::array<double, 3>& after) {
+  return "{\"cpu\": " + JsonString(CpuModel()) +
+         ", \"cores\": " + std::to_string(std::thread::hardware_concurrency()) +
+         ", \"host\": " + JsonString(HostName()) +
+         ", \"load_average_before\": " + NumberList({before.begin(), before.end()}) +
+         ", \"load_average_after\": " + NumberList({after.begin(), after.end()}) + "}";
 }
 
-std::string ResultsJson(const std::vector<Result>& results) {
-  std::ostringstream os;
-  os << "{\n  \"safeqp_version\": " << JsonString(kVersion) << ",\n  \"machine\": {\"cores\": "
-     << std::thread::hardware_concurrency() << ", \"cpu\": " << JsonString(CpuModel())
-     << "},\n  \"build\": {\"compiler\": " << JsonString(__VERSION__)
+std::string BuildJson() {
 #ifdef NDEBUG
-     << ", \"assertions\": false"
+  const bool assertions = false;
 #else
-     << ", \"assertions\": true"
+  const bool assertions = true;
 #endif
-     << "},\n  \"benchmarks\": [\n";
-  for (std::size_t i = 0; i < results.size(); ++i) {
-    const Result& r = results[i];
-    os << "    {\"name\": " << JsonString(r.name) << ", \"unit\": " << JsonString(r.unit)
-       << ", \"median\": " << JsonNumber(r.median) << ", \"min\": " << JsonNumber(r.min)
-       << ", \"max\": " << JsonNumber(r.max) << ", \"repetitions\": " << r.reps
-       << ", \"ops_per_repetition\": " << r.ops;
-    for (const auto& [key, value] : r.extra)
-      os << ", " << JsonString(key) << ": " << JsonNumber(value);
-    os << "}" << (i + 1 < results.size() ? "," : "") << "\n";
-  }
-  os << "  ]\n}\n";
-  return os.str();
+  return "{\"safeqp_version\": " + JsonString(kVersion) +
+         ", \"compiler\": " + JsonString(std::string("GCC ") + __VERSION__) +
+         ", \"build_type\": " + JsonString(SAFEQP_BUILD_TYPE) +
+         ", \"flags\": " + JsonString(SAFEQP_BUILD_FLAGS) +
+         ", \"assertions\": " + (assertions ? "true" : "false") +
+         ", \"commit\": " + JsonString(kBuildCommit) + "}";
 }
 
-int RunBench(const BenchOptions& opt) {
-  if (opt.repetitions < 1 || !(opt.threshold >= 0)) {
-    std::cerr << "--repetitions must be >= 1 and --threshold >= 0\n";
-    return kExitBadInput;
-  }
-  std::map<std::string, Result> baseline;
-  if (!opt.compare.empty()) {
-    try {
-      const YAML::Node b = YAML::LoadFile(opt.compare);
-      for (const YAML::Node& x : b["benchmarks"]) {
-        Result r;
-        r.name = x["name"].as<std::string>();
-        r.median = x["median"].as<double>();
-        r.min = x["min"].as<double>();
-        baseline[r.name] = r;
-      }
-    } catch (const std::exception& e) {
-      std::cerr << opt.compare << ": not a safeqp bench result (" << e.what() << ")\n";
-      return kExitBadInput;
-    }
-  }
-  auto wanted = [&](const std::string& n) {
-    return opt.only.empty() || std::find(opt.only.begin(), opt.only.end(), n) != opt.only.end();
-  };
-  std::vector<Result> results;
-  const int reps = opt.repetitions;
-  const std::vector<double> obstacles = {0.5, 0.5, -0.5, -0.5};
-  const auto path = Path(1000);
-  const double vc[2] = {2.0, -2.0};
+double Num(const YAML::Node& n) {
+  if (!n || n.IsNull()) return kNaN;
+  return n.as<double>();
+}
 
-  const std::string load_at_start = LoadAverageText();
-  std::vector<std::string> notes;  // Figures of the scale cases, printed after the table.
-  char line[512];
-  const int scale_rounds = std::max(1, reps / 2);
-  // First, so that the peak resident memory is this case's own.
-  if (wanted("scale_crossing10000")) {
-    const double rss_before = PeakRssMiB();
-    const double c0 = ClockSeconds(CLOCK_THREAD_CPUTIME_ID);
-    const auto t0 = Clock::now();
-    std::optional<ScaleScene> sc = MakeScaleScene(LoadScenarioFile(
-        opt.scenarios + "/more/crossing10000.yaml", {"simulation.duration=0.005"}));
-    if (!sc) return kExitBadInput;
-    const double load_cpu = ClockSeconds(CLOCK_THREAD_CPUTIME_ID) - c0;
-    const double load_wall = std::chrono::duration<double>(Clock::now() - t0).count();
-    const long agent_steps = sc->steps * sc->agents;
-    std::vector<double> cpu, wall;
-    RunSummary summary;
-    for (int r = 0; r < scale_rounds; ++r) {
-      const RoundTimes t = TimeRound(CLOCK_THREAD_CPUTIME_ID, [&] { summary = sc->Run(1); });
-      cpu.push_back(t.cpu);
-      wall.push_back(t.wall);
-    }
-    Result res = PerAgentStep("scale_crossing10000", "CPU ns/agent-step", cpu, agent_steps);
-    const double peak = PeakRssMiB();
-    res.extra = {{"agents", sc->agents},
-                 {"agent_steps_per_cpu_s", agent_steps / Median(cpu)},
-                 {"wall_ns_per_agent_step", Median(wall) / agent_steps * 1e9},
-                 {"load_cpu_s", load_cpu},
-                 {"load_wall_s", load_wall},
-                 {"peak_rss_mib", peak},
-                 {"peak_rss_before_mib", rss_before},
-                 {"culling_mean_rows", summary.culling_mean_rows},
-                 {"load_average_1min", LoadAverages()[0]}};
-    results.push_back(res);
-    std::snprintf(line, sizeof line,
-                  "scale_crossing10000: N = %d, %ld steps: %.3g agent-steps per CPU-second "
-                  "(%.3g per wall-second); loading %.2f s CPU (%.2f s wall); peak RSS %.0f MiB "
-                  "(%.0f MiB before); load average %s",
-                  sc->agents, sc->steps, agent_steps / Median(cpu), agent_steps / Median(wall),
-                  load_cpu, load_wall, peak, rss_before, LoadAverageText().c_str());
-    notes.push_back(line);
-  }
-  if (wanted("qp_rprf_shape") || wanted("filter_rprf")) {
-    auto rprf = SafetyFilter::Create(Sec6bParams(FilterType::kRprf), 2);
-    // The QP rows the filter builds at each path point.
-    std::vector<std::vector<double>> G, h;
-    FilterWorkspace ws(2, 11);
-    FilterState st;
-    FilterResult res;
-    for (const auto& p : path) {
-      st.braked = false;
-      rprf->Evaluate(p.data(), obstacles.data(), 2, vc, &st, &ws, &res);
-      G.emplace_back(ws.G.begin(), ws.G.begin() + ws.rows * 3);
-      h.emplace_back(ws.h.begin(), ws.h.begin() + ws.rows);
-    }
-    const double q[3] = {2.0, -2.0, 100.0};
-    if (wanted("qp_rprf_shape")) {
-      results.push_back(Measure("qp_rprf_shape", "ns/solve", 1e9, reps, [&](long n) {
-        QpResult r;
-        ActiveSet warm;
-        for (long k = 0; k < n; ++k) {
-          const std::size_t i = static_cast<std::size_t>(k % G.size());
-          SolveQp(3, static_cast<int>(h[i].size()), G[i].data(), h[i].data(), q, &warm, &r);
-          warm = r.active;
-        }
-        return n;
-      }, 1000));
-    }
-    if (wanted("filter_rprf")) {
-      results.push_back(Measure("filter_rprf", "ns/eval", 1e9, reps, [&](long n) {
-        FilterState s;
-        for (long k = 0; k < n; ++k) {
-          s.braked = false;
-          rprf->Evaluate(path[k % path.size()].data(), obstacles.data(), 2, vc, &s, &ws, &res);
-        }
-        return n;
-      }, 1000));
+std::string Str(const YAML::Node& n) {
+  if (!n || !n.IsScalar()) return "";
+  return n.as<std::string>();
+}
+
+/// A map of scalars as JSON: numbers and true/false as such, the rest as strings.
+std::string FlatJson(const YAML::Node& n) {
+  std::string s = "{";
+  if (n && n.IsMap()) {
+    for (const auto& kv : n) {
+      const std::string v = Str(kv.second);
+      std::istringstream in(v);
+      double x;
+      const bool number = !v.empty() && (in >> x) && in.eof();
+      s += (s.size() > 1 ? ", " : "") + JsonString(kv.first.as<std::string>()) + ": " +
+           (number || v == "true" || v == "false" ? v : JsonString(v));
     }
   }
-  if (wanted("filter_rp20")) {
-    auto rp = SafetyFilter::Create(Sec6bParams(FilterType::kRp), 2);
-    std::vector<double> obs;
-    for (int k = 0; k < 10; ++k) {
-      const double s = -1.8 + 0.4 * k;
-      obs.insert(obs.end(), {s + 0.9, -s + 0.9, s - 0.9, -s - 0.9});
+  return s + "}";
+}
+
+Figures ParseFigures(const YAML::Node& n) {
+  Figures f;
+  if (!n || !n.IsMap()) return f;
+  for (const auto& kv : n) f.emplace_back(kv.first.as<std::string>(), Num(kv.second));
+  return f;
+}
+
+/// Runs the rounds of one case at a time: this process, or a worker.
+class Runner {
+ public:
+  virtual ~Runner() = default;
+  /// Sets up `name` and runs its untimed round; the set-up figures, or
+  /// nullopt with *error.
+  virtual std::optional<Figures> Setup(const std::string& name, std::string* error) = 0;
+  virtual std::optional<BenchRound> Round(std::string* error) = 0;
+};
+
+class LocalRunner final : public Runner {
+ public:
+  explicit LocalRunner(std::vector<BenchCase> suite) : suite_(std::move(suite)) {}
+  std::optional<Figures> Setup(const std::string& name, std::string* error) override {
+    current_.reset();
+    for (const BenchCase& c : suite_) {
+      if (c.name != name) continue;
+      current_ = c.setup(error);
+      if (!current_) return std::nullopt;
+      current_->round();  // Untimed.
+      return current_->extra;
     }
-    FilterWorkspace ws(20, 0);
-    FilterResult res;
-    results.push_back(Measure("filter_rp20", "ns/eval", 1e9, reps, [&](long n) {
-      FilterState s;
-      for (long k = 0; k < n; ++k) {
-        rp->Evaluate(path[k % path.size()].data(), obs.data(), 20, vc, &s, &ws, &res);
+    *error = "no benchmark " + name;
+    return std::nullopt;
+  }
+  std::optional<BenchRound> Round(std::string* error) override {
+    if (!current_) {
+      *error = "no benchmark set up";
+      return std::nullopt;
+    }
+    return current_->round();
+  }
+
+ private:
+  std::vector<BenchCase> suite_;
+  std::optional<PreparedCase> current_;
+};
+
+/// The hello line of a worker.
+struct WorkerInfo {
+  int suite = 0;
+  std::string build_json;  ///< Its "build" object, as JSON text.
+  std::string commit, flags;
+  std::vector<std::string> names;
+};
+
+class RemoteRunner final : public Runner {
+ public:
+  explicit RemoteRunner(std::string binary) : binary_(std::move(binary)) {}
+  /// Starts the worker and reads its hello; false with *error.
+  bool Start(const std::string& scenarios, WorkerInfo* info, std::string* error) {
+    if (!process_.Start(binary_, {"bench", "--worker", "--scenarios", scenarios}, error)) {
+      return false;
+    }
+    std::string line;
+    bool timed_out = false;
+    const std::string what = binary_ + ": not a safeqp whose `bench --worker` runs suite " +
+                             std::to_string(kBenchSuiteVersion);
+    if (!process_.ReadLine(&line, 120, &timed_out)) {
+      *error = what + " (" + (timed_out ? "no answer in 120 s" : process_.EndStatus()) +
+               " before its first line)";
+      return false;
+    }
+    try {
+      const YAML::Node h = YAML::Load(line);
+      if (!h.IsMap() || !h["safeqp_bench_worker"]) throw std::runtime_error("no hello");
+      info->suite = h["safeqp_bench_worker"].as<int>();
+      info->build_json = FlatJson(h["build"]);
+      info->commit = Str(h["build"]["commit"]);
+      info->flags = Str(h["build"]["flags"]);
+      for (const YAML::Node& b : h["benchmarks"]) info->names.push_back(b.as<std::string>());
+    } catch (const std::exception&) {
+      *error = what + " (its first line: \"" + line.substr(0, 120) + "\")";
+      return false;
+    }
+    if (info->suite != kBenchSuiteVersion) {
+      *error = binary_ + ": its benchmark suite is version " + std::to_string(info->suite) +
+               ", this safeqp's is " + std::to_string(kBenchSuiteVersion) +
+               ": their timings are not comparable";
+      return false;
+    }
+    return true;
+  }
+  std::optional<Figures> Setup(const std::string& name, std::string* error) override {
+    const std::optional<YAML::Node> r = Ask("setup " + name, "setting up " + name, error);
+    if (!r) return std::nullopt;
+    return ParseFigures((*r)["extra"]);
+  }
+  std::optional<BenchRound> Round(std::string* error) override {
+    const std::optional<YAML::Node> r = Ask("round", "a round", error);
+    if (!r) return std::nullopt;
+    BenchRound b;
+    b.cpu = Num((*r)["cpu"]);
+    b.wall = Num((*r)["wall"]);
+    b.ops = (*r)["ops"].as<long>();
+    b.extra = ParseFigures((*r)["extra"]);
+    return b;
+  }
+
+ private:
+  std::optional<YAML::Node> Ask(const std::string& command, const std::string& doing,
+                                std::string* error) {
+    std::string line;
+    bool timed_out = false;
+    if (!process_.Send(command) || !process_.ReadLine(&line, 1800, &timed_out)) {
+      *error = binary_ + ": " + (timed_out ? "no answer in 1800 s" : process_.EndStatus()) +
+               " while " + doing;
+      if (timed_out) process_.EndStatus();
+      return std::nullopt;
+    }
+    try {
+      YAML::Node n = YAML::Load(line);
+      if (n["error"]) {
+        *error = binary_ + ": " + n["error"].as<std::string>();
+        return std::nullopt;
       }
       return n;
-    }, 1000));
-  }
-  auto load = [&](const std::string& rel, const std::vector<std::string>& sets) -> std::optional<Scenario> {
-    LoadResult r = LoadScenarioFile(opt.scenarios + "/" + rel, sets);
-    for (const LoadMessage& e : r.errors) std::cerr << e.ToString() << "\n";
-    if (!r.ok()) return std::nullopt;
-    return r.scenario;
-  };
-  if (wanted("sim_sec6b")) {
-    std::optional<Scenario> s = load("paper/sec6b.yaml", {});
-    if (!s) return kExitBadInput;
-    const SimWorld world = s->BuildWorld();
-    auto filter = SafetyFilter::Create(s->filters[1], 2);
-    const std::string tmp = "/tmp/safeqp_bench_" + std::to_string(::getpid()) + ".h5";
-    const long steps = s->simulation.Steps();
-    results.push_back(Measure("sim_sec6b", "ns/agent-step", 1e9, reps, [&](long n) {
-      for (long k = 0; k < n; ++k) {
-        H5Writer out(tmp);  // Never committed: the temporary file is removed.
-        H5TraceSink sink(&out, s->filters[1]);
-        Simulate(world, *filter, s->simulation, &sink);
-      }
-      return n * steps;
-    }));
-  }
-  if (wanted("sim_circle32")) {
-    std::optional<Scenario> s = load("more/circle32.yaml", {"simulation.duration=2"});
-    if (!s) return kExitBadInput;
-    const SimWorld world = s->BuildWorld();
-    const FilterParams* fp = &s->filters.back();
-    auto filter = SafetyFilter::Create(*fp, 2);
-    const long agent_steps = s->simulation.Steps() * static_cast<long>(world.agents.size());
-    results.push_back(Measure("sim_circle32", "ns/agent-step", 1e9, reps, [&](long n) {
-      for (long k = 0; k < n; ++k) Simulate(world, *filter, s->simulation, nullptr);
-      return n * agent_steps;
-    }));
-  }
-  for (const int j : {1, 2}) {
-    const std::string name = "sweep_sec6b_j" + std::to_string(j);
-    if (!wanted(name)) continue;
-    const std::string out = "/tmp/safeqp_bench_sweep_" + std::to_string(::getpid()) + ".h5";
-    results.push_back(Measure(name, "ms/run", 1e3, std::min(reps, 3), [&](long n) {
-      for (long k = 0; k < n; ++k) {
-        std::remove(out.c_str());
-        SweepOptions so;
-        so.sweep = opt.scenarios + "/sweeps/sec6b_start_small.yaml";
-        so.output = out;
-        so.jobs = j;
-        so.quiet = true;
-        RunSweep(so);
-      }
-      std::remove(out.c_str());
-      return n * 50;  // 25 points x 2 filters.
-    }));
-  }
-
-  // The circle swap at scale (file comment).
-  const std::string model = opt.scenarios + "/models/crazyflie.yaml";
-  auto circle = [&](int n, const char* culling) {
-    std::vector<std::string> sets = {"simulation.duration=0.01"};
-    if (culling != nullptr) sets.push_back(std::string("simulation.culling=") + culling);
-    return MakeScaleScene(LoadScenarioString(CircleScene(n, model),
-                                             "circle" + std::to_string(n) + " (generated)", sets));
-  };
-  const auto runs_for = [](int n) { return std::max(1, 4096 / n); };
-  std::vector<std::pair<double, double>> growth;  // (N, CPU s per step)
-  for (const int n : {128, 1000, 8192}) {
-    const std::string name = "scale_circle" + std::to_string(n);
-    if (!wanted(name)) continue;
-    std::optional<ScaleScene> sc = circle(n, nullptr);
-    if (!sc) return kExitBadInput;
-    const int runs = runs_for(n);
-    const long steps = runs * sc->steps, agent_steps = steps * n;
-    RunSummary summary;
-    auto round = [&] {
-      for (int k = 0; k < runs; ++k) summary = sc->Run(1);
-    };
-    round();  // Untimed.
-    std::vector<double> cpu, wall;
-    for (int r = 0; r < scale_rounds; ++r) {
-      const RoundTimes t = TimeRound(CLOCK_THREAD_CPUTIME_ID, round);
-      cpu.push_back(t.cpu);
-      wall.push_back(t.wall);
+    } catch (const std::exception&) {
+      *error = binary_ + ": unreadable answer while " + doing + ": \"" + line.substr(0, 120) + "\"";
+      return std::nullopt;
     }
-    Result res = PerAgentStep(name, "CPU ns/agent-step", cpu, agent_steps);
-    const double per_step = Median(cpu) / steps;
-    const double fallbacks = static_cast<double>(summary.culling_fallbacks) /
-                             static_cast<double>(std::max(summary.qp_evaluations, 1L));
-    growth.emplace_back(n, per_step);
-    res.extra = {{"agents", n},
-                 {"agent_steps_per_cpu_s", agent_steps / Median(cpu)},
-                 {"agent_steps_per_wall_s", agent_steps / Median(wall)},
-                 {"cpu_ms_per_step", per_step * 1e3},
-                 {"culling_mean_rows", summary.culling_mean_rows},
-                 {"culling_fallbacks_per_evaluation", fallbacks},
-                 {"load_average_1min", LoadAverages()[0]}};
-    results.push_back(res);
-    std::snprintf(line, sizeof line,
-                  "%s: N = %d: %.3g agent-steps per CPU-second (%.3g per wall-second), "
-                  "%.3g ms CPU per step, %.1f neighbour rows per evaluation, %.2f culling "
-                  "fallbacks per evaluation; load average %s",
-                  name.c_str(), n, agent_steps / Median(cpu), agent_steps / Median(wall),
-                  per_step * 1e3, summary.culling_mean_rows, fallbacks, LoadAverageText().c_str());
-    notes.push_back(line);
+  }
+  std::string binary_;
+  LineProcess process_;
+};
+
+int RunWorker(const BenchOptions& opt) {
+  LocalRunner runner(BenchSuite(opt.scenarios));
+  std::string names;
+  for (const BenchCase& c : BenchSuite(opt.scenarios)) names += (names.empty() ? "" : ", ") + JsonString(c.name);
+  std::cout << "{\"safeqp_bench_worker\": " << kBenchSuiteVersion << ", \"build\": " << BuildJson()
+            << ", \"benchmarks\": [" << names << "]}" << std::endl;
+  std::string line;
+  while (std::getline(std::cin, line)) {
+    std::string error;
+    if (line.rfind("setup ", 0) == 0) {
+      const std::optional<Figures> f = runner.Setup(line.substr(6), &error);
+      if (f) {
+        std::cout << "{\"ok\": true, \"extra\": " << FiguresJson(*f) << "}" << std::endl;
+        continue;
+      }
+    } else if (line == "round") {
+      const std::optional<BenchRound> r = runner.Round(&error);
+      if (r) {
+        std::cout << "{\"cpu\": " << JsonNumber(r->cpu) << ", \"wall\": " << JsonNumber(r->wall)
+                  << ", \"ops\": " << r->ops << ", \"extra\": " << FiguresJson(r->extra) << "}"
+                  << std::endl;
+        continue;
+      }
+    } else if (line == "quit") {
+      return kExitOk;
+    } else {
+      error = "unknown command \"" + line + "\" (setup NAME, round, quit)";
+    }
+    std::cout << "{\"error\": " << JsonString(error) << "}" << std::endl;
+  }
+  return kExitOk;
+}
+
+/// One case's measurement, and its comparison when there is a reference.
+struct Measured {
+  const BenchCase* c = nullptr;
+  long ops = 0;
+  std::vector<double> samples, wall;  ///< Per operation, in c->unit, per round.
+  std::vector<std::vector<double>> extra_rounds;
+  std::vector<std::string> extra_names;
+  Figures setup;
+  // The reference (--against: the other binary's rounds; --compare: the baseline's).
+  bool has_ref = false;
+  std::vector<double> ref;
+  RatioInterval ratio;
+  Verdict verdict = Verdict::kTooNoisy;
+  bool regression = false;
+
+  void Add(const BenchRound& r) {
+    const double per_op = 1.0 / static_cast<double>(std::max(r.ops, 1L)) * c->scale;
+    samples.push_back(r.cpu * per_op);
+    wall.push_back(r.wall * per_op);
+    ops = r.ops;
+    for (const auto& [k, v] : r.extra) {
+      auto it = std::find(extra_names.begin(), extra_names.end(), k);
+      if (it == extra_names.end()) {
+        extra_names.push_back(k);
+        extra_rounds.emplace_back();
+        it = extra_names.end() - 1;
+      }
+      extra_rounds[it - extra_names.begin()].push_back(v);
+    }
+  }
+  double median() const { return Median(samples); }
+  Figures ExtraMedians() const {
+    Figures f = setup;
+    for (std::size_t i = 0; i < extra_names.size(); ++i) {
+      f.emplace_back(extra_names[i], Median(extra_rounds[i]));
+    }
+    return f;
+  }
+  double Extra(const std::string& name) const {
+    for (const auto& [k, v] : ExtraMedians()) {
+      if (k == name) return v;
+    }
+    return kNaN;
+  }
+};
+
+std::string MeasuredJson(const Measured& m, bool against) {
+  std::ostringstream os;
+  const auto [mn, mx] = std::minmax_element(m.samples.begin(), m.samples.end());
+  os << "    {\"name\": " << JsonString(m.c->name) << ", \"unit\": " << JsonString(m.c->unit)
+     << ", \"clock\": " << JsonString(m.c->process_clock ? "process" : "thread")
+     << ", \"threads\": " << m.c->threads << ", \"rounds\": " << m.samples.size()
+     << ", \"ops_per_round\": " << m.ops << ", \"median\": " << JsonNumber(m.median())
+     << ", \"min\": " << JsonNumber(*mn) << ", \"max\": " << JsonNumber(*mx)
+     << ", \"wall_median\": " << JsonNumber(Median(m.wall))
+     << ", \"samples\": " << NumberList(m.samples) << ", \"wall_samples\": " << NumberList(m.wall);
+  for (const auto& [k, v] : m.ExtraMedians()) os << ", " << JsonString(k) << ": " << JsonNumber(v);
+  if (m.has_ref) {
+    os << ", \"reference_median\": " << JsonNumber(Median(m.ref));
+    if (against) os << ", \"reference_samples\": " << NumberList(m.ref);
+    os << ", \"ratio\": " << JsonNumber(m.ratio.ratio)
+       << ", \"ratio_interval\": " << NumberList({m.ratio.lo, m.ratio.hi})
+       << ", \"verdict\": " << JsonString(ToString(m.verdict))
+       << ", \"regression\": " << (m.regression ? "true" : "false");
+  }
+  os << "}";
+  return os.str();
+}
+
+struct Baseline {
+  std::map<std::string, std::vector<double>> samples;
+  std::vector<std::string> notes;  ///< How its machine and build differ from this one.
+};
+
+/// Reads a result of `bench -o`; false with *error (bad input).
+bool ReadBaseline(const std::string& path, Baseline* b, std::string* error) {
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const std::exception& e) {
+    *error = path + ": not a safeqp bench result (" + e.what() + ")";
+    return false;
+  }
+  if (!root.IsMap() || !root["benchmarks"]) {
+    *error = path + ": not a safeqp bench result (no \"benchmarks\")";
+    return false;
+  }
+  if (!root["suite"] || Num(root["suite"]) != kBenchSuiteVersion) {
+    *error = path + ": a result of benchmark suite version " +
+             (root["suite"] ? Str(root["suite"]) : std::string("1 (no \"suite\" field)")) +
+             "; this safeqp runs suite " + std::to_string(kBenchSuiteVersion) +
+             " and cannot compare with it: remeasure the baseline (bench -o " + path + ")";
+    return false;
+  }
+  try {
+    for (const YAML::Node& x : root["benchmarks"]) {
+      std::vector<double> s;
+      for (const YAML::Node& v : x["samples"]) s.push_back(Num(v));
+      b->samples[x["name"].as<std::string>()] = s;
+    }
+  } catch (const std::exception& e) {
+    *error = path + ": benchmarks: each needs a name and samples (" + e.what() + ")";
+    return false;
+  }
+  const YAML::Node m = root["machine"], bu = root["build"];
+  auto differ = [&](const char* what, const std::string& theirs, const std::string& ours,
+                    const char* kind) {
+    if (theirs != ours) {
+      b->notes.push_back(std::string("the baseline came from another ") + kind + ": " + what +
+                         " \"" + theirs + "\" (here \"" + ours + "\")");
+    }
+  };
+  differ("CPU", Str(m["cpu"]), CpuModel(), "machine");
+  differ("cores", Str(m["cores"]), std::to_string(std::thread::hardware_concurrency()), "machine");
+  differ("host", Str(m["host"]), HostName(), "machine");
+  differ("safeqp version", Str(bu["safeqp_version"]), kVersion, "build");
+  differ("compiler", Str(bu["compiler"]), std::string("GCC ") + __VERSION__, "build");
+  differ("build type", Str(bu["build_type"]), SAFEQP_BUILD_TYPE, "build");
+  differ("flags", Str(bu["flags"]), SAFEQP_BUILD_FLAGS, "build");
+  differ("commit", Str(bu["commit"]), kBuildCommit, "build");
+  return true;
+}
+
+void PrintTable(const std::vector<Measured>& ms, const BenchOptions& opt, const char* ref_name) {
+  const bool cmp = ref_name != nullptr;
+  if (!cmp) {
+    std::printf("%-22s %24s %11s %11s %11s %11s %6s\n", "benchmark", "unit", "median", "min", "max",
+                "wall median", "rounds");
+  } else {
+    char interval[32];
+    std::snprintf(interval, sizeof interval, "%g%% interval", 100 * opt.confidence);
+    std::printf("%-22s %24s %11s %11s %8s %17s  %s\n", "benchmark", "unit", ref_name, "this",
+                "ratio", interval, "verdict");
+  }
+  for (const Measured& m : ms) {
+    const auto [mn, mx] = std::minmax_element(m.samples.begin(), m.samples.end());
+    if (!cmp) {
+      std::printf("%-22s %24s %11.4g %11.4g %11.4g %11.4g %6zu\n", m.c->name.c_str(),
+                  m.c->unit.c_str(), m.median(), *mn, *mx, Median(m.wall), m.samples.size());
+    } else if (!m.has_ref) {
+      std::printf("%-22s %24s %11s %11.4g %8s %17s  %s\n", m.c->name.c_str(), m.c->unit.c_str(),
+                  "-", m.median(), "-", "-", "(not in the reference)");
+    } else {
+      char interval[48];
+      if (m.ratio.ok) {
+        std::snprintf(interval, sizeof interval, "[%.3f, %.3f]", m.ratio.lo, m.ratio.hi);
+      } else {
+        std::snprintf(interval, sizeof interval, "(too few rounds)");
+      }
+      std::printf("%-22s %24s %11.4g %11.4g %7.3fx %17s  %s%s\n", m.c->name.c_str(),
+                  m.c->unit.c_str(), Median(m.ref), m.median(), m.ratio.ratio, interval,
+                  ToString(m.verdict), m.regression ? "  REGRESSION" : "");
+    }
+  }
+}
+
+/// Lines with the figures beyond the timings (scale cases, speed-ups).
+std::vector<std::string> Notes(const std::vector<Measured>& ms) {
+  std::vector<std::string> notes;
+  char line[512];
+  auto find = [&](const std::string& n) -> const Measured* {
+    for (const Measured& m : ms) {
+      if (m.c->name == n) return &m;
+    }
+    return nullptr;
+  };
+  std::vector<std::pair<double, double>> growth;  // (N, CPU s per step)
+  for (const Measured& m : ms) {
+    if (m.c->name.rfind("scale_", 0) != 0) continue;
+    std::string s = m.c->name + ":";
+    if (m.c->unit.find("agent-step") != std::string::npos) {
+      std::snprintf(line, sizeof line, " %.3g agent-steps per CPU-second, %.3g per wall-second;",
+                    1e9 / m.median(), 1e9 / Median(m.wall));
+      s += line;
+    }
+    for (const auto& [k, v] : m.ExtraMedians()) {
+      std::snprintf(line, sizeof line, " %s %.3g", k.c_str(), v);
+      s += line;
+    }
+    notes.push_back(s);
+    for (const int n : {128, 1000, 8192}) {
+      if (m.c->name == "scale_circle" + std::to_string(n)) growth.emplace_back(n, m.median() * n);
+    }
   }
   if (growth.size() >= 2) {
     // Least-squares slope of log(CPU time per step) over log N.
@@ -561,123 +521,205 @@ int RunBench(const BenchOptions& opt) {
       sxy += (std::log(n) - mx) * (std::log(t) - my);
       sxx += (std::log(n) - mx) * (std::log(n) - mx);
     }
-    const double slope = sxy / sxx;
-    results.back().extra.emplace_back("growth_exponent", slope);
     std::snprintf(line, sizeof line,
                   "growth exponent of CPU time per step over N = %g..%g (%zu sizes): %.3f",
-                  growth.front().first, growth.back().first, growth.size(), slope);
+                  growth.front().first, growth.back().first, growth.size(), sxy / sxx);
     notes.push_back(line);
   }
-  if (wanted("scale_circle1000_t2")) {
-    std::optional<ScaleScene> sc = circle(1000, nullptr);
-    if (!sc) return kExitBadInput;
-    const int runs = runs_for(1000);
-    const long agent_steps = runs * sc->steps * 1000;
-    auto round = [&](int threads) {
-      for (int k = 0; k < runs; ++k) sc->Run(threads);
-    };
-    round(1);  // Untimed.
-    round(2);
-    // Rounds alternate so that both see the same load; ratios are per pair.
-    std::vector<double> cpu2, wall2, normalised, critical, wall_ratio, overhead;
-    for (int r = 0; r < scale_rounds; ++r) {
-      const RoundTimes one = TimeRound(CLOCK_THREAD_CPUTIME_ID, [&] { round(1); });
-      const RoundTimes two = TimeRound(CLOCK_PROCESS_CPUTIME_ID, [&] { round(2); });
-      cpu2.push_back(two.cpu);
-      wall2.push_back(two.wall);
-      normalised.push_back(one.cpu / two.wall);
-      // The busier of the two threads bounds the wall time on two free cores.
-      critical.push_back(one.cpu / std::max(two.thread, two.process - two.thread));
-      wall_ratio.push_back(one.wall / two.wall);
-      overhead.push_back(two.cpu / one.cpu);
-    }
-    Result res = PerAgentStep("scale_circle1000_t2", "proc CPU ns/agent-step", cpu2, agent_steps);
-    res.extra = {{"agents", 1000},
-                 {"threads", 2},
-                 {"agent_steps_per_wall_s", agent_steps / Median(wall2)},
-                 {"cpu_normalised_speedup", Median(normalised)},
-                 {"critical_path_speedup", Median(critical)},
-                 {"wall_speedup", Median(wall_ratio)},
-                 {"cpu_overhead", Median(overhead)},
-                 {"load_average_1min", LoadAverages()[0]}};
-    results.push_back(res);
+  if (const Measured* t2 = find("scale_circle1000_t2")) {
     std::snprintf(line, sizeof line,
-                  "scale_circle1000_t2: two threads at N = 1000: speed-up %.2fx CPU-normalised "
-                  "(one-thread CPU time / two-thread wall time), %.2fx on the critical path "
-                  "(one-thread CPU / the busier thread's CPU), %.2fx wall; two-thread process "
-                  "CPU / one-thread CPU %.2f; load average %s",
-                  Median(normalised), Median(critical), Median(wall_ratio), Median(overhead),
-                  LoadAverageText().c_str());
+                  "two threads at N = 1000: speed-up %.2fx CPU-normalised (one-thread CPU time / "
+                  "two-thread wall time, same round), %.2fx on the critical path (one-thread CPU / "
+                  "the busier thread's CPU), %.2fx wall; two-thread process CPU / one-thread CPU "
+                  "%.2f",
+                  t2->Extra("cpu_normalised_speedup"), t2->Extra("critical_path_speedup"),
+                  t2->Extra("wall_speedup"), t2->Extra("cpu_overhead"));
     notes.push_back(line);
   }
-  if (wanted("scale_circle1000_none")) {
-    std::optional<ScaleScene> exact = circle(1000, nullptr);
-    std::optional<ScaleScene> none = circle(1000, "none");
-    if (!exact || !none) return kExitBadInput;
-    const long agent_steps = none->steps * 1000;
-    exact->Run(1);  // Untimed.
-    none->Run(1);
-    std::vector<double> cpu, ratio;
-    for (int r = 0; r < scale_rounds; ++r) {
-      const RoundTimes e = TimeRound(CLOCK_THREAD_CPUTIME_ID, [&] { exact->Run(1); });
-      const RoundTimes u = TimeRound(CLOCK_THREAD_CPUTIME_ID, [&] { none->Run(1); });
-      cpu.push_back(u.cpu);
-      ratio.push_back(u.cpu / e.cpu);
-    }
-    Result res = PerAgentStep("scale_circle1000_none", "CPU ns/agent-step", cpu, agent_steps);
-    res.extra = {{"agents", 1000},
-                 {"agent_steps_per_cpu_s", agent_steps / Median(cpu)},
-                 {"ratio_to_exact_culling", Median(ratio)},
-                 {"load_average_1min", LoadAverages()[0]}};
-    results.push_back(res);
+  const Measured* j1 = find("sweep_sec6b_j1");
+  const Measured* j2 = find("sweep_sec6b_j2");
+  if (j1 != nullptr && j2 != nullptr) {
     std::snprintf(line, sizeof line,
-                  "scale_circle1000_none: every neighbour (culling: none) at N = 1000: %.3g "
-                  "agent-steps per CPU-second, %.2fx the CPU time of exact culling (same "
-                  "steps, alternating rounds); load average %s",
-                  agent_steps / Median(cpu), Median(ratio), LoadAverageText().c_str());
+                  "two-thread sweep: speed-up %.2fx CPU-normalised (median one-thread CPU time / "
+                  "median two-thread wall time), %.2fx wall; two-thread process CPU / one-thread "
+                  "CPU %.2f",
+                  j1->median() / Median(j2->wall), Median(j1->wall) / Median(j2->wall),
+                  j2->median() / j1->median());
     notes.push_back(line);
+  }
+  return notes;
+}
+
+std::string LoadText(const std::array<double, 3>& a) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.2f %.2f %.2f", a[0], a[1], a[2]);
+  return buf;
+}
+
+std::string SelfExe() {
+  char buf[PATH_MAX + 1] = {};
+  const ssize_t n = ::readlink("/proc/self/exe", buf, PATH_MAX);
+  return n > 0 ? std::string(buf, static_cast<std::size_t>(n)) : std::string();
+}
+
+int RunBench(const BenchOptions& opt) {
+  if (opt.worker) return RunWorker(opt);
+  if (opt.rounds < 0 || !(opt.threshold >= 0) || !(opt.resolution >= 0) ||
+      !(opt.resolution <= opt.threshold) || !(opt.confidence > 0 && opt.confidence < 1)) {
+    std::cerr << "safeqp bench: --rounds must be >= 1 (0: each case's default), --threshold >= "
+                 "--resolution >= 0, 0 < --confidence < 1\n";
+    return kExitBadInput;
+  }
+  if (!opt.compare.empty() && !opt.against.empty()) {
+    std::cerr << "safeqp bench: --compare and --against exclude each other\n";
+    return kExitBadInput;
+  }
+  const std::vector<BenchCase> suite = BenchSuite(opt.scenarios);
+  for (const std::string& n : opt.only) {
+    bool known = false;
+    for (const BenchCase& c : suite) known = known || c.name == n;
+    if (!known) {
+      std::string names;
+      for (const BenchCase& c : suite) names += " " + c.name;
+      std::cerr << "safeqp bench: --only " << n << ": no such benchmark; choose from" << names
+                << "\n";
+      return kExitBadInput;
+    }
+  }
+  Baseline baseline;
+  std::string error;
+  if (!opt.compare.empty() && !ReadBaseline(opt.compare, &baseline, &error)) {
+    std::cerr << error << "\n";
+    return kExitBadInput;
   }
 
-  const std::string json = ResultsJson(results);
+  // The runners: this process, or two workers for --against.
+  std::unique_ptr<Runner> test, ref;
+  WorkerInfo ref_info, test_info;
+  if (!opt.against.empty()) {
+    ::signal(SIGPIPE, SIG_IGN);
+    auto r = std::make_unique<RemoteRunner>(opt.against);
+    if (!r->Start(opt.scenarios, &ref_info, &error)) {
+      std::cerr << "safeqp bench --against: " << error << "\n";
+      return kExitBadInput;
+    }
+    auto t = std::make_unique<RemoteRunner>(SelfExe());
+    if (!t->Start(opt.scenarios, &test_info, &error)) {
+      std::cerr << "safeqp bench: cannot start this binary as a worker: " << error << "\n";
+      return kExitRunFailed;
+    }
+    ref = std::move(r);
+    test = std::move(t);
+  } else {
+    test = std::make_unique<LocalRunner>(suite);
+  }
+
+  const std::array<double, 3> load_before = LoadAverages();
+  std::vector<Measured> results;
+  for (const BenchCase& c : suite) {
+    if (!opt.only.empty() && std::find(opt.only.begin(), opt.only.end(), c.name) == opt.only.end()) {
+      continue;
+    }
+    Measured m;
+    m.c = &c;
+    const int rounds = opt.rounds > 0 ? opt.rounds : c.rounds;
+    const bool paired = ref != nullptr && std::find(ref_info.names.begin(), ref_info.names.end(),
+                                                    c.name) != ref_info.names.end();
+    std::optional<Figures> setup = test->Setup(c.name, &error);
+    if (!setup) {
+      std::cerr << "safeqp bench: " << c.name << ": " << error << "\n";
+      return kExitBadInput;
+    }
+    m.setup = *setup;
+    Measured other;
+    other.c = &c;
+    if (paired && !ref->Setup(c.name, &error)) {
+      std::cerr << "safeqp bench --against: " << error << "\n";
+      return kExitBadInput;
+    }
+    for (int r = 0; r < rounds; ++r) {
+      // Order within the pair alternates (ref, this, this, ref, ...).
+      for (int side = 0; side < 2; ++side) {
+        const bool ref_turn = paired && ((r % 2 == 0) == (side == 0));
+        if (!paired && side == 1) break;
+        Runner* runner = ref_turn ? ref.get() : test.get();
+        const std::optional<BenchRound> b = runner->Round(&error);
+        if (!b) {
+          std::cerr << "safeqp bench" << (ref_turn ? " --against: " : ": ") << error << "\n";
+          return ref_turn ? kExitBadInput : kExitRunFailed;
+        }
+        (ref_turn ? other : m).Add(*b);
+      }
+    }
+    if (paired) {
+      m.has_ref = true;
+      m.ref = other.samples;
+      m.ratio = PairedRatioInterval(m.ref, m.samples, opt.confidence);
+    } else if (const auto b = baseline.samples.find(c.name); b != baseline.samples.end()) {
+      m.has_ref = true;
+      m.ref = b->second;
+      m.ratio = UnpairedRatioInterval(m.ref, m.samples, opt.confidence);
+    }
+    if (m.has_ref) {
+      m.verdict = Classify(m.ratio, opt.threshold, opt.resolution);
+      m.regression = IsRegression(m.ratio, opt.threshold, opt.resolution);
+    }
+    results.push_back(std::move(m));
+  }
+  const std::array<double, 3> load_after = LoadAverages();
+
+  bool regressed = false;
+  for (const Measured& m : results) regressed = regressed || m.regression;
+  const bool against = ref != nullptr;
   if (!opt.output.empty()) {
+    std::ostringstream os;
+    os << "{\n  \"suite\": " << kBenchSuiteVersion << ",\n  \"safeqp_version\": "
+       << JsonString(kVersion) << ",\n  \"machine\": " << MachineJson(load_before, load_after)
+       << ",\n  \"build\": " << BuildJson() << ",\n  \"statistics\": {\"confidence\": "
+       << JsonNumber(opt.confidence) << ", \"threshold\": " << JsonNumber(opt.threshold)
+       << ", \"resolution\": " << JsonNumber(opt.resolution) << ", \"method\": "
+       << JsonString(against ? "paired rounds: Hodges-Lehmann ratio, Wilcoxon signed-rank interval"
+                             : "Hodges-Lehmann ratio, Mann-Whitney rank-sum interval")
+       << "}";
+    if (against) {
+      os << ",\n  \"against\": {\"binary\": " << JsonString(opt.against)
+         << ", \"build\": " << ref_info.build_json << "}";
+    }
+    if (!opt.compare.empty()) {
+      os << ",\n  \"compare\": {\"baseline\": " << JsonString(opt.compare) << ", \"notes\": [";
+      for (std::size_t i = 0; i < baseline.notes.size(); ++i) {
+        os << (i ? ", " : "") << JsonString(baseline.notes[i]);
+      }
+      os << "]}";
+    }
+    os << ",\n  \"regression\": " << (regressed ? "true" : "false") << ",\n  \"benchmarks\": [\n";
+    for (std::size_t i = 0; i < results.size(); ++i) {
+      os << MeasuredJson(results[i], against) << (i + 1 < results.size() ? "," : "") << "\n";
+    }
+    os << "  ]\n}\n";
     std::ofstream f(opt.output);
-    f << json;
+    f << os.str();
     if (!f) {
       std::cerr << opt.output << ": cannot write\n";
       return kExitRunFailed;
     }
   }
-  bool regressed = false;
-  std::printf("%-22s %24s %12s %12s %12s", "benchmark", "unit", "median", "min", "max");
-  if (!baseline.empty()) std::printf(" %10s", "vs base");
-  std::printf("\n");
-  for (const Result& r : results) {
-    std::printf("%-22s %24s %12.4g %12.4g %12.4g", r.name.c_str(), r.unit.c_str(), r.median, r.min,
-                r.max);
-    const auto b = baseline.find(r.name);
-    if (b != baseline.end()) {
-      const double ratio = r.median / b->second.median;
-      const bool bad = ratio > 1.0 + opt.threshold && r.min > b->second.median;
-      regressed = regressed || bad;
-      std::printf(" %9.3fx%s", ratio, bad ? "  REGRESSED" : "");
-    }
-    std::printf("\n");
+
+  if (against) {
+    std::printf("reference: %s (commit %s, flags %s)\nthis:      %s (commit %s, flags %s)\n",
+                opt.against.c_str(), ref_info.commit.c_str(), ref_info.flags.c_str(),
+                SelfExe().c_str(), kBuildCommit, SAFEQP_BUILD_FLAGS);
   }
-  const auto find = [&](const std::string& n) -> const Result* {
-    for (const Result& r : results) {
-      if (r.name == n) return &r;
-    }
-    return nullptr;
-  };
-  if (const Result* a = find("sweep_sec6b_j1")) {
-    if (const Result* b = find("sweep_sec6b_j2")) {
-      std::printf("two-thread sweep speed-up: %.2fx\n", a->median / b->median);
-    }
-  }
-  if (!notes.empty()) {
-    std::printf("load average (1, 5, 15 min): %s at start, %s at end\n", load_at_start.c_str(),
-                LoadAverageText().c_str());
-    for (const std::string& n : notes) std::printf("%s\n", n.c_str());
+  for (const std::string& n : baseline.notes) std::printf("note: %s\n", n.c_str());
+  PrintTable(results, opt, against ? "reference" : (opt.compare.empty() ? nullptr : "baseline"));
+  std::printf("load average (1, 5, 15 min): %s at start, %s at end; %u cores\n",
+              LoadText(load_before).c_str(), LoadText(load_after).c_str(),
+              std::thread::hardware_concurrency());
+  for (const std::string& n : Notes(results)) std::printf("%s\n", n.c_str());
+  if (against || !opt.compare.empty()) {
+    std::printf("ratio = this / reference (> 1: this is slower), %g %% interval; regression = "
+                "slower with the whole interval above 1 + %g\n",
+                100 * opt.confidence, opt.threshold);
   }
   return regressed ? kExitRunFailed : kExitOk;
 }
@@ -687,12 +729,22 @@ int RunBench(const BenchOptions& opt) {
 void AddBenchCommand(CLI::App& app, int* exit_code) {
   auto opt = std::make_shared<BenchOptions>();
   CLI::App* cmd = app.add_subcommand("bench", "Run the regression benchmark suite");
-  cmd->add_option("-o,--output", opt->output, "Write the results as JSON");
-  cmd->add_option("--compare", opt->compare, "Compare with a baseline JSON (e.g. bench/baseline.json)");
-  cmd->add_option("--threshold", opt->threshold, "Allowed slowdown of the median (default 0.10)");
-  cmd->add_option("--repetitions", opt->repetitions, "Timed repetitions per benchmark (default 7)");
+  cmd->add_option("-o,--output", opt->output, "Write the results (every round) as JSON");
+  cmd->add_option("--compare", opt->compare,
+                  "Compare with a result of bench -o (e.g. bench/baseline.json)");
+  cmd->add_option("--against", opt->against,
+                  "Compare with another safeqp binary, rounds interleaved on the same inputs");
+  cmd->add_option("--threshold", opt->threshold,
+                  "Slowdown that fails (exit 1) when the whole interval is beyond it (default 0.10)");
+  cmd->add_option("--resolution", opt->resolution,
+                  "Smallest difference called faster/slower (default 0.03)");
+  cmd->add_option("--confidence", opt->confidence, "Level of the ratio intervals (default 0.95)");
+  cmd->add_option("--rounds,--repetitions", opt->rounds,
+                  "Timed rounds per benchmark (default: each benchmark's own, 6-20)");
   cmd->add_option("--scenarios", opt->scenarios, "Scenario folder")->capture_default_str();
   cmd->add_option("--only", opt->only, "Run only these benchmarks (repeatable)");
+  cmd->add_flag("--worker", opt->worker, "Serve rounds on stdin/stdout (for --against)")
+      ->group("");
   cmd->callback([opt, exit_code]() { *exit_code = RunBench(*opt); });
 }
 

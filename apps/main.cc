@@ -36,6 +36,7 @@ int main(int argc, char** argv) {
 #endif
   safeqp::app::AddSweepCommand(app, &exit_code);
   safeqp::app::AddBenchCommand(app, &exit_code);
+  safeqp::app::AddCompareCommand(app, &exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -8,6 +8,7 @@ add_library(safeqp_core
   safeqp/core/neighbor_culling.cc
   safeqp/core/positive_basis.cc
   safeqp/core/qp_solver.cc
+  safeqp/core/robust_stats.cc
   safeqp/core/run_metrics.cc
   safeqp/core/safety_filter.cc
   safeqp/core/scenario.cc
@@ -26,11 +27,13 @@ target_link_libraries(safeqp_core PUBLIC Eigen3::Eigen Threads::Threads)
 # safeqp_io: scenario loading (yaml-cpp) and HDF5 writers.
 add_library(safeqp_io
   safeqp/io/scenario_loader.cc
+  safeqp/io/h5_reader.cc
   safeqp/io/h5_writer.cc
   safeqp/io/trace_writer.cc
   safeqp/io/run_plan.cc
   safeqp/io/sweep_loader.cc
   safeqp/io/results_table.cc
+  safeqp/io/result_compare.cc
 )
 target_include_directories(safeqp_io PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
   $<BUILD_INTERFACE:${HDF5_INCLUDE_DIRS}>)

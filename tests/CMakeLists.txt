@@ -1,13 +1,12 @@
-# Every tests/test_*.cc is a Catch2 source of one test binary; CTest runs each
-# Catch2 test case separately. Cases tagged [slow] are excluded from the
-# default label set: run them with `ctest -L slow`.
+# Every tests/test_*.cc is a Catch2 source of one test binary. Cases tagged
+# [slow] are excluded from the default label set: run them with `ctest -L slow`.
 file(GLOB SAFEQP_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cc)
 # The identification tests build with the module (SAFEQP_BUILD_IDENT).
 if(NOT SAFEQP_BUILD_IDENT)
   list(FILTER SAFEQP_TEST_SOURCES EXCLUDE REGEX "test_ident_[^/]*\\.cc$")
 endif()
 add_executable(safeqp_tests main.cc alloc_counter.cc ${SAFEQP_TEST_SOURCES})
-target_link_libraries(safeqp_tests PRIVATE safeqp_io safeqp_core Catch2::Catch2)
+target_link_libraries(safeqp_tests PRIVATE safeqp_io safeqp_core yaml-cpp Catch2::Catch2)
 if(SAFEQP_BUILD_IDENT)
   target_link_libraries(safeqp_tests PRIVATE safeqp_ident)
   target_compile_definitions(safeqp_tests PRIVATE SAFEQP_WITH_IDENT)
@@ -17,7 +16,15 @@ target_compile_definitions(safeqp_tests PRIVATE
   SAFEQP_BINARY="$<TARGET_FILE:safeqp>")
 add_dependencies(safeqp_tests safeqp)
 
-add_test(NAME unit COMMAND safeqp_tests "~[slow]" --order rand --rng-seed 1)
-set_tests_properties(unit PROPERTIES LABELS "fast")
-add_test(NAME slow COMMAND safeqp_tests "[slow]")
-set_tests_properties(slow PROPERTIES LABELS "slow")
+# Every Catch2 case is its own ctest test, named after the case (the list is
+# read from the binary after each build: catch_discover_tests, Debian's catch2
+# CMake module). Labels: "fast" for the default set, "slow" for [slow] cases,
+# so `ctest -L fast` runs the fast part and `ctest -j2` runs cases in
+# parallel. Cases that run the safeqp executable use a fresh mkdtemp sandbox
+# each (cli_sandbox.h) and temporary files named after the process id, so
+# parallel processes never share a path.
+include(Catch)
+catch_discover_tests(safeqp_tests TEST_SPEC "~[slow]" TEST_LIST safeqp_fast_tests
+  PROPERTIES LABELS fast)
+catch_discover_tests(safeqp_tests TEST_SPEC "[slow]" TEST_LIST safeqp_slow_tests
+  PROPERTIES LABELS slow)
