@@ -18,8 +18,8 @@
 //   sim_circle32       32 quadrotors on a circle (RPRF, 1 s at 1 ms), no trace;
 //                      one run per round                                 CPU ns/agent-step
 //   sweep_sec6b_j1/_j2 the 5 x 5 Sec. VI-B start-position sweep (RP + RPRF, no traces)
-//                      on 1 and on 2 threads; one sweep per round; _j2 on the process
-//                      clock                                             CPU ms/run
+//                      with 1 and 2 jobs; one sweep per round; on the process clock
+//                      (the sweep runs on its own worker threads)   process CPU ms/run
 //
 // Scale cases (issue 9). The circle swap of tools/make_circle_scenario.py N
 // --spacing 1 --obstacles 0 --flow (N quadrotors, the 8-state Crazyflie model,
@@ -30,13 +30,13 @@
 //   scale_circle128/1000/8192  one thread, N = 128, 1000, 8192    CPU ns/agent-step
 //   scale_circle1000_t2  N = 1000 on two threads; each round first times the same runs
 //                      on one thread, so both halves see the same load. Per round:
-//                      CPU-normalised speed-up = one-thread CPU time / two-thread wall
-//                      time (what the second core bought; a loaded machine can only
-//                      lower it), critical-path speed-up = one-thread CPU / the CPU time
-//                      of the busier thread of the two-thread run (the calling thread's,
-//                      or the rest of the process's: an estimate for two free cores),
-//                      wall speed-up = the ratio of wall times, and two-thread process
-//                      CPU / one-thread CPU (overhead)     process CPU ns/agent-step
+//                      CPU-normalised speed-up = one-thread CPU time / the CPU time of
+//                      the busier thread of the two-thread run (the calling thread's, or
+//                      the rest of the process's): the speed-up on two free cores, which
+//                      load does not change; beside it the speed-up at this load =
+//                      one-thread CPU / two-thread wall time (what the second core bought
+//                      now), wall speed-up = the ratio of wall times, and two-thread
+//                      process CPU / one-thread CPU (overhead) process CPU ns/agent-step
 //   scale_circle1000_none  N = 1000 with simulation.culling: none (every neighbour);
 //                      each round also times exact culling: the ratio of their CPU
 //                      times is the same-round baseline          CPU ns/agent-step
@@ -382,8 +382,7 @@ std::vector<BenchCase> BenchSuite(const std::string& scenarios) {
                    }});
 
   for (const int j : {1, 2}) {
-    suite.push_back({"sweep_sec6b_j" + std::to_string(j), j == 1 ? "CPU ms/run" : "proc CPU ms/run",
-                     1e3, j > 1, j, 8,
+    suite.push_back({"sweep_sec6b_j" + std::to_string(j), "proc CPU ms/run", 1e3, true, j, 8,
                      [scenarios, j](std::string* error) -> std::optional<PreparedCase> {
                        const std::string sweep = scenarios + "/sweeps/sec6b_start_small.yaml";
                        if (!std::ifstream(sweep)) {
@@ -394,7 +393,7 @@ std::vector<BenchCase> BenchSuite(const std::string& scenarios) {
                        p.round = [sweep, j] {
                          const std::string out =
                              "/tmp/safeqp_bench_sweep_" + std::to_string(::getpid()) + ".h5";
-                         BenchRound r = Round(j > 1, 50, [&] {  // 25 points x 2 filters
+                         BenchRound r = Round(true, 50, [&] {  // 25 points x 2 filters
                            std::remove(out.c_str());
                            SweepOptions so;
                            so.sweep = sweep;
@@ -453,9 +452,9 @@ std::vector<BenchCase> BenchSuite(const std::string& scenarios) {
                        r.ops = runs * sc->steps * 1000;
                        // The busier of the two threads bounds the wall time on two free cores.
                        r.extra = {
-                           {"cpu_normalised_speedup", one.thread / two.wall},
-                           {"critical_path_speedup",
+                           {"cpu_normalised_speedup",
                             one.thread / std::max(two.thread, two.process - two.thread)},
+                           {"speedup_at_this_load", one.thread / two.wall},
                            {"wall_speedup", one.wall / two.wall},
                            {"cpu_overhead", two.process / one.thread}};
                        return r;

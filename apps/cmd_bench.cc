@@ -412,7 +412,13 @@ bool ReadBaseline(const std::string& path, Baseline* b, std::string* error) {
     *error = path + ": not a safeqp bench result (no \"benchmarks\")";
     return false;
   }
-  if (!root["suite"] || Num(root["suite"]) != kBenchSuiteVersion) {
+  double suite = 1;  // Suite-1 results had no "suite" field.
+  try {
+    if (root["suite"]) suite = Num(root["suite"]);
+  } catch (const std::exception&) {
+    suite = kNaN;
+  }
+  if (suite != kBenchSuiteVersion) {
     *error = path + ": a result of benchmark suite version " +
              (root["suite"] ? Str(root["suite"]) : std::string("1 (no \"suite\" field)")) +
              "; this safeqp runs suite " + std::to_string(kBenchSuiteVersion) +
@@ -528,23 +534,24 @@ std::vector<std::string> Notes(const std::vector<Measured>& ms) {
   }
   if (const Measured* t2 = find("scale_circle1000_t2")) {
     std::snprintf(line, sizeof line,
-                  "two threads at N = 1000: speed-up %.2fx CPU-normalised (one-thread CPU time / "
-                  "two-thread wall time, same round), %.2fx on the critical path (one-thread CPU / "
-                  "the busier thread's CPU), %.2fx wall; two-thread process CPU / one-thread CPU "
-                  "%.2f",
-                  t2->Extra("cpu_normalised_speedup"), t2->Extra("critical_path_speedup"),
+                  "two threads at N = 1000: speed-up %.2fx CPU-normalised (one-thread CPU / the "
+                  "busier thread's CPU, same round), %.2fx at this load (one-thread CPU / "
+                  "two-thread wall), %.2fx wall; two-thread process CPU / one-thread CPU %.2f",
+                  t2->Extra("cpu_normalised_speedup"), t2->Extra("speedup_at_this_load"),
                   t2->Extra("wall_speedup"), t2->Extra("cpu_overhead"));
     notes.push_back(line);
   }
   const Measured* j1 = find("sweep_sec6b_j1");
   const Measured* j2 = find("sweep_sec6b_j2");
   if (j1 != nullptr && j2 != nullptr) {
+    // 50 independent runs split between the two jobs: with an even split each
+    // thread has half the two-job CPU time.
     std::snprintf(line, sizeof line,
-                  "two-thread sweep: speed-up %.2fx CPU-normalised (median one-thread CPU time / "
-                  "median two-thread wall time), %.2fx wall; two-thread process CPU / one-thread "
-                  "CPU %.2f",
-                  j1->median() / Median(j2->wall), Median(j1->wall) / Median(j2->wall),
-                  j2->median() / j1->median());
+                  "two-job sweep: speed-up %.2fx CPU-normalised (one-job CPU / half the two-job "
+                  "CPU, medians: the runs split evenly), %.2fx at this load (one-job CPU / "
+                  "two-job wall), %.2fx wall; two-job CPU / one-job CPU %.2f",
+                  2 * j1->median() / j2->median(), j1->median() / Median(j2->wall),
+                  Median(j1->wall) / Median(j2->wall), j2->median() / j1->median());
     notes.push_back(line);
   }
   return notes;

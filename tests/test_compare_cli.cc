@@ -115,9 +115,16 @@ TEST_CASE("compare: two maps of one scenario agree, a changed parameter differs"
   Sandbox box;
   REQUIRE(box.Run({"map", kExample2, "-o", "a.h5", "--grid", "21"}).code == 0);
   REQUIRE(box.Run({"map", kExample2, "-o", "b.h5", "--grid", "21"}).code == 0);
-  REQUIRE(box.Run({"map", kExample2, "-o", "c.h5", "--grid", "21", "--set",
-                   "filters[0].delta=20"})
-              .code == 0);
+  // The same scenario with another delta (map has no --set: an edited copy).
+  std::string text = ReadText(kExample2);
+  const std::size_t at = text.find("delta: 100");
+  REQUIRE(at != std::string::npos);
+  text.replace(at, 10, "delta: 20");
+  {
+    std::ofstream f(box.work() / "example2_delta20.yaml");
+    f << text;
+  }
+  REQUIRE(box.Run({"map", "example2_delta20.yaml", "-o", "c.h5", "--grid", "21"}).code == 0);
   const Result same = box.Run({"compare", "a.h5", "b.h5", "--json"});
   INFO(Show(same));
   CHECK(same.code == 0);

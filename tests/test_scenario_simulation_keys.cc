@@ -304,7 +304,7 @@ TEST_CASE("sec6b reads the Crazyflie model file relative to the scenario", "[loa
   CHECK(safeqp::DcGainResidual(a.A, a.B, a.C) < a.dc_gain_tolerance);
 }
 
-TEST_CASE("Omitted simulation keys take their defaults; dt_control copies dt", "[loader]") {
+TEST_CASE("Omitted simulation keys take their defaults, and dt_control copies dt", "[loader]") {
   const Scenario s = LoadOk(GoodSim("sim_defaults.yaml")).scenario;
   CHECK(s.simulation.dt == 0.002);
   CHECK(s.simulation.dt_control == 0.002);

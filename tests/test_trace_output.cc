@@ -641,7 +641,7 @@ TEST_CASE("output.fields must be a sequence", "[trace_output][loader]") {
                  {"expected a sequence of trace fields", "got a string 'p'"});
 }
 
-TEST_CASE("Every output key is read; t may be listed; agents keep scenario order",
+TEST_CASE("Every output key is read, t may be listed, agents keep scenario order",
           "[trace_output][loader]") {
   const Scenario s = Load(kFourAgents +
                           "output:\n  fields: [t, min_distance, v]\n"

@@ -43,8 +43,15 @@ std::string TextDiff(const std::string& a, const std::string& b) {
     const bool ga = static_cast<bool>(std::getline(ia, la));
     const bool gb = static_cast<bool>(std::getline(ib, lb));
     if (!ga && !gb) return "";
-    if (!ga) la = "(end of text)";
-    if (!gb) lb = "(end of text)";
+    // Past the end of one text, show the other's next non-blank line.
+    if (!ga) {
+      la = "(end of text)";
+      while (lb.find_first_not_of(" \t") == std::string::npos && std::getline(ib, lb)) ++line;
+    }
+    if (!gb) {
+      lb = "(end of text)";
+      while (la.find_first_not_of(" \t") == std::string::npos && std::getline(ia, la)) ++line;
+    }
     if (la != lb || !ga || !gb) {
       return "first at line " + std::to_string(line) + ": \"" + la + "\" vs \"" + lb + "\"";
     }
