@@ -21,11 +21,13 @@
 //   --against OTHER  OTHER and this binary each run as a worker process (the
 //                    hidden `bench --worker`, a line protocol on stdin/stdout: one
 //                    JSON hello line with the suite version and the builds, then
-//                    "setup NAME" / "round" / "quit", one JSON line per answer).
+//                    "setup NAME" / "round" / "pin CPU" / "unpin" / "quit", one JSON line per
+//                    answer).
 //                    The rounds alternate OTHER, this, this, OTHER, ... on the same
 //                    inputs (the same --scenarios for both), so both see the same
-//                    load; pair i is round i of each and the interval is the
-//                    paired (signed-rank) one. Exit 2 when OTHER is not a safeqp
+//                    load; one-thread cases run on one CPU for both (sched_setaffinity);
+//                    pair i is round i of each and the interval is the paired
+//                    (signed-rank) one. Exit 2 when OTHER is not a safeqp
 //                    of the same suite version, or crashes or stops answering.
 //   --compare BASE   a result written by -o: the unpaired (rank-sum) interval
 //                    between its rounds and this run's. Exit 2 when it is of
@@ -37,11 +39,15 @@
 // before and after), the build (compiler, build type and flags, commit at
 // build time), the statistics' settings and, per case, every round.
 #include <limits.h>
+#include <sched.h>
 #include <signal.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
+#include <cstdlib>
+#include <cstring>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -174,6 +180,8 @@ class Runner {
   /// nullopt with *error.
   virtual std::optional<Figures> Setup(const std::string& name, std::string* error) = 0;
   virtual std::optional<BenchRound> Round(std::string* error) = 0;
+  /// Runs the next rounds on CPU `cpu` only (cpu < 0: on every CPU).
+  virtual bool Pin(int /*cpu*/, std::string* /*error*/) { return true; }
 };
 
 class LocalRunner final : public Runner {
@@ -254,6 +262,10 @@ class RemoteRunner final : public Runner {
     if (!r) return std::nullopt;
     return ParseFigures((*r)["extra"]);
   }
+  bool Pin(int cpu, std::string* error) override {
+    return Ask(cpu < 0 ? std::string("unpin") : "pin " + std::to_string(cpu), "pinning", error)
+        .has_value();
+  }
   std::optional<BenchRound> Round(std::string* error) override {
     const std::optional<YAML::Node> r = Ask("round", "a round", error);
     if (!r) return std::nullopt;
@@ -315,6 +327,21 @@ int RunWorker(const BenchOptions& opt) {
                   << std::endl;
         continue;
       }
+    } else if (line.rfind("pin ", 0) == 0 || line == "unpin") {
+      // Threads started later inherit the calling thread's affinity.
+      cpu_set_t set;
+      CPU_ZERO(&set);
+      const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+      if (line == "unpin") {
+        for (int k = 0; k < cores; ++k) CPU_SET(k, &set);
+      } else {
+        CPU_SET(std::atoi(line.c_str() + 4) % cores, &set);
+      }
+      if (::sched_setaffinity(0, sizeof set, &set) == 0) {
+        std::cout << "{\"ok\": true}" << std::endl;
+        continue;
+      }
+      error = std::string("sched_setaffinity: ") + std::strerror(errno);
     } else if (line == "quit") {
       return kExitOk;
     } else {
@@ -622,6 +649,7 @@ int RunBench(const BenchOptions& opt) {
   }
 
   const std::array<double, 3> load_before = LoadAverages();
+  const int pin_cpu = std::max(::sched_getcpu(), 0);
   std::vector<Measured> results;
   for (const BenchCase& c : suite) {
     if (!opt.only.empty() && std::find(opt.only.begin(), opt.only.end(), c.name) == opt.only.end()) {
@@ -632,6 +660,16 @@ int RunBench(const BenchOptions& opt) {
     const int rounds = opt.rounds > 0 ? opt.rounds : c.rounds;
     const bool paired = ref != nullptr && std::find(ref_info.names.begin(), ref_info.names.end(),
                                                     c.name) != ref_info.names.end();
+    // With --against, both workers run a one-thread case on the same CPU (they
+    // take turns, never overlap), so a CPU that is slower for a while (another
+    // virtual machine's load on its core) cannot favour one of them.
+    if (ref != nullptr) {
+      const int cpu = c.threads == 1 ? pin_cpu : -1;
+      if (!test->Pin(cpu, &error) || (paired && !ref->Pin(cpu, &error))) {
+        std::cerr << "safeqp bench --against: " << error << "\n";
+        return kExitBadInput;
+      }
+    }
     std::optional<Figures> setup = test->Setup(c.name, &error);
     if (!setup) {
       std::cerr << "safeqp bench: " << c.name << ": " << error << "\n";

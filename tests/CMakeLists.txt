@@ -22,8 +22,9 @@ add_dependencies(safeqp_tests safeqp)
 # so `ctest -L fast` runs the fast part and `ctest -j2` runs cases in
 # parallel. Cases that run the safeqp executable use a fresh mkdtemp sandbox
 # each (cli_sandbox.h) and temporary files named after the process id, so
-# parallel processes never share a path. A case name must not contain ';'
-# (CMake's list separator splits it).
+# parallel processes never share a path. A case name must not begin with '-' (Catch would
+# read it as an option) nor contain ';' or an unbalanced '[' or ']' (CMake's
+# list syntax would split or join names).
 include(Catch)
 catch_discover_tests(safeqp_tests TEST_SPEC "~[slow]" TEST_LIST safeqp_fast_tests
   PROPERTIES LABELS fast)

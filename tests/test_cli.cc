@@ -81,7 +81,7 @@ const std::string kBad = SourcePath("tests/fixtures/bad_sim/dt_zero.yaml");
 
 // --- Version, help, command-line errors -------------------------------------------
 
-TEST_CASE("--version prints the version and exits 0", "[cli]") {
+TEST_CASE("safeqp --version prints the version and exits 0", "[cli]") {
   Sandbox box;
   const Result r = box.Run({"--version"});
   INFO(Show(r));
@@ -89,7 +89,7 @@ TEST_CASE("--version prints the version and exits 0", "[cli]") {
   CHECK(r.out == std::string("safeqp ") + safeqp::kVersion + "\n");
 }
 
-TEST_CASE("--help and every subcommand's --help exit 0", "[cli]") {
+TEST_CASE("safeqp --help and every subcommand's --help exit 0", "[cli]") {
   Sandbox box;
   const Result top = box.Run({"--help"});
   INFO(Show(top));

@@ -825,7 +825,7 @@ TEST_CASE("SolveQp rejects n outside [1, 4], m < 0 and non-finite input", "[qp]"
   }
 }
 
-TEST_CASE("SolveQp ignores warm-start indices outside [0, m)", "[qp]") {
+TEST_CASE("SolveQp ignores warm-start indices outside 0 .. m-1", "[qp]") {
   // Projection of (2, 2) onto {x <= 1, y <= 1} is (1, 1).
   const double G[4] = {1.0, 0.0, 0.0, 1.0};
   const double h[2] = {1.0, 1.0};

@@ -456,7 +456,7 @@ TEST_CASE("The simulation example of scenarios/README.md loads", "[loader]") {
 
 // --- --set overrides ------------------------------------------------------------
 
-TEST_CASE("--set replaces a value in the document before it is read", "[loader]") {
+TEST_CASE("Option --set replaces a value in the document before it is read", "[loader]") {
   const std::string path = SourcePath(kSec6b);
   const Scenario s = LoadOk(path, {"agents[0].position=[-1.5,1.5]"}).scenario;
   CHECK(s.agents[0].position == Eigen::Vector2d(-1.5, 1.5));
@@ -489,7 +489,7 @@ TEST_CASE("--set replaces a value in the document before it is read", "[loader]"
   CHECK(u.simulation.seed == 5);
 }
 
-TEST_CASE("--set creates missing mappings and sequences", "[loader]") {
+TEST_CASE("Option --set creates missing mappings and sequences", "[loader]") {
   // example1 has no simulation section; sec6c has no obstacles.
   const Scenario e1 = LoadOk(SourcePath(kExample1), {"simulation.dt=0.002"}).scenario;
   CHECK(e1.simulation.dt == 0.002);
@@ -499,7 +499,7 @@ TEST_CASE("--set creates missing mappings and sequences", "[loader]") {
   CHECK(c.obstacles[0].position == Eigen::Vector2d(3, 3));
 }
 
-TEST_CASE("--set appends a sequence entry at index [size]", "[loader]") {
+TEST_CASE("Option --set appends a sequence entry at index [size]", "[loader]") {
   const Scenario s = LoadOk(SourcePath(kSec6b), {"obstacles[2]={position: [3,3]}"}).scenario;
   REQUIRE(s.obstacles.size() == 3);
   CHECK(s.obstacles[2].position == Eigen::Vector2d(3, 3));
