@@ -234,10 +234,9 @@ std::vector<BenchCase> BenchSuite(const std::string& scenarios) {
                      const double rss_before = PeakRssMiB();
                      std::shared_ptr<ScaleScene> sc;
                      const Times load = TimeCall([&] {
-                       sc = MakeScaleScene(
-                           LoadScenarioFile(scenarios + "/more/crossing10000.yaml",
-                                            {"simulation.duration=0.005"}),
-                           error);
+                       sc = MakeScaleScene(LoadScenarioFile(scenarios + "/more/crossing10000.yaml",
+                                                            {"simulation.duration=0.005"}),
+                                           error);
                      });
                      if (!sc) return std::nullopt;
                      const long agent_steps = sc->steps * sc->agents;
@@ -316,32 +315,31 @@ std::vector<BenchCase> BenchSuite(const std::string& scenarios) {
                      return p;
                    }});
 
-  suite.push_back({"filter_rp20", "CPU ns/eval", 1e9, false, 1, 20,
-                   [](std::string*) -> std::optional<PreparedCase> {
-                     std::shared_ptr<SafetyFilter> rp =
-                         SafetyFilter::Create(Sec6bParams(FilterType::kRp), 2);
-                     auto obs = std::make_shared<std::vector<double>>();
-                     for (int k = 0; k < 10; ++k) {
-                       const double s = -1.8 + 0.4 * k;
-                       obs->insert(obs->end(), {s + 0.9, -s + 0.9, s - 0.9, -s - 0.9});
-                     }
-                     auto path = std::make_shared<std::vector<std::array<double, 2>>>(Path(1000));
-                     PreparedCase p;
-                     p.round = [rp, obs, path] {
-                       const long n = 40000;
-                       return Round(false, n, [&] {
-                         const double vc[2] = {2.0, -2.0};
-                         FilterWorkspace ws(20, 0);
-                         FilterResult res;
-                         FilterState s;
-                         for (long k = 0; k < n; ++k) {
-                           rp->Evaluate((*path)[k % path->size()].data(), obs->data(), 20, vc, &s,
-                                        &ws, &res);
-                         }
-                       });
-                     };
-                     return p;
-                   }});
+  suite.push_back(
+      {"filter_rp20", "CPU ns/eval", 1e9, false, 1, 20,
+       [](std::string*) -> std::optional<PreparedCase> {
+         std::shared_ptr<SafetyFilter> rp = SafetyFilter::Create(Sec6bParams(FilterType::kRp), 2);
+         auto obs = std::make_shared<std::vector<double>>();
+         for (int k = 0; k < 10; ++k) {
+           const double s = -1.8 + 0.4 * k;
+           obs->insert(obs->end(), {s + 0.9, -s + 0.9, s - 0.9, -s - 0.9});
+         }
+         auto path = std::make_shared<std::vector<std::array<double, 2>>>(Path(1000));
+         PreparedCase p;
+         p.round = [rp, obs, path] {
+           const long n = 40000;
+           return Round(false, n, [&] {
+             const double vc[2] = {2.0, -2.0};
+             FilterWorkspace ws(20, 0);
+             FilterResult res;
+             FilterState s;
+             for (long k = 0; k < n; ++k) {
+               rp->Evaluate((*path)[k % path->size()].data(), obs->data(), 20, vc, &s, &ws, &res);
+             }
+           });
+         };
+         return p;
+       }});
 
   suite.push_back({"sim_sec6b", "CPU ns/agent-step", 1e9, false, 1, 15,
                    [scenarios](std::string* error) -> std::optional<PreparedCase> {
@@ -363,23 +361,22 @@ std::vector<BenchCase> BenchSuite(const std::string& scenarios) {
                      return p;
                    }});
 
-  suite.push_back({"sim_circle32", "CPU ns/agent-step", 1e9, false, 1, 15,
-                   [scenarios](std::string* error) -> std::optional<PreparedCase> {
-                     std::shared_ptr<Scenario> s = LoadFile(scenarios + "/more/circle32.yaml",
-                                                            {"simulation.duration=1"}, error);
-                     if (!s) return std::nullopt;
-                     auto world = std::make_shared<SimWorld>(s->BuildWorld());
-                     std::shared_ptr<SafetyFilter> filter =
-                         SafetyFilter::Create(s->filters.back(), 2);
-                     const long agent_steps =
-                         s->simulation.Steps() * static_cast<long>(world->agents.size());
-                     PreparedCase p;
-                     p.round = [s, world, filter, agent_steps] {
-                       return Round(false, agent_steps,
-                                    [&] { Simulate(*world, *filter, s->simulation, nullptr); });
-                     };
-                     return p;
-                   }});
+  suite.push_back(
+      {"sim_circle32", "CPU ns/agent-step", 1e9, false, 1, 15,
+       [scenarios](std::string* error) -> std::optional<PreparedCase> {
+         std::shared_ptr<Scenario> s =
+             LoadFile(scenarios + "/more/circle32.yaml", {"simulation.duration=1"}, error);
+         if (!s) return std::nullopt;
+         auto world = std::make_shared<SimWorld>(s->BuildWorld());
+         std::shared_ptr<SafetyFilter> filter = SafetyFilter::Create(s->filters.back(), 2);
+         const long agent_steps = s->simulation.Steps() * static_cast<long>(world->agents.size());
+         PreparedCase p;
+         p.round = [s, world, filter, agent_steps] {
+           return Round(false, agent_steps,
+                        [&] { Simulate(*world, *filter, s->simulation, nullptr); });
+         };
+         return p;
+       }});
 
   for (const int j : {1, 2}) {
     suite.push_back({"sweep_sec6b_j" + std::to_string(j), "proc CPU ms/run", 1e3, true, j, 8,
@@ -451,12 +448,11 @@ std::vector<BenchCase> BenchSuite(const std::string& scenarios) {
                        r.wall = two.wall;
                        r.ops = runs * sc->steps * 1000;
                        // The busier of the two threads bounds the wall time on two free cores.
-                       r.extra = {
-                           {"cpu_normalised_speedup",
-                            one.thread / std::max(two.thread, two.process - two.thread)},
-                           {"speedup_at_this_load", one.thread / two.wall},
-                           {"wall_speedup", one.wall / two.wall},
-                           {"cpu_overhead", two.process / one.thread}};
+                       r.extra = {{"cpu_normalised_speedup",
+                                   one.thread / std::max(two.thread, two.process - two.thread)},
+                                  {"speedup_at_this_load", one.thread / two.wall},
+                                  {"wall_speedup", one.wall / two.wall},
+                                  {"cpu_overhead", two.process / one.thread}};
                        return r;
                      };
                      return p;

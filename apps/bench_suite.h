@@ -45,11 +45,11 @@ struct PreparedCase {
 
 struct BenchCase {
   std::string name;
-  std::string unit;      ///< E.g. "CPU ns/solve".
-  double scale = 1e9;    ///< Seconds per operation x scale = figure in `unit`.
+  std::string unit;            ///< E.g. "CPU ns/solve".
+  double scale = 1e9;          ///< Seconds per operation x scale = figure in `unit`.
   bool process_clock = false;  ///< CLOCK_PROCESS_CPUTIME_ID (several threads).
   int threads = 1;
-  int rounds = 20;       ///< Default number of timed rounds.
+  int rounds = 20;  ///< Default number of timed rounds.
   /// Builds the inputs (untimed); nullopt with *error on bad input.
   std::function<std::optional<PreparedCase>(std::string* error)> setup;
 };

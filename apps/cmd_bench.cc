@@ -42,13 +42,14 @@
 #include <sched.h>
 #include <signal.h>
 #include <unistd.h>
+#include <yaml-cpp/yaml.h>
 
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <cstdio>
 #include <fstream>
 #include <iostream>
 #include <limits>
@@ -57,8 +58,6 @@
 #include <optional>
 #include <sstream>
 #include <thread>
-
-#include <yaml-cpp/yaml.h>
 
 #include "bench_suite.h"
 #include "commands.h"
@@ -307,7 +306,8 @@ class RemoteRunner final : public Runner {
 int RunWorker(const BenchOptions& opt) {
   LocalRunner runner(BenchSuite(opt.scenarios));
   std::string names;
-  for (const BenchCase& c : BenchSuite(opt.scenarios)) names += (names.empty() ? "" : ", ") + JsonString(c.name);
+  for (const BenchCase& c : BenchSuite(opt.scenarios))
+    names += (names.empty() ? "" : ", ") + JsonString(c.name);
   std::cout << "{\"safeqp_bench_worker\": " << kBenchSuiteVersion << ", \"build\": " << BuildJson()
             << ", \"benchmarks\": [" << names << "]}" << std::endl;
   std::string line;
@@ -652,7 +652,8 @@ int RunBench(const BenchOptions& opt) {
   const int pin_cpu = std::max(::sched_getcpu(), 0);
   std::vector<Measured> results;
   for (const BenchCase& c : suite) {
-    if (!opt.only.empty() && std::find(opt.only.begin(), opt.only.end(), c.name) == opt.only.end()) {
+    if (!opt.only.empty() &&
+        std::find(opt.only.begin(), opt.only.end(), c.name) == opt.only.end()) {
       continue;
     }
     Measured m;
@@ -718,10 +719,12 @@ int RunBench(const BenchOptions& opt) {
   const bool against = ref != nullptr;
   if (!opt.output.empty()) {
     std::ostringstream os;
-    os << "{\n  \"suite\": " << kBenchSuiteVersion << ",\n  \"safeqp_version\": "
-       << JsonString(kVersion) << ",\n  \"machine\": " << MachineJson(load_before, load_after)
-       << ",\n  \"build\": " << BuildJson() << ",\n  \"statistics\": {\"confidence\": "
-       << JsonNumber(opt.confidence) << ", \"threshold\": " << JsonNumber(opt.threshold)
+    os << "{\n  \"suite\": " << kBenchSuiteVersion
+       << ",\n  \"safeqp_version\": " << JsonString(kVersion)
+       << ",\n  \"machine\": " << MachineJson(load_before, load_after)
+       << ",\n  \"build\": " << BuildJson()
+       << ",\n  \"statistics\": {\"confidence\": " << JsonNumber(opt.confidence)
+       << ", \"threshold\": " << JsonNumber(opt.threshold)
        << ", \"resolution\": " << JsonNumber(opt.resolution) << ", \"method\": "
        << JsonString(against ? "paired rounds: Hodges-Lehmann ratio, Wilcoxon signed-rank interval"
                              : "Hodges-Lehmann ratio, Mann-Whitney rank-sum interval")
@@ -762,9 +765,10 @@ int RunBench(const BenchOptions& opt) {
               std::thread::hardware_concurrency());
   for (const std::string& n : Notes(results)) std::printf("%s\n", n.c_str());
   if (against || !opt.compare.empty()) {
-    std::printf("ratio = this / reference (> 1: this is slower), %g %% interval; regression = "
-                "slower with the whole interval above 1 + %g\n",
-                100 * opt.confidence, opt.threshold);
+    std::printf(
+        "ratio = this / reference (> 1: this is slower), %g %% interval; regression = "
+        "slower with the whole interval above 1 + %g\n",
+        100 * opt.confidence, opt.threshold);
   }
   return regressed ? kExitRunFailed : kExitOk;
 }
@@ -779,8 +783,9 @@ void AddBenchCommand(CLI::App& app, int* exit_code) {
                   "Compare with a result of bench -o (e.g. bench/baseline.json)");
   cmd->add_option("--against", opt->against,
                   "Compare with another safeqp binary, rounds interleaved on the same inputs");
-  cmd->add_option("--threshold", opt->threshold,
-                  "Slowdown that fails (exit 1) when the whole interval is beyond it (default 0.10)");
+  cmd->add_option(
+      "--threshold", opt->threshold,
+      "Slowdown that fails (exit 1) when the whole interval is beyond it (default 0.10)");
   cmd->add_option("--resolution", opt->resolution,
                   "Smallest difference called faster/slower (default 0.03)");
   cmd->add_option("--confidence", opt->confidence, "Level of the ratio intervals (default 0.95)");
@@ -788,8 +793,7 @@ void AddBenchCommand(CLI::App& app, int* exit_code) {
                   "Timed rounds per benchmark (default: each benchmark's own, 6-20)");
   cmd->add_option("--scenarios", opt->scenarios, "Scenario folder")->capture_default_str();
   cmd->add_option("--only", opt->only, "Run only these benchmarks (repeatable)");
-  cmd->add_flag("--worker", opt->worker, "Serve rounds on stdin/stdout (for --against)")
-      ->group("");
+  cmd->add_flag("--worker", opt->worker, "Serve rounds on stdin/stdout (for --against)")->group("");
   cmd->callback([opt, exit_code]() { *exit_code = RunBench(*opt); });
 }
 

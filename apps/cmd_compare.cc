@@ -69,8 +69,8 @@ int RunCompare(const CompareCommandOptions& opt) {
   if (opt.json) {
     std::string s = "{\"kind\":" + JsonString(report.kind) +
                     ",\"scenario\":" + JsonString(report.scenario) + ",\"a\":" + JsonString(opt.a) +
-                    ",\"b\":" + JsonString(opt.b) + ",\"differs\":" +
-                    (report.differs() ? "true" : "false") +
+                    ",\"b\":" + JsonString(opt.b) +
+                    ",\"differs\":" + (report.differs() ? "true" : "false") +
                     ",\"metrics_compared\":" + std::to_string(report.metrics.size()) +
                     ",\"metrics_differing\":" + std::to_string(differing) + ",\"notes\":[";
     for (std::size_t i = 0; i < report.notes.size(); ++i) {

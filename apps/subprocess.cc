@@ -94,8 +94,7 @@ bool LineProcess::Send(const std::string& line) {
 
 bool LineProcess::ReadLine(std::string* line, double timeout_s, bool* timed_out) {
   *timed_out = false;
-  const auto deadline =
-      std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
   for (;;) {
     const std::size_t nl = buffer_.find('\n');
     if (nl != std::string::npos) {

@@ -4,14 +4,13 @@
 // (a baseline of another suite version, a binary that is not safeqp, one that
 // crashes or speaks another suite version) exits 2 with a message.
 #include <sys/stat.h>
+#include <yaml-cpp/yaml.h>
 
 #include <catch2/catch.hpp>
 #include <fstream>
 #include <set>
 #include <string>
 #include <vector>
-
-#include <yaml-cpp/yaml.h>
 
 #include "cli_sandbox.h"
 
@@ -49,8 +48,8 @@ void CheckComparison(const YAML::Node& b, std::size_t rounds) {
 
 TEST_CASE("bench -o records the machine, the build and every round", "[cli][bench]") {
   Sandbox box;
-  const Result r = box.Run({"bench", "--only", "qp_rprf_shape", "--only", "filter_rp20",
-                            "--rounds", "6", "-o", "base.json"});
+  const Result r = box.Run({"bench", "--only", "qp_rprf_shape", "--only", "filter_rp20", "--rounds",
+                            "6", "-o", "base.json"});
   INFO(Show(r));
   REQUIRE(r.code == 0);
   CHECK_THAT(r.out, Contains("load average") && Contains("qp_rprf_shape"));
@@ -94,14 +93,13 @@ TEST_CASE("bench -o records the machine, the build and every round", "[cli][benc
     std::ofstream f(box.work() / "moved.json");
     f << text;
   }
-  const Result m = box.Run({"bench", "--only", "qp_rprf_shape", "--rounds", "6", "--compare",
-                            "moved.json"});
+  const Result m =
+      box.Run({"bench", "--only", "qp_rprf_shape", "--rounds", "6", "--compare", "moved.json"});
   INFO(Show(m));
   CHECK_THAT(m.out, Contains("another machine") && Contains("elsewhere-"));
 }
 
-TEST_CASE("bench --against runs two binaries' rounds interleaved and pairs them",
-          "[cli][bench]") {
+TEST_CASE("bench --against runs two binaries' rounds interleaved and pairs them", "[cli][bench]") {
   Sandbox box;
   const Result r = box.Run({"bench", "--against", SAFEQP_BINARY, "--only", "filter_rprf",
                             "--rounds", "6", "-o", "ab.json"});
@@ -117,8 +115,7 @@ TEST_CASE("bench --against runs two binaries' rounds interleaved and pairs them"
   CHECK(r.code == (j["regression"].as<bool>() ? 1 : 0));
 }
 
-TEST_CASE("bench bad input exits 2: old baseline, not safeqp, crash, other suite",
-          "[cli][bench]") {
+TEST_CASE("bench bad input exits 2: old baseline, not safeqp, crash, other suite", "[cli][bench]") {
   Sandbox box;
   // bench/baseline.json of suite 1 had no "suite" field.
   {
@@ -136,9 +133,8 @@ TEST_CASE("bench bad input exits 2: old baseline, not safeqp, crash, other suite
   const std::string crashes = Script(box, "crashes.sh", hello + "read line\nkill -SEGV $$\n");
   const std::string garbles =
       Script(box, "garbles.sh", hello + "read line\necho '{\"ok\": true}'\nread line\necho oops\n");
-  const std::string other_suite =
-      Script(box, "suite1.sh",
-             "echo '{\"safeqp_bench_worker\": 1, \"build\": {}, \"benchmarks\": []}'\n");
+  const std::string other_suite = Script(
+      box, "suite1.sh", "echo '{\"safeqp_bench_worker\": 1, \"build\": {}, \"benchmarks\": []}'\n");
   const std::string silent = Script(box, "silent.sh", "exit 0\n");
   struct Case {
     std::vector<std::string> args;

@@ -2,12 +2,12 @@
 // agree; a changed scenario parameter is listed with the metrics it moved;
 // tolerances; and bad input (not a safeqp file, two kinds, two scenarios, a
 // metric in one file only) exits 2 with a message naming the file.
+#include <yaml-cpp/yaml.h>
+
 #include <catch2/catch.hpp>
 #include <fstream>
 #include <string>
 #include <vector>
-
-#include <yaml-cpp/yaml.h>
 
 #include "cli_sandbox.h"
 
@@ -132,7 +132,8 @@ TEST_CASE("compare: two maps of one scenario agree, a changed parameter differs"
   const Result changed = box.Run({"compare", "a.h5", "c.h5", "--json"});
   INFO(Show(changed));
   CHECK(changed.code == 1);
-  const std::string first_filter = YAML::LoadFile(kExample2)["filters"][0]["name"].as<std::string>();
+  const std::string first_filter =
+      YAML::LoadFile(kExample2)["filters"][0]["name"].as<std::string>();
   CHECK(Lists(Differing(changed.out), "/" + first_filter, "delta"));
 }
 
@@ -168,8 +169,7 @@ TEST_CASE("compare: two sweep tables agree, another seed differs, another sweep 
   CHECK_THAT(other.err, Contains("different parameters"));
 }
 
-TEST_CASE("compare: bad input exits 2 with a message and is never a difference",
-          "[cli][compare]") {
+TEST_CASE("compare: bad input exits 2 with a message and is never a difference", "[cli][compare]") {
   Sandbox box;
   REQUIRE(box.Run({"run", kSec6b, "-o", "a.h5"}).code == 0);
   REQUIRE(box.Run({"run", kSec6b, "-o", "rprf_only.h5", "--filter", "rprf"}).code == 0);

@@ -67,8 +67,8 @@ TEST_CASE("compare counts exactly the elements beyond abs + rel max(|a|, |b|)", 
   const std::string pa = TempPath("safeqp_cmp_a"), pb = TempPath("safeqp_cmp_b");
   WriteTrace(pa, "s", a, 1.0);
   WriteTrace(pb, "s", b, 1.0 + 1e-3);
-  for (const auto& [abs, rel] : {std::pair{1e-9, 1e-6}, std::pair{1e-5, 0.0},
-                                 std::pair{0.0, 1e-6}, std::pair{1.0, 0.0}}) {
+  for (const auto& [abs, rel] :
+       {std::pair{1e-9, 1e-6}, std::pair{1e-5, 0.0}, std::pair{0.0, 1e-6}, std::pair{1.0, 0.0}}) {
     CompareOptions o;
     o.tolerance = {abs, rel};
     CompareReport r;

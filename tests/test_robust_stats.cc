@@ -2,11 +2,10 @@
 // exact rank distributions against brute-force enumeration, the coverage of
 // the intervals on synthetic timings with a known ratio, and the verdict
 // rules (never `slower` or `faster` when the interval contains 1).
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <random>
 #include <vector>
-
-#include <catch2/catch.hpp>
 
 #include "safeqp/core/robust_stats.h"
 
@@ -118,9 +117,8 @@ TEST_CASE("Ratio estimate follows a known ratio and the interval narrows with mo
   CHECK(r.ratio == Approx(1.25).epsilon(0.03));
   CHECK(r.lo < r.ratio);
   CHECK(r.ratio < r.hi);
-  const RatioInterval r10 =
-      PairedRatioInterval(std::vector<double>(a.begin(), a.begin() + 10),
-                          std::vector<double>(b.begin(), b.begin() + 10));
+  const RatioInterval r10 = PairedRatioInterval(std::vector<double>(a.begin(), a.begin() + 10),
+                                                std::vector<double>(b.begin(), b.begin() + 10));
   CHECK(r10.hi / r10.lo > r.hi / r.lo);
 }
 

@@ -152,8 +152,7 @@ RatioInterval UnpairedRatioInterval(const std::vector<double>& base,
     for (double t : test) diff.push_back(std::log(t) - std::log(b));
   }
   std::sort(diff.begin(), diff.end());
-  return FromSorted(diff,
-                    CriticalRank(RankSumCounts(r.n_base, r.n_test), level), r);
+  return FromSorted(diff, CriticalRank(RankSumCounts(r.n_base, r.n_test), level), r);
 }
 
 Verdict Classify(const RatioInterval& r, double threshold, double resolution) {

@@ -35,10 +35,10 @@ double Median(std::vector<double> v);
 
 /// Ratio test / base with its confidence interval.
 struct RatioInterval {
-  double ratio = 0;   ///< Hodges-Lehmann estimate of test / base.
-  double lo = 0;      ///< Lower end of the interval (0 when !ok).
-  double hi = 0;      ///< Upper end (+inf when !ok).
-  double level = 0;   ///< Nominal coverage, e.g. 0.95.
+  double ratio = 0;  ///< Hodges-Lehmann estimate of test / base.
+  double lo = 0;     ///< Lower end of the interval (0 when !ok).
+  double hi = 0;     ///< Upper end (+inf when !ok).
+  double level = 0;  ///< Nominal coverage, e.g. 0.95.
   int n_base = 0, n_test = 0;
   bool paired = false;
   /// False when there are too few samples for an interval at `level` (e.g.

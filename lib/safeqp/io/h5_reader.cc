@@ -72,16 +72,16 @@ bool H5Reader::IsDataset(const std::string& path) const {
 std::vector<std::string> H5Reader::Members(const std::string& path) const {
   std::vector<std::string> names;
   if (!IsGroup(path)) return names;
-  H5Literate_by_name(file_, path.c_str(), H5_INDEX_NAME, H5_ITER_INC, nullptr, CollectName,
-                      &names, H5P_DEFAULT);
+  H5Literate_by_name(file_, path.c_str(), H5_INDEX_NAME, H5_ITER_INC, nullptr, CollectName, &names,
+                     H5P_DEFAULT);
   return names;
 }
 
 std::vector<std::string> H5Reader::AttrNames(const std::string& path) const {
   std::vector<std::string> names;
   if (!ok() || ObjectType(file_, path) == H5O_TYPE_UNKNOWN) return names;
-  H5Aiterate_by_name(file_, path.c_str(), H5_INDEX_NAME, H5_ITER_INC, nullptr, CollectAttr,
-                     &names, H5P_DEFAULT);
+  H5Aiterate_by_name(file_, path.c_str(), H5_INDEX_NAME, H5_ITER_INC, nullptr, CollectAttr, &names,
+                     H5P_DEFAULT);
   return names;
 }
 
@@ -163,8 +163,8 @@ bool H5Reader::ReadDataset(const std::string& path, std::vector<double>* out,
   bool good = IsNumericClass(H5Tget_class(type));
   if (good) {
     out->assign(static_cast<std::size_t>(n), 0.0);
-    good = n == 0 ||
-           H5Dread(set, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, out->data()) >= 0;
+    good =
+        n == 0 || H5Dread(set, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, out->data()) >= 0;
   }
   H5Sclose(space);
   H5Tclose(type);

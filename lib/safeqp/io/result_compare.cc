@@ -119,8 +119,8 @@ class Comparer {
     report_->metrics.push_back(m);
   }
 
-  void Texts(const std::string& where, const std::string& metric,
-             const std::vector<std::string>& x, const std::vector<std::string>& y) {
+  void Texts(const std::string& where, const std::string& metric, const std::vector<std::string>& x,
+             const std::vector<std::string>& y) {
     MetricComparison m;
     m.where = where;
     m.metric = metric;
@@ -149,10 +149,12 @@ class Comparer {
   bool Attributes(const std::string& path) {
     const std::vector<std::string> na = a_.AttrNames(path), nb = b_.AttrNames(path);
     for (const std::string& n : na) {
-      if (std::find(nb.begin(), nb.end(), n) == nb.end()) return Missing("attribute", path + "@" + n, true);
+      if (std::find(nb.begin(), nb.end(), n) == nb.end())
+        return Missing("attribute", path + "@" + n, true);
     }
     for (const std::string& n : nb) {
-      if (std::find(na.begin(), na.end(), n) == na.end()) return Missing("attribute", path + "@" + n, false);
+      if (std::find(na.begin(), na.end(), n) == na.end())
+        return Missing("attribute", path + "@" + n, false);
     }
     for (const std::string& n : na) {
       if (kIdentityAttrs.count(n) != 0) continue;
@@ -283,7 +285,8 @@ bool CompareResultFiles(const std::string& a, const std::string& b, const Compar
   const std::string ka = Kind(fa), kb = Kind(fb);
   for (const auto& [k, path] : {std::pair{ka, a}, std::pair{kb, b}}) {
     if (k.empty()) {
-      *error = path + ": not a safeqp trace, map or sweep table (no scenario_name and runs, "
+      *error = path +
+               ": not a safeqp trace, map or sweep table (no scenario_name and runs, "
                "/neighbors, or /results and /journal)";
       return false;
     }

@@ -47,19 +47,19 @@ struct MetricComparison {
   std::string where;   ///< E.g. "rprf" (run group), "/" or "results".
   std::string metric;  ///< E.g. "min_distance", "p".
   Tolerance tolerance;
-  long elements = 0;   ///< Numbers (or texts) compared.
-  long beyond = 0;     ///< Of those, outside the tolerance.
-  double a = 0, b = 0; ///< The pair with the largest excess over its tolerance.
-  long worst = -1;     ///< Its index in the flattened array (for a sweep: the row).
-  double max_abs = 0;  ///< Largest |a - b| over the elements.
-  double max_rel = 0;  ///< Largest |a - b| / max(|a|, |b|).
-  std::string note;    ///< For texts and shapes: what differs.
+  long elements = 0;    ///< Numbers (or texts) compared.
+  long beyond = 0;      ///< Of those, outside the tolerance.
+  double a = 0, b = 0;  ///< The pair with the largest excess over its tolerance.
+  long worst = -1;      ///< Its index in the flattened array (for a sweep: the row).
+  double max_abs = 0;   ///< Largest |a - b| over the elements.
+  double max_rel = 0;   ///< Largest |a - b| / max(|a|, |b|).
+  std::string note;     ///< For texts and shapes: what differs.
   bool differs() const { return beyond > 0; }
 };
 
 struct CompareReport {
-  std::string kind;      ///< "trace", "map" or "sweep".
-  std::string scenario;  ///< The scenario's name.
+  std::string kind;                ///< "trace", "map" or "sweep".
+  std::string scenario;            ///< The scenario's name.
   std::vector<std::string> notes;  ///< E.g. the scenario texts differ (and where).
   std::vector<MetricComparison> metrics;
   bool differs() const;
