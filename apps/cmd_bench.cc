@@ -424,7 +424,15 @@ std::string MeasuredJson(const Measured& m, bool against) {
 struct Baseline {
   std::map<std::string, std::vector<double>> samples;
   std::vector<std::string> notes;  ///< How its machine and build differ from this one.
+  double load = kNaN;  ///< Mean of its 1-minute load averages before and after.
 };
+
+/// Load averages further apart than this (per core) make a baseline's
+/// conditions differ from this run's: shared caches, memory bandwidth and
+/// sibling hyperthreads then move CPU times by tens of per cent, which the
+/// unpaired interval cannot see (measured: the same code at load 3.5 vs 6.6-11
+/// came out 0.70-0.78x).
+constexpr double kLoadMismatchPerCore = 0.5;
 
 /// Reads a result of `bench -o`; false with *error (bad input).
 bool ReadBaseline(const std::string& path, Baseline* b, std::string* error) {
@@ -478,6 +486,11 @@ bool ReadBaseline(const std::string& path, Baseline* b, std::string* error) {
   differ("build type", Str(bu["build_type"]), SAFEQP_BUILD_TYPE, "build");
   differ("flags", Str(bu["flags"]), SAFEQP_BUILD_FLAGS, "build");
   differ("commit", Str(bu["commit"]), kBuildCommit, "build");
+  try {
+    b->load = 0.5 * (Num(m["load_average_before"][0]) + Num(m["load_average_after"][0]));
+  } catch (const std::exception&) {
+    b->load = kNaN;
+  }
   return true;
 }
 
@@ -650,6 +663,20 @@ int RunBench(const BenchOptions& opt) {
 
   const std::array<double, 3> load_before = LoadAverages();
   const int pin_cpu = std::max(::sched_getcpu(), 0);
+  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const double load_now = LoadAverages()[0];
+  const bool load_mismatch =
+      !opt.compare.empty() &&
+      !(std::fabs(load_now - baseline.load) <= kLoadMismatchPerCore * cores);
+  if (load_mismatch) {
+    char note[320];
+    std::snprintf(note, sizeof note,
+                  "the baseline was measured at load average %.1f, this run starts at %.1f "
+                  "(%d cores): CPU times move with load, so no case is called faster or slower "
+                  "(use --against OTHER_BINARY for a verdict load cannot move)",
+                  baseline.load, load_now, cores);
+    baseline.notes.push_back(note);
+  }
   std::vector<Measured> results;
   for (const BenchCase& c : suite) {
     if (!opt.only.empty() &&
@@ -709,6 +736,11 @@ int RunBench(const BenchOptions& opt) {
     if (m.has_ref) {
       m.verdict = Classify(m.ratio, opt.threshold, opt.resolution);
       m.regression = IsRegression(m.ratio, opt.threshold, opt.resolution);
+      if (!paired && load_mismatch &&
+          (m.verdict == Verdict::kSlower || m.verdict == Verdict::kFaster)) {
+        m.verdict = Verdict::kTooNoisy;  // The load, not the code, may have moved it.
+        m.regression = false;
+      }
     }
     results.push_back(std::move(m));
   }
