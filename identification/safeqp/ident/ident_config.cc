@@ -95,15 +95,6 @@ bool ParseRowFilter(const std::string& text, RowFilter* out, std::string* why) {
 
 namespace {
 
-std::string DirOf(const std::string& path) {
-  const auto slash = path.rfind('/');
-  return slash == std::string::npos ? "" : path.substr(0, slash);
-}
-
-std::string Resolve(const std::string& dir, const std::string& name) {
-  return (name.empty() || name[0] == '/' || dir.empty()) ? name : dir + "/" + name;
-}
-
 bool Filter(YamlReader& r, const YamlValue& v, RowFilter* out) {
   std::string s, why;
   if (!r.String(v, &s)) return false;

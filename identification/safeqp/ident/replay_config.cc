@@ -8,15 +8,6 @@ namespace safeqp::ident {
 
 namespace {
 
-std::string DirOf(const std::string& path) {
-  const auto slash = path.rfind('/');
-  return slash == std::string::npos ? "" : path.substr(0, slash);
-}
-
-std::string Resolve(const std::string& dir, const std::string& name) {
-  return (name.empty() || name[0] == '/' || dir.empty()) ? name : dir + "/" + name;
-}
-
 ConfigPlace Place(const YamlValue& v) { return {v.line, v.column, v.path}; }
 
 bool Positive(YamlReader& r, const YamlValue& v, double* out) {

@@ -304,4 +304,13 @@ void YamlReader::Error(int line, int column, const std::string& path, const std:
   errors_.push_back(m);
 }
 
+std::string DirOf(const std::string& path) {
+  const auto slash = path.rfind('/');
+  return slash == std::string::npos ? "" : path.substr(0, slash);
+}
+
+std::string Resolve(const std::string& dir, const std::string& name) {
+  return (name.empty() || name[0] == '/' || dir.empty()) ? name : dir + "/" + name;
+}
+
 }  // namespace safeqp::ident

@@ -69,6 +69,12 @@ class YamlReader {
   std::vector<LoadMessage> errors_, warnings_;
 };
 
+/// The folder of a config file ("" for a bare name): relative paths in the
+/// config are read from there.
+std::string DirOf(const std::string& path);
+/// `name` relative to `dir` (unchanged when absolute, empty, or dir is "").
+std::string Resolve(const std::string& dir, const std::string& name);
+
 }  // namespace safeqp::ident
 
 #endif  // SAFEQP_IDENT_YAML_READER_H_
