@@ -424,7 +424,7 @@ std::string MeasuredJson(const Measured& m, bool against) {
 struct Baseline {
   std::map<std::string, std::vector<double>> samples;
   std::vector<std::string> notes;  ///< How its machine and build differ from this one.
-  double load = kNaN;  ///< Mean of its 1-minute load averages before and after.
+  double load = kNaN;              ///< Mean of its 1-minute load averages before and after.
 };
 
 /// Load averages further apart than this (per core) make a baseline's
@@ -665,9 +665,8 @@ int RunBench(const BenchOptions& opt) {
   const int pin_cpu = std::max(::sched_getcpu(), 0);
   const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   const double load_now = LoadAverages()[0];
-  const bool load_mismatch =
-      !opt.compare.empty() &&
-      !(std::fabs(load_now - baseline.load) <= kLoadMismatchPerCore * cores);
+  const bool load_mismatch = !opt.compare.empty() &&
+                             !(std::fabs(load_now - baseline.load) <= kLoadMismatchPerCore * cores);
   if (load_mismatch) {
     char note[320];
     std::snprintf(note, sizeof note,

@@ -61,14 +61,18 @@ int RunIdentify(const IdentifyCmdOptions& opt) {
 
 void AddIdentifyCommand(CLI::App& app, int* exit_code) {
   auto opt = std::make_shared<IdentifyCmdOptions>();
-  CLI::App* cmd = app.add_subcommand(
-      "identify",
-      "Identify a linear actuation model (v* -> v) from logged data: subspace initialisation, stable modal "
-      "form, Ceres output-error fit; writes a model file scenarios can load");
-  cmd->add_option("config", opt->config, "Identification config YAML (identification/README.md)")->required();
-  cmd->add_option("-o,--output", opt->output, "Model file to write (YAML: name, description, A, B, C)")
+  CLI::App* cmd =
+      app.add_subcommand("identify",
+                         "Identify a linear actuation model (v* -> v) from logged data: subspace "
+                         "initialisation, stable modal "
+                         "form, Ceres output-error fit; writes a model file scenarios can load");
+  cmd->add_option("config", opt->config, "Identification config YAML (identification/README.md)")
       ->required();
-  cmd->add_option("--report", opt->report, "Also write an HDF5 report with measured and simulated signals");
+  cmd->add_option("-o,--output", opt->output,
+                  "Model file to write (YAML: name, description, A, B, C)")
+      ->required();
+  cmd->add_option("--report", opt->report,
+                  "Also write an HDF5 report with measured and simulated signals");
   cmd->add_flag("--json", opt->json, "Print one JSON object instead of text");
   cmd->callback([opt, exit_code]() { *exit_code = RunIdentify(*opt); });
 }

@@ -33,7 +33,8 @@ int RunMap(const MapOptions& opt) {
     s.map.grid.nx = s.map.grid.ny = opt.grid;
   }
   if (!s.map.enabled || s.dimension != 2) {
-    std::cerr << opt.scenario << ": map: the scenario has no 'map' section (a 2-D grid is needed)\n";
+    std::cerr << opt.scenario
+              << ": map: the scenario has no 'map' section (a 2-D grid is needed)\n";
     return kExitBadInput;
   }
   std::vector<const FilterParams*> filters;
@@ -48,17 +49,17 @@ int RunMap(const MapOptions& opt) {
     return kExitRunFailed;
   }
   if (opt.json) {
-    std::string json = "{\"scenario\":" + JsonString(s.name) + ",\"output\":" +
-                       JsonString(opt.output) + ",\"filters\":[";
+    std::string json = "{\"scenario\":" + JsonString(s.name) +
+                       ",\"output\":" + JsonString(opt.output) + ",\"filters\":[";
     for (size_t k = 0; k < maps.size(); ++k) json += (k ? "," : "") + MapJson(maps[k]);
     std::cout << json << "]}\n";
     return kExitOk;
   }
   for (const MapSummary& m : maps) {
-    std::cout << m.name << " (" << ToString(m.type) << "): Lipschitz figure max |dv*|/|dp| = "
-              << m.lipschitz << " 1/s between [" << m.lipschitz_p[0] << ", " << m.lipschitz_p[1]
-              << "] and [" << m.lipschitz_q[0] << ", " << m.lipschitz_q[1] << "], grid spacing "
-              << m.spacing << " m";
+    std::cout << m.name << " (" << ToString(m.type)
+              << "): Lipschitz figure max |dv*|/|dp| = " << m.lipschitz << " 1/s between ["
+              << m.lipschitz_p[0] << ", " << m.lipschitz_p[1] << "] and [" << m.lipschitz_q[0]
+              << ", " << m.lipschitz_q[1] << "], grid spacing " << m.spacing << " m";
     if (m.braking_outside > 0) {
       std::cout << "; " << m.braking_outside << " braking cells outside the D-discs (excluded)";
     }

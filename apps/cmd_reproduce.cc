@@ -16,6 +16,8 @@
 //                            *_figures.json: the numbers each figure draws (the tools' --json)
 //   summary.md               the table of numbers behind each claim, with a verdict
 // Exit code 0 when everything ran and every claim holds, 1 otherwise.
+#include <sys/stat.h>
+
 #include <climits>
 #include <cmath>
 #include <cstdlib>
@@ -24,7 +26,6 @@
 #include <iostream>
 #include <memory>
 #include <sstream>
-#include <sys/stat.h>
 
 #include "actions.h"
 #include "commands.h"
@@ -83,7 +84,8 @@ struct SweepCount {
 };
 
 /// Runs a sweep from scratch into `output` and counts collisions per filter.
-bool RunCountingSweep(const std::string& sweep, const std::string& output, std::vector<SweepCount>* counts) {
+bool RunCountingSweep(const std::string& sweep, const std::string& output,
+                      std::vector<SweepCount>* counts) {
   SweepOptions so;
   so.sweep = sweep;
   so.output = output;
@@ -117,7 +119,8 @@ bool RunCountingSweep(const std::string& sweep, const std::string& output, std::
 void WriteCounts(const std::vector<SweepCount>& counts, std::ostream& md) {
   md << "| filter | runs | collisions | smallest min distance (m) |\n|---|---|---|---|\n";
   for (const SweepCount& c : counts) {
-    md << "| " << c.filter << " | " << c.runs << " | " << c.collisions << " | " << Fmt(c.worst) << " |\n";
+    md << "| " << c.filter << " | " << c.runs << " | " << c.collisions << " | " << Fmt(c.worst)
+       << " |\n";
   }
   md << "\n";
 }
@@ -138,7 +141,8 @@ bool SweepWithAxis(const std::string& sweep, const std::string& path, const std:
   }
   auto axis = [](const std::string& p, const std::vector<std::string>& values) {
     std::string a = "{path: " + JsonString(p) + ", values: [";
-    for (std::size_t k = 0; k < values.size(); ++k) a += (k ? ", " : "") + values[k];  // YAML flow text.
+    for (std::size_t k = 0; k < values.size(); ++k)
+      a += (k ? ", " : "") + values[k];  // YAML flow text.
     return a + "]}";
   };
   char resolved[PATH_MAX];
@@ -149,7 +153,8 @@ bool SweepWithAxis(const std::string& sweep, const std::string& path, const std:
      << "seed: " << r.spec.seed << "\n";
   if (!r.spec.filters.empty()) {
     os << "filters: [";
-    for (std::size_t k = 0; k < r.spec.filters.size(); ++k) os << (k ? ", " : "") << JsonString(r.spec.filters[k]);
+    for (std::size_t k = 0; k < r.spec.filters.size(); ++k)
+      os << (k ? ", " : "") << JsonString(r.spec.filters[k]);
     os << "]\n";
   }
   os << "axes:\n";
@@ -158,7 +163,8 @@ bool SweepWithAxis(const std::string& sweep, const std::string& path, const std:
       os << "  - " << axis(a.paths[0], a.values[0]) << "\n";
     } else {
       os << "  - zip:\n";
-      for (std::size_t k = 0; k < a.paths.size(); ++k) os << "      - " << axis(a.paths[k], a.values[k]) << "\n";
+      for (std::size_t k = 0; k < a.paths.size(); ++k)
+        os << "      - " << axis(a.paths[k], a.values[k]) << "\n";
     }
   }
   os << "  - " << axis(path, {value}) << "\n";
@@ -186,7 +192,8 @@ struct IdentifiedModel {
 /// "x / y" of the step-mean velocity fit of a group.
 std::string FitXY(const ident::GroupFit& g) {
   std::string s;
-  for (size_t c = 0; c < g.velocity.size(); ++c) s += (c ? " / " : "") + Fixed(g.velocity[c].Fit(), 1);
+  for (size_t c = 0; c < g.velocity.size(); ++c)
+    s += (c ? " / " : "") + Fixed(g.velocity[c].Fit(), 1);
   return s;
 }
 
@@ -253,7 +260,8 @@ bool IdentifyAndFly(const ReproduceOptions& opt, const std::string& config_path,
 // Sec. VI-C's real flight replayed against the simulation with the paper's
 // model and each identified one (a measurement: the paper makes no claim about
 // it). Writes DIR/sec6c_flight_replay.{h5,json} and a table; false on failure.
-bool ReproduceReplay(const ReproduceOptions& opt, std::ostream& md, const std::vector<std::string>& identified) {
+bool ReproduceReplay(const ReproduceOptions& opt, std::ostream& md,
+                     const std::vector<std::string>& identified) {
   const std::string path = opt.scenarios + "/replay/sec6c_flight.yaml";
   ident::ReplayConfig config;
   std::vector<LoadMessage> errors, warnings;
@@ -264,10 +272,12 @@ bool ReproduceReplay(const ReproduceOptions& opt, std::ostream& md, const std::v
   }
   std::vector<ident::ReplayModel> models;
   std::vector<ident::PhaseLog> logs;
-  ok = ok && ident::BuildReplayModels(config, &models, &errors) && ident::ReadReplayLog(config, &logs, &errors, &warnings);
+  ok = ok && ident::BuildReplayModels(config, &models, &errors) &&
+       ident::ReadReplayLog(config, &logs, &errors, &warnings);
   if (!ok) {
     for (const LoadMessage& e : errors) std::cerr << e.ToString() << "\n";
-    md << "## Sec. VI-C: the real flight replayed\n\nNot run: " << path << " (see the errors on stderr).\n\n";
+    md << "## Sec. VI-C: the real flight replayed\n\nNot run: " << path
+       << " (see the errors on stderr).\n\n";
     return false;
   }
   std::vector<ident::PhaseReplay> phases;
@@ -275,31 +285,40 @@ bool ReproduceReplay(const ReproduceOptions& opt, std::ostream& md, const std::v
   std::string why;
   if (!ident::WriteReplayH5(opt.out + "/sec6c_flight_replay.h5", config, phases, &why) ||
       !WriteFile(opt.out + "/sec6c_flight_replay.json", ident::ReplayJson(config, phases) + "\n")) {
-    std::cerr << "reproduce: " << (why.empty() ? "sec6c_flight_replay.json: cannot write" : why) << "\n";
+    std::cerr << "reproduce: " << (why.empty() ? "sec6c_flight_replay.json: cannot write" : why)
+              << "\n";
     return false;
   }
   md << "## Sec. VI-C: the real flight replayed (a measurement, not a claim of the paper)\n\n"
-     << "`safeqp replay " << path << "`: each agent starts at its measured position at the start of each "
-        "segment and is flown by the logged references through the onboard controller, the phase's filter "
-        "and a model; the open loop feeds the logged v* to the model; the filter check recomputes v* from "
-        "the logged positions and commands. Filter parameters from the log (D_s, alpha_V), and the pair of "
+     << "`safeqp replay " << path
+     << "`: each agent starts at its measured position at the start of each "
+        "segment and is flown by the logged references through the onboard controller, the phase's "
+        "filter "
+        "and a model; the open loop feeds the logged v* to the model; the filter check recomputes "
+        "v* from "
+        "the logged positions and commands. Filter parameters from the log (D_s, alpha_V), and the "
+        "pair of "
         "the search grid closest to the onboard filter.\n\n"
-     << "| phase | model | closed loop rms / max (m) | min distance sim / measured (m) | closed loop, best "
-        "(D_s, alpha_V): rms / max (m) | open-loop fit % x / y | filter check rms (m/s), within tolerance | "
+     << "| phase | model | closed loop rms / max (m) | min distance sim / measured (m) | closed "
+        "loop, best "
+        "(D_s, alpha_V): rms / max (m) | open-loop fit % x / y | filter check rms (m/s), within "
+        "tolerance | "
         "best (D_s, alpha_V): rms (m/s), within |\n|---|---|---|---|---|---|---|---|\n";
   for (const ident::PhaseReplay& ph : phases) {
     for (const ident::ModelReplay& m : ph.models) {
       md << "| " << ph.log->spec.name << " | " << m.name << " | " << Fixed(m.closed.rms, 3) << " / "
          << Fixed(m.closed.max, 3) << " | " << Fixed(m.closed.min_distance.value, 3) << " / "
          << Fixed(ph.min_distance_measured.value, 3) << " | "
-         << (m.has_matched ? Fixed(m.matched.rms, 3) + " / " + Fixed(m.matched.max, 3) : std::string("-")) << " | "
-         << Fixed(m.open.fit[0], 1) << " / " << Fixed(m.open.fit[1], 1) << " | " << Fmt(ph.check.rms, 3) << ", "
-         << Fixed(100 * ph.check.agree_fraction, 1) << " % | ";
+         << (m.has_matched ? Fixed(m.matched.rms, 3) + " / " + Fixed(m.matched.max, 3)
+                           : std::string("-"))
+         << " | " << Fixed(m.open.fit[0], 1) << " / " << Fixed(m.open.fit[1], 1) << " | "
+         << Fmt(ph.check.rms, 3) << ", " << Fixed(100 * ph.check.agree_fraction, 1) << " % | ";
       if (ph.search.rms.empty()) {
         md << "- |\n";
       } else {
-        md << "(" << Fmt(ph.search.best_D_s) << ", " << Fmt(ph.search.best_alpha_V) << "): " << Fmt(ph.search.best_rms, 3)
-           << ", " << Fixed(100 * ph.search.best_agree_fraction, 1) << " % |\n";
+        md << "(" << Fmt(ph.search.best_D_s) << ", " << Fmt(ph.search.best_alpha_V)
+           << "): " << Fmt(ph.search.best_rms, 3) << ", "
+           << Fixed(100 * ph.search.best_agree_fraction, 1) << " % |\n";
       }
     }
   }
@@ -311,8 +330,8 @@ bool ReproduceReplay(const ReproduceOptions& opt, std::ostream& md, const std::v
 // the RP phase, validate on the RPRF phase) with both structures, set them
 // beside the paper's model, and fly Sec. VI-B from 25 start positions with
 // each. Returns false when something could not run.
-bool ReproduceIdentification(const ReproduceOptions& opt, std::ostream& md,
-                             const ClaimFn& claim, std::vector<std::string>* stems) {
+bool ReproduceIdentification(const ReproduceOptions& opt, std::ostream& md, const ClaimFn& claim,
+                             std::vector<std::string>* stems) {
   std::vector<IdentifiedModel> models(2);
   models[0].label = "identified, coupled";
   models[0].stem = "crazyflie_identified";
@@ -324,7 +343,8 @@ bool ReproduceIdentification(const ReproduceOptions& opt, std::ostream& md,
     const std::string config = opt.identification + "/data/" + configs[k];
     if (!IdentifyAndFly(opt, config, &models[k], &why)) {
       std::cerr << "reproduce: " << why << "\n";
-      claim("Sec. VI-A: identification from the flight log ran (" + std::string(configs[k]) + ")", why, false);
+      claim("Sec. VI-A: identification from the flight log ran (" + std::string(configs[k]) + ")",
+            why, false);
       return false;
     }
     stems->push_back(models[k].stem);
@@ -333,15 +353,16 @@ bool ReproduceIdentification(const ReproduceOptions& opt, std::ostream& md,
   const ident::Comparison* paper_model =
       models[0].report.compared.empty() ? nullptr : &models[0].report.compared[0];
   // The configs compare with scenarios/models/crazyflie.yaml, the paper's model.
-  const std::string paper_label =
-      paper_model != nullptr && paper_model->name == "crazyflie" ? "paper's model (SPEC section 4)"
-      : paper_model != nullptr                                    ? "compared: " + paper_model->name
-                                                                  : "";
+  const std::string paper_label = paper_model != nullptr && paper_model->name == "crazyflie"
+                                      ? "paper's model (SPEC section 4)"
+                                  : paper_model != nullptr ? "compared: " + paper_model->name
+                                                           : "";
   md << "## Sec. VI-A: the actuation model, identified from the paper's flight log\n\n"
      << "Configs `" << opt.identification << "/data/{" << configs[0] << ", " << configs[1]
      << "}`: input v* (`ures`), output the measured positions (the model includes the integrator), "
         "one model for the three Crazyflies, Assumption 1 imposed (C A^-1 B = -I), order by BIC. "
-        "Estimation on the RP phase (state 55), validation on the RPRF phase (state 56). Fit % of the "
+        "Estimation on the RP phase (state 55), validation on the RPRF phase (state 56). Fit % of "
+        "the "
         "step-mean velocity (x / y); initial states by least squares for every model.\n\n"
      << "| model | states | set | all agents |";
   const int records = static_cast<int>(data.record_keys.size());
@@ -351,8 +372,8 @@ bool ReproduceIdentification(const ReproduceOptions& opt, std::ostream& md,
   md << "\n";
   for (int set = 0; set < 2; ++set) {
     auto row = [&](const std::string& name, int states, const ident::Evaluation& e) {
-      md << "| " << name << " | " << states << " | " << (set == 0 ? "estimation" : "**validation**") << " | "
-         << FitXY(e.set[set]) << " |";
+      md << "| " << name << " | " << states << " | " << (set == 0 ? "estimation" : "**validation**")
+         << " | " << FitXY(e.set[set]) << " |";
       for (int r = 0; r < records; ++r) {
         auto it = e.record[set].find(r);
         md << " " << (it == e.record[set].end() ? std::string("-") : FitXY(it->second)) << " |";
@@ -362,19 +383,24 @@ bool ReproduceIdentification(const ReproduceOptions& opt, std::ostream& md,
     for (const IdentifiedModel& m : models) {
       row(m.label, static_cast<int>(m.report.best().fit.A.rows()), m.report.best().eval);
     }
-    if (paper_model != nullptr) row(paper_label, static_cast<int>(paper_model->A.rows()), paper_model->eval);
+    if (paper_model != nullptr)
+      row(paper_label, static_cast<int>(paper_model->A.rows()), paper_model->eval);
   }
-  md << "\nVerification (`safeqp verify`) and Sec. VI-B flown with each model from the 25 start positions "
+  md << "\nVerification (`safeqp verify`) and Sec. VI-B flown with each model from the 25 start "
+        "positions "
         "of the sweep above (`*_sec6b_start.h5`):\n\n"
-     << "| model | time (s) | max Re(lambda) (1/s) | \\|I + C A^-1 B\\| | Assumption 1 | peak-to-peak gain (s) | "
-        "H-inf (s) | Lyapunov IOS gain (s) | RP collisions | RPRF collisions | RPRF smallest min distance (m) |\n"
+     << "| model | time (s) | max Re(lambda) (1/s) | \\|I + C A^-1 B\\| | Assumption 1 | "
+        "peak-to-peak gain (s) | "
+        "H-inf (s) | Lyapunov IOS gain (s) | RP collisions | RPRF collisions | RPRF smallest min "
+        "distance (m) |\n"
      << "|---|---|---|---|---|---|---|---|---|---|---|\n";
-  auto verify_row = [&](const std::string& name, const std::string& seconds, const ident::VerifyReport& v,
-                        const std::vector<SweepCount>& sweep) {
+  auto verify_row = [&](const std::string& name, const std::string& seconds,
+                        const ident::VerifyReport& v, const std::vector<SweepCount>& sweep) {
     md << "| " << name << " | " << seconds << " | " << Fmt(v.stability_margin, 3) << " | "
        << Fmt(v.dc_residual, 3) << " | " << (v.passes() ? "holds" : "fails") << " | "
-       << Fmt(v.peak_to_peak.value, 4) << " | " << Fmt(v.hinf.value, 4) << " | " << Fmt(v.headline().gain, 4)
-       << (v.paper.valid ? " (P = I)" : " (Lyapunov-equation P)") << " |";
+       << Fmt(v.peak_to_peak.value, 4) << " | " << Fmt(v.hinf.value, 4) << " | "
+       << Fmt(v.headline().gain, 4) << (v.paper.valid ? " (P = I)" : " (Lyapunov-equation P)")
+       << " |";
     std::string rp = "-", rprf = "-", worst = "-";
     for (const SweepCount& c : sweep) {
       const std::string n = std::to_string(c.collisions) + " of " + std::to_string(c.runs);
@@ -390,9 +416,12 @@ bool ReproduceIdentification(const ReproduceOptions& opt, std::ostream& md,
     std::vector<SweepCount> none;
     verify_row("paper's model", "-", paper_model->verify, none);
   }
-  md << "\nThe paper's margins (D_s - D = 0.05 m, alpha_V) were chosen for its model. Where an identified "
-        "model's tracking is slower (a larger peak-to-peak gain from dv*/dt to v - v*), the same margins "
-        "need not keep RPRF safe: the collision counts above are measurements, not claims of the paper.\n\n";
+  md << "\nThe paper's margins (D_s - D = 0.05 m, alpha_V) were chosen for its model. Where an "
+        "identified "
+        "model's tracking is slower (a larger peak-to-peak gain from dv*/dt to v - v*), the same "
+        "margins "
+        "need not keep RPRF safe: the collision counts above are measurements, not claims of the "
+        "paper.\n\n";
   if (paper_model != nullptr) {
     claim("Sec. VI-A: the paper's model satisfies Assumption 1 (Hurwitz, unit DC gain)",
           "\\|I + C A^-1 B\\| = " + Fmt(paper_model->verify.dc_residual, 3) + ", margin " +
@@ -403,9 +432,10 @@ bool ReproduceIdentification(const ReproduceOptions& opt, std::ostream& md,
     const ident::Comparison* pm = m.report.compared.empty() ? nullptr : &m.report.compared[0];
     if (pm != nullptr) {
       const double margin = SmallestMargin(m.report.best().eval, pm->eval);
-      claim("Sec. VI-A: the " + m.label + " model beats the paper's on the validation phase, every agent and axis",
-            "all agents x / y: " + FitXY(m.report.best().eval.set[1]) + " vs " + FitXY(pm->eval.set[1]) +
-                " %; smallest margin " + Fmt(margin, 3) + " points",
+      claim("Sec. VI-A: the " + m.label +
+                " model beats the paper's on the validation phase, every agent and axis",
+            "all agents x / y: " + FitXY(m.report.best().eval.set[1]) + " vs " +
+                FitXY(pm->eval.set[1]) + " %; smallest margin " + Fmt(margin, 3) + " points",
             std::isfinite(margin) && margin > 0.0);
     }
     claim("Sec. VI-A: the " + m.label + " model satisfies Assumption 1",
@@ -452,20 +482,22 @@ int RunReproduce(const ReproduceOptions& opt) {
       conflict += (k ? ", " : "") + RowName(*f, names, r.conflict.index[k]);
     }
     md << "## Example 1: conventional QP with the margin extended to D_s = 1\n\n"
-       << "At p1 = 0 the QP is **" << ToString(r.status) << "**; conflicting constraints: "
-       << (conflict.empty() ? "none" : conflict) << ".\n\n";
+       << "At p1 = 0 the QP is **" << ToString(r.status)
+       << "**; conflicting constraints: " << (conflict.empty() ? "none" : conflict) << ".\n\n";
     WriteFile(opt.out + "/example1.txt", std::string("status: ") + ToString(r.status) +
                                              "\nconflicting constraints: " + conflict + "\n");
     WriteFile(opt.out + "/example1.json", "{\"status\":" + JsonString(ToString(r.status)) +
                                               ",\"conflict\":" + JsonString(conflict) + "}\n");
-    claim("Example 1: conventional QP infeasible at p1 = 0", std::string("status ") + ToString(r.status),
+    claim("Example 1: conventional QP infeasible at p1 = 0",
+          std::string("status ") + ToString(r.status),
           r.status == FilterStatus::kInfeasible && r.conflict.size == 2);
   }
 
   // Examples 2 and 3: maps and the Lipschitz figure against grid spacing.
   md << "## Examples 2 and 3: map Lipschitz figure max |dv*|/|dp| (1/s)\n\n"
      << "A jump in v*(p) makes the figure grow like 1/spacing; a Lipschitz map keeps it bounded. "
-        "RP's steep ridge runs through the gap next to the origin; its exact singular configuration "
+        "RP's steep ridge runs through the gap next to the origin; its exact singular "
+        "configuration "
         "(parallel active normals) lies just inside an obstacle's D-disc, so over the safe set its "
         "figure levels off (near 100 1/s) under further refinement.\n\n"
      << "| scenario | filter | spacing (m) | max dv*/dp | between |\n|---|---|---|---|---|\n";
@@ -509,7 +541,8 @@ int RunReproduce(const ReproduceOptions& opt) {
     }
     for (size_t k = 0; k < levels[0].size(); ++k) {
       if (ex == "example3" && levels[0][k].type == FilterType::kRp) continue;  // Same as Example 2.
-      growth.push_back({ex + " " + levels[0][k].name, levels[0][k].lipschitz, levels[2][k].lipschitz});
+      growth.push_back(
+          {ex + " " + levels[0][k].name, levels[0][k].lipschitz, levels[2][k].lipschitz});
     }
   }
   md << "\n";
@@ -552,10 +585,13 @@ int RunReproduce(const ReproduceOptions& opt) {
               MetricsJson(runs[k]) + "}";
     }
     WriteFile(opt.out + "/" + sec + ".json", json + "]}\n");
-    md << "## " << (sec == "sec6b" ? "Sec. VI-B: one quadrotor, two obstacles" : "Sec. VI-C: three quadrotors swapping")
-       << " (D = " << s->safety.D << ", dt = " << s->simulation.dt << " s, dt_control = "
-       << s->simulation.dt_control << " s)\n\n"
-       << "| filter | status | min distance (m) | collision | first collision (s) | max dv*/dt agent 1 (m/s^2) at t (s) | final position agent 1 |\n"
+    md << "## "
+       << (sec == "sec6b" ? "Sec. VI-B: one quadrotor, two obstacles"
+                          : "Sec. VI-C: three quadrotors swapping")
+       << " (D = " << s->safety.D << ", dt = " << s->simulation.dt
+       << " s, dt_control = " << s->simulation.dt_control << " s)\n\n"
+       << "| filter | status | min distance (m) | collision | first collision (s) | max dv*/dt "
+          "agent 1 (m/s^2) at t (s) | final position agent 1 |\n"
        << "|---|---|---|---|---|---|---|\n";
     for (const RunSummary& r : runs) {
       const int n = s->dimension;
@@ -576,8 +612,8 @@ int RunReproduce(const ReproduceOptions& opt) {
     if (sec == "sec6b") {
       claim("Sec. VI-B: RP collides", "min distance " + Fmt(rp->min_distance) + " < D = 0.6",
             rp->collision);
-      claim("Sec. VI-B: RPRF does not collide", "min distance " + Fmt(rprf->min_distance) + " >= 0.6",
-            !rprf->collision);
+      claim("Sec. VI-B: RPRF does not collide",
+            "min distance " + Fmt(rprf->min_distance) + " >= 0.6", !rprf->collision);
       // Past the gap: the final position lies beyond the obstacles along v^c = [2, -2].
       const double along = (rprf->final_position[0] - rprf->final_position[1]) / std::sqrt(2.0);
       claim("Sec. VI-B: RPRF passes between the obstacles",
@@ -587,8 +623,8 @@ int RunReproduce(const ReproduceOptions& opt) {
     } else {
       claim("Sec. VI-C: no collision with RP", "min distance " + Fmt(rp->min_distance) + " >= 0.2",
             !rp->collision);
-      claim("Sec. VI-C: no collision with RPRF", "min distance " + Fmt(rprf->min_distance) + " >= 0.2",
-            !rprf->collision);
+      claim("Sec. VI-C: no collision with RPRF",
+            "min distance " + Fmt(rprf->min_distance) + " >= 0.2", !rprf->collision);
       const double a = rp->agent_max_vstar_rate[0], b = rprf->agent_max_vstar_rate[0];
       claim("Sec. VI-C: RP's v*_1 changes suddenly, RPRF's does not",
             "agent 1 max dv*/dt: RP " + Fmt(a) + " at t = " + Fmt(rp->vstar_rate_peak_time[0]) +
@@ -600,8 +636,8 @@ int RunReproduce(const ReproduceOptions& opt) {
   // A small sweep of Sec. VI-B start positions (5 x 5), RP vs RPRF.
   {
     std::vector<SweepCount> counts;
-    if (!RunCountingSweep(opt.scenarios + "/sweeps/sec6b_start_small.yaml", opt.out + "/sec6b_start_small.h5",
-                          &counts)) {
+    if (!RunCountingSweep(opt.scenarios + "/sweeps/sec6b_start_small.yaml",
+                          opt.out + "/sec6b_start_small.h5", &counts)) {
       claim("Sec. VI-B start-position sweep ran", "see the error above", false);
     } else {
       md << "## Sec. VI-B from 25 start positions (x in [-3, -1], y in [1, 3])\n\n";
@@ -609,11 +645,13 @@ int RunReproduce(const ReproduceOptions& opt) {
       for (const SweepCount& c : counts) {
         if (c.filter == "rprf") {
           claim("Sec. VI-B sweep: RPRF never collides from 25 start positions",
-                std::to_string(c.collisions) + " of " + std::to_string(c.runs) + " collide", c.collisions == 0);
+                std::to_string(c.collisions) + " of " + std::to_string(c.runs) + " collide",
+                c.collisions == 0);
         }
         if (c.filter == "rp") {
           claim("Sec. VI-B sweep: RP collides from many start positions",
-                std::to_string(c.collisions) + " of " + std::to_string(c.runs) + " collide", c.collisions > 0);
+                std::to_string(c.collisions) + " of " + std::to_string(c.runs) + " collide",
+                c.collisions > 0);
         }
       }
     }
@@ -673,14 +711,17 @@ int RunReproduce(const ReproduceOptions& opt) {
     }
     md << "Figures: example2_rp.png (Example 2), example3_rprf.png and example3_feasible_sets.png "
           "(Example 3), sec6b_trajectories.png, sec6b_vstar.png, sec6b_min_distance.png "
-          "(Sec. VI-B), sec6c_trajectories.png, sec6c_vstar.png, sec6c_min_distance.png (Sec. VI-C), "
+          "(Sec. VI-B), sec6c_trajectories.png, sec6c_vstar.png, sec6c_min_distance.png (Sec. "
+          "VI-C), "
           "sec6b_start_small_heatmap_{rp,rprf,rp_minus_rprf}.png (start-position sweep)";
     for (const std::string& stem : identified) {
       md << ", " << stem << "_signals.png and " << stem << "_orders.png (Sec. VI-A), " << stem
          << "_sec6b_start_heatmap_{rp,rprf,rp_minus_rprf}.png";
     }
 #ifdef SAFEQP_WITH_IDENT
-    if (replayed) md << ", sec6c_flight_replay_{rp,rprf}_{trajectories,vstar,error}.png (Sec. VI-C flight replayed)";
+    if (replayed)
+      md << ", sec6c_flight_replay_{rp,rprf}_{trajectories,vstar,error}.png (Sec. VI-C flight "
+            "replayed)";
 #endif
     md << "; animations sec6b.gif and sec6c.gif (RP and RPRF side by side). The numbers each "
           "figure draws are in *_figures.json.\n";
@@ -697,7 +738,8 @@ void AddReproduceCommand(CLI::App& app, int* exit_code) {
   CLI::App* cmd = app.add_subcommand(
       "reproduce", "Reproduce the paper's Examples 1-3 and Sec. VI-B/VI-C into a folder");
   cmd->add_option("-o,--output", opt->out, "Output folder (created if missing)")->required();
-  cmd->add_option("--scenarios", opt->scenarios, "Scenario folder (holds paper/)")->capture_default_str();
+  cmd->add_option("--scenarios", opt->scenarios, "Scenario folder (holds paper/)")
+      ->capture_default_str();
   cmd->add_option("--tools", opt->tools, "Folder of the plotting scripts")->capture_default_str();
   cmd->add_option("--identification", opt->identification,
                   "Identification folder (holds data/crazyflie_real.yaml and the flight log)")

@@ -16,13 +16,13 @@
 #include <algorithm>
 #include <cmath>
 #include <csignal>
-#include <thread>
 #include <iostream>
 #include <memory>
+#include <thread>
 
+#include "actions.h"
 #include "commands.h"
 #include "common.h"
-#include "actions.h"
 #include "safeqp/core/thread_pool.h"
 #include "safeqp/io/run_plan.h"
 #include "safeqp/io/trace_writer.h"
@@ -80,15 +80,14 @@ int RunRun(const RunOptions& opt) {
     s.record_every_auto = false;
   }
   if (opt.threads < 0 || opt.threads > kMaxThreads) {
-    std::cerr << "--threads: must be an integer in [1, " << kMaxThreads << "], or 0 for automatic (got "
-              << opt.threads << ")\n";
+    std::cerr << "--threads: must be an integer in [1, " << kMaxThreads
+              << "], or 0 for automatic (got " << opt.threads << ")\n";
     return kExitBadInput;
   }
   // Automatic: one thread per ~500 agents, at most the cores (results do not depend on it).
   const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   const int threads =
-      opt.threads > 0 ? opt.threads
-                      : std::clamp(static_cast<int>(s.agents.size() / 500), 1, cores);
+      opt.threads > 0 ? opt.threads : std::clamp(static_cast<int>(s.agents.size() / 500), 1, cores);
   std::vector<const FilterParams*> filters;
   std::string error;
   if (!SelectFilters(s, opt.filters, &filters, &error)) {
@@ -120,9 +119,10 @@ int RunRun(const RunOptions& opt) {
     return kExitRunFailed;
   }
   bool failed = false;
-  std::string json = "{\"scenario\":" + JsonString(s.name) + ",\"output\":" +
-                     JsonString(opt.output) + ",\"agents\":[";
-  for (size_t i = 0; i < s.agents.size(); ++i) json += (i ? "," : "") + JsonString(s.agents[i].name);
+  std::string json = "{\"scenario\":" + JsonString(s.name) +
+                     ",\"output\":" + JsonString(opt.output) + ",\"agents\":[";
+  for (size_t i = 0; i < s.agents.size(); ++i)
+    json += (i ? "," : "") + JsonString(s.agents[i].name);
   json += "],\"runs\":[";
   for (size_t k = 0; k < runs.size(); ++k) {
     const RunSummary& r = runs[k];

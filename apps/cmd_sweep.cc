@@ -29,16 +29,16 @@
 #include <thread>
 
 #include "actions.h"
-#include "safeqp/core/thread_pool.h"
-#include "sweep_command.h"
 #include "commands.h"
 #include "common.h"
 #include "safeqp/core/sweep.h"
+#include "safeqp/core/thread_pool.h"
 #include "safeqp/io/h5_writer.h"
 #include "safeqp/io/results_table.h"
 #include "safeqp/io/scenario_loader.h"
 #include "safeqp/io/sweep_loader.h"
 #include "safeqp/io/trace_writer.h"
+#include "sweep_command.h"
 
 namespace safeqp::app {
 
@@ -52,7 +52,8 @@ bool ParseShard(const std::string& s, Shard* out, std::string* error) {
   int k = 0, n = 0;
   char tail = 0;
   if (std::sscanf(s.c_str(), "%d/%d%c", &k, &n, &tail) != 2 || n < 1 || k < 1 || k > n) {
-    *error = "--shard " + s + ": expected K/N with 1 <= K <= N (e.g. 1/4 for the first of four parts)";
+    *error =
+        "--shard " + s + ": expected K/N with 1 <= K <= N (e.g. 1/4 for the first of four parts)";
     return false;
   }
   out->k = k;
@@ -76,7 +77,8 @@ std::uint64_t SweepIdentity(const SweepSpec& spec) {
     // or a whole agent / agent list.
     const std::string& q = paths[c];
     const bool whole_agent = q.rfind("agents", 0) == 0 && q.find('.') == std::string::npos;
-    const bool actuation = q.find("actuation") != std::string::npos && q.find("uncertainty") == std::string::npos;
+    const bool actuation =
+        q.find("actuation") != std::string::npos && q.find("uncertainty") == std::string::npos;
     if (actuation || whole_agent) model_columns.push_back(c);
   }
   const long points = model_columns.empty() ? std::min(1L, spec.NumPoints()) : spec.NumPoints();
@@ -96,7 +98,8 @@ std::uint64_t SweepIdentity(const SweepSpec& spec) {
     std::ifstream in(f, std::ios::binary);
     std::ostringstream text;
     text << in.rdbuf();
-    h = Fnv1a(text.str(), h);  // Contents only (the tree may move); unreadable: empty, its runs fail.
+    h = Fnv1a(text.str(),
+              h);  // Contents only (the tree may move); unreadable: empty, its runs fail.
   }
   return h;
 }
@@ -187,8 +190,9 @@ RunRecord ExecuteRun(const SweepSpec& spec, const std::vector<std::string>& filt
 }
 
 void PrintSummary(const SweepHeader& h, const std::vector<RunRecord>& records) {
-  std::cout << "per filter: runs, completed, collision rate, min_distance [min q05 median q95 max], "
-               "max_vstar_rate [median q95 max]\n";
+  std::cout
+      << "per filter: runs, completed, collision rate, min_distance [min q05 median q95 max], "
+         "max_vstar_rate [median q95 max]\n";
   for (std::size_t f = 0; f < h.filters.size(); ++f) {
     std::vector<double> md, rate;
     long runs = 0, done = 0, coll = 0;
@@ -204,9 +208,9 @@ void PrintSummary(const SweepHeader& h, const std::vector<RunRecord>& records) {
       }
     }
     std::printf("  %-12s %6ld %6ld  %5.1f %%  [%.4g %.4g %.4g %.4g %.4g]  [%.4g %.4g %.4g]\n",
-                h.filters[f].c_str(), runs, done, done ? 100.0 * coll / done : 0.0,
-                Quantile(md, 0), Quantile(md, 0.05), Quantile(md, 0.5), Quantile(md, 0.95),
-                Quantile(md, 1), Quantile(rate, 0.5), Quantile(rate, 0.95), Quantile(rate, 1));
+                h.filters[f].c_str(), runs, done, done ? 100.0 * coll / done : 0.0, Quantile(md, 0),
+                Quantile(md, 0.05), Quantile(md, 0.5), Quantile(md, 0.95), Quantile(md, 1),
+                Quantile(rate, 0.5), Quantile(rate, 0.95), Quantile(rate, 1));
   }
 }
 
@@ -226,7 +230,8 @@ int Finish(const SweepHeader& h, std::vector<RunRecord>* records, const std::str
   if (!quiet) PrintSummary(h, *records);
   long failed = 0;
   for (const RunRecord& r : *records) failed += r.status != "completed" ? 1 : 0;
-  if (failed > 0) std::cerr << failed << " run(s) did not complete; see status and message in " << output << "\n";
+  if (failed > 0)
+    std::cerr << failed << " run(s) did not complete; see status and message in " << output << "\n";
   return failed > 0 || !complete ? kExitRunFailed : kExitOk;
 }
 
@@ -248,8 +253,8 @@ int RunSweep(const SweepOptions& opt) {
     return kExitBadInput;
   }
   if (opt.threads < 1 || opt.threads > kMaxThreads) {
-    std::cerr << "--threads: must be an integer in [1, " << kMaxThreads << "] (got "
-              << opt.threads << ")\n";
+    std::cerr << "--threads: must be an integer in [1, " << kMaxThreads << "] (got " << opt.threads
+              << ")\n";
     return kExitBadInput;
   }
   // Filters: those named by the sweep, else every filter of the base scenario.
@@ -283,7 +288,9 @@ int RunSweep(const SweepOptions& opt) {
       return kExitBadInput;
     }
     if (old.fingerprint != h.fingerprint || old.shard_k != h.shard_k || old.shard_n != h.shard_n) {
-      std::cerr << opt.output << ": holds results of a different sweep or shard; remove it or choose another -o\n";
+      std::cerr
+          << opt.output
+          << ": holds results of a different sweep or shard; remove it or choose another -o\n";
       return kExitBadInput;
     }
     if (complete) {
@@ -294,7 +301,8 @@ int RunSweep(const SweepOptions& opt) {
   }
   // Resume from the journal (its well-formed prefix). A journal without one
   // complete line was killed while writing its header: it holds no run.
-  const bool resume = FileExists(journal_path) && ReadAll(journal_path).find('\n') != std::string::npos;
+  const bool resume =
+      FileExists(journal_path) && ReadAll(journal_path).find('\n') != std::string::npos;
   if (resume) {
     const std::string text = ReadAll(journal_path);
     SweepHeader old;
@@ -305,7 +313,8 @@ int RunSweep(const SweepOptions& opt) {
       return kExitBadInput;
     }
     if (old.fingerprint != h.fingerprint || old.shard_k != h.shard_k || old.shard_n != h.shard_n) {
-      std::cerr << journal_path << ": belongs to a different sweep or shard; remove it or choose another -o\n";
+      std::cerr << journal_path
+                << ": belongs to a different sweep or shard; remove it or choose another -o\n";
       return kExitBadInput;
     }
     for (RunRecord& r : done) records.push_back(std::move(r));
@@ -383,7 +392,8 @@ int RunSweep(const SweepOptions& opt) {
     while (completed_now < static_cast<long>(todo.size()) && !g_stop.load()) {
       cv.wait_for(lock, std::chrono::milliseconds(200));
       if (!tty) continue;
-      const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      const double el =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       const double rate = el > 0 ? completed_now / el : 0.0;
       const long done = static_cast<long>(records.size());
       const double eta = rate > 0 ? (todo.size() - completed_now) / rate : 0.0;
@@ -401,8 +411,8 @@ int RunSweep(const SweepOptions& opt) {
   if (tty) std::fprintf(stderr, "\n");
   const bool complete = static_cast<long>(records.size()) == shard_total;
   if (!complete) {
-    std::cerr << "interrupted: " << records.size() << " of " << shard_total
-              << " runs are in " << journal_path << "; rerun the same command to resume\n";
+    std::cerr << "interrupted: " << records.size() << " of " << shard_total << " runs are in "
+              << journal_path << "; rerun the same command to resume\n";
     return kExitRunFailed;
   }
   const int code = Finish(h, &records, opt.output, opt.csv, true, opt.quiet);
@@ -450,7 +460,8 @@ int RunMerge(const MergeOptions& opt) {
       return kExitBadInput;
     }
     if (!shards.insert(sh.shard_k).second) {
-      std::cerr << opt.inputs[i] << ": shard " << sh.shard_k << "/" << sh.shard_n << " given twice\n";
+      std::cerr << opt.inputs[i] << ": shard " << sh.shard_k << "/" << sh.shard_n
+                << " given twice\n";
       return kExitBadInput;
     }
     for (RunRecord& r : recs) all.push_back(std::move(r));
@@ -472,14 +483,15 @@ void AddSweepCommand(CLI::App& app, int* exit_code) {
       "sweep", "Run a parameter sweep in parallel into an HDF5 results table (resumable)");
   cmd->add_option("sweep", opt->sweep, "Sweep YAML file (schema: scenarios/README.md)")->required();
   cmd->add_option("-o,--output", opt->output, "Output HDF5 results table")->required();
-  cmd->add_option("-j,--jobs", opt->jobs,
-                  "Parallel runs (default: cores / --threads; never more)");
+  cmd->add_option("-j,--jobs", opt->jobs, "Parallel runs (default: cores / --threads; never more)");
   cmd->add_option("--threads", opt->threads,
                   "Threads within each run, for sweeps of many-agent scenes (default 1); results "
                   "do not depend on it");
-  cmd->add_option("--shard", opt->shard, "Run only part K of N (K/N, 1 <= K <= N); combine with merge");
+  cmd->add_option("--shard", opt->shard,
+                  "Run only part K of N (K/N, 1 <= K <= N); combine with merge");
   cmd->add_option("--csv", opt->csv, "Also write the table as CSV");
-  cmd->add_option("--traces", opt->traces, "Write a trace per run into this directory (off by default)");
+  cmd->add_option("--traces", opt->traces,
+                  "Write a trace per run into this directory (off by default)");
   cmd->add_option("--decimate", opt->decimate, "Record every K-th step in --traces files");
   cmd->add_flag("-q,--quiet", opt->quiet, "No progress bar and no summary");
   cmd->callback([opt, exit_code]() { *exit_code = RunSweep(*opt); });

@@ -62,8 +62,9 @@ void AddVerifyCommand(CLI::App& app, int* exit_code) {
   cmd->add_flag("--json", opt->json, "Print one JSON object instead of text");
   cmd->add_option("--dc-tolerance", opt->dc_tolerance,
                   "Largest accepted |I + C A^-1 B| (default 5e-3, as in scenarios)");
-  cmd->add_option("--xi-fraction", opt->xi_fraction,
-                  "xi of the Lyapunov bound as a fraction of lambda_min(Q), in [0, 1) (default 0.5)");
+  cmd->add_option(
+      "--xi-fraction", opt->xi_fraction,
+      "xi of the Lyapunov bound as a fraction of lambda_min(Q), in [0, 1) (default 0.5)");
   cmd->callback([opt, exit_code]() { *exit_code = RunVerify(*opt); });
 }
 

@@ -8,7 +8,8 @@
 
 namespace safeqp::app {
 
-std::optional<Scenario> LoadOrReport(const std::string& path, const std::vector<std::string>& sets) {
+std::optional<Scenario> LoadOrReport(const std::string& path,
+                                     const std::vector<std::string>& sets) {
   LoadResult r = LoadScenarioFile(path, sets);
   for (const LoadMessage& w : r.warnings) std::cerr << w.ToString() << "\n";
   for (const LoadMessage& e : r.errors) std::cerr << e.ToString() << "\n";
@@ -26,7 +27,8 @@ std::vector<std::string> NeighborNames(const Scenario& s, int agent) {
   return out;
 }
 
-std::string RowName(const SafetyFilter& filter, const std::vector<std::string>& neighbors, int row) {
+std::string RowName(const SafetyFilter& filter, const std::vector<std::string>& neighbors,
+                    int row) {
   const int m = static_cast<int>(neighbors.size());
   switch (filter.params().type) {
     case FilterType::kConventional:

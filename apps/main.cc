@@ -1,8 +1,7 @@
 // safeqp: QP safety filters for multi-agent systems under uncertain actuation.
 // Exit codes: 0 ok, 1 run failed, 2 bad input (including bad command lines).
-#include <iostream>
-
 #include <CLI/CLI.hpp>
+#include <iostream>
 
 #include "commands.h"
 #include "common.h"
@@ -26,10 +25,12 @@ int main(int argc, char** argv) {
 #else
   // Built without the identification module: say so instead of "unknown command".
   for (const char* name : {"verify", "identify", "replay"}) {
-    CLI::App* cmd = app.add_subcommand(name, "(not built: needs -DSAFEQP_BUILD_IDENT=ON and libceres-dev)");
+    CLI::App* cmd =
+        app.add_subcommand(name, "(not built: needs -DSAFEQP_BUILD_IDENT=ON and libceres-dev)");
     cmd->allow_extras();
     cmd->callback([&exit_code, name]() {
-      std::cerr << "safeqp " << name << ": this safeqp was built without the identification module; "
+      std::cerr << "safeqp " << name
+                << ": this safeqp was built without the identification module; "
                 << "configure with -DSAFEQP_BUILD_IDENT=ON (needs libceres-dev)\n";
       exit_code = safeqp::app::kExitBadInput;
     });

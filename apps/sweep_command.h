@@ -9,9 +9,9 @@ namespace safeqp::app {
 struct SweepOptions {
   std::string sweep;
   std::string output;
-  int jobs = 0;        ///< Parallel runs; 0: cores / threads.
-  int threads = 1;     ///< Threads within each run (jobs x threads <= cores).
-  std::string shard;   ///< "K/N" or "".
+  int jobs = 0;       ///< Parallel runs; 0: cores / threads.
+  int threads = 1;    ///< Threads within each run (jobs x threads <= cores).
+  std::string shard;  ///< "K/N" or "".
   std::string csv;
   std::string traces;  ///< Directory for per-run traces, "" for none.
   int decimate = 1;

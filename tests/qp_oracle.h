@@ -32,13 +32,12 @@
 #ifndef SAFEQP_TESTS_QP_ORACLE_H_
 #define SAFEQP_TESTS_QP_ORACLE_H_
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <limits>
 #include <vector>
-
-#include <Eigen/Dense>
 
 namespace safeqp_test {
 
@@ -53,7 +52,7 @@ struct OracleResult {
   std::vector<int> active;     ///< The accepted S (rows in increasing order).
   std::vector<double> lambda;  ///< Its multipliers.
   double score = std::numeric_limits<double>::infinity();  ///< Worst relative residual.
-  long subsets = 0;            ///< Subsets examined.
+  long subsets = 0;                                        ///< Subsets examined.
 };
 
 namespace oracle_detail {
@@ -141,8 +140,7 @@ inline double ScoreSubset(int n, int m, const double* G, const double* h, const 
 }  // namespace oracle_detail
 
 /// Brute-force solution of the QP (see file comment). G is m x n row-major.
-inline OracleResult OracleSolve(int n, int m, const double* G, const double* h,
-                                const double* q) {
+inline OracleResult OracleSolve(int n, int m, const double* G, const double* h, const double* q) {
   OracleResult best;
   std::array<int, 4> s{};
   std::array<double, 4> x{}, lambda{};

@@ -7,29 +7,28 @@
 //   - the discretised system identified from the opaque model by stepping unit
 //     vectors (x_{k+1} = Phi x_k is linear in (z, v*)), which exposes its poles and
 //     its DC gain without looking inside the model.
+#include <Eigen/Dense>
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <complex>
 #include <limits>
 #include <memory>
 #include <random>
 #include <string>
-#include <vector>
-
-#include <Eigen/Dense>
-#include <catch2/catch.hpp>
 #include <unsupported/Eigen/MatrixFunctions>
+#include <vector>
 
 #include "safeqp/core/actuation.h"
 
 namespace {
 
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
 using safeqp::ActuationModel;
 using safeqp::ActuationSpec;
 using safeqp::ActuationStepper;
 using safeqp::Problems;
-using Eigen::MatrixXd;
-using Eigen::VectorXd;
 
 bool HasProblem(const Problems& ps, const std::string& path, const std::string& fragment = "") {
   for (const auto& p : ps) {
@@ -213,7 +212,8 @@ TEST_CASE("First-order lag ZOH step matches the closed-form response", "[sim][ac
   CHECK(worst_p < 1e-12);
 }
 
-TEST_CASE("First-order lag axes are independent with their own time constants", "[sim][actuation]") {
+TEST_CASE("First-order lag axes are independent with their own time constants",
+          "[sim][actuation]") {
   const VectorXd tau = (VectorXd(3) << 0.1, 0.5, 2.0).finished();
   auto model = safeqp::MakeFirstOrderModel(tau);
   const double dt = 0.02;
@@ -267,7 +267,8 @@ TEST_CASE("Linear ZOH with complex poles matches a fine RK4 integration", "[sim]
   }
 }
 
-TEST_CASE("Crazyflie ZOH (8 states, 2 outputs) matches a fine RK4 integration", "[sim][actuation]") {
+TEST_CASE("Crazyflie ZOH (8 states, 2 outputs) matches a fine RK4 integration",
+          "[sim][actuation]") {
   MatrixXd A, B, C;
   SpecCrazyflie(&A, &B, &C);
   auto model = safeqp::MakeLinearModel(A, B, C);
@@ -303,7 +304,8 @@ TEST_CASE("Crazyflie A is Hurwitz with the poles of its 2x2 blocks", "[sim][actu
   safeqp::CrazyflieModel(&A, &B, &C);
   // [a b; -b a] has eigenvalues a +- b i.
   std::vector<std::complex<double>> expected;
-  for (auto ab : {std::pair<double, double>{-1.58, 2.92}, {-2.68, 7.18}, {-2.56, 6.86}, {-2.14, 3.71}}) {
+  for (auto ab :
+       {std::pair<double, double>{-1.58, 2.92}, {-2.68, 7.18}, {-2.56, 6.86}, {-2.14, 3.71}}) {
     expected.emplace_back(ab.first, ab.second);
     expected.emplace_back(ab.first, -ab.second);
   }
@@ -338,7 +340,8 @@ TEST_CASE("Crazyflie DC gain residual is of order 1e-3", "[sim][actuation]") {
   CHECK(got < 5e-3);  // SPEC: "of order 1e-3"; the default dc_gain_tolerance
 }
 
-TEST_CASE("DcGainResidual is zero for exact unit DC gain and |g - 1| for a scaled one", "[sim][actuation]") {
+TEST_CASE("DcGainResidual is zero for exact unit DC gain and |g - 1| for a scaled one",
+          "[sim][actuation]") {
   MatrixXd A(2, 2), B(2, 2), C = MatrixXd::Identity(2, 2);
   A << -2.0, 0.0, 0.0, -5.0;
   B = -A;  // C A^-1 B = -I
@@ -396,7 +399,8 @@ TEST_CASE("ValidateLinear reports wrong shapes and non-finite entries", "[sim][a
 // ---------------------------------------------------------------------------
 // SteadyState.
 
-TEST_CASE("Linear SteadyState outputs v0 and is an equilibrium for the implied input", "[sim][actuation]") {
+TEST_CASE("Linear SteadyState outputs v0 and is an equilibrium for the implied input",
+          "[sim][actuation]") {
   // A non-unit DC gain, 3 states, 2 outputs.
   MatrixXd A(3, 3), B(3, 2), C(2, 3);
   A << -1.0, 2.0, 0.0, -2.0, -1.0, 0.5, 0.0, 0.0, -3.0;
@@ -487,8 +491,8 @@ TEST_CASE("Unit-DC-gain SteadyState is held by the input u = v0", "[sim][actuati
 
 TEST_CASE("Saturated lag RK4 matches the piecewise closed form", "[sim][actuation]") {
   const double tau = 0.25, vmax = 1.5, amax = 3.0;
-  auto model = safeqp::MakeSaturatedLagModel(VectorXd::Constant(1, tau), VectorXd::Constant(1, vmax),
-                                             VectorXd::Constant(1, amax));
+  auto model = safeqp::MakeSaturatedLagModel(
+      VectorXd::Constant(1, tau), VectorXd::Constant(1, vmax), VectorXd::Constant(1, amax));
   CHECK(std::string(model->kind()) == "saturated_lag");
   struct Case {
     double v0, v_star;
@@ -541,8 +545,8 @@ TEST_CASE("Saturated lag RK4 is fourth order where no limit switches", "[sim][ac
 
 TEST_CASE("Saturated lag respects vmax and amax", "[sim][actuation]") {
   const double tau = 0.2, vmax = 1.0, amax = 4.0;
-  auto model = safeqp::MakeSaturatedLagModel(VectorXd::Constant(2, tau), VectorXd::Constant(2, vmax),
-                                             VectorXd::Constant(2, amax));
+  auto model = safeqp::MakeSaturatedLagModel(
+      VectorXd::Constant(2, tau), VectorXd::Constant(2, vmax), VectorXd::Constant(2, amax));
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> cmd(-5.0, 5.0);
   for (double dt : {1e-3, 1e-2, 0.1}) {
@@ -611,7 +615,8 @@ TEST_CASE("ActuationSpec::Validate accepts the paper's models", "[sim][actuation
   CHECK(sl.Validate(2).empty());
 }
 
-TEST_CASE("ActuationSpec::Validate reports DC gain failures with the residual", "[sim][actuation]") {
+TEST_CASE("ActuationSpec::Validate reports DC gain failures with the residual",
+          "[sim][actuation]") {
   ActuationSpec s = CrazyflieSpec();
   s.dc_gain_tolerance = 1e-4;
   Problems ps = s.Validate(2);
@@ -627,7 +632,8 @@ TEST_CASE("ActuationSpec::Validate reports DC gain failures with the residual", 
   CHECK(!safeqp::HasErrors(ps));
 }
 
-TEST_CASE("ActuationSpec::Validate reports misplaced and negative uncertainty", "[sim][actuation]") {
+TEST_CASE("ActuationSpec::Validate reports misplaced and negative uncertainty",
+          "[sim][actuation]") {
   ActuationSpec ideal;
   ideal.time_scale_sigma = 0.1;
   CHECK(HasProblem(ideal.Validate(2), "uncertainty.time_scale_sigma", "ideal"));
@@ -688,7 +694,8 @@ TEST_CASE("ActuationSpec::Build without uncertainty is the nominal model", "[sim
   CHECK(id.Cout == C);
 }
 
-TEST_CASE("ActuationSpec::Build draws are reproducible per seed and differ between seeds", "[sim][actuation]") {
+TEST_CASE("ActuationSpec::Build draws are reproducible per seed and differ between seeds",
+          "[sim][actuation]") {
   ActuationSpec s = CrazyflieSpec();
   s.time_scale_sigma = 0.2;
   s.gain_sigma = 0.05;

@@ -24,7 +24,6 @@ namespace {
 using Catch::Matchers::Contains;
 using Catch::Matchers::StartsWith;
 
-
 /// The JSON object of run `name` in `run --json` output (up to the next run).
 std::string RunObject(const std::string& json, const std::string& name) {
   const std::string key = "{\"name\":\"" + name + "\"";
@@ -298,7 +297,8 @@ TEST_CASE("An unwritable output path exits 1 with a clear message", "[cli]") {
 
 }  // namespace
 
-TEST_CASE("reproduce: every claim of the paper holds and every result file is written", "[cli][slow]") {
+TEST_CASE("reproduce: every claim of the paper holds and every result file is written",
+          "[cli][slow]") {
   Sandbox box;
   const Result r = box.Run({"reproduce", "-o", "results", "--no-plots"});
   INFO(Show(r));
@@ -310,7 +310,9 @@ TEST_CASE("reproduce: every claim of the paper holds and every result file is wr
   // start-position sweep) and, with the identification module, Sec. VI-A's.
   const std::string claims = summary.substr(summary.find("## Claims"));
   long rows = 0;
-  for (std::size_t at = claims.find("\n| "); at != std::string::npos; at = claims.find("\n| ", at + 1)) ++rows;
+  for (std::size_t at = claims.find("\n| "); at != std::string::npos;
+       at = claims.find("\n| ", at + 1))
+    ++rows;
   rows -= 1;  // Header row.
 #ifdef SAFEQP_WITH_IDENT
   CHECK(rows == 16);
@@ -331,9 +333,9 @@ TEST_CASE("reproduce: every claim of the paper holds and every result file is wr
   for (const char* stem : {"crazyflie_identified", "crazyflie_identified_diagonal"}) {
     const fs::path model = box.work() / "results" / (std::string(stem) + ".yaml");
     REQUIRE(fs::exists(model));
-    const Result run = box.Run({"run", SourcePath("scenarios/paper/sec6b.yaml"), "-o", std::string(stem) + ".h5",
-                                "--set", "simulation.duration=1", "--set",
-                                "agents[0].actuation.model=" + model.string()});
+    const Result run = box.Run({"run", SourcePath("scenarios/paper/sec6b.yaml"), "-o",
+                                std::string(stem) + ".h5", "--set", "simulation.duration=1",
+                                "--set", "agents[0].actuation.model=" + model.string()});
     INFO(Show(run));
     CHECK(run.code == 0);
   }

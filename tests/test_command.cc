@@ -1,22 +1,21 @@
 // Primary controllers (core/command.h): every reference and command against its
 // closed form or a finite difference, and the Sec. VI-C references of SPEC
 // section 5 as loaded from scenarios/paper/sec6c.yaml.
+#include <Eigen/Core>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <limits>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
-#include <catch2/catch.hpp>
 
 #include "safeqp/core/command.h"
 #include "safeqp/io/scenario_loader.h"
 
 namespace {
 
+using Eigen::VectorXd;
 using safeqp::CommandSpec;
 using safeqp::Problems;
-using Eigen::VectorXd;
 
 constexpr double kPi = 3.14159265358979323846;
 
@@ -149,7 +148,8 @@ TEST_CASE("Sec. VI-C references of sec6c.yaml are the paper's", "[sim][command]"
   // SPEC section 5: c = cos(2 pi t / 15), p^r_1 = -[c, c], p^r_2 = [c - 0.23, c + 0.23],
   // p^r_3 = [c + 0.23, c - 0.23]; v^c_i = -1.7 (p_i - p^r_i) + dp^r_i/dt.
   auto expected = [](int i, double t, double* pr, double* dpr) {
-    const double c = std::cos(2 * kPi * t / 15.0), dc = -2 * kPi / 15.0 * std::sin(2 * kPi * t / 15.0);
+    const double c = std::cos(2 * kPi * t / 15.0),
+                 dc = -2 * kPi / 15.0 * std::sin(2 * kPi * t / 15.0);
     const double off[3][2] = {{0, 0}, {-0.23, 0.23}, {0.23, -0.23}};
     const double sign = i == 0 ? -1.0 : 1.0;
     for (int a = 0; a < 2; ++a) {
@@ -172,7 +172,8 @@ TEST_CASE("Sec. VI-C references of sec6c.yaml are the paper's", "[sim][command]"
       }
       const double p[2] = {0.1 * i, -0.2};
       c.Evaluate(t, p, v);
-      for (int a = 0; a < 2; ++a) CHECK(v[a] == Approx(-1.7 * (p[a] - er[a]) + edr[a]).margin(1e-13));
+      for (int a = 0; a < 2; ++a)
+        CHECK(v[a] == Approx(-1.7 * (p[a] - er[a]) + edr[a]).margin(1e-13));
     }
     // The agents start on their references.
     expected(i, 0.0, er, edr);

@@ -2,7 +2,9 @@
 // core/thread_pool.h): results bitwise the same for every thread count, exact
 // culling against the unculled engine over whole runs, and the metrics
 // observer on its own against a brute-force double loop over pairs.
+#include <Eigen/Core>
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -10,9 +12,6 @@
 #include <random>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
-#include <catch2/catch.hpp>
 
 #include "safeqp/core/actuation.h"
 #include "safeqp/core/run_metrics.h"
@@ -22,6 +21,7 @@
 
 namespace {
 
+using Eigen::VectorXd;
 using safeqp::CommandSpec;
 using safeqp::CullingConfig;
 using safeqp::ExecutionOptions;
@@ -33,7 +33,6 @@ using safeqp::SafetyFilter;
 using safeqp::SimAgent;
 using safeqp::SimulationConfig;
 using safeqp::SimWorld;
-using Eigen::VectorXd;
 
 // A crowd of `na` agents on a jittered grid of spacing `spacing` (m) with goals
 // mirrored through the origin, `no` obstacles, ideal or first-order actuation.
@@ -155,8 +154,7 @@ TEST_CASE("ThreadPool::ParallelFor covers every index once in fixed blocks", "[e
   }
 }
 
-TEST_CASE("Simulate gives bitwise the same trace and metrics for 1, 2 and 3 threads",
-          "[engine]") {
+TEST_CASE("Simulate gives bitwise the same trace and metrics for 1, 2 and 3 threads", "[engine]") {
   for (int dim : {2, 3}) {
     for (FilterType type : {FilterType::kConventional, FilterType::kRp, FilterType::kRprf}) {
       const SimWorld w = Crowd(dim == 2 ? 90 : 64, 3, dim, 1.0, 7u + dim, /*lag=*/true);
@@ -273,7 +271,8 @@ TEST_CASE("RunMetrics: distances, pairs and collision match a brute-force pair l
   std::vector<double> p(na * n), v(na * n, 0.0), vs(na * n, 0.0), d2(na);
   std::vector<int> nearest(na);
   auto name = [&](int i, int j) {
-    return w.agents[i].name + "-" + (j < na ? w.agents[j].name : "obstacle " + w.obstacle_names[j - na]);
+    return w.agents[i].name + "-" +
+           (j < na ? w.agents[j].name : "obstacle " + w.obstacle_names[j - na]);
   };
   for (int step = 0; step < 200; ++step) {
     for (double& x : p) x = U(rng);
@@ -286,7 +285,8 @@ TEST_CASE("RunMetrics: distances, pairs and collision match a brute-force pair l
       for (int j = 0; j < na + no; ++j) {
         if (j == i) continue;
         const double* q = j < na ? &p[j * n] : &w.obstacles[(j - na) * n];
-        const double e = (p[i * n] - q[0]) * (p[i * n] - q[0]) + (p[i * n + 1] - q[1]) * (p[i * n + 1] - q[1]);
+        const double e =
+            (p[i * n] - q[0]) * (p[i * n] - q[0]) + (p[i * n + 1] - q[1]) * (p[i * n + 1] - q[1]);
         if (e < d2[i]) {
           d2[i] = e;
           nearest[i] = j;
@@ -320,8 +320,9 @@ TEST_CASE("RunMetrics: control figures follow SPEC section 6", "[engine][metrics
   const double dtc = 0.02;
   safeqp::RunMetrics m(w, dtc, &sum);
   // Agent 0 jumps by 0.3 then 0.4 (3-4-5), agent 1 stalls, agent 2 brakes at the 2nd update.
-  const std::vector<std::vector<double>> vstar = {
-      {1.0, 0.0, 0.01, 0.0, 1.0, 1.0}, {1.3, 0.0, 0.0, 0.01, 0.0, 0.0}, {1.3, 0.4, 0.0, 0.0, 0.0, 0.0}};
+  const std::vector<std::vector<double>> vstar = {{1.0, 0.0, 0.01, 0.0, 1.0, 1.0},
+                                                  {1.3, 0.0, 0.0, 0.01, 0.0, 0.0},
+                                                  {1.3, 0.4, 0.0, 0.0, 0.0, 0.0}};
   const std::vector<double> vc = {1.0, 0.0, 1.0, 0.0, 1.0, 1.0};
   const std::vector<std::int8_t> st0 = {0, 0, 0}, st1 = {0, 0, 2};
   const std::vector<int> it = {1, 2, 3};

@@ -1,9 +1,8 @@
 // Bad input of the many-agent engine's knobs (simulation.culling, --threads)
 // and the promise that `run --threads K` writes the same numbers for every K.
+#include <catch2/catch.hpp>
 #include <string>
 #include <vector>
-
-#include <catch2/catch.hpp>
 
 #include "cli_sandbox.h"
 #include "safeqp/io/scenario_loader.h"
@@ -54,12 +53,13 @@ TEST_CASE("simulation.culling errors are located and say what is allowed", "[eng
   struct Case {
     std::string extra, fragment;
   };
-  for (const Case& c : {Case{", culling: nearest", "unknown culling mode 'nearest'; valid choices"},
-                        Case{", culling: {mode: exact, near_radius: 0.3}",
-                             "simulation.culling.near_radius: must be 0 (automatic) or a number > D_s = 0.4"},
-                        Case{", culling: {mode: exact, near_radius: -1}", "near_radius"},
-                        Case{", culling: {radius: 2}", "unknown key 'radius'"},
-                        Case{", culling: [exact]", "culling"}}) {
+  for (const Case& c :
+       {Case{", culling: nearest", "unknown culling mode 'nearest'; valid choices"},
+        Case{", culling: {mode: exact, near_radius: 0.3}",
+             "simulation.culling.near_radius: must be 0 (automatic) or a number > D_s = 0.4"},
+        Case{", culling: {mode: exact, near_radius: -1}", "near_radius"},
+        Case{", culling: {radius: 2}", "unknown key 'radius'"},
+        Case{", culling: [exact]", "culling"}}) {
     const auto r = safeqp::LoadScenarioString(Scenario(c.extra), "s.yaml");
     INFO(c.extra << "\n" << Errors(r));
     CHECK_FALSE(r.ok());
@@ -69,9 +69,7 @@ TEST_CASE("simulation.culling errors are located and say what is allowed", "[eng
 
 TEST_CASE("run --threads rejects counts outside [0, 256] with exit 2", "[engine][cli]") {
   Sandbox box;
-  {
-    std::ofstream(box.work() / "s.yaml") << Scenario("");
-  }
+  { std::ofstream(box.work() / "s.yaml") << Scenario(""); }
   for (const std::string bad : {"-1", "257", "two"}) {
     const Result r = box.Run({"run", "s.yaml", "-o", "out.h5", "--threads", bad});
     INFO(Show(r));
@@ -83,9 +81,7 @@ TEST_CASE("run --threads rejects counts outside [0, 256] with exit 2", "[engine]
 
 TEST_CASE("run --threads K prints the same metrics for K = 1, 2 and 3", "[engine][cli]") {
   Sandbox box;
-  {
-    std::ofstream(box.work() / "s.yaml") << Scenario("");
-  }
+  { std::ofstream(box.work() / "s.yaml") << Scenario(""); }
   std::string first;
   for (const std::string k : {"1", "2", "3"}) {
     const Result r = box.Run({"run", "s.yaml", "-o", "out" + k + ".h5", "--threads", k, "--json"});

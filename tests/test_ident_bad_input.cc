@@ -2,10 +2,9 @@
 // identification/data/bad/, each config names its defect): every case is a
 // clear error naming the file, line and column, or a documented warning with
 // the identification still carried out; never a crash, never a silent model.
+#include <catch2/catch.hpp>
 #include <string>
 #include <vector>
-
-#include <catch2/catch.hpp>
 
 #include "safeqp/ident/identify.h"
 #include "safeqp/ident/model_file.h"
@@ -16,7 +15,9 @@ using Catch::Matchers::Contains;
 using safeqp::LoadMessage;
 using namespace safeqp::ident;
 
-std::string Bad(const std::string& name) { return std::string(SAFEQP_SOURCE_DIR) + "/identification/data/bad/" + name; }
+std::string Bad(const std::string& name) {
+  return std::string(SAFEQP_SOURCE_DIR) + "/identification/data/bad/" + name;
+}
 
 struct Outcome {
   int rc = -1;  ///< 0 identified, 2 bad input; -2 the config itself was refused.
@@ -44,7 +45,8 @@ Outcome IdentifyFixture(const std::string& config) {
 TEST_CASE("identify: a missing column is an error listing the available ones", "[ident]") {
   const Outcome o = IdentifyFixture("missing_column.yaml");
   CHECK(o.rc == 2);
-  CHECK_THAT(o.errors, Contains("good.txt:1: no column named 'pz'; the columns are: t, ux, uy, px, py"));
+  CHECK_THAT(o.errors,
+             Contains("good.txt:1: no column named 'pz'; the columns are: t, ux, uy, px, py"));
 }
 
 TEST_CASE("identify: a non-numeric field is an error at its line and column", "[ident]") {
@@ -56,7 +58,8 @@ TEST_CASE("identify: a non-numeric field is an error at its line and column", "[
 TEST_CASE("identify: time that does not increase is an error at its line", "[ident]") {
   const Outcome o = IdentifyFixture("time_not_increasing.yaml");
   CHECK(o.rc == 2);
-  CHECK_THAT(o.errors, Contains("time_not_increasing.txt:32:1: column 1 't': time is not increasing"));
+  CHECK_THAT(o.errors,
+             Contains("time_not_increasing.txt:32:1: column 1 't': time is not increasing"));
 }
 
 TEST_CASE("identify: a constant input is refused as not exciting", "[ident]") {
@@ -66,11 +69,13 @@ TEST_CASE("identify: a constant input is refused as not exciting", "[ident]") {
   CHECK_THAT(o.errors, Contains("does not excite"));
 }
 
-TEST_CASE("identify: NaN rows are dropped with a located warning, or refused on request", "[ident]") {
+TEST_CASE("identify: NaN rows are dropped with a located warning, or refused on request",
+          "[ident]") {
   const Outcome dropped = IdentifyFixture("nan_rows.yaml");
   CHECK(dropped.rc <= 1);
   CHECK(dropped.errors.empty());
-  CHECK_THAT(dropped.warnings, Contains("nan_rows.txt:27:4: warning: column 4 'px': 2 row(s) with an empty or NaN"));
+  CHECK_THAT(dropped.warnings,
+             Contains("nan_rows.txt:27:4: warning: column 4 'px': 2 row(s) with an empty or NaN"));
   const Outcome refused = IdentifyFixture("nan_rows_error.yaml");
   CHECK(refused.rc == 2);
   CHECK_THAT(refused.errors, Contains("nan_rows.txt:27:4: column 4 'px': empty or NaN value"));
@@ -97,9 +102,11 @@ TEST_CASE("identify: malformed files and configs are located errors", "[ident]")
       {"missing_file.yaml", 2, "does_not_exist.txt: cannot open data file"},
       {"no_estimation_rows.yaml", 2, "no estimation data"},
       {"overlapping_split.yaml", 2, "good.txt:23: 19 row(s) match both split.estimation (t < 2)"},
-      {"bad_filter.yaml", -2, "bad_filter.yaml:8:11: data.filter: at character 4 of \"t >> 1\": expected a number"},
+      {"bad_filter.yaml", -2,
+       "bad_filter.yaml:8:11: data.filter: at character 4 of \"t >> 1\": expected a number"},
       {"unknown_key.yaml", -2, "unknown_key.yaml:8:3: data.colour: unknown key 'colour'"},
-      {"select_twice.yaml", -2, "select_twice.yaml:9:48: model.selection: give either select or selection"},
+      {"select_twice.yaml", -2,
+       "select_twice.yaml:9:48: model.selection: give either select or selection"},
       {"bad_starts.yaml", -2, "bad_starts.yaml:8:27: model.starts: must be an integer in [1, 8]"},
   };
   for (const Case& c : cases) {
@@ -117,7 +124,8 @@ TEST_CASE("verify: malformed model files are located errors", "[ident]") {
   };
   const Case cases[] = {
       {"ragged_model.yaml", "ragged_model.yaml:4:5: A[1]: has 1 entries but row 0 has 2"},
-      {"non_numeric_model.yaml", "non_numeric_model.yaml:3:6: B[0][0]: expected a number, got 'one'"},
+      {"non_numeric_model.yaml",
+       "non_numeric_model.yaml:3:6: B[0][0]: expected a number, got 'one'"},
       {"shape_model.yaml", "shape_model.yaml:3:4: B: must be 1x1"},
       {"does_not_exist.yaml", "does_not_exist.yaml: cannot open file"},
   };

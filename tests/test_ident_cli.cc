@@ -4,15 +4,14 @@
 #include <hdf5.h>
 #include <sys/wait.h>
 
+#include <Eigen/Dense>
+#include <catch2/catch.hpp>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
 #include <vector>
-
-#include <Eigen/Dense>
-#include <catch2/catch.hpp>
 
 #include "cli_sandbox.h"
 #include "safeqp/core/actuation.h"
@@ -65,8 +64,8 @@ TEST_CASE("cli verify: exit 1 for a model failing Assumption 1, 2 for a bad file
 
 TEST_CASE("cli identify: writes a loadable model and an HDF5 report", "[ident]") {
   Sandbox box;
-  const Result r = box.Run({"identify", SourcePath("identification/data/synthetic_clean.yaml"), "-o", "model.yaml",
-                            "--report", "report.h5"});
+  const Result r = box.Run({"identify", SourcePath("identification/data/synthetic_clean.yaml"),
+                            "-o", "model.yaml", "--report", "report.h5"});
   INFO(r.out << r.err);
   REQUIRE(r.code == 0);
   CHECK_THAT(r.out, Contains("model written to model.yaml"));
@@ -79,7 +78,8 @@ TEST_CASE("cli identify: writes a loadable model and an HDF5 report", "[ident]")
   CHECK(H5Has(box.work() / "report.h5", "/model/A"));
   const Result run = box.Run({"verify", "model.yaml", "--json"});
   CHECK(run.code == 0);
-  const Result bad = box.Run({"identify", SourcePath("identification/data/bad/non_numeric.yaml"), "-o", "x.yaml"});
+  const Result bad =
+      box.Run({"identify", SourcePath("identification/data/bad/non_numeric.yaml"), "-o", "x.yaml"});
   CHECK(bad.code == 2);
   CHECK_THAT(bad.err, Contains("non_numeric.txt:19:3"));
   CHECK_FALSE(fs::exists(box.work() / "x.yaml"));
@@ -90,8 +90,10 @@ TEST_CASE("cli identify: recovers the model from a trace written by safeqp run",
   // over each 0.05 s control period and recorded at it, so the log is exact.
   Sandbox box;
   std::ostringstream sc;
-  sc << "name: ident_trace\nsafety: {D: 0.2, D_s: 0.3}\nagents:\n  - name: q\n    position: [0, 0]\n"
-     << "    command:\n      type: tracking\n      gain: 2\n      reference:\n        type: waypoints\n"
+  sc << "name: ident_trace\nsafety: {D: 0.2, D_s: 0.3}\nagents:\n  - name: q\n    position: [0, "
+        "0]\n"
+     << "    command:\n      type: tracking\n      gain: 2\n      reference:\n        type: "
+        "waypoints\n"
      << "        points: [";
   unsigned seed = 12345;
   auto rnd = [&] {
@@ -102,7 +104,8 @@ TEST_CASE("cli identify: recovers the model from a trace written by safeqp run",
     sc << (k ? ", " : "") << "{t: " << 0.8 * k << ", position: [" << rnd() << ", " << rnd() << "]}";
   }
   sc << "]\n"
-     << "    actuation: {type: linear, model: " << SourcePath("scenarios/models/crazyflie.yaml") << "}\n"
+     << "    actuation: {type: linear, model: " << SourcePath("scenarios/models/crazyflie.yaml")
+     << "}\n"
      << "filters:\n  - {name: rp, type: rp, delta: 100}\n"
      << "simulation: {dt: 0.001, dt_control: 0.05, duration: 19, record_every: 50}\n";
   std::ofstream(box.work() / "trace.yaml") << sc.str();
@@ -124,7 +127,8 @@ TEST_CASE("cli identify: recovers the model from a trace written by safeqp run",
   const Eigen::VectorXcd t = A.eigenvalues(), e = m.A.eigenvalues();
   for (int i = 0; i < t.size(); ++i) {
     double best = INFINITY;
-    for (int j = 0; j < e.size(); ++j) best = std::min(best, std::abs(t[i] - e[j]) / std::abs(t[i]));
+    for (int j = 0; j < e.size(); ++j)
+      best = std::min(best, std::abs(t[i] - e[j]) / std::abs(t[i]));
     CHECK(best < 1e-3);
   }
 }

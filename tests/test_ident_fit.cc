@@ -4,20 +4,19 @@
 // (identification/data, made by tools/make_synthetic_log.py with an exact
 // simulation), the noise floor, and the real flight log of the paper against
 // the paper's own model.
+#include <unistd.h>
+
+#include <Eigen/Dense>
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <complex>
 #include <cstdio>
 #include <random>
 #include <string>
 #include <tuple>
-#include <vector>
-
-#include <unistd.h>
-
-#include <Eigen/Dense>
-#include <catch2/catch.hpp>
 #include <unsupported/Eigen/MatrixFunctions>
+#include <vector>
 
 #include "safeqp/core/actuation.h"
 #include "safeqp/ident/evaluate.h"
@@ -54,7 +53,8 @@ IdentifyReport Run(const IdentConfig& c, bool allow_unconverged = false) {
   for (const auto& e : errors) INFO(e.ToString());
   REQUIRE(rc == 0);
   for (const OrderResult& o : r.orders) {
-    INFO("order " << o.order << " axis " << o.axis << ": " << o.fit.status << ", " << o.fit.termination);
+    INFO("order " << o.order << " axis " << o.axis << ": " << o.fit.status << ", "
+                  << o.fit.termination);
     REQUIRE(o.ok);
     if (!allow_unconverged) CHECK(o.fit.status == "converged");
   }
@@ -67,7 +67,8 @@ double WorstPoleError(const MatrixXd& A_true, const MatrixXd& A_id) {
   double worst = 0.0;
   for (int i = 0; i < t.size(); ++i) {
     double best = INFINITY;
-    for (int j = 0; j < e.size(); ++j) best = std::min(best, std::abs(t[i] - e[j]) / std::abs(t[i]));
+    for (int j = 0; j < e.size(); ++j)
+      best = std::min(best, std::abs(t[i] - e[j]) / std::abs(t[i]));
     worst = std::max(worst, best);
   }
   return worst;
@@ -118,7 +119,8 @@ double RelErr(int n, const double* x, const MatL& ref) {
   return static_cast<double>(std::sqrt(e / std::max(r, 1e-300L)));
 }
 
-TEST_CASE("closed-form block discretisation equals the matrix exponential for any step", "[ident]") {
+TEST_CASE("closed-form block discretisation equals the matrix exponential for any step",
+          "[ident]") {
   // Random blocks of the parameterisation (s = sigma + e^a, q = e^b - e^{2a}:
   // complex pairs, real pairs far apart, near-coincident poles) and steps over
   // eight decades, |lambda| h up to 20.
@@ -158,15 +160,16 @@ TEST_CASE("closed-form block discretisation equals the matrix exponential for an
       for (int k = 0; k < 3; ++k) {
         const MatL fd = (P[k] - Mn[k]) / (2 * step);
         const double e = RelErr(n, par == 0 ? bs.ds[k] : bs.dq[k], fd);
-        INFO("n " << n << " s " << s << " q " << q << " h " << h << " d/d" << (par ? "q" : "s") << " of " << k);
+        INFO("n " << n << " s " << s << " q " << q << " h " << h << " d/d" << (par ? "q" : "s")
+                  << " of " << k);
         CHECK(e < 1e-7);
         (par == 0 ? worst_ds : worst_dq) = std::max(par == 0 ? worst_ds : worst_dq, e);
       }
     }
   }
   for (int r : regimes) CHECK(r > 100);  // every branch of the closed form was exercised
-  WARN("worst relative errors: Phi " << worst[0] << ", G1 " << worst[1] << ", G2 " << worst[2] << "; d/ds "
-                                     << worst_ds << ", d/dq " << worst_dq);
+  WARN("worst relative errors: Phi " << worst[0] << ", G1 " << worst[1] << ", G2 " << worst[2]
+                                     << "; d/ds " << worst_ds << ", d/dq " << worst_dq);
 }
 
 TEST_CASE("modal simulation equals the core's matrix-exponential ZOH on uneven steps", "[ident]") {
@@ -180,7 +183,8 @@ TEST_CASE("modal simulation equals the core's matrix-exponential ZOH on uneven s
       s.position = position;
       s.offset = offset;
       s.sigma_min = 0.01;
-      s.blocks = std::vector<int>{2, 2, 1, 2};  // a complex pair, a real pair, a real mode, a fast pair
+      s.blocks =
+          std::vector<int>{2, 2, 1, 2};  // a complex pair, a real pair, a real mode, a fast pair
       std::vector<double> theta(s.num_params());
       for (double& v : theta) v = U(rng);
       theta[0] = std::log(1.5), theta[1] = std::log(40.0);    // -1.51 +/- 6.2i
@@ -228,8 +232,9 @@ TEST_CASE("the unit-DC-gain projection makes C A^-1 B = -I exactly", "[ident]") 
 }
 
 TEST_CASE("a pair block represents complex and real poles, always Hurwitz", "[ident]") {
-  for (const auto& [re1, re2, im] : {std::tuple<double, double, double>{-2.0, -2.0, 5.0}, {-0.5, -7.0, 0.0},
-                                      {-3.0, -3.0000001, 0.0}}) {
+  for (const auto& [re1, re2, im] : {std::tuple<double, double, double>{-2.0, -2.0, 5.0},
+                                     {-0.5, -7.0, 0.0},
+                                     {-3.0, -3.0000001, 0.0}}) {
     ModalStructure s;
     s.blocks = std::vector<int>{2};
     s.sigma_min = 0.1;
@@ -342,7 +347,8 @@ TEST_CASE("with measurement noise the fit reaches the noise floor", "[ident]") {
   const Evaluation& truth = r.compared[0].eval;
   const Evaluation& id = r.best().eval;
   for (int a = 0; a < 2; ++a) {
-    const double floor_est = truth.set[0].velocity[a].Fit(), floor_val = truth.set[1].velocity[a].Fit();
+    const double floor_est = truth.set[0].velocity[a].Fit(),
+                 floor_val = truth.set[1].velocity[a].Fit();
     INFO("output " << a << ": floor " << floor_est << " / " << floor_val);
     CHECK(floor_est > 85.0);
     CHECK(floor_est < 99.0);
@@ -367,7 +373,8 @@ TEST_CASE("the identified model file loads into a scenario", "[ident]") {
   const std::string scenario =
       "name: identified_model\nsafety: {D: 0.6, D_s: 0.65}\nagents:\n  - position: [-2, 2]\n"
       "    command: {type: constant, velocity: [1, -1]}\n"
-      "    actuation: {type: linear, model: " + path + "}\nfilters:\n  - type: rprf\n";
+      "    actuation: {type: linear, model: " +
+      path + "}\nfilters:\n  - type: rprf\n";
   const safeqp::LoadResult lr = safeqp::LoadScenarioString(scenario);
   for (const auto& e : lr.errors) INFO(e.ToString());
   CHECK(lr.ok());

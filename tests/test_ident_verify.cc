@@ -10,11 +10,10 @@
 //   - the Lyapunov solver by its residual on non-normal matrices;
 //   - the Crazyflie model of SPEC section 4 by an independent brute-force
 //     frequency sweep and a fine trapezoidal integration.
-#include <cmath>
-#include <string>
-
 #include <Eigen/Dense>
 #include <catch2/catch.hpp>
+#include <cmath>
+#include <string>
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include "safeqp/core/actuation.h"
@@ -186,7 +185,8 @@ TEST_CASE("verify: Crazyflie model against a brute-force sweep and integration",
     const double w = 50.0 * i / 100000;
     Eigen::MatrixXcd S = -A.cast<std::complex<double>>();
     S.diagonal().array() += std::complex<double>(0, w);
-    const Eigen::MatrixXcd H = Cz.cast<std::complex<double>>() * S.inverse() * B.cast<std::complex<double>>();
+    const Eigen::MatrixXcd H =
+        Cz.cast<std::complex<double>>() * S.inverse() * B.cast<std::complex<double>>();
     brute = std::max(brute, Eigen::JacobiSVD<Eigen::MatrixXcd>(H).singularValues()(0));
   }
   CHECK(r.hinf.value >= brute * (1 - 1e-12));

@@ -39,6 +39,7 @@
 // Random configurations come from fixed-seed std::mt19937_64 generators.
 #include <algorithm>
 #include <array>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <functional>
 #include <iomanip>
@@ -48,8 +49,6 @@
 #include <sstream>
 #include <string>
 #include <vector>
-
-#include <catch2/catch.hpp>
 
 #include "alloc_counter.h"
 #include "qp_oracle.h"

@@ -1,12 +1,11 @@
 // Positive bases A^r (core/positive_basis.h): the conditions of SPEC section 3
 // ([eq.condition.Api], [eq.condition.J]) on the paper's odd polygons, the
 // 3-D Fibonacci lattice, and bases built to violate one condition each.
+#include <Eigen/Dense>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <string>
 #include <vector>
-
-#include <Eigen/Dense>
-#include <catch2/catch.hpp>
 
 #include "safeqp/core/positive_basis.h"
 
@@ -167,10 +166,10 @@ TEST_CASE("StrictlyInCone accepts interior directions only", "[basis]") {
   Eigen::MatrixXd S(2, 2);
   S << s, 0.1 * s, s, -0.1 * s;
   CHECK(StrictlyInCone(Eigen::Vector2d(1, 0), S));
-  CHECK(StrictlyInCone(Eigen::Vector2d(5, 0.2), S));  // scale does not matter
+  CHECK(StrictlyInCone(Eigen::Vector2d(5, 0.2), S));            // scale does not matter
   CHECK_FALSE(StrictlyInCone(Eigen::Vector2d(s, 0.1 * s), S));  // on a boundary ray
-  CHECK_FALSE(StrictlyInCone(Eigen::Vector2d(0, 1), S));         // outside
-  CHECK_FALSE(StrictlyInCone(Eigen::Vector2d(-1, 0), S));        // opposite
+  CHECK_FALSE(StrictlyInCone(Eigen::Vector2d(0, 1), S));        // outside
+  CHECK_FALSE(StrictlyInCone(Eigen::Vector2d(-1, 0), S));       // opposite
   CHECK_FALSE(StrictlyInCone(Eigen::Vector2d(1, 0), Eigen::MatrixXd(0, 2)));
 
   const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();

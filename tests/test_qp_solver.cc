@@ -17,6 +17,7 @@
 // construction, infeasible ones with a margin of at least 5% of the row scale.
 #include <algorithm>
 #include <array>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -25,10 +26,8 @@
 #include <string>
 #include <vector>
 
-#include <catch2/catch.hpp>
-
-#include "safeqp/core/qp_solver.h"
 #include "qp_oracle.h"
+#include "safeqp/core/qp_solver.h"
 
 namespace {
 
@@ -92,34 +91,46 @@ double Dot(int n, const double* a, const double* b) {
 // Instance families.
 
 enum class Family {
-  kGeneric,            // h = G x0 + slack, some slack zero
-  kCone,               // h = 0: cones through the origin (like the filters' rows)
-  kDuplicate,          // exact copies of rows
-  kParallel,           // positive multiples: same hyperplane or redundant
-  kAntiparallel,       // negative multiples forming slabs, some of width 0
-  kAntiparallelGap,    // antiparallel pair with a gap: infeasible
-  kRedundantActive,    // active rows that are positive combinations of others
-  kFarkas,             // random infeasible set with a margin
-  kZeroRow,            // a zero row with h >= 0 (feasible) or h < 0 (infeasible)
-  kRprfShape,          // 3 vars: n_p rows [A^r_k, a^r_k], h = 0, 0 <= d <= delta
-  kRpShape,            // 3 or 4 vars: rows [-phat_j, a_j], h = 0, 0 <= d <= delta
-  kLarge,              // generic / cone with m in [15, 24]
+  kGeneric,          // h = G x0 + slack, some slack zero
+  kCone,             // h = 0: cones through the origin (like the filters' rows)
+  kDuplicate,        // exact copies of rows
+  kParallel,         // positive multiples: same hyperplane or redundant
+  kAntiparallel,     // negative multiples forming slabs, some of width 0
+  kAntiparallelGap,  // antiparallel pair with a gap: infeasible
+  kRedundantActive,  // active rows that are positive combinations of others
+  kFarkas,           // random infeasible set with a margin
+  kZeroRow,          // a zero row with h >= 0 (feasible) or h < 0 (infeasible)
+  kRprfShape,        // 3 vars: n_p rows [A^r_k, a^r_k], h = 0, 0 <= d <= delta
+  kRpShape,          // 3 or 4 vars: rows [-phat_j, a_j], h = 0, 0 <= d <= delta
+  kLarge,            // generic / cone with m in [15, 24]
 };
 
 const char* Name(Family f) {
   switch (f) {
-    case Family::kGeneric: return "generic";
-    case Family::kCone: return "cone";
-    case Family::kDuplicate: return "duplicate";
-    case Family::kParallel: return "parallel";
-    case Family::kAntiparallel: return "antiparallel";
-    case Family::kAntiparallelGap: return "antiparallel_gap";
-    case Family::kRedundantActive: return "redundant_active";
-    case Family::kFarkas: return "farkas";
-    case Family::kZeroRow: return "zero_row";
-    case Family::kRprfShape: return "rprf_shape";
-    case Family::kRpShape: return "rp_shape";
-    case Family::kLarge: return "large";
+    case Family::kGeneric:
+      return "generic";
+    case Family::kCone:
+      return "cone";
+    case Family::kDuplicate:
+      return "duplicate";
+    case Family::kParallel:
+      return "parallel";
+    case Family::kAntiparallel:
+      return "antiparallel";
+    case Family::kAntiparallelGap:
+      return "antiparallel_gap";
+    case Family::kRedundantActive:
+      return "redundant_active";
+    case Family::kFarkas:
+      return "farkas";
+    case Family::kZeroRow:
+      return "zero_row";
+    case Family::kRprfShape:
+      return "rprf_shape";
+    case Family::kRpShape:
+      return "rp_shape";
+    case Family::kLarge:
+      return "large";
   }
   return "?";
 }
@@ -292,7 +303,8 @@ class Generator {
     std::vector<double> g(n);
     for (int r = Int(0, 8); r > 0; --r) {
       RandomRow(n, g.data());
-      AddRow(in, g.data(), Dot(n, g.data(), x0.data()) + sx * Norm(n, g.data()) * Uniform(0.1, 2.0));
+      AddRow(in, g.data(),
+             Dot(n, g.data(), x0.data()) + sx * Norm(n, g.data()) * Uniform(0.1, 2.0));
     }
     in->q = q;
     in->has_known_x = true;
@@ -629,8 +641,8 @@ void RunRandomInstances(std::uint64_t seed, long count, const std::vector<Family
       if (failures <= 5) FAIL_CHECK(e << "\n" << Describe(in));
     }
   }
-  INFO("seed " << seed << ": " << count << " instances, " << feasible << " feasible, "
-               << infeasible << " infeasible");
+  INFO("seed " << seed << ": " << count << " instances, " << feasible << " feasible, " << infeasible
+               << " infeasible");
   REQUIRE(failures == 0);
   CHECK(feasible > 0);
   CHECK(infeasible > 0);
@@ -638,18 +650,17 @@ void RunRandomInstances(std::uint64_t seed, long count, const std::vector<Family
 
 const std::vector<FamilyWeight>& DefaultMix() {
   static const std::vector<FamilyWeight> mix = {
-      {Family::kGeneric, 30},         {Family::kCone, 12},         {Family::kDuplicate, 8},
-      {Family::kParallel, 8},         {Family::kAntiparallel, 8},  {Family::kAntiparallelGap, 3},
-      {Family::kRedundantActive, 10}, {Family::kFarkas, 3},        {Family::kZeroRow, 2},
-      {Family::kRprfShape, 10},       {Family::kRpShape, 6},       {Family::kLarge, 0},
+      {Family::kGeneric, 30},         {Family::kCone, 12},        {Family::kDuplicate, 8},
+      {Family::kParallel, 8},         {Family::kAntiparallel, 8}, {Family::kAntiparallelGap, 3},
+      {Family::kRedundantActive, 10}, {Family::kFarkas, 3},       {Family::kZeroRow, 2},
+      {Family::kRprfShape, 10},       {Family::kRpShape, 6},      {Family::kLarge, 0},
   };
   return mix;
 }
 
 }  // namespace
 
-TEST_CASE("SolveQp matches the brute-force oracle on 1e5 random and degenerate instances",
-          "[qp]") {
+TEST_CASE("SolveQp matches the brute-force oracle on 1e5 random and degenerate instances", "[qp]") {
   RunRandomInstances(20240611, 100000, DefaultMix());
 }
 
@@ -665,11 +676,11 @@ TEST_CASE("SolveQp matches the oracle on 1e6 random and degenerate instances", "
 
 TEST_CASE("Each degenerate family is solved exactly as the oracle says", "[qp]") {
   // Every family on its own, so a regression names the family that broke.
-  const Family families[] = {Family::kGeneric,         Family::kCone,       Family::kDuplicate,
-                             Family::kParallel,        Family::kAntiparallel,
-                             Family::kAntiparallelGap, Family::kRedundantActive,
-                             Family::kFarkas,          Family::kZeroRow,    Family::kRprfShape,
-                             Family::kRpShape};
+  const Family families[] = {
+      Family::kGeneric,         Family::kCone,         Family::kDuplicate,
+      Family::kParallel,        Family::kAntiparallel, Family::kAntiparallelGap,
+      Family::kRedundantActive, Family::kFarkas,       Family::kZeroRow,
+      Family::kRprfShape,       Family::kRpShape};
   std::uint64_t seed = 1000;
   for (Family f : families) {
     SECTION(Name(f)) {
@@ -688,8 +699,7 @@ TEST_CASE("Each degenerate family is solved exactly as the oracle says", "[qp]")
   }
 }
 
-TEST_CASE("SolveQp regressions: feasible QPs once reported infeasible or not converged",
-          "[qp]") {
+TEST_CASE("SolveQp regressions: feasible QPs once reported infeasible or not converged", "[qp]") {
   // Found by the random families and the filter tests; each is feasible.
   struct Case {
     const char* what;
@@ -699,17 +709,17 @@ TEST_CASE("SolveQp regressions: feasible QPs once reported infeasible or not con
     bool compare_x;  // false: the instance is ill-posed at the 1e-12 level
   };
   const std::vector<Case> cases = {
-      {"cone with a long row: rounding of |g| |x| read as a violation (false infeasible)", 4,
-       {-2.1195187073870776, 0.89879907064063969, -0.073366242125199987, -1.7692439750651561,
-        0.79665082328842995, 0.36542620043721341, -0.61283580310437524, -2.2424885469875804,
-        69.319585717314709, 67.911515851979203, -0.79348518591580319, 58.285126576873971,
-        0.00081023548514276014, 0.0065082543441271328, -0.019842322334092159,
-        0.013420687401999407, 0.69219966333031158, 1.0860995655114123, -0.97035663020101171,
-        -0.47202591478550965, 0.18560512523705677, -1.2524223319939654, -1.4178754257023225,
-        0.56091500076156342, 0.32451269785305104, -1.3640557909778634, -0.31909512361380088,
-        0.47065472286833615, 1.8957328658035131, 0.11286448965322317, -0.22265021121667009,
-        2.309646044191239, 1.3780801374775309, -1.4707312867050077, 2.5486974827577105,
-        -3.1201685263983157},
+      {"cone with a long row: rounding of |g| |x| read as a violation (false infeasible)",
+       4,
+       {-2.1195187073870776,    0.89879907064063969,   -0.073366242125199987, -1.7692439750651561,
+        0.79665082328842995,    0.36542620043721341,   -0.61283580310437524,  -2.2424885469875804,
+        69.319585717314709,     67.911515851979203,    -0.79348518591580319,  58.285126576873971,
+        0.00081023548514276014, 0.0065082543441271328, -0.019842322334092159, 0.013420687401999407,
+        0.69219966333031158,    1.0860995655114123,    -0.97035663020101171,  -0.47202591478550965,
+        0.18560512523705677,    -1.2524223319939654,   -1.4178754257023225,   0.56091500076156342,
+        0.32451269785305104,    -1.3640557909778634,   -0.31909512361380088,  0.47065472286833615,
+        1.8957328658035131,     0.11286448965322317,   -0.22265021121667009,  2.309646044191239,
+        1.3780801374775309,     -1.4707312867050077,   2.5486974827577105,    -3.1201685263983157},
        {0, 0, 0, 0, 0, 0, 0, 0, 0},
        {-0.82868367933704923, -0.24983072832061137, -0.047924002969273682, 1.6831014063728842},
        {7, 0, 6, 8},
@@ -717,16 +727,44 @@ TEST_CASE("SolveQp regressions: feasible QPs once reported infeasible or not con
       {"RPRF shape, warm start: a long step along a nearly dependent row drifted x "
        "(false infeasible)",
        3,
-       {-0.95949297361449737, 0.28173255684142967, -0.00027212168968068361, -0.142314838273285,
-        0.9898214418809328, -0.00056276558499028582, 0, 0, 1, -0.65486073394528521,
-        -0.75574957435425816, 0.00032390059840751214, 1, -1.1331077795295959e-15,
-        -0.00054997913781428985, -0.65486073394528499, 0.75574957435425827,
-        -0.00044944091149581443, -0.14231483827328523, -0.98982144188093268,
-        0.0001923997135965473, 0.41541501300188644, 0.90963199535451833,
-        -0.00018446120101201012, 0, 0, -1, 0.41541501300188605, -0.90963199535451855,
-        -0.00085441040069261602, -0.95949297361449748, -0.28173255684142939,
-        -0.00088249553748641807, 0.84125353283118121, 0.54064081745559756,
-        -0.00028899124627180302, 0.84125353283118121, -0.54064081745559744,
+       {-0.95949297361449737,
+        0.28173255684142967,
+        -0.00027212168968068361,
+        -0.142314838273285,
+        0.9898214418809328,
+        -0.00056276558499028582,
+        0,
+        0,
+        1,
+        -0.65486073394528521,
+        -0.75574957435425816,
+        0.00032390059840751214,
+        1,
+        -1.1331077795295959e-15,
+        -0.00054997913781428985,
+        -0.65486073394528499,
+        0.75574957435425827,
+        -0.00044944091149581443,
+        -0.14231483827328523,
+        -0.98982144188093268,
+        0.0001923997135965473,
+        0.41541501300188644,
+        0.90963199535451833,
+        -0.00018446120101201012,
+        0,
+        0,
+        -1,
+        0.41541501300188605,
+        -0.90963199535451855,
+        -0.00085441040069261602,
+        -0.95949297361449748,
+        -0.28173255684142939,
+        -0.00088249553748641807,
+        0.84125353283118121,
+        0.54064081745559756,
+        -0.00028899124627180302,
+        0.84125353283118121,
+        -0.54064081745559744,
         -0.00092056023273273354},
        {0, 0, 100, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0},
        {0.20882033879652973, -3.3413281136611239, 100},
@@ -743,11 +781,27 @@ TEST_CASE("SolveQp regressions: feasible QPs once reported infeasible or not con
        true},
       {"RPRF QP where P_w is empty by 8e-11: three rows dependent to 2e-12 (false infeasible)",
        3,
-       {0.30901699437494745, 0.95105651629515353, 0.00053677104412808683, -0.80901699437494734,
-        0.58778525229247325, 0.0013093469596982992, -0.80901699437494756, -0.58778525229247303,
-        3.9244043524557174e-05, 0.30901699437494723, -0.95105651629515364,
-        -0.0060883312787633724, 1, -2.4492935982947064e-16, -0.00083347507579798722, 0, 0, -1,
-        0, 0, 1},
+       {0.30901699437494745,
+        0.95105651629515353,
+        0.00053677104412808683,
+        -0.80901699437494734,
+        0.58778525229247325,
+        0.0013093469596982992,
+        -0.80901699437494756,
+        -0.58778525229247303,
+        3.9244043524557174e-05,
+        0.30901699437494723,
+        -0.95105651629515364,
+        -0.0060883312787633724,
+        1,
+        -2.4492935982947064e-16,
+        -0.00083347507579798722,
+        0,
+        0,
+        -1,
+        0,
+        0,
+        1},
        {0, 0, 0, 0, 0, 0, 100},
        {-0.79747167780976591, -1.227000367033201, 100},
        {},

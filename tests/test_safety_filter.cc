@@ -10,8 +10,10 @@
 //   P_w = {w : A^r w <= -a^r} is decided by an LP solved by vertex enumeration
 //   (PwMargin below), independent of the QP solver.
 // Random configurations come from fixed-seed std::mt19937_64 generators.
+#include <Eigen/Dense>
 #include <algorithm>
 #include <array>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -19,9 +21,6 @@
 #include <sstream>
 #include <string>
 #include <vector>
-
-#include <Eigen/Dense>
-#include <catch2/catch.hpp>
 
 #include "alloc_counter.h"
 #include "safeqp/core/filter_map.h"
@@ -553,8 +552,7 @@ TEST_CASE("Example 1: the conventional QP is infeasible and names both obstacles
   CHECK(r.v_star[1] == 0.0);
 }
 
-TEST_CASE("Every filter reports singular when the agent coincides with a neighbour",
-          "[filter]") {
+TEST_CASE("Every filter reports singular when the agent coincides with a neighbour", "[filter]") {
   for (FilterType t : {FilterType::kConventional, FilterType::kRp, FilterType::kRprf}) {
     auto f = Make(kSecVIB, t);
     for (double offset : {0.0, 1e-13, -5e-13}) {
@@ -610,8 +608,8 @@ TEST_CASE("Filters return finite outputs and valid statuses on extreme inputs", 
         FilterResult r;
         f->Evaluate(p, nb.data(), m, vc, &state, &ws, &r);
         const bool finite = std::isfinite(r.v_star[0]) && std::isfinite(r.v_star[1]) &&
-                            std::isfinite(r.d) && r.v_star.size() == 2 &&
-                            r.d >= 0.0 && r.d <= ps->delta;  // d exactly within its bounds
+                            std::isfinite(r.d) && r.v_star.size() == 2 && r.d >= 0.0 &&
+                            r.d <= ps->delta;  // d exactly within its bounds
         const int s = static_cast<int>(r.status);
         const bool valid = s >= 0 && s <= static_cast<int>(FilterStatus::kSolverFailure);
         // With finite input, RP and RPRF are always feasible (u = 0) and the
@@ -637,9 +635,10 @@ TEST_CASE("Filters return finite outputs and valid statuses on extreme inputs", 
   }
 }
 
-TEST_CASE("Example 2 vs 3: RP is not Lipschitz where its active normals become parallel, "
-          "RPRF is",
-          "[filter]") {
+TEST_CASE(
+    "Example 2 vs 3: RP is not Lipschitz where its active normals become parallel, "
+    "RPRF is",
+    "[filter]") {
   // Example 2/3 geometry: obstacles at +-[0.5, 0.5], v^c = [1, -1]. On the
   // segment between the obstacles the RP rows' normals are antiparallel; at
   // p* = (t*, t*) with 1/|p*-p2| + 1/|p*-p3| = 2/D_s their offsets cancel and
@@ -698,8 +697,8 @@ TEST_CASE("Example 2 vs 3: RP is not Lipschitz where its active normals become p
   const auto rp_f = safeqp::EvaluateMap(*rp, fine, nb, {1.0, -1.0});
   const auto rf_c = safeqp::EvaluateMap(*rprf, coarse, nb, {1.0, -1.0});
   const auto rf_f = safeqp::EvaluateMap(*rprf, fine, nb, {1.0, -1.0});
-  INFO("RP " << rp_c.lipschitz << " -> " << rp_f.lipschitz << ", RPRF " << rf_c.lipschitz
-             << " -> " << rf_f.lipschitz);
+  INFO("RP " << rp_c.lipschitz << " -> " << rp_f.lipschitz << ", RPRF " << rf_c.lipschitz << " -> "
+             << rf_f.lipschitz);
   CHECK(rp_f.lipschitz > 10.0 * rf_f.lipschitz);
   CHECK(rp_f.lipschitz > 1.2 * rp_c.lipschitz);
   CHECK(rf_f.lipschitz < 1.1 * rf_c.lipschitz);

@@ -3,16 +3,15 @@
 // recomputed here from a MemorySink trace, its outcomes (non-finite state,
 // interruption, sink failure), reproducibility, and the paper's claims of
 // Sec. VI-B and VI-C (SPEC section 5) as properties.
+#include <Eigen/Core>
 #include <algorithm>
 #include <atomic>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <limits>
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
-#include <catch2/catch.hpp>
 
 #include "safeqp/core/actuation.h"
 #include "safeqp/core/command.h"
@@ -23,6 +22,7 @@
 
 namespace {
 
+using Eigen::VectorXd;
 using safeqp::ActuationModel;
 using safeqp::CommandSpec;
 using safeqp::FilterParams;
@@ -34,7 +34,6 @@ using safeqp::SafetyFilter;
 using safeqp::SimAgent;
 using safeqp::SimulationConfig;
 using safeqp::SimWorld;
-using Eigen::VectorXd;
 
 constexpr double kPi = 3.14159265358979323846;
 
@@ -130,7 +129,8 @@ double FrameMin(const Trace& tr, const SimWorld& w, size_t f) {
   double best = std::numeric_limits<double>::infinity();
   for (int i = 0; i < tr.na(); ++i) {
     for (int j = i + 1; j < tr.na(); ++j) best = std::min(best, Dist(tr.p(f, i), tr.p(f, j)));
-    for (int o = 0; o < w.num_obstacles(); ++o) best = std::min(best, Dist(tr.p(f, i), &w.obstacles[2 * o]));
+    for (int o = 0; o < w.num_obstacles(); ++o)
+      best = std::min(best, Dist(tr.p(f, i), &w.obstacles[2 * o]));
   }
   return best;
 }
@@ -172,7 +172,8 @@ TEST_CASE("SimulationConfig::Validate reports bad timing", "[sim][simulator]") {
   c.record_every = 0;
   const auto ps2 = c.Validate();
   auto has = [&](const char* path) {
-    return std::any_of(ps2.begin(), ps2.end(), [&](const safeqp::Problem& p) { return p.path == path; });
+    return std::any_of(ps2.begin(), ps2.end(),
+                       [&](const safeqp::Problem& p) { return p.path == path; });
   };
   CHECK(has("dt"));
   CHECK(has("duration"));
@@ -268,7 +269,8 @@ TEST_CASE("v* is held between control updates and moves the agent by ZOH", "[sim
   for (size_t f = 1; f < tr.frames(); ++f) {
     const bool update = f % 10 == 0 && f < tr.frames() - 1;
     const bool same = tr.vs(f, 0)[0] == tr.vs(f - 1, 0)[0] && tr.vs(f, 0)[1] == tr.vs(f - 1, 0)[1];
-    const bool same_c = tr.vc(f, 0)[0] == tr.vc(f - 1, 0)[0] && tr.vc(f, 0)[1] == tr.vc(f - 1, 0)[1];
+    const bool same_c =
+        tr.vc(f, 0)[0] == tr.vc(f - 1, 0)[0] && tr.vc(f, 0)[1] == tr.vc(f - 1, 0)[1];
     CAPTURE(f);
     if (!update) {
       CHECK(same);
@@ -317,7 +319,8 @@ TEST_CASE("Two agents approaching symmetrically stay mirror-symmetric", "[sim][s
   const Case cases[] = {
       {"RP, head-on, point symmetry", FilterType::kRp, V2(-1.0, 0.05), V2(1.0, 0.0), -1, -1, 1e-12},
       {"RP, converging, reflection", FilterType::kRp, V2(-1.0, 0.6), V2(1.0, -0.6), 1, -1, 1e-12},
-      {"RPRF, converging, reflection", FilterType::kRprf, V2(-1.0, 0.6), V2(1.0, -0.6), 1, -1, 1e-9},
+      {"RPRF, converging, reflection", FilterType::kRprf, V2(-1.0, 0.6), V2(1.0, -0.6), 1, -1,
+       1e-9},
   };
   for (const Case& c : cases) {
     for (bool lag : {false, true}) {
@@ -356,7 +359,8 @@ TEST_CASE("Two agents approaching symmetrically stay mirror-symmetric", "[sim][s
       bool identical = true;
       for (size_t f = 0; f < tr.frames(); ++f) {
         for (int a = 0; a < 2; ++a) {
-          identical = identical && tr.p(f, 0)[a] == tr2.p(f, 1)[a] && tr.p(f, 1)[a] == tr2.p(f, 0)[a];
+          identical =
+              identical && tr.p(f, 0)[a] == tr2.p(f, 1)[a] && tr.p(f, 1)[a] == tr2.p(f, 0)[a];
         }
       }
       CHECK(identical);
@@ -427,7 +431,8 @@ std::vector<double> Ratios(const std::vector<VectorXd>& x) {
 
 }  // namespace
 
-TEST_CASE("Sampled-data control with exact ZOH converges at first order in dt", "[sim][simulator]") {
+TEST_CASE("Sampled-data control with exact ZOH converges at first order in dt",
+          "[sim][simulator]") {
   // dt_control = dt: the only discretisation error is holding v* for a step.
   SECTION("tracking a circle, no obstacle") {
     SimWorld w;
@@ -459,7 +464,8 @@ TEST_CASE("Sampled-data control with exact ZOH converges at first order in dt", 
   }
 }
 
-TEST_CASE("RK4 actuation with a fixed control period converges at fourth order", "[sim][simulator]") {
+TEST_CASE("RK4 actuation with a fixed control period converges at fourth order",
+          "[sim][simulator]") {
   // dt_control fixed, dt halved: v* is piecewise constant on the same grid, so the
   // error is RK4's. vmax clips the commanded speed; amax never binds.
   const auto lag = std::shared_ptr<const ActuationModel>(safeqp::MakeSaturatedLagModel(
@@ -531,7 +537,8 @@ TEST_CASE("Distance metrics equal the minimum over recorded frames", "[sim][simu
   CHECK(s2.min_distance == s.min_distance);
 }
 
-TEST_CASE("v* and tracking metrics equal their definitions on the trace", "[sim][simulator][metrics]") {
+TEST_CASE("v* and tracking metrics equal their definitions on the trace",
+          "[sim][simulator][metrics]") {
   SimWorld w;
   w.D = 0.2;
   w.agents.push_back(Agent("a", FirstOrder(0.2), V2(-1.0, 0.02), Constant(1.0, 0.0)));
@@ -565,7 +572,8 @@ TEST_CASE("v* and tracking metrics equal their definitions on the trace", "[sim]
           rate[i] = std::max(rate[i], jump / (stride * dt));
         }
         dev += std::hypot(tr.vs(f, i)[0] - tr.vc(f, i)[0], tr.vs(f, i)[1] - tr.vc(f, i)[1]);
-        if (Norm(tr.vc(f, i)) > 0 && Norm(tr.vs(f, i)) < 0.05 * Norm(tr.vc(f, i))) stall[i] += stride * dt;
+        if (Norm(tr.vc(f, i)) > 0 && Norm(tr.vs(f, i)) < 0.05 * Norm(tr.vc(f, i)))
+          stall[i] += stride * dt;
         ++status_sum[tr.status(f, i)];
         if (tr.status(f, i) == static_cast<int>(FilterStatus::kBraking) && std::isnan(braking[i])) {
           braking[i] = sink.t[f];
@@ -574,7 +582,8 @@ TEST_CASE("v* and tracking metrics equal their definitions on the trace", "[sim]
     }
     for (size_t f = 0; f <= N; ++f) {
       for (int i = 0; i < 3; ++i) {
-        track = std::max(track, std::hypot(tr.v(f, i)[0] - tr.vs(f, i)[0], tr.v(f, i)[1] - tr.vs(f, i)[1]));
+        track = std::max(
+            track, std::hypot(tr.v(f, i)[0] - tr.vs(f, i)[0], tr.v(f, i)[1] - tr.vs(f, i)[1]));
       }
     }
     CHECK(updates == 800);
@@ -601,7 +610,8 @@ TEST_CASE("v* and tracking metrics equal their definitions on the trace", "[sim]
   }
 }
 
-TEST_CASE("RPRF braking: status 2 latches v* = 0 and the braking time is reported", "[sim][simulator][metrics]") {
+TEST_CASE("RPRF braking: status 2 latches v* = 0 and the braking time is reported",
+          "[sim][simulator][metrics]") {
   // An agent driven by its command straight at an obstacle. A slow lag makes it
   // overshoot into the region where, with a small c_P, the reshaped feasible set
   // is {0} (for one neighbour: when a^s_j > c_P / delta roughly).
@@ -657,7 +667,8 @@ TEST_CASE("RPRF braking: status 2 latches v* = 0 and the braking time is reporte
   CHECK(braking_updates == static_cast<long>((tr.frames() - 1 - first) / stride));
 }
 
-TEST_CASE("time_to_goal is the first instant within the goal tolerance", "[sim][simulator][metrics]") {
+TEST_CASE("time_to_goal is the first instant within the goal tolerance",
+          "[sim][simulator][metrics]") {
   SimWorld w;
   CommandSpec go;
   go.type = CommandSpec::Type::kGotoGoal;
@@ -697,7 +708,8 @@ TEST_CASE("A diverging actuation model stops the run with status non_finite", "[
   REQUIRE(!safeqp::ValidateLinear(A, I, I, 2).empty());
   SimWorld w;
   w.agents.push_back(Agent("steady", Ideal(), V2(-3.0, 0.0), Constant(0.1, 0.0)));
-  SimAgent bad = Agent("unstable", safeqp::MakeLinearModel(A, I, I), V2(3.0, 0.0), Constant(0.0, 0.1));
+  SimAgent bad =
+      Agent("unstable", safeqp::MakeLinearModel(A, I, I), V2(3.0, 0.0), Constant(0.0, 0.1));
   bad.z0 = V2(1e-3, 0.0);
   w.agents.push_back(bad);
   AddObstacle(&w, "o", 0.0, 5.0);
@@ -739,7 +751,8 @@ namespace {
 // Sets a flag after `after` frames, or fails at that frame.
 class TriggerSink final : public safeqp::TraceSink {
  public:
-  TriggerSink(std::atomic<bool>* flag, size_t after, bool fail) : flag_(flag), after_(after), fail_(fail) {}
+  TriggerSink(std::atomic<bool>* flag, size_t after, bool fail)
+      : flag_(flag), after_(after), fail_(fail) {}
   void Begin(const safeqp::TraceInfo& info) override { expected = info.expected_frames; }
   bool Record(const safeqp::TraceFrame&) override {
     if (++frames == after_) {
@@ -760,7 +773,8 @@ class TriggerSink final : public safeqp::TraceSink {
 };
 }  // namespace
 
-TEST_CASE("Cancelling mid-run and a failing sink end the run with their statuses", "[sim][simulator]") {
+TEST_CASE("Cancelling mid-run and a failing sink end the run with their statuses",
+          "[sim][simulator]") {
   SimWorld w;
   w.agents.push_back(Agent("a", Ideal(), V2(0.0, 0.0), Constant(1.0, 0.0)));
   auto filter = Make(Params(FilterType::kRp, 0.6, 0.65, 0.75));
@@ -831,7 +845,10 @@ Eigen::MatrixXd DiscreteMatrix(const ActuationModel& m, double dt) {
   Eigen::MatrixXd out(nz, nz + n);
   for (int j = 0; j < nz + n; ++j) {
     VectorXd p = VectorXd::Zero(n), z = VectorXd::Zero(nz), u = VectorXd::Zero(n);
-    if (j < nz) z[j] = 1.0; else u[j - nz] = 1.0;
+    if (j < nz)
+      z[j] = 1.0;
+    else
+      u[j - nz] = 1.0;
     st->Step(p.data(), z.data(), u.data());
     out.col(j) = z;
   }
@@ -888,7 +905,8 @@ TEST_CASE("Scenario::BuildWorld draws per-agent models from the seed", "[sim][si
   CHECK(a.p != c.p);
 }
 
-TEST_CASE("Scenario::BuildWorld starts agents in the steady state of initial_velocity", "[sim][simulator]") {
+TEST_CASE("Scenario::BuildWorld starts agents in the steady state of initial_velocity",
+          "[sim][simulator]") {
   safeqp::Scenario sc = Sec6c();
   sc.agents[1].initial_velocity = V2(0.4, -0.3);
   REQUIRE(!safeqp::HasErrors(sc.Validate()));
@@ -906,7 +924,8 @@ TEST_CASE("Scenario::BuildWorld starts agents in the steady state of initial_vel
 // ---------------------------------------------------------------------------
 // The paper's claims (SPEC section 5).
 
-TEST_CASE("Sec. VI-B: RP collides between the obstacles, RPRF passes the gap", "[sim][simulator][paper]") {
+TEST_CASE("Sec. VI-B: RP collides between the obstacles, RPRF passes the gap",
+          "[sim][simulator][paper]") {
   // Crazyflie model, v^c = [2, -2], p(0) = [-2, 2], z(0) = 0, obstacles +-[0.5, 0.5].
   SimWorld w;
   w.D = 0.6;
@@ -937,7 +956,8 @@ TEST_CASE("Sec. VI-B: RP collides between the obstacles, RPRF passes the gap", "
   CHECK(a.max_vstar_rate > 2.0 * b.max_vstar_rate);
 }
 
-TEST_CASE("Sec. VI-C: both filters avoid collision, RP's v*_1 changes suddenly", "[sim][simulator][paper]") {
+TEST_CASE("Sec. VI-C: both filters avoid collision, RP's v*_1 changes suddenly",
+          "[sim][simulator][paper]") {
   const safeqp::Scenario sc = Sec6c();
   REQUIRE(sc.filters.size() == 2);
   REQUIRE(sc.filters[0].type == FilterType::kRp);
@@ -948,7 +968,8 @@ TEST_CASE("Sec. VI-C: both filters avoid collision, RP's v*_1 changes suddenly",
   const RunSummary rprf = safeqp::Simulate(w, *Make(sc.filters[1]), sc.simulation, nullptr);
   REQUIRE(rp.status == "completed");
   REQUIRE(rprf.status == "completed");
-  CAPTURE(rp.min_distance, rprf.min_distance, rp.agent_max_vstar_rate[0], rprf.agent_max_vstar_rate[0]);
+  CAPTURE(rp.min_distance, rprf.min_distance, rp.agent_max_vstar_rate[0],
+          rprf.agent_max_vstar_rate[0]);
   CHECK(!rp.collision);
   CHECK(!rprf.collision);
   CHECK(rp.min_distance >= 0.2);

@@ -11,14 +11,13 @@
 // and clustered; sizes around the leaf size and 1000, in 2-D and 3-D.
 // Fixed-seed std::mt19937_64 generators.
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <limits>
 #include <random>
 #include <sstream>
 #include <string>
 #include <vector>
-
-#include <catch2/catch.hpp>
 
 #include "alloc_counter.h"
 #include "safeqp/core/spatial_index.h"
@@ -435,7 +434,8 @@ TEST_CASE("KdTree SearchOpen answers each query as a brute-force scan does", "[c
           for (int id = 0; id < num && searched; ++id) {
             double d2 = 0.0;
             for (int a = 0; a < dim; ++a) {
-              d2 += (pts[id * dim + a] - centres[k * dim + a]) * (pts[id * dim + a] - centres[k * dim + a]);
+              d2 += (pts[id * dim + a] - centres[k * dim + a]) *
+                    (pts[id * dim + a] - centres[k * dim + a]);
             }
             if (d2 <= r2[k]) want.push_back(id);
             ++brute_tests;

@@ -8,11 +8,11 @@
 #include <algorithm>
 #include <catch2/catch.hpp>
 #include <chrono>
-#include <iterator>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -118,7 +118,8 @@ TEST_CASE("Random sweep samples follow their distributions and depend only on se
   CHECK(t.Overrides(1 * s.random_count + 7).back() == s.Overrides(7).back());
 }
 
-TEST_CASE("Point seeds are deterministic, distinct and within the scenario's seed range", "[sweep]") {
+TEST_CASE("Point seeds are deterministic, distinct and within the scenario's seed range",
+          "[sweep]") {
   std::vector<std::uint64_t> seeds;
   for (long p = 0; p < 1000; ++p) {
     const std::uint64_t s = safeqp::PointSeed(5, p);
@@ -167,7 +168,8 @@ TEST_CASE("sweep gives the same table for any -j, and merged shards equal a sing
           "[sweep][cli]") {
   const std::string d = TempDir();
   REQUIRE(Safeqp("sweep " + kDir + "grid.yaml -q -j 1 -o " + d + "/j1.h5") == 0);
-  REQUIRE(Safeqp("sweep " + kDir + "grid.yaml -q -j 2 -o " + d + "/j2.h5 --csv " + d + "/j2.csv") == 0);
+  REQUIRE(Safeqp("sweep " + kDir + "grid.yaml -q -j 2 -o " + d + "/j2.h5 --csv " + d + "/j2.csv") ==
+          0);
   const std::string one = Journal(d + "/j1.h5");
   CHECK(one == Journal(d + "/j2.h5"));
   const auto recs = Records(d + "/j1.h5");
@@ -258,9 +260,9 @@ TEST_CASE("sweep and merge refuse bad shard specs and mixed sweeps with exit cod
   std::string err;
   for (const char* spec : {"0/3", "4/3", "1/0", "x", "1/2/3"}) {
     INFO(spec);
-    CHECK(Safeqp("sweep " + kDir + "grid.yaml -q --shard " + std::string(spec) + " -o " + d +
-                     "/x.h5",
-                 &err) == 2);
+    CHECK(
+        Safeqp("sweep " + kDir + "grid.yaml -q --shard " + std::string(spec) + " -o " + d + "/x.h5",
+               &err) == 2);
     CHECK(err.find("--shard") != std::string::npos);
   }
   REQUIRE(Safeqp("sweep " + kDir + "grid.yaml -q --shard 1/2 -o " + d + "/a.h5") == 0);
@@ -272,11 +274,13 @@ TEST_CASE("sweep and merge refuse bad shard specs and mixed sweeps with exit cod
   std::system(("rm -rf " + d).c_str());
 }
 
-TEST_CASE("A changed actuation model file makes the results file a different sweep", "[sweep][cli]") {
+TEST_CASE("A changed actuation model file makes the results file a different sweep",
+          "[sweep][cli]") {
   const std::string d = TempDir();
   const std::string src = std::string(SAFEQP_SOURCE_DIR) + "/scenarios/";
   for (const char* m : {"m", "m2", "m3"}) {
-    REQUIRE(std::system(("cp " + src + "models/crazyflie.yaml " + d + "/" + m + ".yaml").c_str()) == 0);
+    REQUIRE(std::system(("cp " + src + "models/crazyflie.yaml " + d + "/" + m + ".yaml").c_str()) ==
+            0);
   }
   {
     std::ifstream in(src + "paper/sec6b.yaml");
@@ -289,13 +293,16 @@ TEST_CASE("A changed actuation model file makes the results file a different swe
     std::ofstream(d + "/base.yaml") << s;
   }
   // The model named by the base scenario, and one set by an axis.
-  std::ofstream(d + "/s1.yaml") << "base: base.yaml\naxes:\n  - {path: simulation.duration, values: [0.05]}\n";
-  std::ofstream(d + "/s2.yaml") << "base: base.yaml\naxes:\n  - {path: \"agents[0].actuation.model\", values: [\""
-                                << d << "/m2.yaml\"]}\n  - {path: simulation.duration, values: [0.05]}\n";
+  std::ofstream(d + "/s1.yaml")
+      << "base: base.yaml\naxes:\n  - {path: simulation.duration, values: [0.05]}\n";
+  std::ofstream(d + "/s2.yaml")
+      << "base: base.yaml\naxes:\n  - {path: \"agents[0].actuation.model\", values: [\"" << d
+      << "/m2.yaml\"]}\n  - {path: simulation.duration, values: [0.05]}\n";
   // ... and one that replaces the whole actuation mapping.
-  std::ofstream(d + "/s3.yaml") << "base: base.yaml\naxes:\n  - {path: \"agents[0].actuation\", values: "
-                                << "[{type: linear, model: \"" << d << "/m3.yaml\"}]}\n"
-                                << "  - {path: simulation.duration, values: [0.05]}\n";
+  std::ofstream(d + "/s3.yaml")
+      << "base: base.yaml\naxes:\n  - {path: \"agents[0].actuation\", values: "
+      << "[{type: linear, model: \"" << d << "/m3.yaml\"}]}\n"
+      << "  - {path: simulation.duration, values: [0.05]}\n";
   for (const char* sweep : {"s1", "s2", "s3"}) {
     INFO(sweep);
     const std::string args = "sweep " + d + "/" + sweep + ".yaml -q -o " + d + "/" + sweep + ".h5";
@@ -304,7 +311,9 @@ TEST_CASE("A changed actuation model file makes the results file a different swe
     CHECK(Safeqp(args, &err) == 0);  // Finished, unchanged: nothing to do.
     // Re-identified (here: one coefficient changed) -> not the same sweep.
     const std::string name(sweep);
-    const std::string model = d + (name == "s1" ? "/m.yaml" : name == "s2" ? "/m2.yaml" : "/m3.yaml");
+    const std::string model = d + (name == "s1"   ? "/m.yaml"
+                                   : name == "s2" ? "/m2.yaml"
+                                                  : "/m3.yaml");
     REQUIRE(std::system(("sed -i 's/-1.58,  2.92/-1.59,  2.92/' " + model).c_str()) == 0);
     CHECK(Safeqp(args, &err) == 2);
     CHECK(err.find("different sweep") != std::string::npos);

@@ -434,9 +434,10 @@ TEST_CASE("TraceFrames counts the frames the simulator records", "[trace_output]
   }
 }
 
-TEST_CASE("By default, datasets of at least kTraceCompressMinBytes are compressed, smaller ones "
-          "stored raw",
-          "[trace_output]") {
+TEST_CASE(
+    "By default, datasets of at least kTraceCompressMinBytes are compressed, smaller ones "
+    "stored raw",
+    "[trace_output]") {
   // 4 agents in 2-D for 700 s at 10 ms: p holds 70,001 frames x 64 bytes,
   // above 4 MiB; status 70,001 x 4 bytes, below.
   const Scenario s = Load(kFourAgents, {"simulation.duration=700", "output.fields=[p, status]"});

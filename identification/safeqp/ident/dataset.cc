@@ -94,9 +94,10 @@ bool LoadDataset(const IdentConfig& config, Dataset* out, std::vector<LoadMessag
                  std::vector<LoadMessage>* warnings) {
   LogTable table;
   const std::vector<std::string> cols = NeededColumns(config);
-  const bool ok = config.data.format == DataConfig::Format::kHdf5
-                      ? ReadTraceTable(config.data.file, config.data.run, cols, &table, errors)
-                      : ReadTextTable(config.data.file, config.data.delimiter, cols, &table, errors);
+  const bool ok =
+      config.data.format == DataConfig::Format::kHdf5
+          ? ReadTraceTable(config.data.file, config.data.run, cols, &table, errors)
+          : ReadTextTable(config.data.file, config.data.delimiter, cols, &table, errors);
   if (!ok) return false;
   return BuildDataset(config, table, out, errors, warnings);
 }
@@ -189,15 +190,17 @@ bool BuildDataset(const IdentConfig& config, const LogTable& table, Dataset* out
     records[rec].push_back({r, t, set});
   }
   if (overlap > 0) {
-    errors->push_back(table.Where(first_overlap, -1,
-                                  std::to_string(overlap) + " row(s) match both split.estimation (" +
-                                      split.estimation.text + ") and split.validation (" + split.validation.text +
-                                      "), the first here; the two sets must not overlap"));
+    errors->push_back(
+        table.Where(first_overlap, -1,
+                    std::to_string(overlap) + " row(s) match both split.estimation (" +
+                        split.estimation.text + ") and split.validation (" + split.validation.text +
+                        "), the first here; the two sets must not overlap"));
   }
   if (nan_rows > 0) {
     LoadMessage w = first_nan;
     w.warning = true;
-    w.message = std::to_string(nan_rows) + " row(s) with an empty or NaN value in a used column were dropped "
+    w.message = std::to_string(nan_rows) +
+                " row(s) with an empty or NaN value in a used column were dropped "
                 "(first here); each cuts its segment (data.on_nan: error makes this an error)";
     warnings->push_back(w);
   }
@@ -210,10 +213,12 @@ bool BuildDataset(const IdentConfig& config, const LogTable& table, Dataset* out
       if (std::isnan(row.t)) continue;
       if (prev && !(row.t > prev->t)) {
         std::string hint;
-        if (d.record.empty()) hint = "; if several records are interleaved, name their column in data.record";
+        if (d.record.empty())
+          hint = "; if several records are interleaved, name their column in data.record";
         errors->push_back(table.Where(row.row, c_time,
-                                      "time is not increasing: " + Num(row.t) + " s after " + Num(prev->t) +
-                                          " s (line " + std::to_string(table.line[prev->row]) + ")" + hint));
+                                      "time is not increasing: " + Num(row.t) + " s after " +
+                                          Num(prev->t) + " s (line " +
+                                          std::to_string(table.line[prev->row]) + ")" + hint));
         break;
       }
       prev = &row;
@@ -297,21 +302,23 @@ bool BuildDataset(const IdentConfig& config, const LogTable& table, Dataset* out
   if (dropped_short > 0) {
     LoadMessage w = first_short;
     w.warning = true;
-    w.message = std::to_string(dropped_short) + " segment(s) shorter than data.min_segment_samples = " +
+    w.message = std::to_string(dropped_short) +
+                " segment(s) shorter than data.min_segment_samples = " +
                 std::to_string(d.min_segment_samples) + " samples were dropped (first starts here)";
     warnings->push_back(w);
   }
   if (out->Segments(false) == 0) {
-    std::string what = "no estimation data: no segment of at least " + std::to_string(d.min_segment_samples) +
-                       " samples";
+    std::string what = "no estimation data: no segment of at least " +
+                       std::to_string(d.min_segment_samples) + " samples";
     if (!d.filter.empty()) what += " passes data.filter (" + d.filter.text + ")";
-    if (split.by == SplitConfig::By::kFilter) what += " and split.estimation (" + split.estimation.text + ")";
+    if (split.by == SplitConfig::By::kFilter)
+      what += " and split.estimation (" + split.estimation.text + ")";
     errors->push_back({table.file, 0, 0, "", what});
     return false;
   }
   if (split.by != SplitConfig::By::kNone && out->Segments(true) == 0) {
-    warnings->push_back({table.file, 0, 0, "", "no validation data: the split selects no validation segment",
-                         true});
+    warnings->push_back({table.file, 0, 0, "",
+                         "no validation data: the split selects no validation segment", true});
   }
   if (gaps > 0) {
     LoadMessage w = first_gap;
@@ -333,8 +340,9 @@ bool BuildDataset(const IdentConfig& config, const LogTable& table, Dataset* out
     if (!(hi - lo > 1e-12 * std::max(1.0, std::max(std::fabs(lo), std::fabs(hi))))) {
       LoadMessage e{table.file, 0, c_in[a] >= 0 ? table.source_column[c_in[a]] : 0,
                     "column '" + d.inputs[a] + "'",
-                    "input is constant (" + Num(lo) + ") over the estimation data: it does not excite the "
-                    "system, so its dynamics cannot be identified"};
+                    "input is constant (" + Num(lo) +
+                        ") over the estimation data: it does not excite the "
+                        "system, so its dynamics cannot be identified"};
       errors->push_back(e);
     }
   }
@@ -347,7 +355,8 @@ bool BuildDataset(const IdentConfig& config, const LogTable& table, Dataset* out
     }
     if (!(hi > lo)) {
       warnings->push_back({table.file, 0, 0, "column '" + d.outputs[a] + "'",
-                           "output is constant over the estimation data: its fit % is undefined", true});
+                           "output is constant over the estimation data: its fit % is undefined",
+                           true});
     }
   }
   return errors->size() == errors_before;

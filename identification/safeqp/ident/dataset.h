@@ -21,10 +21,9 @@
 #ifndef SAFEQP_IDENT_DATASET_H_
 #define SAFEQP_IDENT_DATASET_H_
 
+#include <Eigen/Core>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "safeqp/ident/ident_config.h"
 #include "safeqp/ident/log_table.h"
@@ -33,11 +32,11 @@ namespace safeqp::ident {
 
 /// One contiguous experiment.
 struct Segment {
-  int record = 0;           ///< Index into Dataset::record_keys.
-  bool validation = false;  ///< Validation set (else estimation).
-  Eigen::VectorXd t;        ///< Sample times, s, strictly increasing (T).
-  Eigen::MatrixXd u;        ///< Inputs, T x m (u.row(k) held on [t_k, t_k+1)).
-  Eigen::MatrixXd y;        ///< Measured outputs, T x p (velocity or position).
+  int record = 0;                     ///< Index into Dataset::record_keys.
+  bool validation = false;            ///< Validation set (else estimation).
+  Eigen::VectorXd t;                  ///< Sample times, s, strictly increasing (T).
+  Eigen::MatrixXd u;                  ///< Inputs, T x m (u.row(k) held on [t_k, t_k+1)).
+  Eigen::MatrixXd y;                  ///< Measured outputs, T x p (velocity or position).
   int first_line = 0, last_line = 0;  ///< Source lines (hdf5: time indices).
   int samples() const { return static_cast<int>(t.size()); }
 };

@@ -1,9 +1,8 @@
 #include "safeqp/ident/evaluate.h"
 
+#include <Eigen/Dense>
 #include <cmath>
 #include <limits>
-
-#include <Eigen/Dense>
 
 namespace safeqp::ident {
 
@@ -21,7 +20,9 @@ double ChannelStats::Fit() const {
   return 100.0 * (1.0 - std::sqrt(sse) / std::sqrt(var));
 }
 
-double ChannelStats::Rmse() const { return n ? std::sqrt(sse / n) : std::numeric_limits<double>::quiet_NaN(); }
+double ChannelStats::Rmse() const {
+  return n ? std::sqrt(sse / n) : std::numeric_limits<double>::quiet_NaN();
+}
 
 double GroupFit::MeanFit(bool velocity_signal) const {
   const auto& v = velocity_signal ? velocity : output;
@@ -30,8 +31,8 @@ double GroupFit::MeanFit(bool velocity_signal) const {
   return v.empty() ? std::numeric_limits<double>::quiet_NaN() : s / v.size();
 }
 
-LinearSimulator::LinearSimulator(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& C,
-                                 bool position, bool offset)
+LinearSimulator::LinearSimulator(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
+                                 const Eigen::MatrixXd& C, bool position, bool offset)
     : model_(MakeLinearModel(A, B, C)),
       nz_(static_cast<int>(A.rows())),
       p_(static_cast<int>(C.rows())),
@@ -46,12 +47,14 @@ const ActuationStepper& LinearSimulator::StepperFor(double h) {
   return *it->second;
 }
 
-Eigen::MatrixXd LinearSimulator::Simulate(const Segment& s, const Eigen::VectorXd& x0, bool with_input) {
+Eigen::MatrixXd LinearSimulator::Simulate(const Segment& s, const Eigen::VectorXd& x0,
+                                          bool with_input) {
   const int T = s.samples();
   Eigen::MatrixXd y(T, p_);
   Eigen::VectorXd pos = position_ ? Eigen::VectorXd(x0.head(p_)) : Eigen::VectorXd::Zero(p_);
   Eigen::VectorXd z = x0.tail(nz_);
-  const Eigen::VectorXd b = offset_ ? Eigen::VectorXd(x0.segment(position_ ? p_ : 0, p_)) : Eigen::VectorXd::Zero(p_);
+  const Eigen::VectorXd b =
+      offset_ ? Eigen::VectorXd(x0.segment(position_ ? p_ : 0, p_)) : Eigen::VectorXd::Zero(p_);
   Eigen::VectorXd u = Eigen::VectorXd::Zero(m_), v(p_);
   for (int k = 0; k < T; ++k) {
     if (position_) {
@@ -69,7 +72,8 @@ Eigen::MatrixXd LinearSimulator::Simulate(const Segment& s, const Eigen::VectorX
   return y;
 }
 
-Eigen::MatrixXd LinearSimulator::SimulateFitted(const Segment& s, Eigen::VectorXd* x0, bool increments) {
+Eigen::MatrixXd LinearSimulator::SimulateFitted(const Segment& s, Eigen::VectorXd* x0,
+                                                bool increments) {
   const int T = s.samples(), nx = x0_size();
   increments = increments && position_;
   // y = y_u + O x0: y_u from the input with x0 = 0, column j of O from x0 = e_j without input.
@@ -100,8 +104,9 @@ Eigen::MatrixXd LinearSimulator::SimulateFitted(const Segment& s, Eigen::VectorX
   return y;
 }
 
-Evaluation EvaluateModel(const std::string& name, const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
-                         const Eigen::MatrixXd& C, const Dataset& data, bool offset, bool increments) {
+Evaluation EvaluateModel(const std::string& name, const Eigen::MatrixXd& A,
+                         const Eigen::MatrixXd& B, const Eigen::MatrixXd& C, const Dataset& data,
+                         bool offset, bool increments) {
   Evaluation e;
   e.model_name = name;
   LinearSimulator sim(A, B, C, data.position, offset);

@@ -12,12 +12,11 @@
 #ifndef SAFEQP_IDENT_EVALUATE_H_
 #define SAFEQP_IDENT_EVALUATE_H_
 
+#include <Eigen/Core>
 #include <map>
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "safeqp/core/actuation.h"
 #include "safeqp/ident/dataset.h"
@@ -56,8 +55,8 @@ struct Evaluation {
 class LinearSimulator {
  public:
   /// `offset`: a constant velocity offset b per segment (v = C z + b).
-  LinearSimulator(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& C, bool position,
-                  bool offset = false);
+  LinearSimulator(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& C,
+                  bool position, bool offset = false);
   /// Outputs (T x p) from x0 = [p0 (position only); b (offset only); z0].
   Eigen::MatrixXd Simulate(const Segment& s, const Eigen::VectorXd& x0, bool with_input = true);
   /// Least-squares x0, then Simulate. `increments` (position data): x0
@@ -76,9 +75,9 @@ class LinearSimulator {
 /// Simulates every segment of `data` with x0 (and the offset b, when `offset`)
 /// by least squares on the fit criterion (positions, or step-mean velocities
 /// with `increments`), and tabulates.
-Evaluation EvaluateModel(const std::string& name, const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
-                         const Eigen::MatrixXd& C, const Dataset& data, bool offset = false,
-                         bool increments = false);
+Evaluation EvaluateModel(const std::string& name, const Eigen::MatrixXd& A,
+                         const Eigen::MatrixXd& B, const Eigen::MatrixXd& C, const Dataset& data,
+                         bool offset = false, bool increments = false);
 
 }  // namespace safeqp::ident
 

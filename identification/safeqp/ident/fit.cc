@@ -1,5 +1,8 @@
 #include "safeqp/ident/fit.h"
 
+#include <ceres/ceres.h>
+
+#include <Eigen/Dense>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -7,9 +10,6 @@
 #include <limits>
 #include <numeric>
 #include <sstream>
-
-#include <ceres/ceres.h>
-#include <Eigen/Dense>
 
 namespace safeqp::ident {
 
@@ -53,7 +53,8 @@ struct SegData {
       return;
     }
     for (int k = 0; k + 1 < T; ++k) {
-      for (int a = 0; a < p; ++a) out[k * p + a] = (y_sim[(k + 1) * p + a] - y_sim[k * p + a]) * inv_h[k];
+      for (int a = 0; a < p; ++a)
+        out[k * p + a] = (y_sim[(k + 1) * p + a] - y_sim[k * p + a]) * inv_h[k];
     }
   }
 };
@@ -83,7 +84,9 @@ std::vector<SegData> Prepare(const Dataset& data, bool increments) {
 }
 
 // theta layout helpers.
-double* BPart(const ModalStructure& s, std::vector<double>& th) { return th.data() + s.num_mode_params(); }
+double* BPart(const ModalStructure& s, std::vector<double>& th) {
+  return th.data() + s.num_mode_params();
+}
 double* CPart(const ModalStructure& s, std::vector<double>& th) {
   return th.data() + s.num_mode_params() + s.nz() * s.m;
 }
@@ -105,8 +108,9 @@ void SetModes(const std::vector<std::complex<double>>& poles, const MatrixXd& Cm
     (lam.imag() > 0 ? complex_poles : real_poles).push_back({lam, col});
     col += lam.imag() > 0 ? 2 : 1;
   }
-  std::sort(real_poles.begin(), real_poles.end(),
-            [](const Item& a, const Item& b) { return a.lam.real() > b.lam.real(); });  // slowest first
+  std::sort(real_poles.begin(), real_poles.end(), [](const Item& a, const Item& b) {
+    return a.lam.real() > b.lam.real();
+  });  // slowest first
   s->blocks.clear();
   modes->clear();
   const int p = static_cast<int>(Cm.rows());
@@ -155,7 +159,8 @@ void CanonicalForm(const ModalStructure& s, MatrixXd* A, MatrixXd* B, MatrixXd* 
   std::vector<Blk> out;
   int row = 0;
   for (int n : s.blocks) {
-    const MatrixXd Ab = A->block(row, row, n, n), Bb = B->middleRows(row, n), Cb = C->middleCols(row, n);
+    const MatrixXd Ab = A->block(row, row, n, n), Bb = B->middleRows(row, n),
+                   Cb = C->middleCols(row, n);
     row += n;
     if (n == 1) {
       out.push_back({Ab, Bb, Cb, std::fabs(Ab(0, 0))});
@@ -203,7 +208,8 @@ void CanonicalForm(const ModalStructure& s, MatrixXd* A, MatrixXd* B, MatrixXd* 
 MatrixXd SimOut(const ModalStructure& s, const std::vector<double>& theta, const VectorXd& x0,
                 const SegData& d, bool with_input) {
   std::vector<double> y(d.T * s.p);
-  SimulateModal(s, theta.data(), x0.data(), d.plan, with_input ? d.u.data() : d.zero_u.data(), d.T, y.data());
+  SimulateModal(s, theta.data(), x0.data(), d.plan, with_input ? d.u.data() : d.zero_u.data(), d.T,
+                y.data());
   MatrixXd out(d.T, s.p);
   for (int k = 0; k < d.T; ++k) {
     for (int a = 0; a < s.p; ++a) out(k, a) = y[k * s.p + a];
@@ -212,18 +218,19 @@ MatrixXd SimOut(const ModalStructure& s, const std::vector<double>& theta, const
 }
 
 // The criterion vector of a simulation.
-VectorXd CritOut(const ModalStructure& s, const std::vector<double>& theta, const VectorXd& x0, const SegData& d,
-                 bool with_input) {
+VectorXd CritOut(const ModalStructure& s, const std::vector<double>& theta, const VectorXd& x0,
+                 const SegData& d, bool with_input) {
   std::vector<double> y(d.T * s.p);
-  SimulateModal(s, theta.data(), x0.data(), d.plan, with_input ? d.u.data() : d.zero_u.data(), d.T, y.data());
+  SimulateModal(s, theta.data(), x0.data(), d.plan, with_input ? d.u.data() : d.zero_u.data(), d.T,
+                y.data());
   VectorXd c(d.Rows(s.p));
   d.Criterion(y.data(), s.p, c.data());
   return c;
 }
 
 // B and every x0 by least squares for fixed modes and C (unit_dc off).
-void SolveBAndX0(const ModalStructure& s, std::vector<double>* theta, const std::vector<SegData>& segs,
-                 std::vector<VectorXd>* x0) {
+void SolveBAndX0(const ModalStructure& s, std::vector<double>* theta,
+                 const std::vector<SegData>& segs, std::vector<VectorXd>* x0) {
   const int nz = s.nz(), m = s.m, p = s.p, nx = s.x0_size();
   const int nseg = static_cast<int>(segs.size());
   int rows = 0;
@@ -243,7 +250,8 @@ void SolveBAndX0(const ModalStructure& s, std::vector<double>* theta, const std:
       X.block(row0, j, n, 1) = CritOut(s, th, VectorXd::Zero(nx), d, true);
     }
     std::fill(B, B + nb, 0.0);
-    for (int j = 0; j < nx; ++j) X.block(row0, nb + i * nx + j, n, 1) = CritOut(s, th, VectorXd::Unit(nx, j), d, false);
+    for (int j = 0; j < nx; ++j)
+      X.block(row0, nb + i * nx + j, n, 1) = CritOut(s, th, VectorXd::Unit(nx, j), d, false);
     r.segment(row0, n) = Eigen::Map<const VectorXd>(d.target.data(), n);
     row0 += n;
   }
@@ -332,9 +340,11 @@ bool SubspaceInit(const SubspaceData& sub, const Dataset& data, int order, doubl
                   std::vector<std::complex<double>>* poles, MatrixXd* C) {
   const int p = data.p, s = sub.horizon;
   if (!sub.ok || order > sub.U.cols() || order > (s - 1) * p) return false;
-  const MatrixXd Gam = sub.U.leftCols(order) * sub.singular_values.head(order).cwiseSqrt().asDiagonal();
+  const MatrixXd Gam =
+      sub.U.leftCols(order) * sub.singular_values.head(order).cwiseSqrt().asDiagonal();
   const MatrixXd Cd = Gam.topRows(p);
-  const MatrixXd Ad = Gam.topRows((s - 1) * p).completeOrthogonalDecomposition().solve(Gam.bottomRows((s - 1) * p));
+  const MatrixXd Ad =
+      Gam.topRows((s - 1) * p).completeOrthogonalDecomposition().solve(Gam.bottomRows((s - 1) * p));
   Eigen::EigenSolver<MatrixXd> es(Ad);
   if (es.info() != Eigen::Success) return false;
   const Eigen::VectorXcd mu = es.eigenvalues();
@@ -347,7 +357,8 @@ bool SubspaceInit(const SubspaceData& sub, const Dataset& data, int order, doubl
   int col = 0;
   std::vector<int> order_idx(order);
   std::iota(order_idx.begin(), order_idx.end(), 0);
-  std::sort(order_idx.begin(), order_idx.end(), [&](int a, int b) { return std::abs(mu[a]) > std::abs(mu[b]); });
+  std::sort(order_idx.begin(), order_idx.end(),
+            [&](int a, int b) { return std::abs(mu[a]) > std::abs(mu[b]); });
   const double tol = 1e-9;
   for (int idx : order_idx) {
     const std::complex<double> z = mu[idx];
@@ -379,7 +390,8 @@ bool SubspaceInit(const SubspaceData& sub, const Dataset& data, int order, doubl
     int row = 0;
     for (const auto& l : lam) {
       const std::complex<double> x = l * h;
-      const std::complex<double> phi1 = std::abs(x) < 1e-8 ? std::complex<double>(1.0) : (std::exp(x) - 1.0) / x;
+      const std::complex<double> phi1 =
+          std::abs(x) < 1e-8 ? std::complex<double>(1.0) : (std::exp(x) - 1.0) / x;
       const std::complex<double> g = 1.0 / phi1;
       if (l.imag() > 0) {
         // z -> g z as a real 2x2 map on (re, im): [gr -gi; gi gr].
@@ -411,7 +423,8 @@ void FallbackPoles(const Dataset& data, int order, std::vector<std::complex<doub
     ++n;
   }
   dur /= std::max(n, 1);
-  const double lo = 2.0 * M_PI / std::max(dur, 1e-9), hi = 0.2 * M_PI / std::max(data.median_step, 1e-12);
+  const double lo = 2.0 * M_PI / std::max(dur, 1e-9),
+               hi = 0.2 * M_PI / std::max(data.median_step, 1e-12);
   const int pairs = order / 2;
   poles->clear();
   for (int j = 0; j < pairs; ++j) {
@@ -433,8 +446,9 @@ struct Start {
 
 // Poles and C in modal coordinates -> a start: modes, then B, C and the initial
 // states by alternating linear least squares (the DC projection applied last).
-Start MakeStart(const std::string& name, const std::vector<std::complex<double>>& poles, const MatrixXd& Cm,
-                const ModalStructure& base, bool unit_dc, const std::vector<SegData>& segs) {
+Start MakeStart(const std::string& name, const std::vector<std::complex<double>>& poles,
+                const MatrixXd& Cm, const ModalStructure& base, bool unit_dc,
+                const std::vector<SegData>& segs) {
   Start st;
   st.name = name;
   st.s = base;
@@ -475,11 +489,13 @@ Start MakeStart(const std::string& name, const std::vector<std::complex<double>>
 // Bounds: a in [ln 1e-6, ln(5 / h)] (a time constant below a fifth of a step
 // is indistinguishable from a direct feedthrough); for pairs q + e^{2a} = e^b
 // with b <= ln((0.99 pi / h)^2 + (5 / h)^2), so complex poles stay below Nyquist.
-bool SolveStart(Start* st, const std::vector<SegData>& segs, double median_step, const FitOptions& opt,
-                int max_iterations, ceres::Solver::Summary* summary, std::string* why) {
+bool SolveStart(Start* st, const std::vector<SegData>& segs, double median_step,
+                const FitOptions& opt, int max_iterations, ceres::Solver::Summary* summary,
+                std::string* why) {
   ceres::Problem problem;
   for (size_t i = 0; i < segs.size(); ++i) {
-    auto* cost = new ceres::DynamicAutoDiffCostFunction<SegmentCost, 10>(new SegmentCost{&st->s, &segs[i]});
+    auto* cost =
+        new ceres::DynamicAutoDiffCostFunction<SegmentCost, 10>(new SegmentCost{&st->s, &segs[i]});
     cost->AddParameterBlock(static_cast<int>(st->theta.size()));
     cost->AddParameterBlock(st->s.x0_size());
     cost->SetNumResiduals(segs[i].Rows(st->s.p));
@@ -487,7 +503,8 @@ bool SolveStart(Start* st, const std::vector<SegData>& segs, double median_step,
   }
   const double h = std::max(median_step, 1e-12);
   const double a_lo = std::log(1e-6), a_hi = std::log(5.0 / h);
-  const double b_lo = std::log(1e-12), b_hi = std::log(std::pow(0.99 * M_PI / h, 2) + std::pow(5.0 / h, 2));
+  const double b_lo = std::log(1e-12),
+               b_hi = std::log(std::pow(0.99 * M_PI / h, 2) + std::pow(5.0 / h, 2));
   int par = 0;
   for (int b : st->s.blocks) {
     st->theta[par] = std::clamp(st->theta[par], a_lo, a_hi);
@@ -521,7 +538,8 @@ bool SolveStart(Start* st, const std::vector<SegData>& segs, double median_step,
 
 // Poles scaled in natural frequency, alternately by `up` and 1 / `up` (the
 // damping ratio kept): a perturbed initial point.
-std::vector<std::complex<double>> Perturbed(const std::vector<std::complex<double>>& poles, double up) {
+std::vector<std::complex<double>> Perturbed(const std::vector<std::complex<double>>& poles,
+                                            double up) {
   std::vector<std::complex<double>> out = poles;
   for (size_t i = 0; i < out.size(); ++i) out[i] *= i % 2 == 0 ? up : 1.0 / up;
   return out;
@@ -549,11 +567,13 @@ SubspaceData Moesp(const Dataset& data, int horizon) {
   const int rows = 2 * s * m + 2 * s * p;
   out.columns = cols;
   if (cols < rows) {
-    out.why = "too few samples for a subspace initialisation with " + std::to_string(s) + " block rows (" +
-              std::to_string(cols) + " Hankel columns, need " + std::to_string(rows) + ")";
+    out.why = "too few samples for a subspace initialisation with " + std::to_string(s) +
+              " block rows (" + std::to_string(cols) + " Hankel columns, need " +
+              std::to_string(rows) + ")";
     return out;
   }
-  // W^T (cols x rows): per column j, [u_f; u_p; y_p; y_f] with u_p = u_j..u_j+s-1, u_f = u_j+s..u_j+2s-1.
+  // W^T (cols x rows): per column j, [u_f; u_p; y_p; y_f] with u_p = u_j..u_j+s-1, u_f =
+  // u_j+s..u_j+2s-1.
   MatrixXd Wt(cols, rows);
   int c = 0;
   for (size_t i = 0; i < us.size(); ++i) {
@@ -601,13 +621,15 @@ bool FitModel(const Dataset& data, const SubspaceData& sub, const FitOptions& op
     probe.blocks.assign(opt.order, 1);
     probe.unit_dc = opt.unit_dc;
     probe.offset = opt.offset;
-    const int k = probe.num_params() - probe.gauge() + static_cast<int>(segs.size()) * probe.x0_size();
+    const int k =
+        probe.num_params() - probe.gauge() + static_cast<int>(segs.size()) * probe.x0_size();
     if (residuals < 5 * k) {
       std::ostringstream os;
-      os << "too few samples for order " << opt.order << ": " << residuals << " scalar measurements ("
-         << data.Samples(false) << " samples x " << data.p << " outputs in " << segs.size()
-         << " estimation segments) for " << k << " free parameters (model and initial states); need at least "
-         << 5 * k << " (5 per parameter)";
+      os << "too few samples for order " << opt.order << ": " << residuals
+         << " scalar measurements (" << data.Samples(false) << " samples x " << data.p
+         << " outputs in " << segs.size() << " estimation segments) for " << k
+         << " free parameters (model and initial states); need at least " << 5 * k
+         << " (5 per parameter)";
       *why = os.str();
       return false;
     }
@@ -624,46 +646,53 @@ bool FitModel(const Dataset& data, const SubspaceData& sub, const FitOptions& op
     starts.push_back(MakeStart("PO-MOESP", poles, Cm, s, opt.unit_dc, segs));
     std::vector<std::complex<double>> lower;
     MatrixXd Cl;
-    if (opt.starts >= 2 && opt.order >= 2 && SubspaceInit(sub, data, opt.order - 1, opt.sigma_min, &lower, &Cl)) {
+    if (opt.starts >= 2 && opt.order >= 2 &&
+        SubspaceInit(sub, data, opt.order - 1, opt.sigma_min, &lower, &Cl)) {
       lower.push_back({-1.0 / h, 0.0});
       MatrixXd Ce(Cl.rows(), Cl.cols() + 1);
       Ce << Cl, MatrixXd::Zero(Cl.rows(), 1);
-      starts.push_back(MakeStart("PO-MOESP order " + std::to_string(opt.order - 1) + " + a real pole at -1/h",
-                                 lower, Ce, s, opt.unit_dc, segs));
+      starts.push_back(
+          MakeStart("PO-MOESP order " + std::to_string(opt.order - 1) + " + a real pole at -1/h",
+                    lower, Ce, s, opt.unit_dc, segs));
     }
     for (int k = static_cast<int>(starts.size()); k < opt.starts; ++k) {
       const double up = k % 2 == 0 ? 1.5 : 1.0 / 1.5;
-      starts.push_back(MakeStart(std::string("PO-MOESP poles perturbed (x ") + (k % 2 == 0 ? "1.5" : "1/1.5") +
-                                     " alternately)",
+      starts.push_back(MakeStart(std::string("PO-MOESP poles perturbed (x ") +
+                                     (k % 2 == 0 ? "1.5" : "1/1.5") + " alternately)",
                                  Perturbed(poles, up), Cm, s, opt.unit_dc, segs));
     }
   } else {
     FallbackPoles(data, opt.order, &poles);
     Cm = MatrixXd::Zero(data.p, opt.order);
-    starts.push_back(MakeStart("fallback poles (subspace step unavailable: " +
-                                   (sub.ok ? std::string("order too high for the horizon") : sub.why) + ")",
-                               poles, Cm, s, opt.unit_dc, segs));
+    starts.push_back(
+        MakeStart("fallback poles (subspace step unavailable: " +
+                      (sub.ok ? std::string("order too high for the horizon") : sub.why) + ")",
+                  poles, Cm, s, opt.unit_dc, segs));
     for (int k = 1; k < opt.starts; ++k) {
-      starts.push_back(MakeStart("fallback poles perturbed", Perturbed(poles, k % 2 == 0 ? 1.5 : 1.0 / 1.5), Cm, s,
-                                 opt.unit_dc, segs));
+      starts.push_back(MakeStart("fallback poles perturbed",
+                                 Perturbed(poles, k % 2 == 0 ? 1.5 : 1.0 / 1.5), Cm, s, opt.unit_dc,
+                                 segs));
     }
   }
   // With several starts each is fitted (to the end, or for start_iterations and
   // then only the best continues); the lowest cost wins, ties to the earlier
   // start. Everything is sequential: the result is deterministic.
   std::vector<Eigen::MatrixXd> A0(starts.size()), B0(starts.size()), C0(starts.size());
-  for (size_t k = 0; k < starts.size(); ++k) ModalToMatrices(starts[k].s, starts[k].theta.data(), &A0[k], &B0[k], &C0[k]);
+  for (size_t k = 0; k < starts.size(); ++k)
+    ModalToMatrices(starts[k].s, starts[k].theta.data(), &A0[k], &B0[k], &C0[k]);
   int best = 0, short_iterations = 0;
   double initial_cost = 0.0;
   // start_iterations 0: every start runs to the end, the lowest final cost wins.
   const bool full = opt.start_iterations <= 0;
   std::vector<ceres::Solver::Summary> summaries(starts.size());
   if (starts.size() > 1) {
-    const int short_run = full ? opt.max_iterations : std::min(opt.start_iterations, opt.max_iterations);
+    const int short_run =
+        full ? opt.max_iterations : std::min(opt.start_iterations, opt.max_iterations);
     std::vector<double> initial(starts.size());
     for (size_t k = 0; k < starts.size(); ++k) {
       ceres::Solver::Summary& sk = summaries[k];
-      bool finite = std::all_of(starts[k].theta.begin(), starts[k].theta.end(), [](double v) { return std::isfinite(v); });
+      bool finite = std::all_of(starts[k].theta.begin(), starts[k].theta.end(),
+                                [](double v) { return std::isfinite(v); });
       for (const VectorXd& x : starts[k].x0) finite = finite && x.allFinite();
       if (!finite) {
         // The least squares of this start gave non-finite values (a degenerate
@@ -687,7 +716,8 @@ bool FitModel(const Dataset& data, const SubspaceData& sub, const FitOptions& op
       if (starts[k].cost < starts[best].cost) best = static_cast<int>(k);
       out->start_names.push_back(starts[k].name);
       out->start_costs.push_back(starts[k].cost);
-      if (static_cast<int>(k) == best) short_iterations = static_cast<int>(sk.iterations.size()) - 1;
+      if (static_cast<int>(k) == best)
+        short_iterations = static_cast<int>(sk.iterations.size()) - 1;
     }
     if (best < 0) best = 0;
     initial_cost = initial[best];
@@ -707,16 +737,17 @@ bool FitModel(const Dataset& data, const SubspaceData& sub, const FitOptions& op
   out->init_method = st.name;
   out->final_cost = summary.final_cost;
   out->converged = summary.termination_type == ceres::CONVERGENCE;
-  out->status = out->converged ? "converged"
+  out->status = out->converged                                      ? "converged"
                 : summary.termination_type == ceres::NO_CONVERGENCE ? "iteration limit"
-                                                                     : "failed";
+                                                                    : "failed";
   out->termination = summary.message;
   out->ceres_brief = summary.BriefReport();
   out->ceres_full = summary.FullReport();
   out->structure = st.s;
   out->theta = st.theta;
   out->residuals = residuals;
-  out->free_parameters = st.s.num_params() - st.s.gauge() + static_cast<int>(segs.size()) * st.s.x0_size();
+  out->free_parameters =
+      st.s.num_params() - st.s.gauge() + static_cast<int>(segs.size()) * st.s.x0_size();
 
   MatrixXd A, B, C;
   ModalToMatrices(st.s, st.theta.data(), &A, &B, &C);

@@ -24,10 +24,9 @@
 #ifndef SAFEQP_IDENT_FIT_H_
 #define SAFEQP_IDENT_FIT_H_
 
+#include <Eigen/Core>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "safeqp/ident/dataset.h"
 #include "safeqp/ident/modal_model.h"
@@ -37,12 +36,12 @@ namespace safeqp::ident {
 /// PO-MOESP result on the estimation data.
 struct SubspaceData {
   int horizon = 0;
-  double h = 0.0;                 ///< Sampling step assumed, s (median).
+  double h = 0.0;  ///< Sampling step assumed, s (median).
   Eigen::VectorXd singular_values;
-  Eigen::MatrixXd U;              ///< Left singular vectors (s p x s p).
-  int columns = 0;                ///< Hankel columns used.
+  Eigen::MatrixXd U;  ///< Left singular vectors (s p x s p).
+  int columns = 0;    ///< Hankel columns used.
   bool ok = false;
-  std::string why;                ///< When !ok.
+  std::string why;  ///< When !ok.
 };
 
 /// Computes the RQ/SVD once (shared by every order of a range).
@@ -77,29 +76,29 @@ struct FitOptions {
 struct FitResult {
   ModalStructure structure;
   std::vector<double> theta;
-  Eigen::MatrixXd A, B, C;     ///< Continuous-time model (modal form, balanced).
-  Eigen::MatrixXd A0, B0, C0;  ///< The initial model (after step 2).
-  std::string init_method;     ///< "PO-MOESP" or the fallback's name.
+  Eigen::MatrixXd A, B, C;                      ///< Continuous-time model (modal form, balanced).
+  Eigen::MatrixXd A0, B0, C0;                   ///< The initial model (after step 2).
+  std::string init_method;                      ///< "PO-MOESP" or the fallback's name.
   double initial_cost = 0.0, final_cost = 0.0;  ///< 1/2 sum of squared residuals.
   int iterations = 0;
-  bool converged = false;     ///< Ceres reported CONVERGENCE.
+  bool converged = false;  ///< Ceres reported CONVERGENCE.
   /// "converged", "iteration limit" (Ceres NO_CONVERGENCE) or "failed".
   std::string status;
   int starts = 1;                        ///< Initial points tried.
   std::vector<std::string> start_names;  ///< With several: each start ...
   std::vector<double> start_costs;       ///< ... and its cost after the short run.
-  std::string termination;    ///< Ceres termination message.
-  std::string ceres_brief;    ///< Summary::BriefReport().
-  std::string ceres_full;     ///< Summary::FullReport().
+  std::string termination;               ///< Ceres termination message.
+  std::string ceres_brief;               ///< Summary::BriefReport().
+  std::string ceres_full;                ///< Summary::FullReport().
   double seconds = 0.0;
-  int residuals = 0;          ///< Scalar residuals.
-  int free_parameters = 0;    ///< Parameters minus gauge, initial states included.
+  int residuals = 0;        ///< Scalar residuals.
+  int free_parameters = 0;  ///< Parameters minus gauge, initial states included.
 };
 
 /// Fits a model of options.order states. False (with why) only when the data
 /// cannot support the order.
-bool FitModel(const Dataset& data, const SubspaceData& sub, const FitOptions& options, FitResult* out,
-              std::string* why);
+bool FitModel(const Dataset& data, const SubspaceData& sub, const FitOptions& options,
+              FitResult* out, std::string* why);
 
 }  // namespace safeqp::ident
 

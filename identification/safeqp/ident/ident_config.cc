@@ -27,7 +27,8 @@ bool ParseRowFilter(const std::string& text, RowFilter* out, std::string* why) {
   };
   auto fail = [&](const std::string& what) {
     *why = "at character " + std::to_string(i + 1) + " of \"" + text + "\": " + what +
-           " (a filter is 'COLUMN OP NUMBER' terms, OP one of == != < <= > >=, joined by 'and' / 'or')";
+           " (a filter is 'COLUMN OP NUMBER' terms, OP one of == != < <= > >=, joined by 'and' / "
+           "'or')";
     return false;
   };
   auto word = [&](const char* w1, const char* w2) {
@@ -50,8 +51,9 @@ bool ParseRowFilter(const std::string& text, RowFilter* out, std::string* why) {
   for (;;) {
     skip();
     const std::size_t start = i;
-    while (i < text.size() && (std::isalnum(static_cast<unsigned char>(text[i])) || text[i] == '_' ||
-                               text[i] == '.' || text[i] == '[' || text[i] == ']')) {
+    while (i < text.size() &&
+           (std::isalnum(static_cast<unsigned char>(text[i])) || text[i] == '_' || text[i] == '.' ||
+            text[i] == '[' || text[i] == ']')) {
       ++i;
     }
     if (i == start) return fail("expected a column name");
@@ -123,10 +125,11 @@ bool ReadIdentConfig(const std::string& path, IdentConfig* out, std::vector<Load
   // data
   if (const YamlValue* dv = r.Required(top, root, "data")) {
     YamlFields f;
-    if (r.Mapping(*dv, {"file", "format", "delimiter", "run", "time", "rate", "inputs", "outputs",
-                        "output_kind", "record", "filter", "on_nan", "max_gap_factor",
-                        "min_segment_samples"},
-                  &f)) {
+    if (r.Mapping(
+            *dv,
+            {"file", "format", "delimiter", "run", "time", "rate", "inputs", "outputs",
+             "output_kind", "record", "filter", "on_nan", "max_gap_factor", "min_segment_samples"},
+            &f)) {
       DataConfig& d = out->data;
       if (const YamlValue* v = r.Required(f, *dv, "file")) {
         if (r.String(*v, &d.file)) d.file = Resolve(dir, d.file);
@@ -144,13 +147,14 @@ bool ReadIdentConfig(const std::string& path, IdentConfig* out, std::vector<Load
       if (const YamlValue* v = r.Find(f, "delimiter")) {
         std::string s;
         if (r.Enum(*v, {"auto", "whitespace", "comma", "semicolon", "tab"}, &s)) {
-          d.delimiter = s == "whitespace" ? Delimiter::kWhitespace
-                        : s == "comma"    ? Delimiter::kComma
+          d.delimiter = s == "whitespace"  ? Delimiter::kWhitespace
+                        : s == "comma"     ? Delimiter::kComma
                         : s == "semicolon" ? Delimiter::kSemicolon
-                        : s == "tab"      ? Delimiter::kTab
-                                          : Delimiter::kAuto;
+                        : s == "tab"       ? Delimiter::kTab
+                                           : Delimiter::kAuto;
         }
-        if (d.format == DataConfig::Format::kHdf5) r.Error(*v, "delimiter applies to text data only");
+        if (d.format == DataConfig::Format::kHdf5)
+          r.Error(*v, "delimiter applies to text data only");
       }
       if (const YamlValue* v = r.Find(f, "run")) {
         r.String(*v, &d.run);
@@ -163,7 +167,8 @@ bool ReadIdentConfig(const std::string& path, IdentConfig* out, std::vector<Load
         if (d.format == DataConfig::Format::kHdf5) {
           d.time = "t";
         } else {
-          r.Error(dv->line, dv->column, "data.time", "missing required key 'time' (a time column, s) or 'rate' (Hz)");
+          r.Error(dv->line, dv->column, "data.time",
+                  "missing required key 'time' (a time column, s) or 'rate' (Hz)");
         }
       }
       if (vt) r.String(*vt, &d.time);
@@ -171,14 +176,16 @@ bool ReadIdentConfig(const std::string& path, IdentConfig* out, std::vector<Load
       if (const YamlValue* v = r.Required(f, *dv, "inputs")) r.StringList(*v, &d.inputs);
       if (const YamlValue* v = r.Required(f, *dv, "outputs")) r.StringList(*v, &d.outputs);
       if (!d.inputs.empty() && !d.outputs.empty() && d.inputs.size() != d.outputs.size()) {
-        r.Error(*r.Find(f, "outputs"), "needs one output per input (v* and v have the same dimension); got " +
-                                           std::to_string(d.inputs.size()) + " inputs and " +
-                                           std::to_string(d.outputs.size()) + " outputs");
+        r.Error(*r.Find(f, "outputs"),
+                "needs one output per input (v* and v have the same dimension); got " +
+                    std::to_string(d.inputs.size()) + " inputs and " +
+                    std::to_string(d.outputs.size()) + " outputs");
       }
       if (const YamlValue* v = r.Find(f, "output_kind")) {
         std::string s;
         if (r.Enum(*v, {"velocity", "position"}, &s)) {
-          d.output_kind = s == "position" ? DataConfig::OutputKind::kPosition : DataConfig::OutputKind::kVelocity;
+          d.output_kind = s == "position" ? DataConfig::OutputKind::kPosition
+                                          : DataConfig::OutputKind::kVelocity;
         }
       }
       if (const YamlValue* v = r.Find(f, "record")) r.String(*v, &d.record);
@@ -207,17 +214,21 @@ bool ReadIdentConfig(const std::string& path, IdentConfig* out, std::vector<Load
   // split
   if (const YamlValue* sv = r.Find(top, "split")) {
     YamlFields f;
-    if (r.Mapping(*sv, {"by", "estimation", "validation", "validation_records", "estimation_fraction"}, &f)) {
+    if (r.Mapping(*sv,
+                  {"by", "estimation", "validation", "validation_records", "estimation_fraction"},
+                  &f)) {
       SplitConfig& s = out->split;
       std::string by = "none";
-      if (const YamlValue* v = r.Required(f, *sv, "by")) r.Enum(*v, {"none", "filter", "record", "time"}, &by);
+      if (const YamlValue* v = r.Required(f, *sv, "by"))
+        r.Enum(*v, {"none", "filter", "record", "time"}, &by);
       s.by = by == "filter"   ? SplitConfig::By::kFilter
              : by == "record" ? SplitConfig::By::kRecord
              : by == "time"   ? SplitConfig::By::kTime
                               : SplitConfig::By::kNone;
       auto only = [&](const char* key, SplitConfig::By want, const char* for_by) {
         const YamlValue* v = r.Find(f, key);
-        if (v && s.by != want) r.Error(*v, std::string(key) + " applies to split.by: " + for_by + " only");
+        if (v && s.by != want)
+          r.Error(*v, std::string(key) + " applies to split.by: " + for_by + " only");
         return s.by == want ? v : nullptr;
       };
       if (s.by == SplitConfig::By::kFilter) {
@@ -230,15 +241,18 @@ bool ReadIdentConfig(const std::string& path, IdentConfig* out, std::vector<Load
       if (s.by == SplitConfig::By::kRecord) {
         if (const YamlValue* v = r.Required(f, *sv, "validation_records")) {
           std::vector<YamlValue> items;
-          if (v->node.IsScalar()) items.push_back(*v);
-          else r.Sequence(*v, &items);
+          if (v->node.IsScalar())
+            items.push_back(*v);
+          else
+            r.Sequence(*v, &items);
           for (const YamlValue& it : items) {
             double x;
             if (r.Number(it, &x)) s.validation_records.push_back(x);
           }
         }
         if (out->data.record.empty()) {
-          r.Error(sv->line, sv->column, "split.by", "split by record needs data.record (the record column)");
+          r.Error(sv->line, sv->column, "split.by",
+                  "split by record needs data.record (the record column)");
         }
       } else {
         only("validation_records", SplitConfig::By::kRecord, "record");
@@ -254,9 +268,10 @@ bool ReadIdentConfig(const std::string& path, IdentConfig* out, std::vector<Load
   // model
   if (const YamlValue* mv = r.Find(top, "model")) {
     YamlFields f;
-    if (r.Mapping(*mv, {"name", "description", "order", "select", "selection", "structure", "dc_gain", "offset",
-                        "criterion", "horizon", "max_iterations", "starts", "start_iterations", "threads",
-                        "function_tolerance", "min_damping_rate"},
+    if (r.Mapping(*mv,
+                  {"name", "description", "order", "select", "selection", "structure", "dc_gain",
+                   "offset", "criterion", "horizon", "max_iterations", "starts", "start_iterations",
+                   "threads", "function_tolerance", "min_damping_rate"},
                   &f)) {
       ModelConfig& m = out->model;
       if (const YamlValue* v = r.Find(f, "name")) r.String(*v, &m.name);
@@ -277,7 +292,9 @@ bool ReadIdentConfig(const std::string& path, IdentConfig* out, std::vector<Load
           hi = lo;
         }
         if (ok && (lo < 1 || hi < lo || hi > 30)) {
-          r.Error(*v, "order (number of states) must be an integer 1..30, a range [min, max] with min <= max");
+          r.Error(*v,
+                  "order (number of states) must be an integer 1..30, a range [min, max] with min "
+                  "<= max");
         } else if (ok) {
           m.order_min = static_cast<int>(lo);
           m.order_max = static_cast<int>(hi);
@@ -286,13 +303,15 @@ bool ReadIdentConfig(const std::string& path, IdentConfig* out, std::vector<Load
       // `select` (`selection` is the older spelling of the same key).
       const YamlValue* sel = r.Find(f, "select");
       if (const YamlValue* old = r.Find(f, "selection")) {
-        if (sel) r.Error(*old, "give either select or selection (the same key), not both");
-        else sel = old;
+        if (sel)
+          r.Error(*old, "give either select or selection (the same key), not both");
+        else
+          sel = old;
       }
       if (const YamlValue* v = sel) {
         std::string s;
         if (r.Enum(*v, {"bic", "aic", "validation"}, &s)) {
-          m.selection = s == "aic" ? ModelConfig::Selection::kAic
+          m.selection = s == "aic"          ? ModelConfig::Selection::kAic
                         : s == "validation" ? ModelConfig::Selection::kValidation
                                             : ModelConfig::Selection::kBic;
         }
@@ -300,7 +319,8 @@ bool ReadIdentConfig(const std::string& path, IdentConfig* out, std::vector<Load
       if (const YamlValue* v = r.Find(f, "structure")) {
         std::string s;
         if (r.Enum(*v, {"coupled", "diagonal"}, &s)) {
-          m.structure = s == "diagonal" ? ModelConfig::Structure::kDiagonal : ModelConfig::Structure::kCoupled;
+          m.structure = s == "diagonal" ? ModelConfig::Structure::kDiagonal
+                                        : ModelConfig::Structure::kCoupled;
         }
       }
       if (const YamlValue* v = r.Find(f, "dc_gain")) {
@@ -321,43 +341,55 @@ bool ReadIdentConfig(const std::string& path, IdentConfig* out, std::vector<Load
       if (const YamlValue* v = r.Find(f, "horizon")) {
         long n;
         if (r.Int(*v, &n)) {
-          if (n < 2 || n > 200) r.Error(*v, "must be an integer in [2, 200]");
-          else m.horizon = static_cast<int>(n);
+          if (n < 2 || n > 200)
+            r.Error(*v, "must be an integer in [2, 200]");
+          else
+            m.horizon = static_cast<int>(n);
         }
       }
       if (const YamlValue* v = r.Find(f, "max_iterations")) {
         long n;
         if (r.Int(*v, &n)) {
-          if (n < 0 || n > 100000) r.Error(*v, "must be an integer in [0, 100000]");
-          else m.max_iterations = static_cast<int>(n);
+          if (n < 0 || n > 100000)
+            r.Error(*v, "must be an integer in [0, 100000]");
+          else
+            m.max_iterations = static_cast<int>(n);
         }
       }
       if (const YamlValue* v = r.Find(f, "starts")) {
         long n;
         if (r.Int(*v, &n)) {
-          if (n < 1 || n > 8) r.Error(*v, "must be an integer in [1, 8] (initial points per order)");
-          else m.starts = static_cast<int>(n);
+          if (n < 1 || n > 8)
+            r.Error(*v, "must be an integer in [1, 8] (initial points per order)");
+          else
+            m.starts = static_cast<int>(n);
         }
       }
       if (const YamlValue* v = r.Find(f, "start_iterations")) {
         long n;
         if (r.Int(*v, &n)) {
-          if (n < 0 || n > 100000) r.Error(*v, "must be an integer in [0, 100000] (0: every start to the end)");
-          else m.start_iterations = static_cast<int>(n);
+          if (n < 0 || n > 100000)
+            r.Error(*v, "must be an integer in [0, 100000] (0: every start to the end)");
+          else
+            m.start_iterations = static_cast<int>(n);
         }
       }
       if (const YamlValue* v = r.Find(f, "threads")) {
         long n;
         if (r.Int(*v, &n)) {
-          if (n < 1 || n > 256) r.Error(*v, "must be an integer in [1, 256]");
-          else m.threads = static_cast<int>(n);
+          if (n < 1 || n > 256)
+            r.Error(*v, "must be an integer in [1, 256]");
+          else
+            m.threads = static_cast<int>(n);
         }
       }
       if (const YamlValue* v = r.Find(f, "function_tolerance")) {
-        if (r.Number(*v, &m.function_tolerance) && !(m.function_tolerance > 0)) r.Error(*v, "must be > 0");
+        if (r.Number(*v, &m.function_tolerance) && !(m.function_tolerance > 0))
+          r.Error(*v, "must be > 0");
       }
       if (const YamlValue* v = r.Find(f, "min_damping_rate")) {
-        if (r.Number(*v, &m.min_damping_rate) && !(m.min_damping_rate >= 0)) r.Error(*v, "must be >= 0 (1/s)");
+        if (r.Number(*v, &m.min_damping_rate) && !(m.min_damping_rate >= 0))
+          r.Error(*v, "must be >= 0 (1/s)");
       }
     }
   }
@@ -368,7 +400,8 @@ bool ReadIdentConfig(const std::string& path, IdentConfig* out, std::vector<Load
     }
   }
   if (const YamlValue* v = r.Find(top, "dc_gain_tolerance")) {
-    if (r.Number(*v, &out->dc_gain_tolerance) && !(out->dc_gain_tolerance >= 0)) r.Error(*v, "must be >= 0");
+    if (r.Number(*v, &out->dc_gain_tolerance) && !(out->dc_gain_tolerance >= 0))
+      r.Error(*v, "must be >= 0");
   }
   *errors = r.errors();
   *warnings = r.warnings();

@@ -37,9 +37,9 @@ struct DataConfig {
   std::string file;  ///< Resolved relative to the config's directory.
   enum class Format { kText, kHdf5 } format = Format::kText;
   Delimiter delimiter = Delimiter::kAuto;
-  std::string run;       ///< hdf5: run group ("" = the only one).
-  std::string time;      ///< Time column, s ("" when `rate` is given).
-  double rate = 0.0;     ///< Fixed sample rate, Hz (> 0 when `time` is "").
+  std::string run;                   ///< hdf5: run group ("" = the only one).
+  std::string time;                  ///< Time column, s ("" when `rate` is given).
+  double rate = 0.0;                 ///< Fixed sample rate, Hz (> 0 when `time` is "").
   std::vector<std::string> inputs;   ///< Input columns (v*), one per axis.
   std::vector<std::string> outputs;  ///< Output columns, one per axis.
   /// velocity: outputs are v; position: outputs are p with p' = v (the fit
@@ -61,9 +61,9 @@ struct DataConfig {
 /// Estimation / validation split.
 struct SplitConfig {
   enum class By { kNone, kFilter, kRecord, kTime } by = By::kNone;
-  RowFilter estimation, validation;      ///< by: filter.
+  RowFilter estimation, validation;        ///< by: filter.
   std::vector<double> validation_records;  ///< by: record (values of the record column).
-  double estimation_fraction = 0.7;      ///< by: time: first fraction of every record's duration.
+  double estimation_fraction = 0.7;        ///< by: time: first fraction of every record's duration.
 };
 
 /// Model structure and fit options.
@@ -89,7 +89,7 @@ struct ModelConfig {
   /// position (the position error; weights slow drift heavily and converges
   /// slowly). Ignored for velocity data.
   bool increments = true;
-  int horizon = 0;            ///< Subspace block rows (0: max(ceil(2.5 nz_max / outputs) + 2, 15)).
+  int horizon = 0;  ///< Subspace block rows (0: max(ceil(2.5 nz_max / outputs) + 2, 15)).
   int max_iterations = 200;
   /// Initial points per order and the iterations of each before the best one
   /// continues (FitOptions::starts).

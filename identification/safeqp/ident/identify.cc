@@ -94,8 +94,8 @@ int Identify(const IdentConfig& config, IdentifyReport* r, std::vector<LoadMessa
     if (m.B.cols() != data.m || m.C.rows() != data.p) {
       errors->push_back({config.config_file, 0, 0, "compare",
                          file + ": the model has " + std::to_string(m.B.cols()) + " inputs and " +
-                             std::to_string(m.C.rows()) + " outputs; the data has " + std::to_string(data.m) +
-                             " and " + std::to_string(data.p)});
+                             std::to_string(m.C.rows()) + " outputs; the data has " +
+                             std::to_string(data.m) + " and " + std::to_string(data.p)});
       continue;
     }
     Comparison c;
@@ -131,9 +131,11 @@ int Identify(const IdentConfig& config, IdentifyReport* r, std::vector<LoadMessa
     const int p = sub.p;
     // Default horizon: max(ceil(2.5 nz_max / p) + 2, 15) block rows, reduced (down
     // to ceil(nz_max / p) + 1) while the data has too few Hankel columns for it.
-    const int horizon = mc.horizon > 0 ? mc.horizon : std::max((5 * mc.order_max + 2 * p - 1) / (2 * p) + 2, 15);
+    const int horizon =
+        mc.horizon > 0 ? mc.horizon : std::max((5 * mc.order_max + 2 * p - 1) / (2 * p) + 2, 15);
     SubspaceData sd = Moesp(sub, horizon);
-    for (int h = horizon - 1; !sd.ok && mc.horizon == 0 && h >= (mc.order_max + p - 1) / p + 1; --h) {
+    for (int h = horizon - 1; !sd.ok && mc.horizon == 0 && h >= (mc.order_max + p - 1) / p + 1;
+         --h) {
       SubspaceData smaller = Moesp(sub, h);
       if (smaller.ok) sd = smaller;
     }
@@ -152,7 +154,8 @@ int Identify(const IdentConfig& config, IdentifyReport* r, std::vector<LoadMessa
   std::vector<int> schedule(fits.size());
   for (std::size_t j = 0; j < schedule.size(); ++j) schedule[j] = static_cast<int>(j);
   // Largest orders first: they take longest.
-  std::stable_sort(schedule.begin(), schedule.end(), [&](int x, int y) { return x % orders > y % orders; });
+  std::stable_sort(schedule.begin(), schedule.end(),
+                   [&](int x, int y) { return x % orders > y % orders; });
   std::atomic<std::size_t> next{0};
   auto worker = [&]() {
     for (std::size_t k = next++; k < schedule.size(); k = next++) {
@@ -278,9 +281,9 @@ int Identify(const IdentConfig& config, IdentifyReport* r, std::vector<LoadMessa
     const std::string axis = diagonal ? " for " + data.output_names[a] : "";
     if (!o.fit.converged) {
       r->warnings.push_back({config.config_file, 0, 0, "model.max_iterations",
-                             "the selected fit" + axis + " (order " + std::to_string(o.order) + ") did not converge (" +
-                                 o.fit.status + ", cost " + F(o.fit.final_cost, 6) +
-                                 "); the model is written and marked so",
+                             "the selected fit" + axis + " (order " + std::to_string(o.order) +
+                                 ") did not converge (" + o.fit.status + ", cost " +
+                                 F(o.fit.final_cost, 6) + "); the model is written and marked so",
                              true});
     }
     if (mc.order_max > mc.order_min && o.order == mc.order_max) {
@@ -310,7 +313,8 @@ void FitTable(const IdentifyReport& r, bool velocity, std::ostringstream& os) {
     if (d.Segments(set == 1) == 0) continue;
     for (const Evaluation* e : evals) {
       auto line = [&](const std::string& rec, const GroupFit& g) {
-        os << "  " << Pad(e->model_name, 16) << Pad(set ? "validation" : "estimation", 12) << Pad(rec, 12);
+        os << "  " << Pad(e->model_name, 16) << Pad(set ? "validation" : "estimation", 12)
+           << Pad(rec, 12);
         const auto& ch = velocity ? g.velocity : g.output;
         for (int a = 0; a < d.p; ++a) os << LPad(Fixed(ch[a].Fit(), 2), 14);
         for (int a = 0; a < d.p; ++a) os << LPad(F(ch[a].Rmse(), 4), 13);
@@ -331,8 +335,8 @@ std::string GroupJson(const GroupFit& g) {
     for (const ChannelStats& c : v) fit.push_back(c.Fit()), rmse.push_back(c.Rmse());
     return "{\"fit_percent\":" + JsonArray(fit) + ",\"rmse\":" + JsonArray(rmse) + "}";
   };
-  os << "{\"samples\":" << g.samples << ",\"output\":" << chans(g.output) << ",\"velocity\":" << chans(g.velocity)
-     << "}";
+  os << "{\"samples\":" << g.samples << ",\"output\":" << chans(g.output)
+     << ",\"velocity\":" << chans(g.velocity) << "}";
   return os.str();
 }
 
@@ -361,20 +365,23 @@ std::string IdentifyText(const IdentifyReport& r) {
   const Dataset& d = r.data;
   const IdentConfig& c = r.config;
   os << "data: " << d.file << "\n";
-  os << "  inputs " ;
+  os << "  inputs ";
   for (int a = 0; a < d.m; ++a) os << (a ? ", " : "") << d.input_names[a];
   os << "; outputs ";
   for (int a = 0; a < d.p; ++a) os << (a ? ", " : "") << d.output_names[a];
-  os << " (" << (d.position ? "positions: the model includes the integrator p' = C z" : "velocities") << ")\n";
+  os << " ("
+     << (d.position ? "positions: the model includes the integrator p' = C z" : "velocities")
+     << ")\n";
   os << "  records: " << d.record_keys.size()
      << (d.record_column.empty() ? "" : " (by column " + d.record_column + ")") << "; median step "
      << F(d.median_step) << " s\n";
-  os << "  estimation: " << d.Segments(false) << " segments, " << d.Samples(false) << " samples; validation: "
-     << d.Segments(true) << " segments, " << d.Samples(true) << " samples\n";
+  os << "  estimation: " << d.Segments(false) << " segments, " << d.Samples(false)
+     << " samples; validation: " << d.Segments(true) << " segments, " << d.Samples(true)
+     << " samples\n";
   const SubspaceData& s = r.subspace;
   if (s.ok) {
-    os << "subspace (PO-MOESP, " << s.horizon << " block rows, " << s.columns << " Hankel columns, step "
-       << F(s.h) << " s) singular values:";
+    os << "subspace (PO-MOESP, " << s.horizon << " block rows, " << s.columns
+       << " Hankel columns, step " << F(s.h) << " s) singular values:";
     for (int i = 0; i < std::min<int>(static_cast<int>(s.singular_values.size()), 16); ++i) {
       os << " " << F(s.singular_values[i], 3);
     }
@@ -383,7 +390,8 @@ std::string IdentifyText(const IdentifyReport& r) {
   os << "orders (fit % of " << (d.position ? "step-mean velocity" : "velocity")
      << ", mean over outputs; selection by " << SelectionName(c.model.selection) << "):\n";
   os << "  " << (c.model.structure == ModelConfig::Structure::kDiagonal ? Pad("axis", 10) : "")
-     << "order   est fit %   val fit %         BIC         AIC  iterations  status            final cost  starts"
+     << "order   est fit %   val fit %         BIC         AIC  iterations  status            "
+        "final cost  starts"
         "  time s\n";
   for (size_t i = 0; i < r.orders.size(); ++i) {
     const OrderResult& o = r.orders[i];
@@ -392,12 +400,13 @@ std::string IdentifyText(const IdentifyReport& r) {
       os << "  " << axis << LPad(std::to_string(o.order), 5) << "   not fitted: " << o.why << "\n";
       continue;
     }
-    const bool selected = std::find(r.chosen.begin(), r.chosen.end(), static_cast<int>(i)) != r.chosen.end();
-    os << "  " << axis << LPad(std::to_string(o.order), 5) << LPad(Fixed(o.est_fit, 3), 12) << LPad(Fixed(o.val_fit, 3), 12)
-       << LPad(Fixed(o.bic, 1), 12) << LPad(Fixed(o.aic, 1), 12) << LPad(std::to_string(o.fit.iterations), 12)
-       << "  " << Pad(o.fit.status, 16) << LPad(F(o.fit.final_cost, 8), 12) << LPad(std::to_string(o.fit.starts), 8)
-       << LPad(Fixed(o.fit.seconds, 2), 8)
-       << (selected ? "  <- selected" : "") << "\n";
+    const bool selected =
+        std::find(r.chosen.begin(), r.chosen.end(), static_cast<int>(i)) != r.chosen.end();
+    os << "  " << axis << LPad(std::to_string(o.order), 5) << LPad(Fixed(o.est_fit, 3), 12)
+       << LPad(Fixed(o.val_fit, 3), 12) << LPad(Fixed(o.bic, 1), 12) << LPad(Fixed(o.aic, 1), 12)
+       << LPad(std::to_string(o.fit.iterations), 12) << "  " << Pad(o.fit.status, 16)
+       << LPad(F(o.fit.final_cost, 8), 12) << LPad(std::to_string(o.fit.starts), 8)
+       << LPad(Fixed(o.fit.seconds, 2), 8) << (selected ? "  <- selected" : "") << "\n";
   }
   const OrderResult& b = r.best();
   const bool at_top = c.model.order_max > c.model.order_min &&
@@ -405,21 +414,28 @@ std::string IdentifyText(const IdentifyReport& r) {
                                   [&](int i) { return r.orders[i].order == c.model.order_max; });
   if (at_top) os << "  the selected order is the largest offered (" << c.model.order_max << ")\n";
   os << "model " << c.model.name << ": order " << b.order
-     << (c.model.structure == ModelConfig::Structure::kDiagonal ? " (diagonal: one SISO model per axis)" : "")
+     << (c.model.structure == ModelConfig::Structure::kDiagonal
+             ? " (diagonal: one SISO model per axis)"
+             : "")
      << ", initialised by " << b.fit.init_method
      << (c.model.unit_dc_gain ? ", constrained C A^-1 B = -I" : ", DC gain free")
      << (c.model.offset ? ", velocity offset per segment" : "")
-     << (d.position ? (c.model.increments ? ", criterion: step-mean velocity error" : ", criterion: position error") : "")
+     << (d.position ? (c.model.increments ? ", criterion: step-mean velocity error"
+                                          : ", criterion: position error")
+                    : "")
      << "\n";
   os << "ceres: " << b.fit.status << "; " << b.fit.ceres_brief << "\n";
   for (size_t i = 0; i < b.fit.start_names.size(); ++i) {
     os << "  start " << i + 1 << ": " << b.fit.start_names[i] << ", cost "
-       << (c.model.start_iterations > 0 ? "after " + std::to_string(c.model.start_iterations) + " iterations " : "")
-       << F(b.fit.start_costs[i], 8) << (b.fit.start_names[i] == b.fit.init_method ? "  <- used" : "")
-       << "\n";
+       << (c.model.start_iterations > 0
+               ? "after " + std::to_string(c.model.start_iterations) + " iterations "
+               : "")
+       << F(b.fit.start_costs[i], 8)
+       << (b.fit.start_names[i] == b.fit.init_method ? "  <- used" : "") << "\n";
   }
-  os << "  cost " << F(b.fit.initial_cost, 6) << " -> " << F(b.fit.final_cost, 6) << " (1/2 sum of squares, "
-     << b.fit.residuals << " residuals, " << b.fit.free_parameters << " free parameters)\n";
+  os << "  cost " << F(b.fit.initial_cost, 6) << " -> " << F(b.fit.final_cost, 6)
+     << " (1/2 sum of squares, " << b.fit.residuals << " residuals, " << b.fit.free_parameters
+     << " free parameters)\n";
   if (d.position) {
     os << "fit on the step-mean velocity (p_k+1 - p_k) / h_k, measured vs simulated:\n";
     FitTable(r, true, os);
@@ -432,8 +448,9 @@ std::string IdentifyText(const IdentifyReport& r) {
   os << "verification of " << c.model.name << ":\n" << VerifyText(r.verify, "  ");
   for (const Comparison& cm : r.compared) {
     os << "verification of " << cm.name << " (" << cm.file << "): Assumption 1 "
-       << (cm.verify.passes() ? "holds" : "FAILS") << ", |I + C A^-1 B| = " << F(cm.verify.dc_residual)
-       << ", peak-to-peak " << F(cm.verify.peak_to_peak.value) << " s, H-inf " << F(cm.verify.hinf.value) << " s\n";
+       << (cm.verify.passes() ? "holds" : "FAILS")
+       << ", |I + C A^-1 B| = " << F(cm.verify.dc_residual) << ", peak-to-peak "
+       << F(cm.verify.peak_to_peak.value) << " s, H-inf " << F(cm.verify.hinf.value) << " s\n";
   }
   os << "time: " << Fixed(r.seconds_total, 2) << " s (data " << Fixed(r.seconds_load, 2) << " s)\n";
   return os.str();
@@ -443,53 +460,71 @@ std::string IdentifyJson(const IdentifyReport& r) {
   std::ostringstream os;
   const Dataset& d = r.data;
   const OrderResult& b = r.best();
-  os << "{\"config\":" << JsonString(r.config.config_file) << ",\"data\":{\"file\":" << JsonString(d.file)
-     << ",\"position\":" << (d.position ? "true" : "false") << ",\"records\":" << d.record_keys.size()
-     << ",\"median_step\":" << JsonNumber(d.median_step) << ",\"estimation_segments\":" << d.Segments(false)
-     << ",\"estimation_samples\":" << d.Samples(false) << ",\"validation_segments\":" << d.Segments(true)
+  os << "{\"config\":" << JsonString(r.config.config_file)
+     << ",\"data\":{\"file\":" << JsonString(d.file)
+     << ",\"position\":" << (d.position ? "true" : "false")
+     << ",\"records\":" << d.record_keys.size() << ",\"median_step\":" << JsonNumber(d.median_step)
+     << ",\"estimation_segments\":" << d.Segments(false)
+     << ",\"estimation_samples\":" << d.Samples(false)
+     << ",\"validation_segments\":" << d.Segments(true)
      << ",\"validation_samples\":" << d.Samples(true) << "},\"warnings\":[";
-  for (size_t i = 0; i < r.warnings.size(); ++i) os << (i ? "," : "") << JsonString(r.warnings[i].ToString());
-  os << "],\"subspace\":{\"ok\":" << (r.subspace.ok ? "true" : "false") << ",\"horizon\":" << r.subspace.horizon
-     << ",\"singular_values\":"
-     << JsonArray(std::vector<double>(r.subspace.singular_values.data(),
-                                      r.subspace.singular_values.data() + r.subspace.singular_values.size()))
+  for (size_t i = 0; i < r.warnings.size(); ++i)
+    os << (i ? "," : "") << JsonString(r.warnings[i].ToString());
+  os << "],\"subspace\":{\"ok\":" << (r.subspace.ok ? "true" : "false")
+     << ",\"horizon\":" << r.subspace.horizon << ",\"singular_values\":"
+     << JsonArray(std::vector<double>(
+            r.subspace.singular_values.data(),
+            r.subspace.singular_values.data() + r.subspace.singular_values.size()))
      << "},\"orders\":[";
   for (size_t i = 0; i < r.orders.size(); ++i) {
     const OrderResult& o = r.orders[i];
-    os << (i ? "," : "") << "{\"order\":" << o.order << ",\"axis\":" << o.axis << ",\"ok\":" << (o.ok ? "true" : "false");
+    os << (i ? "," : "") << "{\"order\":" << o.order << ",\"axis\":" << o.axis
+       << ",\"ok\":" << (o.ok ? "true" : "false");
     if (o.ok) {
-      os << ",\"estimation_fit\":" << JsonNumber(o.est_fit) << ",\"validation_fit\":" << JsonNumber(o.val_fit)
-         << ",\"bic\":" << JsonNumber(o.bic) << ",\"aic\":" << JsonNumber(o.aic) << ",\"iterations\":" << o.fit.iterations
-         << ",\"converged\":" << (o.fit.converged ? "true" : "false") << ",\"status\":" << JsonString(o.fit.status)
+      os << ",\"estimation_fit\":" << JsonNumber(o.est_fit)
+         << ",\"validation_fit\":" << JsonNumber(o.val_fit) << ",\"bic\":" << JsonNumber(o.bic)
+         << ",\"aic\":" << JsonNumber(o.aic) << ",\"iterations\":" << o.fit.iterations
+         << ",\"converged\":" << (o.fit.converged ? "true" : "false")
+         << ",\"status\":" << JsonString(o.fit.status)
          << ",\"final_cost\":" << JsonNumber(o.fit.final_cost) << ",\"starts\":" << o.fit.starts
-         << ",\"init\":" << JsonString(o.fit.init_method) << ",\"seconds\":" << JsonNumber(o.fit.seconds);
+         << ",\"init\":" << JsonString(o.fit.init_method)
+         << ",\"seconds\":" << JsonNumber(o.fit.seconds);
     } else {
       os << ",\"why\":" << JsonString(o.why);
     }
     os << "}";
   }
   const bool at_top = r.config.model.order_max > r.config.model.order_min &&
-                      std::any_of(r.chosen.begin(), r.chosen.end(),
-                                  [&](int i) { return r.orders[i].order == r.config.model.order_max; });
-  os << "],\"selected_order\":" << b.order << ",\"selected_largest_offered\":" << (at_top ? "true" : "false")
-     << ",\"structure\":"
-     << JsonString(r.config.model.structure == ModelConfig::Structure::kDiagonal ? "diagonal" : "coupled") << ",\"selection\":" << JsonString(SelectionName(r.config.model.selection))
-     << ",\"model\":{\"name\":" << JsonString(r.config.model.name) << ",\"A\":" << JsonMatrix(b.fit.A)
-     << ",\"B\":" << JsonMatrix(b.fit.B) << ",\"C\":" << JsonMatrix(b.fit.C)
+                      std::any_of(r.chosen.begin(), r.chosen.end(), [&](int i) {
+                        return r.orders[i].order == r.config.model.order_max;
+                      });
+  os << "],\"selected_order\":" << b.order
+     << ",\"selected_largest_offered\":" << (at_top ? "true" : "false") << ",\"structure\":"
+     << JsonString(r.config.model.structure == ModelConfig::Structure::kDiagonal ? "diagonal"
+                                                                                 : "coupled")
+     << ",\"selection\":" << JsonString(SelectionName(r.config.model.selection))
+     << ",\"model\":{\"name\":" << JsonString(r.config.model.name)
+     << ",\"A\":" << JsonMatrix(b.fit.A) << ",\"B\":" << JsonMatrix(b.fit.B)
+     << ",\"C\":" << JsonMatrix(b.fit.C)
      << ",\"unit_dc_gain\":" << (r.config.model.unit_dc_gain ? "true" : "false")
-     << ",\"init\":" << JsonString(b.fit.init_method) << "},\"ceres\":{\"brief\":" << JsonString(b.fit.ceres_brief)
-     << ",\"termination\":" << JsonString(b.fit.termination) << ",\"status\":" << JsonString(b.fit.status)
+     << ",\"init\":" << JsonString(b.fit.init_method)
+     << "},\"ceres\":{\"brief\":" << JsonString(b.fit.ceres_brief)
+     << ",\"termination\":" << JsonString(b.fit.termination)
+     << ",\"status\":" << JsonString(b.fit.status)
      << ",\"converged\":" << (b.fit.converged ? "true" : "false")
-     << ",\"iterations\":" << b.fit.iterations << ",\"initial_cost\":" << JsonNumber(b.fit.initial_cost)
+     << ",\"iterations\":" << b.fit.iterations
+     << ",\"initial_cost\":" << JsonNumber(b.fit.initial_cost)
      << ",\"final_cost\":" << JsonNumber(b.fit.final_cost) << ",\"residuals\":" << b.fit.residuals
      << ",\"free_parameters\":" << b.fit.free_parameters << "},\"fit\":[" << EvalJson(b.eval, d);
   for (const Comparison& c : r.compared) os << "," << EvalJson(c.eval, d);
   os << "],\"verification\":" << VerifyJson(r.verify) << ",\"compared\":[";
   for (size_t i = 0; i < r.compared.size(); ++i) {
-    os << (i ? "," : "") << "{\"name\":" << JsonString(r.compared[i].name) << ",\"file\":" << JsonString(r.compared[i].file)
+    os << (i ? "," : "") << "{\"name\":" << JsonString(r.compared[i].name)
+       << ",\"file\":" << JsonString(r.compared[i].file)
        << ",\"verification\":" << VerifyJson(r.compared[i].verify) << "}";
   }
-  os << "],\"seconds\":" << JsonNumber(r.seconds_total) << ",\"seconds_load\":" << JsonNumber(r.seconds_load) << "}";
+  os << "],\"seconds\":" << JsonNumber(r.seconds_total)
+     << ",\"seconds_load\":" << JsonNumber(r.seconds_load) << "}";
   return os.str();
 }
 
@@ -502,7 +537,8 @@ bool WriteIdentifyH5(const std::string& path, const IdentifyReport& r, std::stri
     for (int i = 0; i < m.rows(); ++i) {
       for (int j = 0; j < m.cols(); ++j) v[i * m.cols() + j] = m(i, j);
     }
-    w.Write(name, {static_cast<std::uint64_t>(m.rows()), static_cast<std::uint64_t>(m.cols())}, v.data());
+    w.Write(name, {static_cast<std::uint64_t>(m.rows()), static_cast<std::uint64_t>(m.cols())},
+            v.data());
   };
   w.Attr("/", "config", r.config.config_file);
   w.Attr("/", "data", d.file);
@@ -538,7 +574,8 @@ bool WriteIdentifyH5(const std::string& path, const IdentifyReport& r, std::stri
     mat(g + "/u", s.u);
     mat(g + "/y", s.y);
     mat(g + "/y_hat", b.eval.y_hat[i]);
-    for (size_t c = 0; c < r.compared.size(); ++c) mat(g + "/y_" + models[c + 1], r.compared[c].eval.y_hat[i]);
+    for (size_t c = 0; c < r.compared.size(); ++c)
+      mat(g + "/y_" + models[c + 1], r.compared[c].eval.y_hat[i]);
   }
   w.Group("/orders");
   std::vector<double> ord, bic, est, val;
@@ -570,14 +607,18 @@ bool WriteIdentifiedModel(const std::string& path, const IdentifyReport& r, std:
   m.B = b.fit.B;
   m.C = b.fit.C;
   std::ostringstream c;
-  c << "Identified by `safeqp identify " << r.config.config_file << "` from " << r.data.file << "\n";
-  c << "order " << b.order << " (" << (r.config.model.unit_dc_gain ? "C A^-1 B = -I enforced" : "DC gain free")
-    << "); input v* (" ;
+  c << "Identified by `safeqp identify " << r.config.config_file << "` from " << r.data.file
+    << "\n";
+  c << "order " << b.order << " ("
+    << (r.config.model.unit_dc_gain ? "C A^-1 B = -I enforced" : "DC gain free") << "); input v* (";
   for (int a = 0; a < r.data.m; ++a) c << (a ? ", " : "") << r.data.input_names[a];
   c << "), output v = C z\n";
-  c << "fit % (" << (r.data.position ? "step-mean velocity" : "velocity") << ", mean over outputs): estimation "
-    << Fixed(b.est_fit, 2) << ", validation " << Fixed(b.val_fit, 2) << "\n";
-  c << "Ceres: " << (b.fit.converged ? "converged" : "NOT converged: " + b.fit.status + " (" + b.fit.termination + ")")
+  c << "fit % (" << (r.data.position ? "step-mean velocity" : "velocity")
+    << ", mean over outputs): estimation " << Fixed(b.est_fit, 2) << ", validation "
+    << Fixed(b.val_fit, 2) << "\n";
+  c << "Ceres: "
+    << (b.fit.converged ? "converged"
+                        : "NOT converged: " + b.fit.status + " (" + b.fit.termination + ")")
     << "\n";
   c << "|I + C A^-1 B| = " << F(r.verify.dc_residual) << "; Assumption 1 "
     << (r.verify.passes() ? "holds" : "FAILS (set allow_unverified or dc_gain_tolerance to use it)")

@@ -25,7 +25,7 @@ namespace safeqp::ident {
 /// One candidate order.
 struct OrderResult {
   int order = 0;
-  int axis = -1;    ///< Diagonal structure: the axis fitted; -1 for a coupled fit.
+  int axis = -1;  ///< Diagonal structure: the axis fitted; -1 for a coupled fit.
   bool ok = false;
   std::string why;  ///< When !ok.
   FitResult fit;

@@ -3,10 +3,9 @@
 #ifndef SAFEQP_IDENT_JSON_H_
 #define SAFEQP_IDENT_JSON_H_
 
+#include <Eigen/Core>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "safeqp/core/json.h"
 

@@ -64,7 +64,8 @@ bool ParseField(const std::string& s, double* out) {
     return true;
   }
   std::string lower = s;
-  std::transform(lower.begin(), lower.end(), lower.begin(), [](unsigned char c) { return std::tolower(c); });
+  std::transform(lower.begin(), lower.end(), lower.begin(),
+                 [](unsigned char c) { return std::tolower(c); });
   if (lower == "nan" || lower == "-nan" || lower == "na") {
     *out = std::numeric_limits<double>::quiet_NaN();
     return true;
@@ -108,7 +109,8 @@ LoadMessage LogTable::Where(int row, int col, const std::string& message, bool w
   m.warning = warning;
   m.message = message;
   if (hdf5) {
-    m.path = (col >= 0 ? columns[col] : std::string("row")) + " at time index " + std::to_string(line[row]);
+    m.path = (col >= 0 ? columns[col] : std::string("row")) + " at time index " +
+             std::to_string(line[row]);
   } else {
     m.line = line[row];
     if (col >= 0) {
@@ -119,13 +121,15 @@ LoadMessage LogTable::Where(int row, int col, const std::string& message, bool w
   return m;
 }
 
-bool ReadTextTable(const std::string& path, Delimiter delimiter, const std::vector<std::string>& wanted,
-                   LogTable* out, std::vector<LoadMessage>* errors) {
+bool ReadTextTable(const std::string& path, Delimiter delimiter,
+                   const std::vector<std::string>& wanted, LogTable* out,
+                   std::vector<LoadMessage>* errors) {
   *out = LogTable();
   out->file = path;
   std::ifstream in(path, std::ios::binary);
   if (!in) {
-    errors->push_back({path, 0, 0, "", "cannot open data file (" + std::string(std::strerror(errno)) + ")"});
+    errors->push_back(
+        {path, 0, 0, "", "cannot open data file (" + std::string(std::strerror(errno)) + ")"});
     return false;
   }
   std::string line;
@@ -144,7 +148,9 @@ bool ReadTextTable(const std::string& path, Delimiter delimiter, const std::vect
       header_line = lineno;
       switch (delimiter) {
         case Delimiter::kAuto:
-          sep = line.find(',') != std::string::npos ? ',' : line.find(';') != std::string::npos ? ';' : ' ';
+          sep = line.find(',') != std::string::npos   ? ','
+                : line.find(';') != std::string::npos ? ';'
+                                                      : ' ';
           break;
         case Delimiter::kWhitespace:
           sep = ' ';
@@ -167,7 +173,8 @@ bool ReadTextTable(const std::string& path, Delimiter delimiter, const std::vect
       for (std::size_t i = 0; i < names.size(); ++i) {
         double d;
         if (names[i].empty()) {
-          errors->push_back({path, lineno, 0, "", "header field " + std::to_string(i + 1) + " is empty"});
+          errors->push_back(
+              {path, lineno, 0, "", "header field " + std::to_string(i + 1) + " is empty"});
           return false;
         }
         if (i == 0 && ParseField(names[i], &d) && !std::isnan(d)) {
@@ -183,8 +190,8 @@ bool ReadTextTable(const std::string& path, Delimiter delimiter, const std::vect
     const std::vector<std::string> fields = Split(line, sep);
     if (fields.size() != names.size()) {
       errors->push_back({path, lineno, 0, "",
-                         "row has " + std::to_string(fields.size()) + " fields but the header has " +
-                             std::to_string(names.size())});
+                         "row has " + std::to_string(fields.size()) +
+                             " fields but the header has " + std::to_string(names.size())});
       if (errors->size() >= 20) return false;
       continue;
     }
@@ -193,9 +200,10 @@ bool ReadTextTable(const std::string& path, Delimiter delimiter, const std::vect
       const std::string& f = fields[out->source_column[c] - 1];
       double d = 0.0;
       if (!ParseField(f, &d)) {
-        errors->push_back({path, lineno, out->source_column[c],
-                           "column " + std::to_string(out->source_column[c]) + " '" + out->columns[c] + "'",
-                           "not a number: '" + (f.size() > 40 ? f.substr(0, 40) + "..." : f) + "'"});
+        errors->push_back(
+            {path, lineno, out->source_column[c],
+             "column " + std::to_string(out->source_column[c]) + " '" + out->columns[c] + "'",
+             "not a number: '" + (f.size() > 40 ? f.substr(0, 40) + "..." : f) + "'"});
         if (errors->size() >= 20) return false;
       }
       out->values.push_back(d);
@@ -225,7 +233,8 @@ struct H5Handle {
   H5Handle& operator=(const H5Handle&) = delete;
 };
 
-bool ReadDataset(hid_t file, const std::string& path, std::vector<hsize_t>* dims, std::vector<double>* data) {
+bool ReadDataset(hid_t file, const std::string& path, std::vector<hsize_t>* dims,
+                 std::vector<double>* data) {
   if (H5Lexists(file, path.c_str(), H5P_DEFAULT) <= 0) return false;
   H5Handle ds(H5Dopen2(file, path.c_str(), H5P_DEFAULT), H5Dclose);
   if (ds.id < 0) return false;
@@ -243,8 +252,9 @@ bool ReadDataset(hid_t file, const std::string& path, std::vector<hsize_t>* dims
 
 }  // namespace
 
-bool ReadTraceTable(const std::string& path, const std::string& run, const std::vector<std::string>& wanted,
-                    LogTable* out, std::vector<LoadMessage>* errors) {
+bool ReadTraceTable(const std::string& path, const std::string& run,
+                    const std::vector<std::string>& wanted, LogTable* out,
+                    std::vector<LoadMessage>* errors) {
   *out = LogTable();
   out->file = path;
   out->hdf5 = true;
@@ -264,7 +274,8 @@ bool ReadTraceTable(const std::string& path, const std::string& run, const std::
   if (H5Gget_info(file.id, &info) >= 0) {
     for (hsize_t i = 0; i < info.nlinks; ++i) {
       char name[256];
-      if (H5Lget_name_by_idx(file.id, ".", H5_INDEX_NAME, H5_ITER_INC, i, name, sizeof name, H5P_DEFAULT) < 0) {
+      if (H5Lget_name_by_idx(file.id, ".", H5_INDEX_NAME, H5_ITER_INC, i, name, sizeof name,
+                             H5P_DEFAULT) < 0) {
         continue;
       }
       const std::string t = std::string("/") + name + "/t";
@@ -285,7 +296,8 @@ bool ReadTraceTable(const std::string& path, const std::string& run, const std::
     }
     group = runs[0];
   } else if (std::find(runs.begin(), runs.end(), group) == runs.end()) {
-    errors->push_back({path, 0, 0, "data.run", "no run '" + group + "' in the trace; runs: " + Available(runs)});
+    errors->push_back(
+        {path, 0, 0, "data.run", "no run '" + group + "' in the trace; runs: " + Available(runs)});
     return false;
   }
   std::vector<hsize_t> tdims;
@@ -327,12 +339,14 @@ bool ReadTraceTable(const std::string& path, const std::string& run, const std::
   for (hsize_t a = 0; a < agents; ++a) agent_index[a] = static_cast<std::int64_t>(a);
   const std::string gpath = "/" + group;
   if (H5Aexists_by_name(file.id, gpath.c_str(), "recorded_agents", H5P_DEFAULT) > 0) {
-    H5Handle attr(H5Aopen_by_name(file.id, gpath.c_str(), "recorded_agents", H5P_DEFAULT, H5P_DEFAULT),
-                  H5Aclose);
+    H5Handle attr(
+        H5Aopen_by_name(file.id, gpath.c_str(), "recorded_agents", H5P_DEFAULT, H5P_DEFAULT),
+        H5Aclose);
     H5Handle space(H5Aget_space(attr.id), H5Sclose);
     if (attr.id >= 0 && H5Sget_simple_extent_npoints(space.id) == static_cast<hssize_t>(agents)) {
       std::vector<std::int64_t> recorded(agents);
-      if (agents == 0 || H5Aread(attr.id, H5T_NATIVE_INT64, recorded.data()) >= 0) agent_index = recorded;
+      if (agents == 0 || H5Aread(attr.id, H5T_NATIVE_INT64, recorded.data()) >= 0)
+        agent_index = recorded;
     }
   }
   std::vector<std::string> names = {"t", "agent"};

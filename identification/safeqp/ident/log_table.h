@@ -37,7 +37,9 @@ struct LogTable {
   std::vector<double> values;            ///< rows x columns.size(), row-major.
   std::vector<int> line;                 ///< Source line per row (hdf5: time index k).
   int rows() const { return static_cast<int>(line.size()); }
-  double at(int row, int col) const { return values[static_cast<size_t>(row) * columns.size() + col]; }
+  double at(int row, int col) const {
+    return values[static_cast<size_t>(row) * columns.size() + col];
+  }
   /// "file:line:column" of a field (hdf5: "file: /<run>/<dataset>[k]").
   LoadMessage Where(int row, int col, const std::string& message, bool warning = false) const;
 };
@@ -47,8 +49,9 @@ enum class Delimiter { kAuto, kWhitespace, kComma, kSemicolon, kTab };
 
 /// Reads the requested columns of a text table. False with errors on failure
 /// (missing columns are listed with the available ones).
-bool ReadTextTable(const std::string& path, Delimiter delimiter, const std::vector<std::string>& wanted,
-                   LogTable* out, std::vector<LoadMessage>* errors);
+bool ReadTextTable(const std::string& path, Delimiter delimiter,
+                   const std::vector<std::string>& wanted, LogTable* out,
+                   std::vector<LoadMessage>* errors);
 
 /// Reads a safeqp HDF5 trace; `run` "" picks the only run (error if several).
 bool ReadTraceTable(const std::string& path, const std::string& run,

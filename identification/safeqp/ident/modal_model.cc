@@ -35,7 +35,8 @@ StepPlan MakeStepPlan(const Eigen::VectorXd& t) {
   plan.steps.assign(keys.size(), 0.0);
   std::vector<int> count(keys.size(), 0);
   for (const auto& kv : keyed) {
-    const int id = static_cast<int>(std::lower_bound(keys.begin(), keys.end(), kv.first) - keys.begin());
+    const int id =
+        static_cast<int>(std::lower_bound(keys.begin(), keys.end(), kv.first) - keys.begin());
     plan.step_id.push_back(id);
     plan.steps[id] += kv.second;  // mean of the group
     ++count[id];
@@ -166,7 +167,8 @@ void BlockStepExact(int n, double s, double q, double h, BlockStep* out) {
     Phis(lm * h, pm);
     for (int k = 0; k < 3; ++k) {
       const double fp = hk[k] * pp[k], fm = hk[k] * pm[k];
-      const double dp = hk[k + 1] * (pp[k] - k * pp[k + 1]), dm = hk[k + 1] * (pm[k] - k * pm[k + 1]);
+      const double dp = hk[k + 1] * (pp[k] - k * pp[k + 1]),
+                   dm = hk[k + 1] * (pm[k] - k * pm[k + 1]);
       c[k].alpha = 0.5 * (fp + fm);
       c[k].beta = (fp - fm) / (2.0 * r);
       c[k].ap = 0.5 * (dp + dm);
@@ -180,7 +182,8 @@ void BlockStepExact(int n, double s, double q, double h, BlockStep* out) {
     std::complex<double> ph[4];
     Phis(std::complex<double>(-s * h, w * h), ph);
     for (int k = 0; k < 3; ++k) {
-      const std::complex<double> f = hk[k] * ph[k], fd = hk[k + 1] * (ph[k] - double(k) * ph[k + 1]);
+      const std::complex<double> f = hk[k] * ph[k],
+                                 fd = hk[k + 1] * (ph[k] - double(k) * ph[k + 1]);
       c[k].alpha = f.real();
       c[k].beta = f.imag() / w;
       c[k].ap = fd.real();
@@ -202,8 +205,8 @@ void BlockStepExact(int n, double s, double q, double h, BlockStep* out) {
   }
 }
 
-void ModalToMatrices(const ModalStructure& s, const double* theta, Eigen::MatrixXd* A, Eigen::MatrixXd* B,
-                     Eigen::MatrixXd* C) {
+void ModalToMatrices(const ModalStructure& s, const double* theta, Eigen::MatrixXd* A,
+                     Eigen::MatrixXd* B, Eigen::MatrixXd* C) {
   const int nz = s.nz(), m = s.m, p = s.p;
   std::vector<std::array<double, 4>> Ab;
   modal_internal::Blocks(s, theta, &Ab);

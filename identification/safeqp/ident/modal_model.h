@@ -26,12 +26,11 @@
 #ifndef SAFEQP_IDENT_MODAL_MODEL_H_
 #define SAFEQP_IDENT_MODAL_MODEL_H_
 
+#include <Eigen/Core>
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <vector>
-
-#include <Eigen/Core>
 
 namespace safeqp::ident {
 
@@ -70,8 +69,8 @@ StepPlan MakeStepPlan(const Eigen::VectorXd& t);
 void PairParameters(double re1, double re2, double im, double sigma_min, double* a, double* b);
 
 /// (A, B, C) of theta (C with the DC projection applied when unit_dc).
-void ModalToMatrices(const ModalStructure& s, const double* theta, Eigen::MatrixXd* A, Eigen::MatrixXd* B,
-                     Eigen::MatrixXd* C);
+void ModalToMatrices(const ModalStructure& s, const double* theta, Eigen::MatrixXd* A,
+                     Eigen::MatrixXd* B, Eigen::MatrixXd* C);
 
 /// The exact discretisation of one block for one step, and its derivatives
 /// with respect to the block's s and q (ModalStructure, above): X[0] = Phi,

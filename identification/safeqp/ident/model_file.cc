@@ -1,17 +1,18 @@
 #include "safeqp/ident/model_file.h"
 
+#include <unistd.h>
+
 #include <cstdio>
 #include <fstream>
 #include <sstream>
-
-#include <unistd.h>
 
 #include "safeqp/core/actuation.h"
 #include "safeqp/ident/yaml_reader.h"
 
 namespace safeqp::ident {
 
-bool ReadModelFile(const std::string& path, LinearModelFile* out, std::vector<LoadMessage>* errors) {
+bool ReadModelFile(const std::string& path, LinearModelFile* out,
+                   std::vector<LoadMessage>* errors) {
   YamlReader r(path);
   YamlValue root;
   YamlFields f;
@@ -40,8 +41,8 @@ bool ReadModelFile(const std::string& path, LinearModelFile* out, std::vector<Lo
   return ok && errors->empty();
 }
 
-bool WriteModelFile(const std::string& path, const LinearModelFile& model, const std::string& comment,
-                    std::string* error) {
+bool WriteModelFile(const std::string& path, const LinearModelFile& model,
+                    const std::string& comment, std::string* error) {
   std::ostringstream os;
   std::istringstream lines(comment);
   for (std::string line; std::getline(lines, line);) os << "# " << line << "\n";

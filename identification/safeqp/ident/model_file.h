@@ -13,10 +13,9 @@
 #ifndef SAFEQP_IDENT_MODEL_FILE_H_
 #define SAFEQP_IDENT_MODEL_FILE_H_
 
+#include <Eigen/Core>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "safeqp/io/scenario_loader.h"
 
@@ -35,8 +34,8 @@ bool ReadModelFile(const std::string& path, LinearModelFile* out, std::vector<Lo
 /// Writes `model` with a leading comment block (`comment`, one or more lines,
 /// written as "# ..."). Numbers use 17 significant digits (exact round trip).
 /// Written to a temporary name and renamed; false with `error` on failure.
-bool WriteModelFile(const std::string& path, const LinearModelFile& model, const std::string& comment,
-                    std::string* error);
+bool WriteModelFile(const std::string& path, const LinearModelFile& model,
+                    const std::string& comment, std::string* error);
 
 }  // namespace safeqp::ident
 

@@ -1,5 +1,6 @@
 #include "safeqp/ident/verify.h"
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <complex>
@@ -7,8 +8,6 @@
 #include <limits>
 #include <queue>
 #include <sstream>
-
-#include <Eigen/Dense>
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include "safeqp/ident/json.h"
@@ -36,16 +35,19 @@ double SigmaMax(const MatrixXcd& m) {
 
 // QUADPACK qk15: Kronrod nodes (abscissae >= 0, descending) and weights, and the
 // weights of the embedded 7-point Gauss rule (on the odd-indexed nodes).
-constexpr double kXgk[8] = {0.991455371120812639206854697526329, 0.949107912342758524526189684047851,
-                            0.864864423359769072789712788640926, 0.741531185599394439863864773280788,
-                            0.586087235467691130294144845693013, 0.405845151377397166906606412076961,
-                            0.207784955007898467600689403773245, 0.0};
-constexpr double kWgk[8] = {0.022935322010529224963732008058970, 0.063092092629978553290700663189204,
-                            0.104790010322250183839876322541518, 0.140653259715525918745189590510238,
-                            0.169004726639267902826583426598550, 0.190350578064785409913256402421014,
-                            0.204432940075298892414161999234649, 0.209482141084727828012999174891714};
+constexpr double kXgk[8] = {
+    0.991455371120812639206854697526329, 0.949107912342758524526189684047851,
+    0.864864423359769072789712788640926, 0.741531185599394439863864773280788,
+    0.586087235467691130294144845693013, 0.405845151377397166906606412076961,
+    0.207784955007898467600689403773245, 0.0};
+constexpr double kWgk[8] = {
+    0.022935322010529224963732008058970, 0.063092092629978553290700663189204,
+    0.104790010322250183839876322541518, 0.140653259715525918745189590510238,
+    0.169004726639267902826583426598550, 0.190350578064785409913256402421014,
+    0.204432940075298892414161999234649, 0.209482141084727828012999174891714};
 constexpr double kWg[4] = {0.129484966168869693270611432679082, 0.279705391489276667901467771423780,
-                           0.381830050505118944950369775488975, 0.417959183673469387755102040816327};
+                           0.381830050505118944950369775488975,
+                           0.417959183673469387755102040816327};
 
 // The 15 nodes of [-1, 1] in increasing order.
 std::vector<double> KronrodNodes() {
@@ -80,8 +82,10 @@ LyapunovBound MakeBound(const std::string& method, const MatrixXd& P, const Matr
   LyapunovBound b;
   b.method = method;
   b.P = P;
-  const Eigen::SelfAdjointEigenSolver<MatrixXd> eq(0.5 * (Q + Q.transpose()), Eigen::EigenvaluesOnly);
-  const Eigen::SelfAdjointEigenSolver<MatrixXd> ep(0.5 * (P + P.transpose()), Eigen::EigenvaluesOnly);
+  const Eigen::SelfAdjointEigenSolver<MatrixXd> eq(0.5 * (Q + Q.transpose()),
+                                                   Eigen::EigenvaluesOnly);
+  const Eigen::SelfAdjointEigenSolver<MatrixXd> ep(0.5 * (P + P.transpose()),
+                                                   Eigen::EigenvaluesOnly);
   b.lambda_min_Q = eq.eigenvalues()(0);
   b.lambda_min_P = ep.eigenvalues()(0);
   b.lambda_max_P = ep.eigenvalues()(ep.eigenvalues().size() - 1);
@@ -120,12 +124,14 @@ std::string BoundJson(const LyapunovBound& b) {
   std::ostringstream os;
   os << "{\"method\":" << JsonString(b.method) << ",\"valid\":" << (b.valid ? "true" : "false");
   if (!b.valid) os << ",\"why_invalid\":" << JsonString(b.why_invalid);
-  os << ",\"lambda_min_Q\":" << JsonNumber(b.lambda_min_Q) << ",\"lambda_min_P\":" << JsonNumber(b.lambda_min_P)
-     << ",\"lambda_max_P\":" << JsonNumber(b.lambda_max_P) << ",\"norm_BtP\":" << JsonNumber(b.norm_BtP)
-     << ",\"norm_Cz\":" << JsonNumber(b.norm_Cz);
+  os << ",\"lambda_min_Q\":" << JsonNumber(b.lambda_min_Q)
+     << ",\"lambda_min_P\":" << JsonNumber(b.lambda_min_P)
+     << ",\"lambda_max_P\":" << JsonNumber(b.lambda_max_P)
+     << ",\"norm_BtP\":" << JsonNumber(b.norm_BtP) << ",\"norm_Cz\":" << JsonNumber(b.norm_Cz);
   if (b.valid) {
     os << ",\"xi\":" << JsonNumber(b.xi) << ",\"gain\":" << JsonNumber(b.gain)
-       << ",\"gain_xi0\":" << JsonNumber(b.gain_xi0) << ",\"transient_c\":" << JsonNumber(b.transient_c)
+       << ",\"gain_xi0\":" << JsonNumber(b.gain_xi0)
+       << ",\"transient_c\":" << JsonNumber(b.transient_c)
        << ",\"transient_rate\":" << JsonNumber(b.transient_rate);
   }
   os << ",\"P\":" << JsonMatrix(b.P) << "}";
@@ -138,12 +144,12 @@ void BoundText(const LyapunovBound& b, const std::string& ind, std::ostringstrea
     os << ind << "  not applicable: " << b.why_invalid << "\n";
     return;
   }
-  os << ind << "  lambda_min(Q) = " << Fmt(b.lambda_min_Q) << ", lambda(P) in [" << Fmt(b.lambda_min_P)
-     << ", " << Fmt(b.lambda_max_P) << "], |B^T P| = " << Fmt(b.norm_BtP)
+  os << ind << "  lambda_min(Q) = " << Fmt(b.lambda_min_Q) << ", lambda(P) in ["
+     << Fmt(b.lambda_min_P) << ", " << Fmt(b.lambda_max_P) << "], |B^T P| = " << Fmt(b.norm_BtP)
      << ", |C A^-1| = " << Fmt(b.norm_Cz) << "\n";
   os << ind << "  xi = " << Fmt(b.xi) << " (" << Fmt(b.xi / b.lambda_min_Q, 3)
-     << " lambda_min(Q)): gain sup|dv*/dt| -> |v - v*| = " << Fmt(b.gain) << " s (xi -> 0: "
-     << Fmt(b.gain_xi0) << " s)\n";
+     << " lambda_min(Q)): gain sup|dv*/dt| -> |v - v*| = " << Fmt(b.gain)
+     << " s (xi -> 0: " << Fmt(b.gain_xi0) << " s)\n";
   os << ind << "  transient c exp(-rate t)|zeta(0)|: c = " << Fmt(b.transient_c)
      << ", rate = " << Fmt(b.transient_rate) << " 1/s\n";
 }
@@ -187,7 +193,8 @@ std::vector<Pole> PolesOf(const MatrixXd& A) {
     poles.push_back(p);
   }
   std::sort(poles.begin(), poles.end(), [](const Pole& a, const Pole& b) {
-    if (a.natural_frequency != b.natural_frequency) return a.natural_frequency < b.natural_frequency;
+    if (a.natural_frequency != b.natural_frequency)
+      return a.natural_frequency < b.natural_frequency;
     return a.re < b.re;
   });
   return poles;
@@ -228,7 +235,8 @@ Integral ImpulseL1Norm(const MatrixXd& A, const MatrixXd& N, const MatrixXd& M, 
   std::vector<Eigen::MatrixXcd> residue;
   if (fast) {
     const Eigen::MatrixXcd W = V.inverse();  // rows w_k^T
-    const Eigen::MatrixXcd MV = M.cast<std::complex<double>>() * V, WN = W * N.cast<std::complex<double>>();
+    const Eigen::MatrixXcd MV = M.cast<std::complex<double>>() * V,
+                           WN = W * N.cast<std::complex<double>>();
     for (int k = 0; k < nz; ++k) residue.push_back(MV.col(k) * WN.row(k));
   }
   auto value = [&](double t, int panel) {
@@ -306,7 +314,9 @@ Integral ImpulseL1Norm(const MatrixXd& A, const MatrixXd& N, const MatrixXd& M, 
     queue = std::move(finer);
     total = refined;
     total_err = refined_err;
-    if (2.0 * check + tail <= rel_tol * std::max(refined, abs_floor) || (refined == 0.0 && tail == 0.0)) break;
+    if (2.0 * check + tail <= rel_tol * std::max(refined, abs_floor) ||
+        (refined == 0.0 && tail == 0.0))
+      break;
     target *= 0.1;
   }
   out.value = refined;
@@ -359,7 +369,8 @@ HinfNorm HinfNormOf(const MatrixXd& A, const MatrixXd& N, const MatrixXd& M) {
         fd = gain(d);
       }
     }
-    for (const auto& [w, g] : {std::pair<double, double>{c, fc}, {d, fd}, {a, gain(a)}, {b, gain(b)}}) {
+    for (const auto& [w, g] :
+         {std::pair<double, double>{c, fc}, {d, fd}, {a, gain(a)}, {b, gain(b)}}) {
       if (g > *g_best) *g_best = g, *w_best = w;
     }
   };
@@ -465,26 +476,26 @@ std::string VerifyText(const VerifyReport& r, const std::string& ind) {
                   p.damping);
     os << ind << "  " << buf << "\n";
   }
-  os << ind << "unit DC gain: |I + C A^-1 B| = " << Fmt(r.dc_residual)
-     << (r.dc_ok ? " <= " : " > ") << "tolerance " << Fmt(r.dc_tolerance)
-     << (r.dc_ok ? ": ok" : ": FAILS") << "\n";
+  os << ind << "unit DC gain: |I + C A^-1 B| = " << Fmt(r.dc_residual) << (r.dc_ok ? " <= " : " > ")
+     << "tolerance " << Fmt(r.dc_tolerance) << (r.dc_ok ? ": ok" : ": FAILS") << "\n";
   if (r.hurwitz) {
     os << ind
        << "tracking error bound: |v - v*|(t) <= c exp(-rate t) |A z(0) + B v*(0)| + gain "
           "sup|dv*/dt| + |I + C A^-1 B| |v*(t)|\n";
     BoundText(r.paper, ind, os);
     BoundText(r.lyapunov, ind, os);
-    os << ind << "peak-to-peak gain int_0^inf |C A^-1 e^{At} B| dt = " << Fmt(r.peak_to_peak.value, 8)
+    os << ind
+       << "peak-to-peak gain int_0^inf |C A^-1 e^{At} B| dt = " << Fmt(r.peak_to_peak.value, 8)
        << " s (error <= " << Fmt(r.peak_to_peak.error_estimate, 2) << ", horizon "
        << Fmt(r.peak_to_peak.horizon) << " s, " << r.peak_to_peak.evaluations << " evaluations"
        << (r.peak_to_peak.converged ? "" : ", NOT converged") << ")\n";
-    os << ind << "H-infinity norm of C A^-1 (sI - A)^-1 B = " << Fmt(r.hinf.value, 8) << " s at w = "
-       << Fmt(r.hinf.frequency) << " rad/s (" << (r.hinf.certified ? "certified" : "not certified")
-       << " by the Hamiltonian test)\n";
+    os << ind << "H-infinity norm of C A^-1 (sI - A)^-1 B = " << Fmt(r.hinf.value, 8)
+       << " s at w = " << Fmt(r.hinf.frequency) << " rad/s ("
+       << (r.hinf.certified ? "certified" : "not certified") << " by the Hamiltonian test)\n";
     const LyapunovBound& h = r.headline();
     if (h.valid && r.peak_to_peak.value > 0) {
-      os << ind << "conservatism: Lyapunov gain " << Fmt(h.gain) << " s = "
-         << Fmt(h.gain / r.peak_to_peak.value, 3) << " x peak-to-peak, "
+      os << ind << "conservatism: Lyapunov gain " << Fmt(h.gain)
+         << " s = " << Fmt(h.gain / r.peak_to_peak.value, 3) << " x peak-to-peak, "
          << Fmt(h.gain / std::max(r.hinf.value, 1e-300), 3) << " x H-infinity\n";
     }
   }
@@ -506,18 +517,21 @@ std::string VerifyJson(const VerifyReport& r) {
        << ",\"natural_frequency\":" << JsonNumber(p.natural_frequency)
        << ",\"damping\":" << JsonNumber(p.damping) << "}";
   }
-  os << "],\"dc_residual\":" << JsonNumber(r.dc_residual) << ",\"dc_tolerance\":" << JsonNumber(r.dc_tolerance)
+  os << "],\"dc_residual\":" << JsonNumber(r.dc_residual)
+     << ",\"dc_tolerance\":" << JsonNumber(r.dc_tolerance)
      << ",\"dc_ok\":" << (r.dc_ok ? "true" : "false")
      << ",\"assumption1\":" << (r.passes() ? "true" : "false");
   if (r.hurwitz) {
-    os << ",\"ios_bound\":" << BoundJson(r.headline()) << ",\"ios_bound_paper\":" << BoundJson(r.paper)
+    os << ",\"ios_bound\":" << BoundJson(r.headline())
+       << ",\"ios_bound_paper\":" << BoundJson(r.paper)
        << ",\"ios_bound_lyapunov\":" << BoundJson(r.lyapunov)
        << ",\"peak_to_peak\":{\"value\":" << JsonNumber(r.peak_to_peak.value)
        << ",\"error_estimate\":" << JsonNumber(r.peak_to_peak.error_estimate)
        << ",\"horizon\":" << JsonNumber(r.peak_to_peak.horizon)
        << ",\"evaluations\":" << r.peak_to_peak.evaluations
        << ",\"converged\":" << (r.peak_to_peak.converged ? "true" : "false") << "}"
-       << ",\"hinf\":{\"value\":" << JsonNumber(r.hinf.value) << ",\"frequency\":" << JsonNumber(r.hinf.frequency)
+       << ",\"hinf\":{\"value\":" << JsonNumber(r.hinf.value)
+       << ",\"frequency\":" << JsonNumber(r.hinf.frequency)
        << ",\"certified\":" << (r.hinf.certified ? "true" : "false") << "}";
   }
   os << "}";

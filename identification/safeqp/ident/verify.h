@@ -36,10 +36,9 @@
 #ifndef SAFEQP_IDENT_VERIFY_H_
 #define SAFEQP_IDENT_VERIFY_H_
 
+#include <Eigen/Core>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 namespace safeqp::ident {
 
@@ -58,11 +57,11 @@ struct LyapunovBound {
   std::string why_invalid;
   Eigen::MatrixXd P;
   double lambda_min_Q = 0.0, lambda_min_P = 0.0, lambda_max_P = 0.0;
-  double norm_BtP = 0.0;  ///< |B^T P|.
-  double norm_Cz = 0.0;   ///< sqrt(lmax(Cz^T Cz)) = |C A^-1|.
-  double xi = 0.0;        ///< The xi used.
-  double gain = 0.0;      ///< From sup|dv*/dt| (m/s^2) to |v - v*| (m/s), s.
-  double gain_xi0 = 0.0;  ///< The xi -> 0 limit of `gain`.
+  double norm_BtP = 0.0;        ///< |B^T P|.
+  double norm_Cz = 0.0;         ///< sqrt(lmax(Cz^T Cz)) = |C A^-1|.
+  double xi = 0.0;              ///< The xi used.
+  double gain = 0.0;            ///< From sup|dv*/dt| (m/s^2) to |v - v*| (m/s), s.
+  double gain_xi0 = 0.0;        ///< The xi -> 0 limit of `gain`.
   double transient_c = 0.0;     ///< c, dimension of |Cz| (s^0 for Cz zeta in m/s).
   double transient_rate = 0.0;  ///< rate, 1/s.
 };
@@ -85,9 +84,9 @@ struct HinfNorm {
 
 /// Options of VerifyLinearModel.
 struct VerifyOptions {
-  double dc_gain_tolerance = 5e-3;  ///< Same default as ActuationSpec::dc_gain_tolerance.
-  double xi_fraction = 0.5;         ///< xi = xi_fraction * lambda_min(Q); in [0, 1).
-  double quadrature_rel_tol = 1e-8; ///< Requested relative accuracy of the peak-to-peak gain.
+  double dc_gain_tolerance = 5e-3;   ///< Same default as ActuationSpec::dc_gain_tolerance.
+  double xi_fraction = 0.5;          ///< xi = xi_fraction * lambda_min(Q); in [0, 1).
+  double quadrature_rel_tol = 1e-8;  ///< Requested relative accuracy of the peak-to-peak gain.
 };
 
 /// Everything VerifyLinearModel reports.
@@ -99,11 +98,11 @@ struct VerifyReport {
   double dc_residual = 0.0;       ///< |I + C A^-1 B| (inf when A is singular).
   double dc_tolerance = 0.0;
   bool dc_ok = false;
-  LyapunovBound paper;      ///< P = I.
-  LyapunovBound lyapunov;   ///< A^T P + P A = -I.
+  LyapunovBound paper;     ///< P = I.
+  LyapunovBound lyapunov;  ///< A^T P + P A = -I.
   const LyapunovBound& headline() const { return paper.valid ? paper : lyapunov; }
-  Integral peak_to_peak;    ///< int_0^inf |C A^-1 e^{At} B| dt, s (valid when hurwitz).
-  HinfNorm hinf;            ///< ||C A^-1 (sI - A)^-1 B||_inf, s (valid when hurwitz).
+  Integral peak_to_peak;  ///< int_0^inf |C A^-1 e^{At} B| dt, s (valid when hurwitz).
+  HinfNorm hinf;          ///< ||C A^-1 (sI - A)^-1 B||_inf, s (valid when hurwitz).
   /// Assumption 1 holds: A Hurwitz and the DC residual within tolerance.
   bool passes() const { return hurwitz && dc_ok; }
 };

@@ -65,7 +65,8 @@ bool YamlReader::LoadFile(const std::string& path, YamlValue* root) {
   }
   int line = 1, col = 1;
   for (const char c : text) {
-    if (c == '\0' || (static_cast<unsigned char>(c) < 0x20 && c != '\n' && c != '\r' && c != '\t')) {
+    if (c == '\0' ||
+        (static_cast<unsigned char>(c) < 0x20 && c != '\n' && c != '\r' && c != '\t')) {
       Error(line, col, "", "not a text file (control character found)");
       return false;
     }
@@ -88,7 +89,8 @@ bool YamlReader::LoadString(const std::string& text, YamlValue* root) {
       return false;
     }
     YAML::Node doc = docs.empty() ? YAML::Node() : docs[0];
-    *root = YamlValue{doc, "", std::max(1, doc.Mark().line + 1), std::max(1, doc.Mark().column + 1)};
+    *root =
+        YamlValue{doc, "", std::max(1, doc.Mark().line + 1), std::max(1, doc.Mark().column + 1)};
     return true;
   } catch (const YAML::Exception& e) {
     Error(e.mark.line + 1, e.mark.column + 1, "", "YAML syntax error: " + e.msg);
@@ -96,7 +98,8 @@ bool YamlReader::LoadString(const std::string& text, YamlValue* root) {
   }
 }
 
-bool YamlReader::Mapping(const YamlValue& v, const std::vector<std::string>& allowed, YamlFields* out) {
+bool YamlReader::Mapping(const YamlValue& v, const std::vector<std::string>& allowed,
+                         YamlFields* out) {
   out->clear();
   if (!v.node.IsMap()) {
     Error(v, "expected a mapping with keys " + ListNames(allowed) + ", got " + Describe(v.node));
@@ -137,7 +140,8 @@ const YamlValue* YamlReader::Find(const YamlFields& f, const std::string& key) c
 const YamlValue* YamlReader::Required(const YamlFields& f, const YamlValue& parent,
                                       const std::string& key) {
   const YamlValue* v = Find(f, key);
-  if (v == nullptr) Error(parent.line, parent.column, Join(parent.path, key), "missing required key '" + key + "'");
+  if (v == nullptr)
+    Error(parent.line, parent.column, Join(parent.path, key), "missing required key '" + key + "'");
   return v;
 }
 
@@ -222,7 +226,8 @@ bool YamlReader::StringList(const YamlValue& v, std::vector<std::string>* out) {
   return ok;
 }
 
-bool YamlReader::Enum(const YamlValue& v, const std::vector<std::string>& choices, std::string* out) {
+bool YamlReader::Enum(const YamlValue& v, const std::vector<std::string>& choices,
+                      std::string* out) {
   std::string s;
   if (!v.node.IsScalar()) {
     Error(v, "expected one of " + ListNames(choices) + ", got " + Describe(v.node));
@@ -283,7 +288,8 @@ bool YamlReader::Rows(const YamlValue& v, Eigen::MatrixXd* out) {
     Error(v, "rows must not be empty");
     return false;
   }
-  out->resize(static_cast<Eigen::Index>(values.size()), static_cast<Eigen::Index>(values[0].size()));
+  out->resize(static_cast<Eigen::Index>(values.size()),
+              static_cast<Eigen::Index>(values[0].size()));
   for (std::size_t i = 0; i < values.size(); ++i) {
     for (std::size_t j = 0; j < values[i].size(); ++j) (*out)(i, j) = values[i][j];
   }

@@ -6,12 +6,12 @@
 #ifndef SAFEQP_IDENT_YAML_READER_H_
 #define SAFEQP_IDENT_YAML_READER_H_
 
+#include <yaml-cpp/yaml.h>
+
+#include <Eigen/Core>
 #include <map>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
-#include <yaml-cpp/yaml.h>
 
 #include "safeqp/io/scenario_loader.h"
 

@@ -1,12 +1,11 @@
 #include "safeqp/core/actuation.h"
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cassert>
 #include <cmath>
 #include <random>
 #include <sstream>
-
-#include <Eigen/Dense>
 #include <unsupported/Eigen/MatrixFunctions>
 
 namespace safeqp {
@@ -137,7 +136,9 @@ class SaturatedLagModel final : public ActuationModel {
         for (int a = 0; a < n; ++a) {
           // Axes are decoupled: RK4 on (p_a, v_a).
           const double u = std::clamp(v_star[a], -m->vmax_[a], m->vmax_[a]);
-          auto f = [&](double v) { return std::clamp((u - v) / m->tau_[a], -m->amax_[a], m->amax_[a]); };
+          auto f = [&](double v) {
+            return std::clamp((u - v) / m->tau_[a], -m->amax_[a], m->amax_[a]);
+          };
           const double v0 = z[a];
           const double k1 = f(v0);
           const double k2 = f(v0 + 0.5 * dt * k1);
@@ -162,7 +163,9 @@ class SaturatedLagModel final : public ActuationModel {
 
 }  // namespace
 
-std::unique_ptr<ActuationModel> MakeIdealModel(int dim) { return std::make_unique<IdealModel>(dim); }
+std::unique_ptr<ActuationModel> MakeIdealModel(int dim) {
+  return std::make_unique<IdealModel>(dim);
+}
 
 std::unique_ptr<ActuationModel> MakeLinearModel(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
                                                 const Eigen::MatrixXd& C, const char* kind) {
@@ -196,7 +199,8 @@ Problems ValidateLinear(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
     out.push_back({"A", "must be a non-empty square matrix (got " + shape(A) + ")"});
     return out;
   }
-  if (nz > 64) out.push_back({"A", "at most 64 states are supported (got " + std::to_string(nz) + ")"});
+  if (nz > 64)
+    out.push_back({"A", "at most 64 states are supported (got " + std::to_string(nz) + ")"});
   if (B.rows() != nz || B.cols() != dim) {
     out.push_back({"B", "must be " + std::to_string(nz) + "x" + std::to_string(dim) +
                             " (states x position dimension), got " + shape(B)});
@@ -223,7 +227,8 @@ Problems ValidateLinear(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
   return out;
 }
 
-double DcGainResidual(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& C) {
+double DcGainResidual(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
+                      const Eigen::MatrixXd& C) {
   const Eigen::MatrixXd G = C * A.partialPivLu().solve(B);
   const Eigen::MatrixXd R = Eigen::MatrixXd::Identity(G.rows(), G.cols()) + G;
   return R.jacobiSvd().singularValues()(0);
@@ -280,7 +285,8 @@ class Normal {
   std::mt19937_64 rng_;
 };
 
-void CheckPositiveVector(const Eigen::VectorXd& v, int dim, const std::string& path, Problems* out) {
+void CheckPositiveVector(const Eigen::VectorXd& v, int dim, const std::string& path,
+                         Problems* out) {
   if (v.size() != dim) {
     out->push_back({path, "must have " + std::to_string(dim) + " entries (one per axis); got " +
                               std::to_string(v.size())});
@@ -300,8 +306,9 @@ Problems ActuationSpec::Validate(int dim) const {
     out.push_back({"uncertainty.gain_sigma", "must be a finite number >= 0"});
   }
   if (type == Type::kIdeal && time_scale_sigma > 0) {
-    out.push_back({"uncertainty.time_scale_sigma", "an ideal model has no time scale; "
-                                                   "use linear, first_order or saturated_lag"});
+    out.push_back({"uncertainty.time_scale_sigma",
+                   "an ideal model has no time scale; "
+                   "use linear, first_order or saturated_lag"});
   }
   if ((type == Type::kIdeal || type == Type::kSaturatedLag) && gain_sigma > 0) {
     out.push_back({"uncertainty.gain_sigma", "applies to linear and first_order models only"});

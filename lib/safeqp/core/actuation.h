@@ -18,12 +18,11 @@
 #ifndef SAFEQP_CORE_ACTUATION_H_
 #define SAFEQP_CORE_ACTUATION_H_
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "safeqp/core/problem.h"
 
@@ -61,7 +60,8 @@ std::unique_ptr<ActuationModel> MakeIdealModel(int dim);
 
 /// Linear model (A nz x nz, B nz x n, C n x nz, nz <= 64). `ValidateLinear` first.
 std::unique_ptr<ActuationModel> MakeLinearModel(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
-                                                const Eigen::MatrixXd& C, const char* kind = "linear");
+                                                const Eigen::MatrixXd& C,
+                                                const char* kind = "linear");
 
 /// First-order lag per axis with time constants tau (n entries, s, > 0).
 std::unique_ptr<ActuationModel> MakeFirstOrderModel(const Eigen::VectorXd& tau);

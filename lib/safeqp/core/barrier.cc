@@ -5,13 +5,9 @@
 
 namespace safeqp {
 
-const char* ToString(MuFamily f) {
-  return f == MuFamily::kInverse ? "inverse" : "exponential";
-}
+const char* ToString(MuFamily f) { return f == MuFamily::kInverse ? "inverse" : "exponential"; }
 
-const char* ToString(AlphaFamily f) {
-  return f == AlphaFamily::kLinear ? "linear" : "cubic";
-}
+const char* ToString(AlphaFamily f) { return f == AlphaFamily::kLinear ? "linear" : "cubic"; }
 
 namespace {
 bool Finite(double v) { return std::isfinite(v); }
@@ -30,8 +26,8 @@ Problems BarrierParams::Validate() const {
   if (!Finite(D_s) || D_s <= 0) {
     out.push_back({"D_s", "must be a finite number > 0 (got " + Num(D_s) + ")"});
   } else if (Finite(D) && D > 0 && D_s <= D) {
-    out.push_back({"D_s", "must be greater than D (got D_s = " + Num(D_s) +
-                              ", D = " + Num(D) + ")"});
+    out.push_back(
+        {"D_s", "must be greater than D (got D_s = " + Num(D_s) + ", D = " + Num(D) + ")"});
   }
   if (mu == MuFamily::kExponential && (!Finite(mu_k) || mu_k <= 0)) {
     out.push_back({"mu.k", "must be a finite number > 0 (got " + Num(mu_k) + ")"});

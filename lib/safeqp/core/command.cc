@@ -9,7 +9,8 @@ constexpr double kTwoPi = 6.283185307179586;
 
 void CheckVec(const Eigen::VectorXd& v, int dim, const std::string& path, Problems* out) {
   if (v.size() != dim) {
-    out->push_back({path, "must have " + std::to_string(dim) + " entries; got " + std::to_string(v.size())});
+    out->push_back(
+        {path, "must have " + std::to_string(dim) + " entries; got " + std::to_string(v.size())});
   } else if (!v.allFinite()) {
     out->push_back({path, "entries must be finite numbers"});
   }
@@ -69,9 +70,11 @@ Problems CommandSpec::Validate(int dim) const {
             out.push_back({"reference.points", "needs at least one point, each with a time"});
           }
           for (size_t k = 0; k < waypoints.size(); ++k) {
-            CheckVec(waypoints[k], dim, "reference.points[" + std::to_string(k) + "].position", &out);
+            CheckVec(waypoints[k], dim, "reference.points[" + std::to_string(k) + "].position",
+                     &out);
             if (k >= waypoint_times.size()) continue;  // reported above: a point without a time
-            if (!std::isfinite(waypoint_times[k]) || (k > 0 && !(waypoint_times[k] > waypoint_times[k - 1]))) {
+            if (!std::isfinite(waypoint_times[k]) ||
+                (k > 0 && !(waypoint_times[k] > waypoint_times[k - 1]))) {
               out.push_back({"reference.points[" + std::to_string(k) + "].t",
                              "times must be finite and strictly increasing"});
             }
@@ -117,7 +120,8 @@ void CommandSpec::ReferenceAt(double t, double* pr, double* dpr) const {
     case Reference::kWaypoints: {
       const size_t K = waypoints.size();
       if (t <= waypoint_times[0] || K == 1) {
-        for (int a = 0; a < n; ++a) pr[a] = waypoints[t <= waypoint_times[0] ? 0 : K - 1][a], dpr[a] = 0.0;
+        for (int a = 0; a < n; ++a)
+          pr[a] = waypoints[t <= waypoint_times[0] ? 0 : K - 1][a], dpr[a] = 0.0;
         return;
       }
       if (t >= waypoint_times[K - 1]) {

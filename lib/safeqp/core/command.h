@@ -12,10 +12,9 @@
 #ifndef SAFEQP_CORE_COMMAND_H_
 #define SAFEQP_CORE_COMMAND_H_
 
+#include <Eigen/Core>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "safeqp/core/problem.h"
 
@@ -29,19 +28,19 @@ struct CommandSpec {
   Eigen::VectorXd velocity;  ///< constant: v, m/s.
   // tracking
   Reference reference = Reference::kSinusoid;
-  double gain = 1.0;          ///< k, 1/s (tracking and goto_goal); > 0.
-  Eigen::VectorXd center;     ///< sinusoid / circle centre, m.
-  Eigen::VectorXd amplitude;  ///< sinusoid amplitude per axis, m.
-  Eigen::VectorXd phase;      ///< sinusoid phase per axis, rad.
-  double period = 15.0;       ///< sinusoid / circle period, s; > 0.
-  double radius = 1.0;        ///< circle radius, m.
-  double circle_phase = 0.0;  ///< circle phase, rad.
+  double gain = 1.0;                       ///< k, 1/s (tracking and goto_goal); > 0.
+  Eigen::VectorXd center;                  ///< sinusoid / circle centre, m.
+  Eigen::VectorXd amplitude;               ///< sinusoid amplitude per axis, m.
+  Eigen::VectorXd phase;                   ///< sinusoid phase per axis, rad.
+  double period = 15.0;                    ///< sinusoid / circle period, s; > 0.
+  double radius = 1.0;                     ///< circle radius, m.
+  double circle_phase = 0.0;               ///< circle phase, rad.
   std::vector<double> waypoint_times;      ///< strictly increasing, s.
   std::vector<Eigen::VectorXd> waypoints;  ///< m.
   // goto_goal
-  Eigen::VectorXd goal;       ///< m.
-  double vmax = 1.0;          ///< m/s; > 0.
-  double tolerance = 0.05;    ///< m; > 0.
+  Eigen::VectorXd goal;     ///< m.
+  double vmax = 1.0;        ///< m/s; > 0.
+  double tolerance = 0.05;  ///< m; > 0.
 
   /// Shapes and ranges for dimension `dim`; paths relative to the command.
   Problems Validate(int dim) const;

@@ -39,7 +39,8 @@ FilterMap EvaluateMap(const SafetyFilter& filter, const GridSpec& grid,
       const size_t c = static_cast<size_t>(iy) * nx + ix;
       const double p[2] = {map.x[ix], map.y[iy]};
       for (int j = 0; j < m; ++j) {
-        if (std::hypot(p[0] - neighbors[2 * j], p[1] - neighbors[2 * j + 1]) < D) map.outside[c] = 0;
+        if (std::hypot(p[0] - neighbors[2 * j], p[1] - neighbors[2 * j + 1]) < D)
+          map.outside[c] = 0;
       }
       FilterState state;
       filter.Evaluate(p, neighbors.data(), m, v_c.data(), &state, &ws, &res);
@@ -48,7 +49,8 @@ FilterMap EvaluateMap(const SafetyFilter& filter, const GridSpec& grid,
       map.speed[c] = std::hypot(res.v_star[0], res.v_star[1]);
       map.d[c] = res.d;
       map.status[c] = static_cast<std::int8_t>(res.status);
-      for (int k = 0; k < res.active.size; ++k) map.active[c * kMaxQpVars + k] = res.active.index[k];
+      for (int k = 0; k < res.active.size; ++k)
+        map.active[c * kMaxQpVars + k] = res.active.index[k];
       if (map.outside[c] && res.status == FilterStatus::kBraking) ++map.braking_outside;
     }
   }

@@ -23,20 +23,20 @@ struct GridSpec {
 /// Filter outputs on a grid; arrays are row-major [iy][ix].
 struct FilterMap {
   GridSpec grid;
-  std::vector<double> x, y;            ///< Grid coordinates (nx, ny).
-  std::vector<double> v_star;          ///< ny x nx x 2, m/s.
-  std::vector<double> speed;           ///< |v*|, ny x nx.
-  std::vector<double> d;               ///< d_i, ny x nx.
-  std::vector<std::int8_t> status;     ///< FilterStatus, ny x nx.
-  std::vector<std::int32_t> active;    ///< ny x nx x kMaxQpVars row indices, -1 padded.
-  std::vector<std::uint8_t> outside;   ///< 1 where |p - p_j| >= D for every neighbour.
+  std::vector<double> x, y;           ///< Grid coordinates (nx, ny).
+  std::vector<double> v_star;         ///< ny x nx x 2, m/s.
+  std::vector<double> speed;          ///< |v*|, ny x nx.
+  std::vector<double> d;              ///< d_i, ny x nx.
+  std::vector<std::int8_t> status;    ///< FilterStatus, ny x nx.
+  std::vector<std::int32_t> active;   ///< ny x nx x kMaxQpVars row indices, -1 padded.
+  std::vector<std::uint8_t> outside;  ///< 1 where |p - p_j| >= D for every neighbour.
   /// max |v*(p) - v*(q)| / |p - q| over 4-neighbours p, q both outside the
   /// D-discs and both with status ok; 1/m. RPRF's braking cells (v* = 0 by
   /// the latch rule, which the Lipschitz claim for t < T_i does not cover) are
   /// excluded and counted in braking_outside.
   double lipschitz = 0.0;
   std::array<double, 2> lipschitz_p{}, lipschitz_q{};  ///< Where it occurs.
-  double spacing = 0.0;  ///< min(dx, dy), m.
+  double spacing = 0.0;                                ///< min(dx, dy), m.
   int braking_outside = 0;  ///< Cells outside the D-discs with status braking.
 };
 

@@ -49,8 +49,7 @@ const char* ToString(CullingConfig::Mode m) {
 
 Problems CullingConfig::Validate(double D_s) const {
   Problems out;
-  if (!std::isfinite(near_radius) || near_radius < 0 ||
-      (near_radius > 0 && !(near_radius > D_s))) {
+  if (!std::isfinite(near_radius) || near_radius < 0 || (near_radius > 0 && !(near_radius > D_s))) {
     out.push_back({"near_radius", "must be 0 (automatic) or a number > D_s = " + Num(D_s) +
                                       " m (got " + Num(near_radius) + ")"});
   }
@@ -102,8 +101,8 @@ NeighborCuller::NeighborCuller(const SafetyFilter& filter, const CullingConfig& 
     rho_ = 0.0025 * (radius_ - b.D_s);
     // |d phi / d K| <= |a| (1 + c_K) + c_K c_P / delta with |a| < |alpha_V(-mu_0)| / delta.
     phi_dk_ = std::fabs(b.Alpha(-mu0)) / delta * (1.0 + c_K_) + c_K_ * cp_;
-    alpha_slope_ = b.alpha == AlphaFamily::kCubic ? b.alpha_c + 3.0 * b.alpha_c3 * mu0 * mu0
-                                                    : b.alpha_c;
+    alpha_slope_ =
+        b.alpha == AlphaFamily::kCubic ? b.alpha_c + 3.0 * b.alpha_c3 * mu0 * mu0 : b.alpha_c;
   }
 }
 
@@ -132,8 +131,8 @@ double NeighborCuller::PhiLipschitz(double r) const {
   // |grad K| <= 1 / r; |d a / d r| = alpha_V' |mu'(r - D_s)| / delta, both
   // largest at the smallest r (mu' and alpha_V' are monotone on the range).
   const double s = r - b.D_s;
-  const double mu_slope = b.mu == MuFamily::kInverse ? 1.0 / (r * r)
-                                                     : b.mu_k * std::exp(-b.mu_k * s) / b.D_s;
+  const double mu_slope =
+      b.mu == MuFamily::kInverse ? 1.0 / (r * r) : b.mu_k * std::exp(-b.mu_k * s) / b.D_s;
   return phi_dk_ / r + alpha_slope_ * mu_slope / filter_.params().delta;
 }
 
@@ -225,11 +224,11 @@ struct QpCertifier {
   const KdTree& tree;
   const BarrierParams& barrier;
   const double* p;
-  const double* v;     // v*
-  double w;            // d / delta (RP) or 1 (conventional)
-  double d;            // d (RP) or 0 (conventional)
-  double inv_scale;    // 1 / delta (RP) or 1
-  double xs;           // solver's scale max(1, |q|_inf, |x|_inf)
+  const double* v;   // v*
+  double w;          // d / delta (RP) or 1 (conventional)
+  double d;          // d (RP) or 0 (conventional)
+  double inv_scale;  // 1 / delta (RP) or 1
+  double xs;         // solver's scale max(1, |q|_inf, |x|_inf)
   bool rp;
   double speed;
   double R, R2;
@@ -284,8 +283,8 @@ struct RprfCertifier {
   const double* rows;  // A^r, n_p x n
   double c_A, c_K, cp, inv_scale;
   const double* p;
-  double R, R2;        // region: r > R
-  double rho;          // 0: this evaluation only
+  double R, R2;  // region: r > R
+  double rho;    // 0: this evaluation only
   CullingCertificate* cert;
   CullingScratch* s;
   int n;
@@ -624,9 +623,21 @@ void NeighborCuller::EvaluateRprf(int i, const KdTree& tree, const double* all, 
         cert->valid = false;
       }
       const double region = certify ? radius_ - rho_ : radius_;
-      RprfCertifier search{tree,  *this, b,    rows, c_A,    c_K,  cp,
-                           inv_scale, p, region, region * region,
-                           certify ? rho_ : 0.0, certify ? cert : nullptr, s, n};
+      RprfCertifier search{tree,
+                           *this,
+                           b,
+                           rows,
+                           c_A,
+                           c_K,
+                           cp,
+                           inv_scale,
+                           p,
+                           region,
+                           region * region,
+                           certify ? rho_ : 0.0,
+                           certify ? cert : nullptr,
+                           s,
+                           n};
       const int n_open = static_cast<int>(s->open.size());
       if (static_cast<int>(s->row_pool.size()) < tree.PoolSize(n_open)) {
         s->row_pool.resize(tree.PoolSize(n_p));  // once per world size

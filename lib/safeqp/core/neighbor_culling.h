@@ -28,10 +28,10 @@
 // points of the others with the solver's own violation test
 // (qp_solver.h: g^T u - h > kFeasibilityTol (|g| xs + |h|)). Violated rows are
 // added to S and the QP is solved again, warm-started from the previous active
-// set (the kMaxRowsPerRound most violated per round); at most kMaxCullingRounds rounds, then every neighbour (never seen in
-// testing). The radius R alone suffices exactly when |v*| <= -O(R) w: every
-// far row then holds whatever its direction; otherwise the far rows in the cone
-// ahead of v* are examined box by box.
+// set (the kMaxRowsPerRound most violated per round); at most kMaxCullingRounds rounds, then every
+// neighbour (never seen in testing). The radius R alone suffices exactly when |v*| <= -O(R) w:
+// every far row then holds whatever its direction; otherwise the far rows in the cone ahead of v*
+// are examined box by box.
 //
 // RPRF. The QP has the n_p rows [A^r_k, a^r_k] with a^r_k = max_j phi_kj,
 //   phi(K, a) = K a - sat(c_K (c_A - K)) (K a + c_P / delta),
@@ -139,22 +139,22 @@ struct CullingScratch {
   /// For a world of `num_points` agents and obstacles, positions of `dim`
   /// entries and a filter with `basis_rows` rows of A^r (0 for RP).
   CullingScratch(int num_points, int dim, int basis_rows);
-  std::vector<int> ids;          ///< Neighbour ids of S in row order.
-  std::vector<double> coords;    ///< Their positions, |S| x dim.
-  std::vector<unsigned> stamp;   ///< stamp[id] == epoch: id is in S.
+  std::vector<int> ids;         ///< Neighbour ids of S in row order.
+  std::vector<double> coords;   ///< Their positions, |S| x dim.
+  std::vector<unsigned> stamp;  ///< stamp[id] == epoch: id is in S.
   unsigned epoch = 0;
-  std::vector<double> best;      ///< Running maxima of a^r_k (RPRF).
-  std::vector<int> argmax;       ///< Neighbour id attaining best[k] (RPRF).
-  std::vector<double> target;    ///< best[k] - sigma[k] (RPRF certificates).
-  std::vector<double> sigma;     ///< Slack a certificate leaves row k (RPRF).
-  std::vector<unsigned> kept;    ///< kept[id] == epoch: id joined the certificate.
-  std::vector<int> open;         ///< Rows k not yet certified (RPRF).
-  std::vector<int> row_pool;     ///< Open-row lists of KdTree::SearchOpen (RPRF).
+  std::vector<double> best;    ///< Running maxima of a^r_k (RPRF).
+  std::vector<int> argmax;     ///< Neighbour id attaining best[k] (RPRF).
+  std::vector<double> target;  ///< best[k] - sigma[k] (RPRF certificates).
+  std::vector<double> sigma;   ///< Slack a certificate leaves row k (RPRF).
+  std::vector<unsigned> kept;  ///< kept[id] == epoch: id joined the certificate.
+  std::vector<int> open;       ///< Rows k not yet certified (RPRF).
+  std::vector<int> row_pool;   ///< Open-row lists of KdTree::SearchOpen (RPRF).
   /// Per entry of S: the rows of A^r it is evaluated on (bit k; all bits:
   /// every row). RPRF with a certificate and n_p <= 64 only; see EvaluateRprf.
   std::vector<std::uint64_t> rowmask;
-  std::vector<int> slot;         ///< slot[id]: position of id in S (when stamped).
-  std::vector<std::uint64_t> row_bits;  ///< Rows of each remembered maximiser (RPRF).
+  std::vector<int> slot;                         ///< slot[id]: position of id in S (when stamped).
+  std::vector<std::uint64_t> row_bits;           ///< Rows of each remembered maximiser (RPRF).
   std::vector<std::pair<double, int>> violated;  ///< Culled rows violated (RP).
 };
 
@@ -185,7 +185,7 @@ struct CullingCertificate {
     valid = o.valid;
     return *this;
   }
-  std::vector<int> keep;      ///< Neighbours held in S while valid.
+  std::vector<int> keep;  ///< Neighbours held in S while valid.
   /// Per kept neighbour: the rows it was kept for (bit k; n_p <= 64).
   std::vector<std::uint64_t> keep_rows;
   std::vector<double> bound;  ///< U_k per row; +inf: row not covered.
@@ -230,10 +230,9 @@ class NeighborCuller {
   /// carries a certificate between evaluations; `clock` is the run's
   /// displacement clock: the sum over integration steps of the largest
   /// displacement of any agent in that step (m), non-decreasing.
-  void Evaluate(int i, const KdTree& tree, const double* all, const double* v_c,
-                FilterState* state, int* memory, FilterWorkspace* ws, CullingScratch* scratch,
-                FilterResult* out, CullingStats* stats, CullingCertificate* cert = nullptr,
-                double clock = 0.0) const;
+  void Evaluate(int i, const KdTree& tree, const double* all, const double* v_c, FilterState* state,
+                int* memory, FilterWorkspace* ws, CullingScratch* scratch, FilterResult* out,
+                CullingStats* stats, CullingCertificate* cert = nullptr, double clock = 0.0) const;
   /// Entries of the per-agent memory.
   int memory_size() const { return memory_size_; }
 
@@ -254,8 +253,8 @@ class NeighborCuller {
   double PhiLipschitz(double r) const;
   /// Certificate lifetime: valid while 2 x (clock advance) <= rho (m).
   double rho() const { return rho_; }
-  double PhiUpperBoundNegative(double K_lo, double K_hi, double a_lo, double a_hi,
-                               double peak_lo, double peak_hi) const;
+  double PhiUpperBoundNegative(double K_lo, double K_hi, double a_lo, double a_hi, double peak_lo,
+                               double peak_hi) const;
 
  private:
   void EvaluateAll(int i, const double* all, const double* v_c, FilterState* state,

@@ -1,11 +1,10 @@
 #include "safeqp/core/positive_basis.h"
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <numeric>
 #include <sstream>
-
-#include <Eigen/Dense>
 
 #include "safeqp/core/qp_solver.h"
 

@@ -11,10 +11,9 @@
 #ifndef SAFEQP_CORE_POSITIVE_BASIS_H_
 #define SAFEQP_CORE_POSITIVE_BASIS_H_
 
+#include <Eigen/Core>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 namespace safeqp {
 
@@ -38,12 +37,12 @@ PositiveBasis FibonacciSphereBasis(int n_p);
 /// Numerical check of conditions (1)-(4) over a dense set of directions.
 struct BasisCheck {
   bool ok = false;
-  double max_row_norm_error = 0.0;  ///< max_k | |A_k| - 1 |.
-  double min_subset_det = 0.0;      ///< min over n-subsets of |det|, in [0, 1].
-  int min_card_J = 0;               ///< min over sampled u of card J(u).
-  int directions = 0;               ///< Number of sampled directions.
-  int directions_failed = 0;        ///< Directions failing (3) or (4).
-  Eigen::VectorXd worst_direction;  ///< A failing direction (empty if none).
+  double max_row_norm_error = 0.0;    ///< max_k | |A_k| - 1 |.
+  double min_subset_det = 0.0;        ///< min over n-subsets of |det|, in [0, 1].
+  int min_card_J = 0;                 ///< min over sampled u of card J(u).
+  int directions = 0;                 ///< Number of sampled directions.
+  int directions_failed = 0;          ///< Directions failing (3) or (4).
+  Eigen::VectorXd worst_direction;    ///< A failing direction (empty if none).
   std::vector<std::string> failures;  ///< One line per violated condition.
 };
 

@@ -104,8 +104,8 @@ struct ActiveFactor {
 };
 
 template <int N>
-void SolveImpl(int m, const double* G, const double* h, const double* q,
-               const ActiveSet* warm, QpResult* res, int max_iterations) {
+void SolveImpl(int m, const double* G, const double* h, const double* q, const ActiveSet* warm,
+               QpResult* res, int max_iterations) {
   constexpr double kInf = std::numeric_limits<double>::infinity();
   res->iterations = 0;
   res->active.size = 0;
@@ -332,8 +332,8 @@ void SolveImpl(int m, const double* G, const double* h, const double* q,
 
 }  // namespace
 
-void SolveQp(int n, int m, const double* G, const double* h, const double* q,
-             const ActiveSet* warm, QpResult* result, int max_iterations) {
+void SolveQp(int n, int m, const double* G, const double* h, const double* q, const ActiveSet* warm,
+             QpResult* result, int max_iterations) {
   if (m < 0) {
     result->status = QpStatus::kInvalidInput;
     return;

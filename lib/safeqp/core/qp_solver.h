@@ -61,10 +61,10 @@ constexpr double kDependenceTol = 1e-11;
 
 /// Outcome of a solve. Statuses are results, never exceptions.
 enum class QpStatus : std::int8_t {
-  kOptimal = 0,       ///< x is the unique minimiser.
-  kInfeasible = 1,    ///< {G x <= h} is empty; `conflict` names the rows.
-  kMaxIterations = 2, ///< Iteration limit hit (cycling on a degenerate instance).
-  kInvalidInput = 3,  ///< n out of [1, kMaxQpVars], m < 0 or a non-finite entry.
+  kOptimal = 0,        ///< x is the unique minimiser.
+  kInfeasible = 1,     ///< {G x <= h} is empty; `conflict` names the rows.
+  kMaxIterations = 2,  ///< Iteration limit hit (cycling on a degenerate instance).
+  kInvalidInput = 3,   ///< n out of [1, kMaxQpVars], m < 0 or a non-finite entry.
 };
 
 /// Human-readable name of a status ("optimal", "infeasible", ...).
@@ -113,8 +113,8 @@ struct QpResult {
 /// ignored and at most kMaxQpVars entries are read.
 /// `max_iterations` <= 0 selects the default 4 (m + n) + 8.
 /// Never allocates; never throws.
-void SolveQp(int n, int m, const double* G, const double* h, const double* q,
-             const ActiveSet* warm, QpResult* result, int max_iterations = 0);
+void SolveQp(int n, int m, const double* G, const double* h, const double* q, const ActiveSet* warm,
+             QpResult* result, int max_iterations = 0);
 
 }  // namespace safeqp
 

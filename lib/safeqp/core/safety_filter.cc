@@ -127,8 +127,9 @@ Problems FilterParams::Validate(int dim) const {
   const BasisCheck check = CheckPositiveBasis(pb.rows, pb.c_A);
   for (const std::string& f : check.failures) out.push_back({"basis", f});
   if (check.ok && std::isfinite(c_K) && c_K > 0 && c_K < 1.0 / pb.c_A) {
-    out.push_back({"c_K", "c_K = " + Num(c_K) + " is below 1/c_A = " + Num(1.0 / pb.c_A) +
-                              ", which the paper's analysis assumes (its own experiments use c_K = 1)",
+    out.push_back({"c_K",
+                   "c_K = " + Num(c_K) + " is below 1/c_A = " + Num(1.0 / pb.c_A) +
+                       ", which the paper's analysis assumes (its own experiments use c_K = 1)",
                    true});
   }
   return out;
@@ -156,8 +157,8 @@ SafetyFilter::SafetyFilter(const FilterParams& params, int dim) : params_(params
   }
 }
 
-void SafetyFilter::EvaluateReshaped(const double*, const double*, FilterState*,
-                                    FilterWorkspace*, FilterResult* out) const {
+void SafetyFilter::EvaluateReshaped(const double*, const double*, FilterState*, FilterWorkspace*,
+                                    FilterResult* out) const {
   out->v_star.setZero(dim_);
   out->d = 0.0;
   out->active.size = 0;

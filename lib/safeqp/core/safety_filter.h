@@ -53,13 +53,12 @@
 #ifndef SAFEQP_CORE_SAFETY_FILTER_H_
 #define SAFEQP_CORE_SAFETY_FILTER_H_
 
+#include <Eigen/Core>
 #include <algorithm>
 #include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "safeqp/core/barrier.h"
 #include "safeqp/core/positive_basis.h"
@@ -112,10 +111,10 @@ struct FilterParams {
   double delta = 100.0;  ///< Upper bound of d_i (RP, RPRF); > 0.
   // RPRF only.
   BasisType basis = BasisType::kPolygon;
-  int n_p = 11;                 ///< Rows of A^r (polygon: odd >= 5; fibonacci: >= 13).
-  Eigen::MatrixXd basis_rows;   ///< Explicit A^r (n_p x n).
-  double c_A = 0.0;             ///< Explicit basis only; in (0, 1).
-  double c_K = 1.0;             ///< > 0; the paper's theory asks c_K >= 1/c_A.
+  int n_p = 11;                           ///< Rows of A^r (polygon: odd >= 5; fibonacci: >= 13).
+  Eigen::MatrixXd basis_rows;             ///< Explicit A^r (n_p x n).
+  double c_A = 0.0;                       ///< Explicit basis only; in (0, 1).
+  double c_K = 1.0;                       ///< > 0; the paper's theory asks c_K >= 1/c_A.
   double c_P = 2.0 * 1.4142135623730951;  ///< > 0.
 
   /// Every problem with the parameters for positions of dimension `dim`
@@ -137,10 +136,10 @@ struct FilterState {
 struct FilterResult {
   FilterStatus status = FilterStatus::kOk;
   Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxDim, 1> v_star;  ///< n entries, m/s.
-  double d = 0.0;            ///< d_i in [0, delta] exactly (0 for the conventional filter).
-  ActiveSet active;          ///< Active QP rows (numbering in the file comment).
-  ConflictSet conflict;      ///< Infeasible conventional QP: conflicting rows.
-  int iterations = 0;        ///< QP add/drop steps.
+  double d = 0.0;        ///< d_i in [0, delta] exactly (0 for the conventional filter).
+  ActiveSet active;      ///< Active QP rows (numbering in the file comment).
+  ConflictSet conflict;  ///< Infeasible conventional QP: conflicting rows.
+  int iterations = 0;    ///< QP add/drop steps.
   int singular_neighbor = -1;
 };
 
@@ -153,13 +152,13 @@ class FilterWorkspace {
   int max_basis_rows() const { return max_basis_rows_; }
 
   // Filled by the last Evaluate (valid for its m / n_p):
-  std::vector<double> G;      ///< QP rows, row-major, stride n+1 (n for conventional).
-  std::vector<double> h;      ///< QP right-hand sides.
-  std::vector<double> phat;   ///< Unit vectors phat_ij, m x n row-major.
-  std::vector<double> a_s;    ///< a^s_j (RP, RPRF) or a^o_j (conventional).
-  std::vector<double> a_r;    ///< a^r_k (RPRF).
-  std::vector<double> pw_h;   ///< Scratch of the RPRF braking decision (n_p entries).
-  int rows = 0;               ///< Number of QP rows used.
+  std::vector<double> G;     ///< QP rows, row-major, stride n+1 (n for conventional).
+  std::vector<double> h;     ///< QP right-hand sides.
+  std::vector<double> phat;  ///< Unit vectors phat_ij, m x n row-major.
+  std::vector<double> a_s;   ///< a^s_j (RP, RPRF) or a^o_j (conventional).
+  std::vector<double> a_r;   ///< a^r_k (RPRF).
+  std::vector<double> pw_h;  ///< Scratch of the RPRF braking decision (n_p entries).
+  int rows = 0;              ///< Number of QP rows used.
 
  private:
   int max_neighbors_;

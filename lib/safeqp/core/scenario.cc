@@ -13,7 +13,8 @@ namespace {
 
 void CheckVector(const Eigen::VectorXd& v, int dim, const std::string& path, Problems* out) {
   if (v.size() != dim) {
-    out->push_back({path, "must have " + std::to_string(dim) + " entries (the scenario dimension); got " +
+    out->push_back({path, "must have " + std::to_string(dim) +
+                              " entries (the scenario dimension); got " +
                               std::to_string(v.size())});
   } else if (!v.allFinite()) {
     out->push_back({path, "entries must be finite numbers (found NaN or Inf)"});
@@ -195,9 +196,8 @@ Problems Scenario::Validate() const {
       out.push_back({path, "must index an agent: 0.." + std::to_string(agents.size() - 1) +
                                " (got " + std::to_string(a) + ")"});
     } else if (k > 0 && a <= output.agents[k - 1]) {
-      out.push_back({path, "agent indices must be ascending and unique (got " +
-                               std::to_string(a) + " after " +
-                               std::to_string(output.agents[k - 1]) + ")"});
+      out.push_back({path, "agent indices must be ascending and unique (got " + std::to_string(a) +
+                               " after " + std::to_string(output.agents[k - 1]) + ")"});
     }
   }
   if (map.enabled) {
@@ -208,9 +208,11 @@ Problems Scenario::Validate() const {
                                       " (got " + std::to_string(map.agent) + ")"});
     } else if (!agents.empty() && agents[map.agent].command.type != CommandSpec::Type::kConstant) {
       // The map holds v^c fixed while it moves the agent over the grid.
-      out.push_back({"map.agent", "the mapped agent needs a constant command (its v^c is held "
-                                  "fixed over the grid); agents[" + std::to_string(map.agent) +
-                                  "].command is " + ToString(agents[map.agent].command.type)});
+      out.push_back({"map.agent",
+                     "the mapped agent needs a constant command (its v^c is held "
+                     "fixed over the grid); agents[" +
+                         std::to_string(map.agent) + "].command is " +
+                         ToString(agents[map.agent].command.type)});
     }
     const GridSpec& g = map.grid;
     if (!(std::isfinite(g.x_min) && std::isfinite(g.x_max) && g.x_min < g.x_max)) {

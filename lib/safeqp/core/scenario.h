@@ -4,11 +4,10 @@
 #ifndef SAFEQP_CORE_SCENARIO_H_
 #define SAFEQP_CORE_SCENARIO_H_
 
+#include <Eigen/Core>
 #include <array>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "safeqp/core/actuation.h"
 #include "safeqp/core/barrier.h"
@@ -31,7 +30,7 @@ struct AgentSpec {
   std::string name;          ///< Optional label; defaults to "agent<k>".
   Eigen::VectorXd position;  ///< Initial / evaluated position, m.
   CommandSpec command;
-  ActuationSpec actuation;   ///< Default: ideal (v = v*).
+  ActuationSpec actuation;  ///< Default: ideal (v = v*).
   /// Initial actual velocity (the actuation starts in the steady state that
   /// outputs it); empty means at rest (z(0) = 0).
   Eigen::VectorXd initial_velocity;
@@ -59,8 +58,7 @@ const char* ToString(TraceField f);
 /// every agent.
 struct OutputConfig {
   /// fields[static_cast<int>(f)]: whether TraceField f is recorded.
-  std::array<bool, kNumTraceFields> fields{true, true, true, true, true,
-                                           true, true, true, true};
+  std::array<bool, kNumTraceFields> fields{true, true, true, true, true, true, true, true, true};
   /// Indices into Scenario::agents of the recorded agents, ascending and
   /// unique; empty records every agent.
   std::vector<int> agents;

@@ -124,7 +124,7 @@ class Engine {
   // pts_ = agents' positions (the state p) followed by the obstacles.
   std::vector<double> pts_, z_, v_, v_star_, v_c_, d_;
   std::vector<int> zoff_, iterations_, nearest_, bad_flag_;
-  std::vector<int> memory_;  // per agent: culler_.memory_size() neighbour ids
+  std::vector<int> memory_;                // per agent: culler_.memory_size() neighbour ids
   std::vector<CullingCertificate> certs_;  // per agent (RPRF)
   std::vector<double> disp2_;              // per agent: squared displacement of the last step
   double clock_ = 0.0;                     // sum over steps of the largest displacement, m
@@ -265,7 +265,8 @@ bool Engine::Integrate() {
       for (int a = 0; a < n; ++a) before[a] = pts_[i * n + a];
       steppers_[i]->Step(&pts_[i * n], &z_[zoff_[i]], &v_star_[i * n]);
       double d2 = 0.0;
-      for (int a = 0; a < n; ++a) d2 += (pts_[i * n + a] - before[a]) * (pts_[i * n + a] - before[a]);
+      for (int a = 0; a < n; ++a)
+        d2 += (pts_[i * n + a] - before[a]) * (pts_[i * n + a] - before[a]);
       disp2_[i] = d2;
       double s = 0.0;  // NaN or inf in any entry makes s non-zero
       for (int a = 0; a < n; ++a) s += pts_[i * n + a] * 0.0;

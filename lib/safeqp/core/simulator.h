@@ -32,13 +32,12 @@
 #ifndef SAFEQP_CORE_SIMULATOR_H_
 #define SAFEQP_CORE_SIMULATOR_H_
 
+#include <Eigen/Core>
 #include <atomic>
 #include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "safeqp/core/actuation.h"
 #include "safeqp/core/command.h"
@@ -99,15 +98,15 @@ struct TraceInfo {
 /// Per-agent arrays are agent-major (agent i's vector at i * dim).
 struct TraceFrame {
   double t = 0;
-  const double* p = nullptr;       ///< num_agents x dim, m.
-  const double* v = nullptr;       ///< Actual velocity, m/s.
-  const double* v_star = nullptr;  ///< Safe velocity reference, m/s.
-  const double* v_c = nullptr;     ///< Command, m/s.
-  const double* d = nullptr;       ///< d_i, num_agents.
+  const double* p = nullptr;             ///< num_agents x dim, m.
+  const double* v = nullptr;             ///< Actual velocity, m/s.
+  const double* v_star = nullptr;        ///< Safe velocity reference, m/s.
+  const double* v_c = nullptr;           ///< Command, m/s.
+  const double* d = nullptr;             ///< d_i, num_agents.
   const std::int8_t* status = nullptr;   ///< FilterStatus, num_agents.
   const std::int32_t* active = nullptr;  ///< num_agents x kMaxQpVars, -1 padded.
-  const double* z = nullptr;       ///< Actuation states, concatenated (total_state).
-  double min_distance = 0;         ///< Smallest pair distance at t, m.
+  const double* z = nullptr;             ///< Actuation states, concatenated (total_state).
+  double min_distance = 0;               ///< Smallest pair distance at t, m.
 };
 
 /// Metrics of one run (SPEC section 6) and how it ended.
@@ -118,15 +117,15 @@ struct RunSummary {
   double end_time = 0;               ///< Last simulated time, s.
   long steps = 0;                    ///< Integration steps taken.
   double dt = 0, dt_control = 0;
-  double min_distance = 0;           ///< m, over every step and pair.
+  double min_distance = 0;  ///< m, over every step and pair.
   double min_distance_time = 0;
-  std::string min_distance_pair;     ///< "a1-obstacle p2"
-  bool collision = false;            ///< min_distance < D.
-  double first_collision_time = 0;   ///< NaN when no collision.
-  std::string collision_pair;        ///< "" when no collision.
-  double max_vstar_rate = 0;         ///< max |dv*| / dt_control, m/s^2.
-  double max_tracking_error = 0;     ///< max |v - v*|, m/s.
-  double mean_command_deviation = 0; ///< mean |v* - v^c| over agents and updates, m/s.
+  std::string min_distance_pair;              ///< "a1-obstacle p2"
+  bool collision = false;                     ///< min_distance < D.
+  double first_collision_time = 0;            ///< NaN when no collision.
+  std::string collision_pair;                 ///< "" when no collision.
+  double max_vstar_rate = 0;                  ///< max |dv*| / dt_control, m/s^2.
+  double max_tracking_error = 0;              ///< max |v - v*|, m/s.
+  double mean_command_deviation = 0;          ///< mean |v* - v^c| over agents and updates, m/s.
   std::vector<double> agent_max_vstar_rate;   ///< Per agent, m/s^2.
   std::vector<double> vstar_rate_peak_time;   ///< Per agent: control time t_k of that peak, s.
   std::vector<double> final_position;         ///< agents x dim at end_time, m.

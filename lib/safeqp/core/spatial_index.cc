@@ -21,7 +21,8 @@ void KdTree::Build(const double* points, int num, int dim) {
   }
   pts_.resize(static_cast<size_t>(num) * dim);
   for (int s = 0; s < num; ++s) {
-    for (int a = 0; a < dim; ++a) pts_[static_cast<size_t>(s) * dim + a] = points[ids_[s] * dim + a];
+    for (int a = 0; a < dim; ++a)
+      pts_[static_cast<size_t>(s) * dim + a] = points[ids_[s] * dim + a];
   }
   src_ = nullptr;
 }

@@ -49,8 +49,8 @@ std::vector<std::string> SweepSpec::Overrides(long point) const {
   std::vector<long> index(axes.size() + (random_count > 0 ? 1 : 0));
   long rest = point;
   for (long k = static_cast<long>(index.size()) - 1; k >= 0; --k) {
-    const long size = k < static_cast<long>(axes.size()) ? static_cast<long>(axes[k].size())
-                                                         : random_count;
+    const long size =
+        k < static_cast<long>(axes.size()) ? static_cast<long>(axes[k].size()) : random_count;
     index[k] = rest % size;
     rest /= size;
   }
@@ -86,9 +86,7 @@ std::vector<std::string> SweepSpec::Overrides(long point) const {
   return out;
 }
 
-std::uint64_t SweepSpec::Fingerprint() const {
-  return Fnv1a(base_text, Fnv1a(text));
-}
+std::uint64_t SweepSpec::Fingerprint() const { return Fnv1a(base_text, Fnv1a(text)); }
 
 double Quantile(std::vector<double> values, double q) {
   values.erase(std::remove_if(values.begin(), values.end(), [](double v) { return std::isnan(v); }),

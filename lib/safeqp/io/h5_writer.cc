@@ -79,7 +79,8 @@ void H5Writer::Write(const std::string& path, const std::vector<std::string>& da
   size_t width = 1;
   for (const std::string& v : data) width = std::max(width, v.size());
   std::vector<char> buf(width * data.size(), '\0');
-  for (size_t i = 0; i < data.size(); ++i) std::memcpy(&buf[i * width], data[i].data(), data[i].size());
+  for (size_t i = 0; i < data.size(); ++i)
+    std::memcpy(&buf[i * width], data[i].data(), data[i].size());
   const hid_t type = H5Tcopy(H5T_C_S1);
   H5Tset_size(type, width);
   H5Tset_strpad(type, H5T_STR_NULLPAD);
@@ -98,8 +99,9 @@ void H5Writer::AttrRaw(const std::string& object, const std::string& name, long 
   const hid_t space = empty       ? H5Screate(H5S_NULL)
                       : d.empty() ? H5Screate(H5S_SCALAR)
                                   : H5Screate_simple(static_cast<int>(d.size()), d.data(), nullptr);
-  const hid_t attr = H5Acreate_by_name(file_, object.c_str(), name.c_str(), static_cast<hid_t>(type),
-                                       space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  const hid_t attr =
+      H5Acreate_by_name(file_, object.c_str(), name.c_str(), static_cast<hid_t>(type), space,
+                        H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
   if (attr < 0 || (!empty && H5Awrite(attr, static_cast<hid_t>(type), data) < 0)) {
     Fail("cannot write attribute " + object + "@" + name);
   }
@@ -140,7 +142,8 @@ void H5Writer::Attr(const std::string& object, const std::string& name,
   size_t width = 1;
   for (const std::string& v : value) width = std::max(width, v.size());
   std::vector<char> buf(width * value.size(), '\0');
-  for (size_t i = 0; i < value.size(); ++i) std::memcpy(&buf[i * width], value[i].data(), value[i].size());
+  for (size_t i = 0; i < value.size(); ++i)
+    std::memcpy(&buf[i * width], value[i].data(), value[i].size());
   const hid_t type = H5Tcopy(H5T_C_S1);
   H5Tset_size(type, width);
   H5Tset_strpad(type, H5T_STR_NULLPAD);
@@ -165,7 +168,8 @@ hid_t NativeType(H5Writer::Type t) {
 }
 }  // namespace
 
-int H5Writer::OpenStream(const std::string& path, Type type, const std::vector<std::uint64_t>& inner,
+int H5Writer::OpenStream(const std::string& path, Type type,
+                         const std::vector<std::uint64_t>& inner,
                          const std::vector<std::uint64_t>& chunk, int deflate_level) {
   if (!ok()) return -1;
   if (chunk.size() != inner.size() + 1 || deflate_level < 0 || deflate_level > 9) {
@@ -187,8 +191,8 @@ int H5Writer::OpenStream(const std::string& path, Type type, const std::vector<s
     H5Pset_shuffle(plist);
     H5Pset_deflate(plist, static_cast<unsigned>(deflate_level));
   }
-  const hid_t set = H5Dcreate2(file_, path.c_str(), NativeType(type), space, H5P_DEFAULT, plist,
-                               H5P_DEFAULT);
+  const hid_t set =
+      H5Dcreate2(file_, path.c_str(), NativeType(type), space, H5P_DEFAULT, plist, H5P_DEFAULT);
   H5Pclose(plist);
   H5Sclose(space);
   if (set < 0) {
@@ -214,7 +218,8 @@ void H5Writer::AppendRows(int stream, std::uint64_t rows, const void* data) {
   const hid_t fspace = H5Dget_space(s.id);
   H5Sselect_hyperslab(fspace, H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr);
   const hid_t mspace = H5Screate_simple(static_cast<int>(count.size()), count.data(), nullptr);
-  if (H5Dwrite(s.id, s.type, mspace, fspace, H5P_DEFAULT, data) < 0) Fail("cannot write a trace dataset");
+  if (H5Dwrite(s.id, s.type, mspace, fspace, H5P_DEFAULT, data) < 0)
+    Fail("cannot write a trace dataset");
   H5Sclose(mspace);
   H5Sclose(fspace);
   s.dims[0] = newdims[0];

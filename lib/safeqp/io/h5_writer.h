@@ -34,9 +34,12 @@ class H5Writer {
   void Group(const std::string& path);
   /// Writes a dataset of the given shape (row-major, product of dims = size).
   void Write(const std::string& path, const std::vector<std::uint64_t>& dims, const double* data);
-  void Write(const std::string& path, const std::vector<std::uint64_t>& dims, const std::int32_t* data);
-  void Write(const std::string& path, const std::vector<std::uint64_t>& dims, const std::int8_t* data);
-  void Write(const std::string& path, const std::vector<std::uint64_t>& dims, const std::uint8_t* data);
+  void Write(const std::string& path, const std::vector<std::uint64_t>& dims,
+             const std::int32_t* data);
+  void Write(const std::string& path, const std::vector<std::uint64_t>& dims,
+             const std::int8_t* data);
+  void Write(const std::string& path, const std::vector<std::uint64_t>& dims,
+             const std::uint8_t* data);
   /// A 1-D dataset of fixed-length strings (h5py reads bytes; .astype(str) decodes).
   void Write(const std::string& path, const std::vector<std::string>& data);
   /// Attributes on the object at `object` ("/" for the file).

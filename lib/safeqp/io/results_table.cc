@@ -71,18 +71,20 @@ void FillMetrics(const RunSummary& s, RunRecord* r) {
 }
 
 std::string HeaderLine(const SweepHeader& h) {
-  return "{\"safeqp_sweep\":1,\"fingerprint\":" + JsonString(h.fingerprint) + ",\"shard\":" +
-         JsonString(std::to_string(h.shard_k) + "/" + std::to_string(h.shard_n)) +
+  return "{\"safeqp_sweep\":1,\"fingerprint\":" + JsonString(h.fingerprint) +
+         ",\"shard\":" + JsonString(std::to_string(h.shard_k) + "/" + std::to_string(h.shard_n)) +
          ",\"runs\":" + std::to_string(h.runs_total) + ",\"filters\":" + StringList(h.filters) +
-         ",\"parameters\":" + StringList(h.parameters) + ",\"sweep_text\":" +
-         JsonString(h.sweep_text) + ",\"base_text\":" + JsonString(h.base_text) + "}";
+         ",\"parameters\":" + StringList(h.parameters) +
+         ",\"sweep_text\":" + JsonString(h.sweep_text) +
+         ",\"base_text\":" + JsonString(h.base_text) + "}";
 }
 
 std::string RecordLine(const RunRecord& r) {
   std::string s = "{\"run\":" + std::to_string(r.run) + ",\"point\":" + std::to_string(r.point) +
-                  ",\"filter\":" + std::to_string(r.filter) + ",\"seed\":" + std::to_string(r.seed) +
-                  ",\"params\":" + StringList(r.params) + ",\"status\":" + JsonString(r.status) +
-                  ",\"message\":" + JsonString(r.message) + ",\"numbers\":{";
+                  ",\"filter\":" + std::to_string(r.filter) +
+                  ",\"seed\":" + std::to_string(r.seed) + ",\"params\":" + StringList(r.params) +
+                  ",\"status\":" + JsonString(r.status) + ",\"message\":" + JsonString(r.message) +
+                  ",\"numbers\":{";
   for (size_t i = 0; i < r.numbers.size(); ++i) {
     s += (i ? "," : "") + JsonString(r.numbers[i].first) + ":" + JsonNumber(r.numbers[i].second);
   }
@@ -215,8 +217,8 @@ bool IsNumber(const std::string& s, double* out) {
 
 }  // namespace
 
-bool WriteResults(const std::string& path, const SweepHeader& h, const std::vector<RunRecord>& records,
-                  bool complete, std::string* error) {
+bool WriteResults(const std::string& path, const SweepHeader& h,
+                  const std::vector<RunRecord>& records, bool complete, std::string* error) {
   H5Writer f(path);
   const std::uint64_t R = records.size();
   f.Attr("/", "safeqp_version", std::string(kVersion));
@@ -313,7 +315,8 @@ bool ReadResultsJournal(const std::string& path, std::string* journal, bool* com
     const hid_t space = H5Dget_space(set);
     const hssize_t n = H5Sget_simple_extent_npoints(space);
     journal->assign(static_cast<std::size_t>(std::max<hssize_t>(n, 0)), '\0');
-    ok = n >= 0 && H5Dread(set, H5T_NATIVE_UINT8, H5S_ALL, H5S_ALL, H5P_DEFAULT, journal->data()) >= 0;
+    ok = n >= 0 &&
+         H5Dread(set, H5T_NATIVE_UINT8, H5S_ALL, H5S_ALL, H5P_DEFAULT, journal->data()) >= 0;
     H5Sclose(space);
     H5Dclose(set);
   }

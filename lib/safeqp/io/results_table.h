@@ -38,7 +38,7 @@ namespace safeqp {
 struct SweepHeader {
   std::string fingerprint;  ///< 16 hex digits.
   int shard_k = 1, shard_n = 1;
-  long runs_total = 0;      ///< Runs of the whole sweep (all shards).
+  long runs_total = 0;  ///< Runs of the whole sweep (all shards).
   std::vector<std::string> filters;
   std::vector<std::string> parameters;
   std::string sweep_text, base_text;
@@ -71,8 +71,8 @@ bool ParseJournal(const std::string& text, SweepHeader* header, std::vector<RunR
                   std::size_t* good_bytes, std::string* error);
 
 /// Writes the results file; records must be sorted by run. False with *error.
-bool WriteResults(const std::string& path, const SweepHeader& h, const std::vector<RunRecord>& records,
-                  bool complete, std::string* error);
+bool WriteResults(const std::string& path, const SweepHeader& h,
+                  const std::vector<RunRecord>& records, bool complete, std::string* error);
 
 /// Reads the journal stored in a results file (`complete` from its attribute).
 bool ReadResultsJournal(const std::string& path, std::string* journal, bool* complete,

@@ -655,8 +655,8 @@ bool Loader::ReadEnum(const Value& v, const std::string& what,
 }
 
 void Loader::ReadScenario(const Value& root, Scenario* s) {
-  const std::vector<std::string> keys = {"name",    "description", "dimension", "safety",
-                                         "obstacles", "agents",    "filters",   "map",
+  const std::vector<std::string> keys = {"name",       "description", "dimension", "safety",
+                                         "obstacles",  "agents",      "filters",   "map",
                                          "simulation", "output"};
   Fields fields;
   if (!ReadMapping(root, keys, &fields)) return;
@@ -761,8 +761,8 @@ void Loader::ReadOutput(const Value& v, const std::vector<AgentSpec>& agents, Ou
     }
     // A crowd's names are listed in part: the message stays one line.
     constexpr std::size_t kListed = 8;
-    std::string listed = ListNames(std::vector<std::string>(
-        all.begin(), all.begin() + std::min(all.size(), kListed)));
+    std::string listed = ListNames(
+        std::vector<std::string>(all.begin(), all.begin() + std::min(all.size(), kListed)));
     if (all.size() > kListed) listed += ", ... (" + std::to_string(all.size()) + " agents)";
     std::map<int, std::size_t> first;
     std::vector<int> indices;
@@ -916,10 +916,11 @@ void Loader::ReadCommand(const Value& v, CommandSpec* c) {
       {"tracking", CommandSpec::Type::kTracking},
       {"goto_goal", CommandSpec::Type::kGotoGoal}};
   // The keys allowed depend on the type, so read the type first.
-  const std::vector<std::string> all = {"type", "velocity", "gain", "reference",
+  const std::vector<std::string> all = {"type", "velocity", "gain",     "reference",
                                         "goal", "vmax",     "tolerance"};
   if (!v.node.IsMap()) {
-    Error(v.loc, v.path, "expected a mapping with keys " + ListNames(all) + ", got " + Describe(v.node));
+    Error(v.loc, v.path,
+          "expected a mapping with keys " + ListNames(all) + ", got " + Describe(v.node));
     suppressed_.push_back(v.path);
     return;
   }
@@ -967,7 +968,7 @@ void Loader::ReadReference(const Value& v, CommandSpec* c) {
   using R = CommandSpec::Reference;
   const std::vector<Choice<R>> types = {
       {"sinusoid", R::kSinusoid}, {"circle", R::kCircle}, {"waypoints", R::kWaypoints}};
-  const std::vector<std::string> all = {"type", "center", "amplitude", "phase",
+  const std::vector<std::string> all = {"type",   "center", "amplitude", "phase",
                                         "period", "radius", "points"};
   Fields fields;
   if (!ReadMapping(v, all, &fields)) {
@@ -1047,8 +1048,17 @@ void Loader::ReadActuation(const Value& v, ActuationSpec* a) {
                                         {"linear", T::kLinear},
                                         {"first_order", T::kFirstOrder},
                                         {"saturated_lag", T::kSaturatedLag}};
-  const std::vector<std::string> all = {"type", "model", "A", "B", "C", "tau", "vmax", "amax",
-                                        "dc_gain_tolerance", "allow_unverified", "uncertainty"};
+  const std::vector<std::string> all = {"type",
+                                        "model",
+                                        "A",
+                                        "B",
+                                        "C",
+                                        "tau",
+                                        "vmax",
+                                        "amax",
+                                        "dc_gain_tolerance",
+                                        "allow_unverified",
+                                        "uncertainty"};
   Fields fields;
   if (!ReadMapping(v, all, &fields)) {
     suppressed_.push_back(v.path);
@@ -1070,7 +1080,8 @@ void Loader::ReadActuation(const Value& v, ActuationSpec* a) {
   const Value* C = only("C", lin, "linear actuation");
   const Value* tol = only("dc_gain_tolerance", lin, "linear actuation");
   const Value* allow = only("allow_unverified", lin, "linear actuation");
-  const Value* tau = only("tau", a->type == T::kFirstOrder || sat, "first_order, saturated_lag actuation");
+  const Value* tau =
+      only("tau", a->type == T::kFirstOrder || sat, "first_order, saturated_lag actuation");
   const Value* vmax = only("vmax", sat, "saturated_lag actuation");
   const Value* amax = only("amax", sat, "saturated_lag actuation");
   if (const Value* u = Find(fields, "uncertainty")) ReadUncertainty(*u, a);
@@ -1194,14 +1205,15 @@ void Loader::ReadSimulation(const Value& v, SimulationConfig* c) {
   OptionalNumber(fields, "duration", &c->duration);
   if (const Value* x = Find(fields, "culling")) {
     // culling: exact | none, or {mode: exact | none, near_radius: R}.
-    const std::vector<Choice<CullingConfig::Mode>> modes = {
-        {"exact", CullingConfig::Mode::kExact}, {"none", CullingConfig::Mode::kNone}};
+    const std::vector<Choice<CullingConfig::Mode>> modes = {{"exact", CullingConfig::Mode::kExact},
+                                                            {"none", CullingConfig::Mode::kNone}};
     if (x->node.IsScalar()) {
       ReadEnum(*x, "culling mode", modes, &c->culling.mode);
     } else {
       Fields cf;
       if (ReadMapping(*x, {"mode", "near_radius"}, &cf)) {
-        if (const Value* m = Find(cf, "mode")) ReadEnum(*m, "culling mode", modes, &c->culling.mode);
+        if (const Value* m = Find(cf, "mode"))
+          ReadEnum(*m, "culling mode", modes, &c->culling.mode);
         OptionalNumber(cf, "near_radius", &c->culling.near_radius);
       } else {
         suppressed_.push_back(x->path);
@@ -1255,7 +1267,8 @@ bool Loader::ApplyOverrides(YAML::Node root) {
         const std::size_t close = path.find(']', i);
         long idx = -1;
         if (close == std::string::npos ||
-            std::from_chars(path.data() + i + 1, path.data() + close, idx).ptr != path.data() + close ||
+            std::from_chars(path.data() + i + 1, path.data() + close, idx).ptr !=
+                path.data() + close ||
             idx < 0) {
           parsed = false;
           break;
@@ -1265,14 +1278,16 @@ bool Loader::ApplyOverrides(YAML::Node root) {
         if (i < path.size() && path[i] == '.') ++i;
       } else {
         const std::size_t end = path.find_first_of(".[", i);
-        const std::string key = path.substr(i, end == std::string::npos ? std::string::npos : end - i);
+        const std::string key =
+            path.substr(i, end == std::string::npos ? std::string::npos : end - i);
         if (key.empty()) parsed = false;
         segs.push_back({key, -1});
         i = end == std::string::npos ? path.size() : end + (path[end] == '.' ? 1 : 0);
       }
     }
     if (!parsed || segs.empty()) {
-      fail("malformed field path '" + path + "'; write keys joined by '.', indices as [k], e.g. "
+      fail("malformed field path '" + path +
+           "'; write keys joined by '.', indices as [k], e.g. "
            "filters[1].basis.n_p");
       continue;
     }
@@ -1321,8 +1336,8 @@ bool Loader::ApplyOverrides(YAML::Node root) {
           const YAML::Node& cnode = node;
           if (!cnode[sg.key]) {
             // A missing key is created as what the next segment indexes.
-            node[sg.key] = YAML::Node(segs[k + 1].index >= 0 ? YAML::NodeType::Sequence
-                                                             : YAML::NodeType::Map);
+            node[sg.key] =
+                YAML::Node(segs[k + 1].index >= 0 ? YAML::NodeType::Sequence : YAML::NodeType::Map);
           }
           node.reset(node[sg.key]);
         }
@@ -1602,7 +1617,6 @@ void Loader::Run(const std::string& text, LoadResult* result) {
   AddValidation(result->scenario);
   Finish(result);
 }
-
 
 LoadResult Load(const std::string& text, const std::string& file, const std::string& source_path,
                 const std::string& base_dir, const std::vector<std::string>& sets) {

@@ -14,11 +14,11 @@ namespace safeqp {
 
 /// One finding of the loader.
 struct LoadMessage {
-  std::string file;    ///< As given to the loader ("<string>" for text input).
-  int line = 0;        ///< 1-based; 0 when unknown.
-  int column = 0;      ///< 1-based; 0 when unknown.
-  std::string path;    ///< Field path, e.g. "filters[1].basis.n_p"; "" for the document.
-  std::string message; ///< What was wrong and what is allowed.
+  std::string file;     ///< As given to the loader ("<string>" for text input).
+  int line = 0;         ///< 1-based; 0 when unknown.
+  int column = 0;       ///< 1-based; 0 when unknown.
+  std::string path;     ///< Field path, e.g. "filters[1].basis.n_p"; "" for the document.
+  std::string message;  ///< What was wrong and what is allowed.
   bool warning = false;
   /// "file:line:column: path: message" (line/column omitted when unknown;
   /// "warning: " inserted before path for warnings).

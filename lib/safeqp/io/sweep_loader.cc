@@ -84,7 +84,8 @@ class SweepReader {
   bool AxisValues(const YAML::Node& n, const std::string& path, std::vector<std::string>* values) {
     const int given = (n["values"] ? 1 : 0) + (n["linspace"] ? 1 : 0) + (n["logspace"] ? 1 : 0);
     if (given != 1) {
-      Error(n, path, "give exactly one of values, linspace: [min, max, n], logspace: [min, max, n]");
+      Error(n, path,
+            "give exactly one of values, linspace: [min, max, n], logspace: [min, max, n]");
       return false;
     }
     if (const YAML::Node v = n["values"]) {
@@ -122,8 +123,8 @@ class SweepReader {
     }
     for (long k = 0; k < count; ++k) {
       const double s = count == 1 ? 0.0 : static_cast<double>(k) / (count - 1);
-      values->push_back(Num(log ? std::exp(std::log(a) + s * (std::log(b) - std::log(a)))
-                                : a + s * (b - a)));
+      values->push_back(
+          Num(log ? std::exp(std::log(a) + s * (std::log(b) - std::log(a))) : a + s * (b - a)));
     }
     return true;
   }
@@ -169,7 +170,8 @@ SweepLoadResult LoadSweepFile(const std::string& path) {
   try {
     root = YAML::Load(spec.text);
   } catch (const YAML::ParserException& e) {
-    out.errors.push_back({path, e.mark.line + 1, e.mark.column + 1, "", "YAML syntax error: " + e.msg, false});
+    out.errors.push_back(
+        {path, e.mark.line + 1, e.mark.column + 1, "", "YAML syntax error: " + e.msg, false});
     return out;
   } catch (const YAML::Exception& e) {
     out.errors.push_back({path, 0, 0, "", std::string("YAML error: ") + e.what(), false});
@@ -236,9 +238,10 @@ SweepLoadResult LoadSweepFile(const std::string& path) {
               continue;
             }
             if (!axis.values.empty() && values.size() != axis.values[0].size()) {
-              rd.Error(z[k], zp, "zipped axes need equal lengths: this one has " +
-                                     std::to_string(values.size()) + " values, " + ap +
-                                     ".zip[0] has " + std::to_string(axis.values[0].size()));
+              rd.Error(z[k], zp,
+                       "zipped axes need equal lengths: this one has " +
+                           std::to_string(values.size()) + " values, " + ap + ".zip[0] has " +
+                           std::to_string(axis.values[0].size()));
               ok = false;
               continue;
             }
@@ -269,7 +272,8 @@ SweepLoadResult LoadSweepFile(const std::string& path) {
         }
         const YAML::Node ps = r["params"];
         if (!ps || !ps.IsSequence() || ps.size() == 0) {
-          rd.Error(r, "random.params", "needs a non-empty sequence of {path, uniform | normal | log_uniform}");
+          rd.Error(r, "random.params",
+                   "needs a non-empty sequence of {path, uniform | normal | log_uniform}");
         }
         for (std::size_t k = 0; ps && ps.IsSequence() && k < ps.size(); ++k) {
           const std::string pp = "random.params[" + std::to_string(k) + "]";
@@ -285,7 +289,8 @@ SweepLoadResult LoadSweepFile(const std::string& path) {
             if (!d) continue;
             ++given;
             rp.kind = static_cast<RandomParam::Kind>(q);
-            if (!d.IsSequence() || d.size() != 2 || !rd.Number(d[0], pp + "." + kinds[q] + "[0]", &rp.a) ||
+            if (!d.IsSequence() || d.size() != 2 ||
+                !rd.Number(d[0], pp + "." + kinds[q] + "[0]", &rp.a) ||
                 !rd.Number(d[1], pp + "." + kinds[q] + "[1]", &rp.b)) {
               rd.Error(d, pp + "." + kinds[q], "expected two numbers");
               continue;
@@ -299,8 +304,9 @@ SweepLoadResult LoadSweepFile(const std::string& path) {
             }
           }
           if (given != 1) {
-            rd.Error(ps[k], pp, "give exactly one of uniform: [low, high], normal: [mean, std], "
-                                "log_uniform: [low, high]");
+            rd.Error(ps[k], pp,
+                     "give exactly one of uniform: [low, high], normal: [mean, std], "
+                     "log_uniform: [low, high]");
             continue;
           }
           rd.path_marks[rp.path] = ps[k]["path"].Mark();
@@ -338,7 +344,9 @@ SweepLoadResult LoadSweepFile(const std::string& path) {
       if (!found) {
         std::string names;
         for (const FilterParams& fp : base.scenario.filters) names += " " + fp.name;
-        out.errors.push_back({path, 0, 0, "filters", "no filter '" + f + "' in the base scenario; choose from" + names, false});
+        out.errors.push_back({path, 0, 0, "filters",
+                              "no filter '" + f + "' in the base scenario; choose from" + names,
+                              false});
       }
     }
   }
