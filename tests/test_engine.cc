@@ -154,6 +154,34 @@ TEST_CASE("ThreadPool::ParallelFor covers every index once in fixed blocks", "[e
   }
 }
 
+TEST_CASE("ThreadPool::ParallelForDynamic covers every index once in its chunks", "[engine]") {
+  for (int threads : {1, 2, 3, 5}) {
+    safeqp::ThreadPool pool(threads);
+    for (int chunk : {1, 7, 32}) {
+      for (int n : {0, 1, 2, 7, 100, 1001}) {
+        std::vector<int> hits(n, 0), thread(n, -1), first(n, -1);
+        for (int rep = 0; rep < 3; ++rep) {
+          pool.ParallelForDynamic(n, chunk, [&](int begin, int end, int b) {
+            for (int i = begin; i < end; ++i) {
+              ++hits[i];
+              thread[i] = b;
+              first[i] = begin;
+            }
+          });
+        }
+        for (int i = 0; i < n; ++i) {
+          INFO("threads " << threads << ", chunk " << chunk << ", n " << n << ", i " << i);
+          CHECK(hits[i] == 3);
+          CHECK(thread[i] >= 0);
+          CHECK(thread[i] < pool.threads());
+          // Chunks start at multiples of the chunk size.
+          CHECK(first[i] == i / chunk * chunk);
+        }
+      }
+    }
+  }
+}
+
 TEST_CASE("Simulate gives bitwise the same trace and metrics for 1, 2 and 3 threads", "[engine]") {
   for (int dim : {2, 3}) {
     for (FilterType type : {FilterType::kConventional, FilterType::kRp, FilterType::kRprf}) {

@@ -343,6 +343,15 @@ Problems ActuationSpec::Validate(int dim) const {
   return out;
 }
 
+bool ActuationSpec::SameModel(const ActuationSpec& o) const {
+  auto same = [](const auto& x, const auto& y) {
+    return x.rows() == y.rows() && x.cols() == y.cols() && x == y;
+  };
+  return type == o.type && time_scale_sigma == o.time_scale_sigma && gain_sigma == o.gain_sigma &&
+         same(A, o.A) && same(B, o.B) && same(C, o.C) && same(tau, o.tau) && same(vmax, o.vmax) &&
+         same(amax, o.amax);
+}
+
 std::unique_ptr<ActuationModel> ActuationSpec::Build(int dim, std::uint64_t seed) const {
   Normal normal(seed);
   // Draw both factors unconditionally so each agent's stream does not depend

@@ -109,6 +109,11 @@ struct ActuationSpec {
   Problems Validate(int dim) const;
   /// The model of one agent; `seed` drives its uncertainty draws.
   std::unique_ptr<ActuationModel> Build(int dim, std::uint64_t seed) const;
+  /// True when Build gives the same model for every seed (no uncertainty draws).
+  bool Deterministic() const { return time_scale_sigma == 0.0 && gain_sigma == 0.0; }
+  /// Same type and parameters (entries compared exactly; model_file, the
+  /// tolerance and allow_unverified, which only steer validation, are ignored).
+  bool SameModel(const ActuationSpec& o) const;
   /// state_dim() of the model Build makes, without building it: ideal 0,
   /// linear the rows of A, first_order and saturated_lag the entries of tau.
   int StateDim() const;

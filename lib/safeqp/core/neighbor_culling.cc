@@ -35,6 +35,11 @@ inline double RowK(const double* ak, const double* ph, int n) {
   return K;
 }
 
+// Appends the n entries at x to v (capacity reserved: no reallocation).
+inline void Append(const double* x, int n, std::vector<double>* v) {
+  for (int a = 0; a < n; ++a) v->push_back(x[a]);
+}
+
 std::string Num(double v) {
   std::ostringstream os;
   os << v;
@@ -162,6 +167,7 @@ void NeighborCuller::Evaluate(int i, const KdTree& tree, const double* all, cons
                               CullingScratch* scratch, FilterResult* out, CullingStats* stats,
                               CullingCertificate* cert, double clock) const {
   ++stats->evaluations;
+  scratch->near_known = false;
   if (config_.mode == CullingConfig::Mode::kNone) {
     EvaluateAll(i, all, v_c, state, ws, scratch, out);
     stats->rows += na_ - 1 + no_;
@@ -185,7 +191,7 @@ void NeighborCuller::EvaluateAll(int i, const double* all, const double* v_c, Fi
   s->coords.clear();
   for (int id = 0; id < na_ + no_; ++id) {
     if (id == i) continue;
-    s->coords.insert(s->coords.end(), all + id * n, all + (id + 1) * n);
+    Append(all + id * n, n, &s->coords);
   }
   filter_.Evaluate(all + i * n, s->coords.data(), na_ - 1 + no_, v_c, state, ws, out);
 }
@@ -195,7 +201,7 @@ namespace {
 // Gathers the positions of s->ids into s->coords.
 void Gather(const double* all, int n, CullingScratch* s) {
   s->coords.clear();
-  for (int id : s->ids) s->coords.insert(s->coords.end(), all + id * n, all + (id + 1) * n);
+  for (int id : s->ids) Append(all + id * n, n, &s->coords);
 }
 
 constexpr std::uint64_t kAllRows = ~std::uint64_t{0};
@@ -206,7 +212,7 @@ void AddToSet(int id, const double* x, int n, CullingScratch* s, std::uint64_t m
   s->slot[id] = static_cast<int>(s->ids.size());
   s->ids.push_back(id);
   s->rowmask.push_back(mask);
-  s->coords.insert(s->coords.end(), x, x + n);
+  Append(x, n, &s->coords);
 }
 
 // S := the near set (ids already in s->ids), every row.
@@ -217,6 +223,25 @@ void StartSet(const double* all, int n, CullingScratch* s) {
     s->slot[s->ids[q]] = q;
   }
   Gather(all, n, s);
+}
+
+// Records the nearest point of the near set (the first `near` entries of S)
+// to q (CullingScratch::near_nearest).
+void NoteNearest(const double* q, int near, int n, CullingScratch* s) {
+  int best = -1;
+  double best2 = 0.0;
+  for (int k = 0; k < near; ++k) {
+    const double* x = &s->coords[static_cast<size_t>(k) * n];
+    double d2 = 0.0;
+    for (int a = 0; a < n; ++a) d2 += (x[a] - q[a]) * (x[a] - q[a]);
+    if (best < 0 || d2 < best2) {  // ids ascend: ties keep the smallest id
+      best = s->ids[k];
+      best2 = d2;
+    }
+  }
+  s->near_known = true;
+  s->near_nearest = best;
+  s->near_nearest_d2 = best2;
 }
 
 // Conventional / RP: finds the culled rows the solution u violates.
@@ -414,6 +439,7 @@ void NeighborCuller::EvaluateQp(int i, const KdTree& tree, const double* all, co
   tree.RadiusQuery(p, radius2_, i, &s->ids);
   StartSet(all, n, s);
   const int near = static_cast<int>(s->ids.size());
+  NoteNearest(p, near, n, s);
   AddMemory(i, memory, nullptr, memory_size_, na_ + no_, all, n, s);
   // Warm start: full numbering -> rows of S (the bound rows go after S).
   const int m0 = static_cast<int>(s->ids.size());
@@ -537,6 +563,7 @@ void NeighborCuller::EvaluateRprf(int i, const KdTree& tree, const double* all, 
   tree.RadiusQuery(p, radius2_, i, &s->ids);
   StartSet(all, n, s);
   const int near = static_cast<int>(s->ids.size());
+  NoteNearest(p, near, n, s);
   // Per-row S (rows_of[k]: remembered maximiser of row k, kept neighbours on
   // the rows they were kept for) needs the certificate: every neighbour
   // beyond R is then either evaluated on row k or bounded by U_k (a culled

@@ -156,6 +156,14 @@ struct CullingScratch {
   std::vector<int> slot;                         ///< slot[id]: position of id in S (when stamped).
   std::vector<std::uint64_t> row_bits;           ///< Rows of each remembered maximiser (RPRF).
   std::vector<std::pair<double, int>> violated;  ///< Culled rows violated (RP).
+  /// After Evaluate, when near_known: the point of the near set nearest to the
+  /// agent (ties: the smallest id; -1 when the near set is empty) and its squared
+  /// distance, computed as KdTree::Nearest computes it. The near set holds every
+  /// point with r^2 <= R^2, so for any bound2 <= R^2 this is KdTree::Nearest's
+  /// answer (the simulator's metrics use it instead of a second query).
+  bool near_known = false;
+  int near_nearest = -1;
+  double near_nearest_d2 = 0.0;
 };
 
 /// Most neighbours a certificate keeps (beyond: no certificate this time).

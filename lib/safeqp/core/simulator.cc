@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <unordered_map>
 
 #include "safeqp/core/run_metrics.h"
 #include "safeqp/core/spatial_index.h"
@@ -93,6 +94,8 @@ bool MemorySink::Record(const TraceFrame& f) {
 
 namespace {
 
+constexpr int kFilterChunk = 32;  // agents per chunk of the filter phase
+
 // One run: the state it mutates, allocated once, and the phases of a step.
 class Engine {
  public:
@@ -129,10 +132,16 @@ class Engine {
   std::vector<double> disp2_;              // per agent: squared displacement of the last step
   double clock_ = 0.0;                     // sum over steps of the largest displacement, m
   std::vector<double> nearest_d2_;
+  // Per agent, from its last filter evaluation (CullingScratch::near_nearest).
+  std::vector<char> near_known_;
+  std::vector<int> near_id_;
+  std::vector<double> near_d2_;
+  bool near_fresh_ = false;  // the filter ran on the current snapshot
   std::vector<std::int8_t> status_;
   std::vector<std::int32_t> active_;
   std::vector<FilterState> fstate_;
-  std::vector<std::unique_ptr<ActuationStepper>> steppers_;
+  // Per agent; agents sharing a model object share its discretisation.
+  std::vector<std::shared_ptr<const ActuationStepper>> steppers_;
   // Per thread.
   std::vector<FilterWorkspace> ws_;
   std::vector<CullingScratch> scratch_;
@@ -167,6 +176,9 @@ Engine::Engine(const SimWorld& world, const SafetyFilter& filter, const Simulati
   iterations_.assign(na_, 0);
   nearest_.assign(na_, -1);
   nearest_d2_.assign(na_, 0.0);
+  near_known_.assign(na_, 0);
+  near_id_.assign(na_, -1);
+  near_d2_.assign(na_, 0.0);
   bad_flag_.assign(na_, 0);
   status_.assign(na_, 0);
   active_.assign(static_cast<size_t>(na_) * kMaxQpVars, -1);
@@ -175,11 +187,14 @@ Engine::Engine(const SimWorld& world, const SafetyFilter& filter, const Simulati
   if (filter.params().type == FilterType::kRprf) certs_.assign(na_, CullingCertificate(n_p));
   disp2_.assign(na_, 0.0);
   steppers_.resize(na_);
+  std::unordered_map<const ActuationModel*, std::shared_ptr<const ActuationStepper>> discretised;
   for (int i = 0; i < na_; ++i) {
     const SimAgent& a = world.agents[i];
     for (int k = 0; k < n; ++k) pts_[i * n + k] = a.p0[k];
     for (int k = 0; k < a.model->state_dim(); ++k) z_[zoff_[i] + k] = a.z0[k];
-    steppers_[i] = a.model->Discretize(config.dt);
+    std::shared_ptr<const ActuationStepper>& st = discretised[a.model.get()];
+    if (!st) st = a.model->Discretize(config.dt);
+    steppers_[i] = st;
   }
   std::copy(world.obstacles.begin(), world.obstacles.end(), pts_.begin() + na_ * n);
   const int T = pool_.threads();
@@ -215,7 +230,10 @@ void Engine::Sense() { tree_.Build(pts_.data(), na_ + no_, n_); }
 // (b) Filter: every agent's command and v* from the same snapshot.
 void Engine::Filter(double t) {
   const int n = n_;
-  pool_.ParallelFor(na_, [&](int begin, int end, int b) {
+  near_fresh_ = true;
+  // Chunks of agents to whichever thread is free: an evaluation's cost varies
+  // (a certification search or none), fixed blocks would leave a thread idle.
+  pool_.ParallelForDynamic(na_, kFilterChunk, [&](int begin, int end, int b) {
     FilterResult& res = res_[b];
     for (int i = begin; i < end; ++i) {
       world_.agents[i].command.Evaluate(t, &pts_[i * n], &v_c_[i * n]);
@@ -223,6 +241,10 @@ void Engine::Filter(double t) {
                        &memory_[static_cast<size_t>(i) * culler_.memory_size()], &ws_[b],
                        &scratch_[b], &res, &stats_[b], certs_.empty() ? nullptr : &certs_[i],
                        clock_);
+      const CullingScratch& cs = scratch_[b];
+      near_known_[i] = cs.near_known;
+      near_id_[i] = cs.near_nearest;
+      near_d2_[i] = cs.near_nearest_d2;
       status_[i] = static_cast<std::int8_t>(res.status);
       d_[i] = res.d;
       iterations_[i] = res.iterations;
@@ -234,14 +256,24 @@ void Engine::Filter(double t) {
   });
 }
 
-// Outputs v = g(z, v*) at t and each agent's nearest point within `threshold`.
+// Outputs v = g(z, v*) at t and each agent's nearest point within `threshold`:
+// from the filter's near set of this snapshot when it holds every point within
+// the threshold (CullingScratch::near_nearest), else from a query.
 void Engine::Observe(double threshold) {
   const int n = n_;
   const double bound2 = threshold * threshold;
+  const double R = culler_.near_radius();
+  const bool from_near = near_fresh_ && bound2 <= R * R;
   pool_.ParallelFor(na_, [&](int begin, int end, int) {
     for (int i = begin; i < end; ++i) {
       world_.agents[i].model->Output(&z_[zoff_[i]], &v_star_[i * n], &v_[i * n]);
-      nearest_[i] = tree_.Nearest(&pts_[i * n], i, bound2, &nearest_d2_[i]);
+      if (from_near && near_known_[i]) {
+        const bool hit = near_id_[i] >= 0 && near_d2_[i] < bound2;
+        nearest_[i] = hit ? near_id_[i] : -1;
+        if (hit) nearest_d2_[i] = near_d2_[i];
+      } else {
+        nearest_[i] = tree_.Nearest(&pts_[i * n], i, bound2, &nearest_d2_[i]);
+      }
     }
   });
 }
@@ -259,6 +291,7 @@ double Engine::Measure(double t, bool control) {
 // became non-finite (first_non_finite() names the first such agent).
 bool Engine::Integrate() {
   const int n = n_;
+  near_fresh_ = false;  // the near sets were of the snapshot before this step
   pool_.ParallelFor(na_, [&](int begin, int end, int) {
     for (int i = begin; i < end; ++i) {
       double before[kMaxDim];

@@ -24,20 +24,35 @@ ThreadPool::~ThreadPool() {
 }
 
 void ThreadPool::ParallelFor(int n, const std::function<void(int, int, int)>& fn) {
-  const long T = threads_;
-  if (T == 1 || n <= 1) {
+  if (threads_ == 1 || n <= 1) {
     fn(0, n, 0);
     return;
   }
+  Launch(n, 0, fn);
+}
+
+void ThreadPool::ParallelForDynamic(int n, int chunk,
+                                    const std::function<void(int, int, int)>& fn) {
+  chunk = std::max(chunk, 1);
+  if (threads_ == 1 || n <= chunk) {
+    for (int c = 0; c < n; c += chunk) fn(c, std::min(n, c + chunk), 0);
+    return;
+  }
+  Launch(n, chunk, fn);
+}
+
+void ThreadPool::Launch(int n, int chunk, const std::function<void(int, int, int)>& fn) {
   {
     std::lock_guard<std::mutex> lock(mu_);
     fn_ = &fn;
     n_ = n;
+    chunk_ = chunk;
+    next_.store(0, std::memory_order_relaxed);
     pending_.store(threads_ - 1);
     generation_.fetch_add(1);
   }
   wake_.notify_all();
-  fn(0, static_cast<int>(n / T), 0);
+  RunShare(0);
   for (int s = 0; s < kSpins && pending_.load(std::memory_order_acquire) > 0; ++s) {
   }
   if (pending_.load(std::memory_order_acquire) > 0) {
@@ -46,23 +61,33 @@ void ThreadPool::ParallelFor(int n, const std::function<void(int, int, int)>& fn
   }
 }
 
+void ThreadPool::RunShare(int block) {
+  const std::function<void(int, int, int)>& fn = *fn_;
+  const int n = n_;
+  if (chunk_ == 0) {
+    const long T = threads_;
+    fn(static_cast<int>(n * block / T), static_cast<int>(n * (block + 1) / T), block);
+    return;
+  }
+  for (;;) {
+    const int begin = next_.fetch_add(chunk_, std::memory_order_relaxed);
+    if (begin >= n) return;
+    fn(begin, std::min(n, begin + chunk_), block);
+  }
+}
+
 void ThreadPool::Worker(int block) {
   long seen = 0;
   for (;;) {
     for (int s = 0; s < kSpins && generation_.load(std::memory_order_acquire) == seen; ++s) {
     }
-    const std::function<void(int, int, int)>* fn;
-    int n;
     {
       std::unique_lock<std::mutex> lock(mu_);
       wake_.wait(lock, [&] { return generation_.load() != seen; });
       seen = generation_.load();
       if (stop_) return;
-      fn = fn_;
-      n = n_;
     }
-    const long T = threads_;
-    (*fn)(static_cast<int>(n * block / T), static_cast<int>(n * (block + 1) / T), block);
+    RunShare(block);
     if (pending_.fetch_sub(1, std::memory_order_acq_rel) == 1) {
       std::lock_guard<std::mutex> lock(mu_);
       done_cv_.notify_one();

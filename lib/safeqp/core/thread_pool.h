@@ -6,6 +6,9 @@
 // and T, and every caller in safeqp writes per-index results and reduces them
 // afterwards in index order, so results do not depend on the thread count.
 //
+// ParallelForDynamic hands out fixed chunks of indices from a shared counter
+// instead, for phases whose cost per index varies (the filter phase).
+//
 // Workers spin briefly, then sleep on a condition variable, so an idle pool
 // costs no CPU and a step of ~1 ms pays only a few microseconds per phase.
 //
@@ -38,9 +41,18 @@ class ThreadPool {
   /// Runs fn(begin, end, block) over the blocks of [0, n) (see file comment).
   /// fn must not throw.
   void ParallelFor(int n, const std::function<void(int, int, int)>& fn);
+  /// Runs fn(begin, end, thread) over the chunks [c, min(c + chunk, n)) of
+  /// [0, n), c = 0, chunk, 2 chunk, ..., each taken by whichever thread is free
+  /// (load balance for phases whose cost varies by index). Which thread runs a
+  /// chunk varies between calls: callers use `thread` (0..threads()-1) only to
+  /// pick per-thread scratch, so results do not depend on it. fn must not throw.
+  void ParallelForDynamic(int n, int chunk, const std::function<void(int, int, int)>& fn);
 
  private:
   void Worker(int block);
+  // Runs this thread's share of the current call (a block, or chunks).
+  void RunShare(int block);
+  void Launch(int n, int chunk, const std::function<void(int, int, int)>& fn);
 
   int threads_;
   std::vector<std::thread> workers_;
@@ -48,6 +60,8 @@ class ThreadPool {
   std::condition_variable wake_, done_cv_;
   const std::function<void(int, int, int)>* fn_ = nullptr;
   int n_ = 0;
+  int chunk_ = 0;  // 0: static blocks (ParallelFor); > 0: ParallelForDynamic
+  std::atomic<int> next_{0};
   std::atomic<long> generation_{0};
   std::atomic<int> pending_{0};
   bool stop_ = false;
