@@ -143,3 +143,35 @@ TEST_CASE("verify: malformed model files are located errors", "[ident]") {
   std::vector<LoadMessage> errors;
   CHECK(ReadModelFile(Bad("unstable_model.yaml"), &m, &errors));
 }
+
+TEST_CASE("identify: a delay longer than the record is an error at model.delay", "[ident]") {
+  const Outcome o = IdentifyFixture("delay_too_long.yaml");
+  CHECK(o.rc == 2);
+  CHECK_THAT(o.errors, Contains("delay_too_long.yaml:9:"));
+  CHECK_THAT(o.errors,
+             Contains("model.delay: a delay of 60 samples is not shorter than the record"));
+  CHECK_THAT(o.errors, Contains("has 60 samples"));
+}
+
+TEST_CASE("identify: no output column (ny = 0) is an error at data.outputs", "[ident]") {
+  const Outcome o = IdentifyFixture("no_outputs.yaml");
+  CHECK(o.rc == -2);
+  CHECK_THAT(o.errors, Contains("no_outputs.yaml:6:"));
+  CHECK_THAT(o.errors, Contains("needs at least one output column"));
+}
+
+TEST_CASE("identify: detrending a record shorter than the order is an error at data.detrend",
+          "[ident]") {
+  const Outcome o = IdentifyFixture("detrend_short.yaml");
+  CHECK(o.rc == 2);
+  CHECK_THAT(o.errors, Contains("detrend_short.yaml:9:"));
+  CHECK_THAT(o.errors, Contains("short_records.txt lines 2-4 has 3 samples, not more than the "
+                                "model order 4"));
+}
+
+TEST_CASE("identify: a headerless row whose field count differs from data.columns is an error",
+          "[ident]") {
+  const Outcome o = IdentifyFixture("headerless_columns.yaml");
+  CHECK(o.rc == 2);
+  CHECK_THAT(o.errors, Contains("headerless.txt:1: row has 5 fields but data.columns names 6"));
+}

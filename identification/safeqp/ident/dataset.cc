@@ -1,5 +1,6 @@
 #include "safeqp/ident/dataset.h"
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -58,6 +59,33 @@ void Append(std::vector<std::string>* v, const std::vector<std::string>& more) {
   }
 }
 
+// Per segment, subtract the mean or the least-squares line in time from every
+// input and output column (data.detrend).
+void Detrend(const IdentConfig& config, const std::string& file, Dataset* out,
+             std::vector<LoadMessage>* errors) {
+  const DataConfig& d = config.data;
+  if (d.detrend == DataConfig::Detrend::kNone) return;
+  for (Segment& s : out->segments) {
+    const int T = s.samples();
+    if (T <= config.model.order_max) {
+      errors->push_back({config.config_file, d.detrend_line, d.detrend_column, "data.detrend",
+                         "the segment of " + file + " lines " + std::to_string(s.first_line) + "-" +
+                             std::to_string(s.last_line) + " has " + std::to_string(T) +
+                             " samples, not more than the model order " +
+                             std::to_string(config.model.order_max) +
+                             ": detrending it would leave too little to fit (raise "
+                             "data.min_segment_samples or use detrend: none)"});
+      continue;
+    }
+    Eigen::MatrixXd X(T, d.detrend == DataConfig::Detrend::kLinear ? 2 : 1);
+    X.col(0).setOnes();
+    if (X.cols() == 2) X.col(1) = s.t.array() - s.t.mean();
+    const auto qr = X.colPivHouseholderQr();
+    s.u -= X * qr.solve(s.u);
+    s.y -= X * qr.solve(s.y);
+  }
+}
+
 }  // namespace
 
 int Dataset::Samples(bool validation) const {
@@ -73,8 +101,20 @@ int Dataset::Segments(bool validation) const {
 }
 
 std::string Dataset::RecordName(int record) const {
+  if (!record_names.empty()) return record_names[record];
   if (record_column.empty()) return "all";
   return record_column + " = " + Num(record_keys[record]);
+}
+
+Dataset DelayedInputs(const Dataset& data, const std::vector<int>& delay) {
+  Dataset out = data;
+  for (Segment& s : out.segments) {
+    const Eigen::MatrixXd u = s.u;
+    for (int a = 0; a < data.m; ++a) {
+      for (int k = 0; k < s.samples(); ++k) s.u(k, a) = u(std::max(k - delay[a], 0), a);
+    }
+  }
+  return out;
 }
 
 std::vector<std::string> NeededColumns(const IdentConfig& config) {
@@ -92,18 +132,115 @@ std::vector<std::string> NeededColumns(const IdentConfig& config) {
 
 bool LoadDataset(const IdentConfig& config, Dataset* out, std::vector<LoadMessage>* errors,
                  std::vector<LoadMessage>* warnings) {
-  LogTable table;
   const std::vector<std::string> cols = NeededColumns(config);
-  const bool ok =
-      config.data.format == DataConfig::Format::kHdf5
-          ? ReadTraceTable(config.data.file, config.data.run, cols, &table, errors)
-          : ReadTextTable(config.data.file, config.data.delimiter, cols, &table, errors);
-  if (!ok) return false;
-  return BuildDataset(config, table, out, errors, warnings);
+  const std::vector<std::string> files =
+      config.data.files.empty() ? std::vector<std::string>{config.data.file} : config.data.files;
+  auto read = [&](const std::string& file, LogTable* table) {
+    return config.data.format == DataConfig::Format::kHdf5
+               ? ReadTraceTable(file, config.data.run, cols, table, errors)
+               : ReadTextTable(file, config.data.delimiter, cols, table, errors,
+                               config.data.columns);
+  };
+  LogTable table;
+  if (files.size() == 1) {
+    if (!read(files[0], &table)) return false;
+    return BuildDataset(config, table, out, errors, warnings);
+  }
+  // Several files: each is cut on its own (its records, gaps and median step),
+  // then the segments are pooled and checked together.
+  *out = Dataset();
+  LogTable first;
+  std::vector<double> steps;
+  for (size_t f = 0; f < files.size(); ++f) {
+    Dataset part;
+    if (!read(files[f], &table)) return false;
+    if (!BuildDataset(config, table, &part, errors, warnings, false)) return false;
+    const std::string name = files[f].substr(files[f].rfind('/') + 1);
+    if (f == 0) {
+      first = table;
+      *out = part;
+      out->segments.clear();
+      out->record_keys.clear();
+      out->file = files[0];
+    } else {
+      out->file += ", " + files[f];
+    }
+    const int offset = static_cast<int>(out->record_keys.size());
+    for (size_t k = 0; k < part.record_keys.size(); ++k) {
+      out->record_keys.push_back(part.record_keys[k]);
+      out->record_names.push_back(
+          name + (part.record_column.empty() ? "" : ": " + part.RecordName(static_cast<int>(k))));
+    }
+    for (Segment& s : part.segments) {
+      s.record += offset;
+      for (int k = 0; k + 1 < s.samples(); ++k) steps.push_back(s.t[k + 1] - s.t[k]);
+      out->segments.push_back(std::move(s));
+    }
+  }
+  if (!steps.empty()) {
+    std::nth_element(steps.begin(), steps.begin() + steps.size() / 2, steps.end());
+    out->median_step = steps[steps.size() / 2];
+  }
+  const std::size_t errors_before = errors->size();
+  CheckDataset(config, first, out, errors, warnings);
+  return errors->size() == errors_before;
+}
+
+void CheckDataset(const IdentConfig& config, const LogTable& table, Dataset* out,
+                  std::vector<LoadMessage>* errors, std::vector<LoadMessage>* warnings) {
+  const DataConfig& d = config.data;
+  const SplitConfig& split = config.split;
+  const int m = out->m, p = out->p;
+  std::vector<int> c_in;
+  for (const std::string& s : d.inputs) c_in.push_back(ColumnIndex(table, s));
+  if (out->Segments(false) == 0) {
+    std::string what = "no estimation data: no segment of at least " +
+                       std::to_string(d.min_segment_samples) + " samples";
+    if (!d.filter.empty()) what += " passes data.filter (" + d.filter.text + ")";
+    if (split.by == SplitConfig::By::kFilter)
+      what += " and split.estimation (" + split.estimation.text + ")";
+    errors->push_back({table.file, 0, 0, "", what});
+    return;
+  }
+  if (split.by != SplitConfig::By::kNone && out->Segments(true) == 0) {
+    warnings->push_back({table.file, 0, 0, "",
+                         "no validation data: the split selects no validation segment", true});
+  }
+  // Excitation: every input must vary over the estimation data.
+  for (int a = 0; a < m; ++a) {
+    double lo = INFINITY, hi = -INFINITY;
+    for (const Segment& s : out->segments) {
+      if (s.validation) continue;
+      lo = std::min(lo, s.u.col(a).minCoeff());
+      hi = std::max(hi, s.u.col(a).maxCoeff());
+    }
+    if (!(hi - lo > 1e-12 * std::max(1.0, std::max(std::fabs(lo), std::fabs(hi))))) {
+      LoadMessage e{table.file, 0, c_in[a] >= 0 ? table.source_column[c_in[a]] : 0,
+                    "column '" + d.inputs[a] + "'",
+                    "input is constant (" + Num(lo) +
+                        ") over the estimation data: it does not excite the "
+                        "system, so its dynamics cannot be identified"};
+      errors->push_back(e);
+    }
+  }
+  for (int a = 0; a < p; ++a) {
+    double lo = INFINITY, hi = -INFINITY;
+    for (const Segment& s : out->segments) {
+      if (s.validation) continue;
+      lo = std::min(lo, s.y.col(a).minCoeff());
+      hi = std::max(hi, s.y.col(a).maxCoeff());
+    }
+    if (!(hi > lo)) {
+      warnings->push_back({table.file, 0, 0, "column '" + d.outputs[a] + "'",
+                           "output is constant over the estimation data: its fit % is undefined",
+                           true});
+    }
+  }
 }
 
 bool BuildDataset(const IdentConfig& config, const LogTable& table, Dataset* out,
-                  std::vector<LoadMessage>* errors, std::vector<LoadMessage>* warnings) {
+                  std::vector<LoadMessage>* errors, std::vector<LoadMessage>* warnings,
+                  bool final_checks) {
   const DataConfig& d = config.data;
   const SplitConfig& split = config.split;
   *out = Dataset();
@@ -307,19 +444,6 @@ bool BuildDataset(const IdentConfig& config, const LogTable& table, Dataset* out
                 std::to_string(d.min_segment_samples) + " samples were dropped (first starts here)";
     warnings->push_back(w);
   }
-  if (out->Segments(false) == 0) {
-    std::string what = "no estimation data: no segment of at least " +
-                       std::to_string(d.min_segment_samples) + " samples";
-    if (!d.filter.empty()) what += " passes data.filter (" + d.filter.text + ")";
-    if (split.by == SplitConfig::By::kFilter)
-      what += " and split.estimation (" + split.estimation.text + ")";
-    errors->push_back({table.file, 0, 0, "", what});
-    return false;
-  }
-  if (split.by != SplitConfig::By::kNone && out->Segments(true) == 0) {
-    warnings->push_back({table.file, 0, 0, "",
-                         "no validation data: the split selects no validation segment", true});
-  }
   if (gaps > 0) {
     LoadMessage w = first_gap;
     w.warning = true;
@@ -329,36 +453,9 @@ bool BuildDataset(const IdentConfig& config, const LogTable& table, Dataset* out
     w.message = os.str();
     warnings->push_back(w);
   }
-  // Excitation: every input must vary over the estimation data.
-  for (int a = 0; a < m; ++a) {
-    double lo = INFINITY, hi = -INFINITY;
-    for (const Segment& s : out->segments) {
-      if (s.validation) continue;
-      lo = std::min(lo, s.u.col(a).minCoeff());
-      hi = std::max(hi, s.u.col(a).maxCoeff());
-    }
-    if (!(hi - lo > 1e-12 * std::max(1.0, std::max(std::fabs(lo), std::fabs(hi))))) {
-      LoadMessage e{table.file, 0, c_in[a] >= 0 ? table.source_column[c_in[a]] : 0,
-                    "column '" + d.inputs[a] + "'",
-                    "input is constant (" + Num(lo) +
-                        ") over the estimation data: it does not excite the "
-                        "system, so its dynamics cannot be identified"};
-      errors->push_back(e);
-    }
-  }
-  for (int a = 0; a < p; ++a) {
-    double lo = INFINITY, hi = -INFINITY;
-    for (const Segment& s : out->segments) {
-      if (s.validation) continue;
-      lo = std::min(lo, s.y.col(a).minCoeff());
-      hi = std::max(hi, s.y.col(a).maxCoeff());
-    }
-    if (!(hi > lo)) {
-      warnings->push_back({table.file, 0, 0, "column '" + d.outputs[a] + "'",
-                           "output is constant over the estimation data: its fit % is undefined",
-                           true});
-    }
-  }
+  Detrend(config, table.file, out, errors);
+  if (!final_checks) return errors->size() == errors_before;
+  CheckDataset(config, table, out, errors, warnings);
   return errors->size() == errors_before;
 }
 

@@ -49,6 +49,8 @@ struct Dataset {
   std::vector<std::string> input_names, output_names;
   std::string record_column;        ///< "" when there is none.
   std::vector<double> record_keys;  ///< Record column value per record (0 without a column).
+  /// Several data files: "file" or "file: column = key" per record (else empty).
+  std::vector<std::string> record_names;
   std::vector<Segment> segments;
   double median_step = 0.0;  ///< s.
   int Samples(bool validation) const;
@@ -57,13 +59,27 @@ struct Dataset {
   std::string RecordName(int record) const;
 };
 
-/// Reads the table named by `config` and builds the dataset.
+/// Reads the table(s) named by `config` and builds the dataset; several files
+/// are cut separately (each its own records) and pooled.
 bool LoadDataset(const IdentConfig& config, Dataset* out, std::vector<LoadMessage>* errors,
                  std::vector<LoadMessage>* warnings);
 
-/// Builds the dataset from a table already read (columns: see LoadDataset).
+/// Builds the dataset from a table already read (columns: see LoadDataset),
+/// detrended per data.detrend; `final_checks` adds CheckDataset.
 bool BuildDataset(const IdentConfig& config, const LogTable& table, Dataset* out,
+                  std::vector<LoadMessage>* errors, std::vector<LoadMessage>* warnings,
+                  bool final_checks = true);
+
+/// The checks over the whole (pooled) data: some estimation data, a
+/// validation set when split, every input exciting (errors), no constant
+/// output (warning). `table` locates input columns.
+void CheckDataset(const IdentConfig& config, const LogTable& table, Dataset* out,
                   std::vector<LoadMessage>* errors, std::vector<LoadMessage>* warnings);
+
+/// The dataset with input a delayed by delay[a] samples: row k of every
+/// segment's u becomes row max(k - delay[a], 0) (the first input held before
+/// the segment starts).
+Dataset DelayedInputs(const Dataset& data, const std::vector<int>& delay);
 
 /// The columns LoadDataset needs from the table.
 std::vector<std::string> NeededColumns(const IdentConfig& config);

@@ -1,6 +1,7 @@
 #include "safeqp/ident/evaluate.h"
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -32,13 +33,22 @@ double GroupFit::MeanFit(bool velocity_signal) const {
 }
 
 LinearSimulator::LinearSimulator(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
-                                 const Eigen::MatrixXd& C, bool position, bool offset)
-    : model_(MakeLinearModel(A, B, C)),
+                                 const Eigen::MatrixXd& C, bool position, bool offset,
+                                 const Eigen::MatrixXd& D)
+    : D_(D),
       nz_(static_cast<int>(A.rows())),
       p_(static_cast<int>(C.rows())),
       m_(static_cast<int>(B.cols())),
+      n_(std::max(p_, m_)),
       position_(position),
-      offset_(offset) {}
+      offset_(offset) {
+  // The core's linear model has as many outputs as inputs: pad B with zero
+  // columns or C with zero rows to n = max(p, m) (the padding never moves).
+  Eigen::MatrixXd Bn = Eigen::MatrixXd::Zero(nz_, n_), Cn = Eigen::MatrixXd::Zero(n_, nz_);
+  Bn.leftCols(m_) = B;
+  Cn.topRows(p_) = C;
+  model_ = MakeLinearModel(A, Bn, Cn);
+}
 
 const ActuationStepper& LinearSimulator::StepperFor(double h) {
   const long long key = std::llround(h * 1e9);
@@ -51,23 +61,26 @@ Eigen::MatrixXd LinearSimulator::Simulate(const Segment& s, const Eigen::VectorX
                                           bool with_input) {
   const int T = s.samples();
   Eigen::MatrixXd y(T, p_);
-  Eigen::VectorXd pos = position_ ? Eigen::VectorXd(x0.head(p_)) : Eigen::VectorXd::Zero(p_);
+  Eigen::VectorXd pos = Eigen::VectorXd::Zero(n_), b = Eigen::VectorXd::Zero(n_);
+  if (position_) pos.head(p_) = x0.head(p_);
   Eigen::VectorXd z = x0.tail(nz_);
-  const Eigen::VectorXd b =
-      offset_ ? Eigen::VectorXd(x0.segment(position_ ? p_ : 0, p_)) : Eigen::VectorXd::Zero(p_);
-  Eigen::VectorXd u = Eigen::VectorXd::Zero(m_), v(p_);
+  if (offset_) b.head(p_) = x0.segment(position_ ? p_ : 0, p_);
+  Eigen::VectorXd u = Eigen::VectorXd::Zero(n_), v(n_);
+  const bool feedthrough = D_.size() > 0 && with_input;
   for (int k = 0; k < T; ++k) {
     if (position_) {
-      y.row(k) = pos.transpose();
+      y.row(k) = pos.head(p_).transpose();
     } else {
       model_->Output(z.data(), u.data(), v.data());
-      y.row(k) = (v + b).transpose();
+      y.row(k) = (v + b).head(p_).transpose();
+      if (feedthrough) y.row(k) += s.u.row(k) * D_.transpose();
     }
     if (k + 1 == T) break;
-    if (with_input) u = s.u.row(k).transpose();
+    if (with_input) u.head(m_) = s.u.row(k).transpose();
     const double h = s.t[k + 1] - s.t[k];
     StepperFor(h).Step(pos.data(), z.data(), u.data());
     pos += h * b;
+    if (feedthrough && position_) pos.head(p_) += h * (D_ * u.head(m_));
   }
   return y;
 }
@@ -106,10 +119,10 @@ Eigen::MatrixXd LinearSimulator::SimulateFitted(const Segment& s, Eigen::VectorX
 
 Evaluation EvaluateModel(const std::string& name, const Eigen::MatrixXd& A,
                          const Eigen::MatrixXd& B, const Eigen::MatrixXd& C, const Dataset& data,
-                         bool offset, bool increments) {
+                         bool offset, bool increments, const Eigen::MatrixXd& D) {
   Evaluation e;
   e.model_name = name;
-  LinearSimulator sim(A, B, C, data.position, offset);
+  LinearSimulator sim(A, B, C, data.position, offset, D);
   const int p = data.p;
   auto init = [&](GroupFit* g) {
     if (g->output.empty()) {

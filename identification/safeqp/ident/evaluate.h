@@ -54,9 +54,10 @@ struct Evaluation {
 /// thread-safe (caches discretisations).
 class LinearSimulator {
  public:
-  /// `offset`: a constant velocity offset b per segment (v = C z + b).
+  /// `offset`: a constant velocity offset b per segment (v = C z + b). `D`: a
+  /// direct feedthrough (p x m; empty: none), v = C z + D u with u_k held on [t_k, t_k+1).
   LinearSimulator(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& C,
-                  bool position, bool offset = false);
+                  bool position, bool offset = false, const Eigen::MatrixXd& D = Eigen::MatrixXd());
   /// Outputs (T x p) from x0 = [p0 (position only); b (offset only); z0].
   Eigen::MatrixXd Simulate(const Segment& s, const Eigen::VectorXd& x0, bool with_input = true);
   /// Least-squares x0, then Simulate. `increments` (position data): x0
@@ -68,7 +69,8 @@ class LinearSimulator {
   const ActuationStepper& StepperFor(double h);
   std::unique_ptr<ActuationModel> model_;
   std::map<long long, std::unique_ptr<ActuationStepper>> steppers_;
-  int nz_, p_, m_;
+  Eigen::MatrixXd D_;
+  int nz_, p_, m_, n_;
   bool position_, offset_;
 };
 
@@ -77,7 +79,8 @@ class LinearSimulator {
 /// with `increments`), and tabulates.
 Evaluation EvaluateModel(const std::string& name, const Eigen::MatrixXd& A,
                          const Eigen::MatrixXd& B, const Eigen::MatrixXd& C, const Dataset& data,
-                         bool offset = false, bool increments = false);
+                         bool offset = false, bool increments = false,
+                         const Eigen::MatrixXd& D = Eigen::MatrixXd());
 
 }  // namespace safeqp::ident
 

@@ -235,21 +235,27 @@ void SolveBAndX0(const ModalStructure& s, std::vector<double>* theta,
   const int nseg = static_cast<int>(segs.size());
   int rows = 0;
   for (const SegData& d : segs) rows += d.Rows(p);
-  const int nb = nz * m;
+  // Columns: B, then D (feedthrough), then every segment's x0; all linear in the output.
+  const int nb = nz * m + s.num_d_params();
   MatrixXd X = MatrixXd::Zero(rows, nb + nseg * nx);
   VectorXd r(rows);
   std::vector<double> th = *theta;
   double* B = BPart(s, th);
+  double* D = th.data() + s.d_index();
+  auto coef = [&](int j) -> double& { return j < nz * m ? B[j] : D[j - nz * m]; };
+  auto clear = [&]() {
+    for (int j = 0; j < nb; ++j) coef(j) = 0.0;
+  };
   int row0 = 0;
   for (int i = 0; i < nseg; ++i) {
     const SegData& d = segs[i];
     const int n = d.Rows(p);
     for (int j = 0; j < nb; ++j) {
-      std::fill(B, B + nb, 0.0);
-      B[j] = 1.0;
+      clear();
+      coef(j) = 1.0;
       X.block(row0, j, n, 1) = CritOut(s, th, VectorXd::Zero(nx), d, true);
     }
-    std::fill(B, B + nb, 0.0);
+    clear();
     for (int j = 0; j < nx; ++j)
       X.block(row0, nb + i * nx + j, n, 1) = CritOut(s, th, VectorXd::Unit(nx, j), d, false);
     r.segment(row0, n) = Eigen::Map<const VectorXd>(d.target.data(), n);
@@ -257,7 +263,8 @@ void SolveBAndX0(const ModalStructure& s, std::vector<double>* theta,
   }
   const VectorXd sol = X.colPivHouseholderQr().solve(r);
   double* Bt = BPart(s, *theta);
-  for (int j = 0; j < nb; ++j) Bt[j] = sol(j);
+  for (int j = 0; j < nz * m; ++j) Bt[j] = sol(j);
+  for (int j = nz * m; j < nb; ++j) (*theta)[s.d_index() + j - nz * m] = sol(j);
   x0->assign(nseg, VectorXd());
   for (int i = 0; i < nseg; ++i) (*x0)[i] = sol.segment(nb + i * nx, nx);
 }
@@ -271,6 +278,13 @@ void SolveC(const ModalStructure& s, std::vector<double>* theta, const std::vect
   sz.p = nz;
   sz.unit_dc = false;
   sz.offset = false;
+  sz.feedthrough = false;
+  // The feedthrough's share of the outputs (fixed here): the model with B = 0, C = 0.
+  std::vector<double> thd(s.num_params(), 0.0);
+  std::copy(theta->begin(), theta->begin() + s.num_mode_params(), thd.begin());
+  std::copy(theta->begin() + s.d_index(), theta->end(), thd.begin() + s.d_index());
+  ModalStructure sd = s;
+  sd.unit_dc = false;
   std::vector<double> thz(sz.num_params());
   std::copy(theta->begin(), theta->begin() + s.num_mode_params() + nz * s.m, thz.begin());
   double* Cz = CPart(sz, thz);
@@ -294,6 +308,8 @@ void SolveC(const ModalStructure& s, std::vector<double>* theta, const std::vect
     for (int k = 0; k < d.T; ++k) {
       for (int a = 0; a < p; ++a) Y(row0 + k, a) = d.y[k * p + a];
     }
+    if (s.feedthrough)
+      Y.middleRows(row0, d.T) -= SimOut(sd, thd, VectorXd::Zero(s.x0_size()), d, true);
     if (d.increments) {
       // Criterion rows (y_k+1 - y_k) / h_k; the last row of the segment is unused (zero).
       for (int k = 0; k + 1 < d.T; ++k) {
@@ -612,6 +628,7 @@ bool FitModel(const Dataset& data, const SubspaceData& sub, const FitOptions& op
   s.position = data.position;
   s.unit_dc = false;
   s.offset = opt.offset;
+  s.feedthrough = opt.feedthrough;
   s.sigma_min = opt.sigma_min;
   // Too few samples for the order: demand 5 scalar residuals per free parameter.
   int residuals = 0;
@@ -750,7 +767,7 @@ bool FitModel(const Dataset& data, const SubspaceData& sub, const FitOptions& op
       st.s.num_params() - st.s.gauge() + static_cast<int>(segs.size()) * st.s.x0_size();
 
   MatrixXd A, B, C;
-  ModalToMatrices(st.s, st.theta.data(), &A, &B, &C);
+  ModalToMatrices(st.s, st.theta.data(), &A, &B, &C, &out->D);
   CanonicalForm(st.s, &A, &B, &C);
   out->A = A;
   out->B = B;

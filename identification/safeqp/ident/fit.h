@@ -51,7 +51,8 @@ SubspaceData Moesp(const Dataset& data, int horizon);
 struct FitOptions {
   int order = 4;
   bool unit_dc = false;
-  bool offset = false;  ///< Per-segment velocity offset (ModalStructure::offset).
+  bool offset = false;       ///< Per-segment velocity offset (ModalStructure::offset).
+  bool feedthrough = false;  ///< Fit a direct feedthrough D (ModalStructure::feedthrough).
   /// Position data: minimise the error of the step-mean velocities
   /// (p_k+1 - p_k) / h_k instead of the positions (the position error prefiltered
   /// by (1 - q^-1) / h: drift no longer dominates; the model is still exact).
@@ -77,6 +78,7 @@ struct FitResult {
   ModalStructure structure;
   std::vector<double> theta;
   Eigen::MatrixXd A, B, C;                      ///< Continuous-time model (modal form, balanced).
+  Eigen::MatrixXd D;                            ///< Feedthrough, p x m (zero without one).
   Eigen::MatrixXd A0, B0, C0;                   ///< The initial model (after step 2).
   std::string init_method;                      ///< "PO-MOESP" or the fallback's name.
   double initial_cost = 0.0, final_cost = 0.0;  ///< 1/2 sum of squared residuals.

@@ -125,14 +125,44 @@ bool ReadIdentConfig(const std::string& path, IdentConfig* out, std::vector<Load
   // data
   if (const YamlValue* dv = r.Required(top, root, "data")) {
     YamlFields f;
-    if (r.Mapping(
-            *dv,
-            {"file", "format", "delimiter", "run", "time", "rate", "inputs", "outputs",
-             "output_kind", "record", "filter", "on_nan", "max_gap_factor", "min_segment_samples"},
-            &f)) {
+    if (r.Mapping(*dv,
+                  {"file", "format", "delimiter", "run", "time", "rate", "inputs", "outputs",
+                   "output_kind", "record", "filter", "on_nan", "max_gap_factor",
+                   "min_segment_samples", "columns", "detrend", "units"},
+                  &f)) {
       DataConfig& d = out->data;
       if (const YamlValue* v = r.Required(f, *dv, "file")) {
-        if (r.String(*v, &d.file)) d.file = Resolve(dir, d.file);
+        // One file, or a list (each file its own records).
+        if (v->node.IsSequence()) {
+          if (r.StringList(*v, &d.files) && d.files.empty()) r.Error(*v, "needs at least one file");
+        } else {
+          d.files.emplace_back();
+          if (!r.String(*v, &d.files.back())) d.files.clear();
+        }
+        for (std::string& file : d.files) file = Resolve(dir, file);
+        if (!d.files.empty()) d.file = d.files[0];
+      }
+      if (const YamlValue* v = r.Find(f, "columns")) {
+        if (r.StringList(*v, &d.columns) && d.columns.empty())
+          r.Error(*v, "needs the name of every column of the headerless file");
+      }
+      if (const YamlValue* v = r.Find(f, "detrend")) {
+        std::string s;
+        if (r.Enum(*v, {"none", "mean", "linear"}, &s)) {
+          d.detrend = s == "mean"     ? DataConfig::Detrend::kMean
+                      : s == "linear" ? DataConfig::Detrend::kLinear
+                                      : DataConfig::Detrend::kNone;
+        }
+        d.detrend_line = v->line;
+        d.detrend_column = v->column;
+      }
+      if (const YamlValue* v = r.Find(f, "units")) {
+        YamlFields uf;
+        if (r.Mapping(*v, {"inputs", "outputs", "time"}, &uf)) {
+          if (const YamlValue* x = r.Find(uf, "inputs")) r.String(*x, &d.input_unit);
+          if (const YamlValue* x = r.Find(uf, "outputs")) r.String(*x, &d.output_unit);
+          if (const YamlValue* x = r.Find(uf, "time")) r.String(*x, &d.time_unit);
+        }
       }
       std::string format = "auto";
       if (const YamlValue* v = r.Find(f, "format")) r.Enum(*v, {"auto", "text", "hdf5"}, &format);
@@ -156,6 +186,9 @@ bool ReadIdentConfig(const std::string& path, IdentConfig* out, std::vector<Load
         if (d.format == DataConfig::Format::kHdf5)
           r.Error(*v, "delimiter applies to text data only");
       }
+      if (const YamlValue* v = r.Find(f, "columns"); v && d.format == DataConfig::Format::kHdf5) {
+        r.Error(*v, "columns (a headerless text file's names) applies to text data only");
+      }
       if (const YamlValue* v = r.Find(f, "run")) {
         r.String(*v, &d.run);
         if (d.format != DataConfig::Format::kHdf5) r.Error(*v, "run applies to hdf5 traces only");
@@ -175,12 +208,10 @@ bool ReadIdentConfig(const std::string& path, IdentConfig* out, std::vector<Load
       if (vr && r.Number(*vr, &d.rate) && !(d.rate > 0)) r.Error(*vr, "must be > 0 (Hz)");
       if (const YamlValue* v = r.Required(f, *dv, "inputs")) r.StringList(*v, &d.inputs);
       if (const YamlValue* v = r.Required(f, *dv, "outputs")) r.StringList(*v, &d.outputs);
-      if (!d.inputs.empty() && !d.outputs.empty() && d.inputs.size() != d.outputs.size()) {
-        r.Error(*r.Find(f, "outputs"),
-                "needs one output per input (v* and v have the same dimension); got " +
-                    std::to_string(d.inputs.size()) + " inputs and " +
-                    std::to_string(d.outputs.size()) + " outputs");
-      }
+      if (const YamlValue* v = r.Find(f, "inputs"); v && d.inputs.empty())
+        r.Error(*v, "needs at least one input column");
+      if (const YamlValue* v = r.Find(f, "outputs"); v && d.outputs.empty())
+        r.Error(*v, "needs at least one output column (ny = 0 leaves nothing to fit)");
       if (const YamlValue* v = r.Find(f, "output_kind")) {
         std::string s;
         if (r.Enum(*v, {"velocity", "position"}, &s)) {
@@ -271,7 +302,8 @@ bool ReadIdentConfig(const std::string& path, IdentConfig* out, std::vector<Load
     if (r.Mapping(*mv,
                   {"name", "description", "order", "select", "selection", "structure", "dc_gain",
                    "offset", "criterion", "horizon", "max_iterations", "starts", "start_iterations",
-                   "threads", "function_tolerance", "min_damping_rate"},
+                   "threads", "function_tolerance", "min_damping_rate", "delay", "delay_pade_order",
+                   "feedthrough"},
                   &f)) {
       ModelConfig& m = out->model;
       if (const YamlValue* v = r.Find(f, "name")) r.String(*v, &m.name);
@@ -326,6 +358,22 @@ bool ReadIdentConfig(const std::string& path, IdentConfig* out, std::vector<Load
       if (const YamlValue* v = r.Find(f, "dc_gain")) {
         std::string s;
         if (r.Enum(*v, {"free", "unit"}, &s)) m.unit_dc_gain = s == "unit";
+      }
+      if (const YamlValue* v = r.Find(f, "feedthrough")) {
+        r.Bool(*v, &m.feedthrough);
+        if (m.feedthrough && m.unit_dc_gain)
+          r.Error(*v, "a feedthrough D and dc_gain: unit (C A^-1 B = -I) exclude each other");
+      }
+      // v* and v of one dimension: Assumption 1 and the per-axis structure need ny = nu.
+      const std::size_t nu = out->data.inputs.size(), ny = out->data.outputs.size();
+      if (nu > 0 && ny > 0 && nu != ny) {
+        const std::string dims =
+            " (" + std::to_string(nu) + " inputs, " + std::to_string(ny) + " outputs)";
+        if (const YamlValue* v = r.Find(f, "dc_gain"); v && m.unit_dc_gain)
+          r.Error(*v, "dc_gain: unit (C A^-1 B = -I) needs as many outputs as inputs" + dims);
+        if (const YamlValue* v = r.Find(f, "structure");
+            v && m.structure == ModelConfig::Structure::kDiagonal)
+          r.Error(*v, "structure: diagonal needs as many outputs as inputs" + dims);
       }
       if (const YamlValue* v = r.Find(f, "offset")) {
         std::string s;
@@ -390,6 +438,41 @@ bool ReadIdentConfig(const std::string& path, IdentConfig* out, std::vector<Load
       if (const YamlValue* v = r.Find(f, "min_damping_rate")) {
         if (r.Number(*v, &m.min_damping_rate) && !(m.min_damping_rate >= 0))
           r.Error(*v, "must be >= 0 (1/s)");
+      }
+      if (const YamlValue* v = r.Find(f, "delay")) {
+        long lo = 0, hi = 0;
+        bool ok = false;
+        if (v->node.IsSequence()) {
+          std::vector<YamlValue> items;
+          r.Sequence(*v, &items);
+          if (items.size() != 2) {
+            r.Error(*v, "a range of delays is [min, max] (samples)");
+          } else {
+            ok = r.Int(items[0], &lo) && r.Int(items[1], &hi);
+          }
+        } else {
+          ok = r.Int(*v, &lo);
+          hi = lo;
+        }
+        if (ok && (lo < 0 || hi < lo || hi > 1000)) {
+          r.Error(*v,
+                  "delay (samples) must be an integer 0..1000 (fixed) or a range [min, max] with "
+                  "min <= max (fitted)");
+        } else if (ok) {
+          m.delay_min = static_cast<int>(lo);
+          m.delay_max = static_cast<int>(hi);
+          m.delay_line = v->line;
+          m.delay_column = v->column;
+        }
+      }
+      if (const YamlValue* v = r.Find(f, "delay_pade_order")) {
+        long n;
+        if (r.Int(*v, &n)) {
+          if (n < 1 || n > 8)
+            r.Error(*v, "must be an integer in [1, 8] (Pade order of the written dead time)");
+          else
+            m.delay_pade_order = static_cast<int>(n);
+        }
       }
     }
   }

@@ -34,7 +34,17 @@ bool ParseRowFilter(const std::string& text, RowFilter* out, std::string* why);
 
 /// Where the data comes from and what its columns mean.
 struct DataConfig {
-  std::string file;  ///< Resolved relative to the config's directory.
+  std::string file;  ///< The first of files.
+  std::vector<std::string>
+      files;  ///< Resolved relative to the config's directory; each its own records.
+  /// Headerless text: the name of every column (empty: the first row is a header).
+  std::vector<std::string> columns;
+  /// Per segment, subtracted from every input and output: nothing, the mean, or
+  /// the least-squares line in time (position outputs: of the positions).
+  enum class Detrend { kNone, kMean, kLinear } detrend = Detrend::kNone;
+  int detrend_line = 0, detrend_column = 0;  ///< Where data.detrend is.
+  /// Units in the reports ("" = the quadrotor's: m/s for v* and velocities, m for positions).
+  std::string input_unit, output_unit, time_unit = "s";
   enum class Format { kText, kHdf5 } format = Format::kText;
   Delimiter delimiter = Delimiter::kAuto;
   std::string run;                   ///< hdf5: run group ("" = the only one).
@@ -80,6 +90,8 @@ struct ModelConfig {
   /// as outputs), orders per axis, assembled block-diagonally (the paper's form).
   enum class Structure { kCoupled, kDiagonal } structure = Structure::kCoupled;
   bool unit_dc_gain = false;  ///< Constrain C A^-1 B = -I (Assumption 1).
+  /// Fit a direct feedthrough D (v = C z + D u); excludes unit_dc_gain.
+  bool feedthrough = false;
   /// Estimate a constant velocity offset per segment beside the initial state
   /// (a disturbance such as a drifting motion-capture frame); also applied to
   /// every compared model.
@@ -101,6 +113,16 @@ struct ModelConfig {
   double function_tolerance = 1e-8;
   /// Positive minimum damping rate sigma (1/s) of every mode: sigma = sigma_min + exp(theta).
   double min_damping_rate = 1e-3;
+  /// Input delay in samples (of the median step): the input applied over step
+  /// k is u_k-d (before a segment's first sample its first input is held).
+  /// delay_min == delay_max: fixed; a range: every delay of it is fitted (with
+  /// every order) and selected with the order. Coupled: one delay for every
+  /// input; diagonal: one per axis. Written into the model file as an order
+  /// delay_pade_order Pade approximant of the dead time d x median step per
+  /// input (ident/delay.h).
+  int delay_min = 0, delay_max = 0;
+  int delay_pade_order = 3;
+  int delay_line = 0, delay_column = 0;  ///< Where model.delay is (for data-dependent errors).
 };
 
 /// Everything of one identification.

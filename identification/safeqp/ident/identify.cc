@@ -11,6 +11,7 @@
 #include <system_error>
 #include <thread>
 
+#include "safeqp/ident/delay.h"
 #include "safeqp/ident/json.h"
 #include "safeqp/ident/model_file.h"
 #include "safeqp/io/h5_writer.h"
@@ -109,16 +110,35 @@ int Identify(const IdentConfig& config, IdentifyReport* r, std::vector<LoadMessa
   if (!errors->empty()) return 2;
 
   const ModelConfig& mc = config.model;
-  // Coupled: one MIMO fit per order. Diagonal: one SISO fit per axis and order
-  // (axis a: input a -> output a), assembled block-diagonally.
+  // A delay must leave every segment some samples driven by its own inputs.
+  if (mc.delay_max > 0) {
+    const Segment* shortest = nullptr;
+    for (const Segment& seg : data.segments) {
+      if (!shortest || seg.samples() < shortest->samples()) shortest = &seg;
+    }
+    if (shortest && mc.delay_max >= shortest->samples()) {
+      errors->push_back({config.config_file, mc.delay_line, mc.delay_column, "model.delay",
+                         "a delay of " + std::to_string(mc.delay_max) +
+                             " samples is not shorter than the record: the shortest segment (" +
+                             data.file + " lines " + std::to_string(shortest->first_line) + "-" +
+                             std::to_string(shortest->last_line) + ") has " +
+                             std::to_string(shortest->samples()) + " samples"});
+      return 2;
+    }
+  }
+  // Coupled: one MIMO fit per (delay, order). Diagonal: one SISO fit per axis,
+  // delay and order (axis a: input a -> output a), assembled block-diagonally.
   const bool diagonal = mc.structure == ModelConfig::Structure::kDiagonal;
   const int axes = diagonal ? data.p : 1;
+  const int delays = mc.delay_max - mc.delay_min + 1;
   std::string first_why;
-  std::vector<Dataset> axis_data(axes);
-  std::vector<SubspaceData> axis_subspace(axes);
-  for (int a = 0; a < axes; ++a) {
-    Dataset& sub = axis_data[a];
-    sub = data;
+  // Per (axis, delay): the data the fits see, and its subspace step.
+  std::vector<Dataset> axis_data(axes * delays);
+  std::vector<SubspaceData> axis_subspace(axes * delays);
+  for (int ad = 0; ad < axes * delays; ++ad) {
+    const int a = ad / delays, delay = mc.delay_min + ad % delays;
+    Dataset& sub = axis_data[ad];
+    sub = delay > 0 ? DelayedInputs(data, std::vector<int>(data.m, delay)) : data;
     if (diagonal) {
       sub.m = sub.p = 1;
       sub.input_names = {data.input_names[a]};
@@ -139,18 +159,18 @@ int Identify(const IdentConfig& config, IdentifyReport* r, std::vector<LoadMessa
       SubspaceData smaller = Moesp(sub, h);
       if (smaller.ok) sd = smaller;
     }
-    if (!sd.ok) {
+    if (!sd.ok && ad % delays == 0) {
       r->warnings.push_back({config.config_file, 0, 0, "model.horizon",
                              sd.why + "; the fit starts from generic poles instead", true});
     }
-    if (a == 0) r->subspace = sd;
-    axis_subspace[a] = std::move(sd);
+    if (ad == 0) r->subspace = sd;
+    axis_subspace[ad] = std::move(sd);
   }
   // Every (axis, order) fit is independent: they run on `threads` workers, each
   // Ceres solve single-threaded, so the numbers do not depend on the thread
   // count (Ceres' own threads would change the summation order of the cost).
   const int orders = mc.order_max - mc.order_min + 1;
-  std::vector<OrderResult> fits(static_cast<std::size_t>(axes * orders));
+  std::vector<OrderResult> fits(static_cast<std::size_t>(axes * delays * orders));
   std::vector<int> schedule(fits.size());
   for (std::size_t j = 0; j < schedule.size(); ++j) schedule[j] = static_cast<int>(j);
   // Largest orders first: they take longest.
@@ -160,15 +180,17 @@ int Identify(const IdentConfig& config, IdentifyReport* r, std::vector<LoadMessa
   auto worker = [&]() {
     for (std::size_t k = next++; k < schedule.size(); k = next++) {
       const int j = schedule[k];
-      const int a = j / orders;
-      const Dataset& sub = axis_data[a];
+      const int ad = j / orders, a = ad / delays;
+      const Dataset& sub = axis_data[ad];
       OrderResult& o = fits[static_cast<std::size_t>(j)];
       o.order = mc.order_min + j % orders;
       o.axis = diagonal ? a : -1;
+      o.delay = mc.delay_min + ad % delays;
       FitOptions fo;
       fo.order = o.order;
       fo.unit_dc = mc.unit_dc_gain;
       fo.offset = mc.offset;
+      fo.feedthrough = mc.feedthrough;
       fo.increments = mc.increments;
       fo.sigma_min = mc.min_damping_rate;
       fo.max_iterations = mc.max_iterations;
@@ -177,9 +199,10 @@ int Identify(const IdentConfig& config, IdentifyReport* r, std::vector<LoadMessa
       fo.starts = mc.starts;
       fo.start_iterations = mc.start_iterations;
       try {  // An exception must not escape a worker thread (std::terminate).
-        o.ok = FitModel(sub, axis_subspace[a], fo, &o.fit, &o.why);
+        o.ok = FitModel(sub, axis_subspace[ad], fo, &o.fit, &o.why);
         if (!o.ok) continue;
-        o.eval = EvaluateModel(mc.name, o.fit.A, o.fit.B, o.fit.C, sub, mc.offset, mc.increments);
+        o.eval = EvaluateModel(mc.name, o.fit.A, o.fit.B, o.fit.C, sub, mc.offset, mc.increments,
+                               o.fit.D);
       } catch (const std::exception& e) {
         o.ok = false;
         o.why = "order " + std::to_string(o.order) + ": " + e.what();
@@ -201,12 +224,12 @@ int Identify(const IdentConfig& config, IdentifyReport* r, std::vector<LoadMessa
   }
   worker();
   for (std::thread& t : pool) t.join();
-  // Selection, in (axis, order) order.
+  // Selection over (delay, order) per axis, in (axis, delay, order) order.
   for (int a = 0; a < axes; ++a) {
     int chosen = -1;
     double best = std::numeric_limits<double>::infinity();
-    for (int k = 0; k < orders; ++k) {
-      OrderResult& o = fits[static_cast<std::size_t>(a * orders + k)];
+    for (int k = 0; k < delays * orders; ++k) {
+      OrderResult& o = fits[static_cast<std::size_t>(a * delays * orders + k)];
       if (o.ok) {
         double score = o.bic;
         if (mc.selection == ModelConfig::Selection::kAic) score = o.aic;
@@ -230,6 +253,9 @@ int Identify(const IdentConfig& config, IdentifyReport* r, std::vector<LoadMessa
   }
   // The model: the chosen order, or the axes' chosen models assembled.
   OrderResult& m = r->model;
+  for (int a = 0; a < data.m; ++a) r->delay.push_back(r->orders[r->chosen[diagonal ? a : 0]].delay);
+  for (int d : r->delay) r->delay_seconds.push_back(d * data.median_step);
+  const bool delayed = std::any_of(r->delay.begin(), r->delay.end(), [](int d) { return d > 0; });
   if (!diagonal) {
     m = r->orders[r->chosen[0]];
   } else {
@@ -241,6 +267,7 @@ int Identify(const IdentConfig& config, IdentifyReport* r, std::vector<LoadMessa
     f.A = Eigen::MatrixXd::Zero(nz, nz);
     f.B = Eigen::MatrixXd::Zero(nz, data.m);
     f.C = Eigen::MatrixXd::Zero(data.p, nz);
+    f.D = Eigen::MatrixXd::Zero(data.p, data.m);
     f.converged = true;
     int row = 0;
     for (int a = 0; a < axes; ++a) {
@@ -249,6 +276,7 @@ int Identify(const IdentConfig& config, IdentifyReport* r, std::vector<LoadMessa
       f.A.block(row, row, n, n) = fa.A;
       f.B.block(row, a, n, 1) = fa.B;
       f.C.block(a, row, 1, n) = fa.C;
+      f.D(a, a) = fa.D(0, 0);
       row += n;
       f.init_method = fa.init_method;
       f.initial_cost += fa.initial_cost;
@@ -264,13 +292,26 @@ int Identify(const IdentConfig& config, IdentifyReport* r, std::vector<LoadMessa
     }
     if (f.status.empty()) f.status = "converged";
     if (f.termination.empty()) f.termination = "every axis converged";
-    m.eval = EvaluateModel(mc.name, f.A, f.B, f.C, data, mc.offset, mc.increments);
+    m.delay = r->delay[0];
+    m.eval = EvaluateModel(mc.name, f.A, f.B, f.C, delayed ? DelayedInputs(data, r->delay) : data,
+                           mc.offset, mc.increments, f.D);
     Score(&m);
+  }
+  if (delayed) {
+    AppendInputDelays(m.fit.A, m.fit.B, m.fit.C, r->delay_seconds, mc.delay_pade_order, &r->A_out,
+                      &r->B_out, &r->C_out, mc.feedthrough ? m.fit.D : Eigen::MatrixXd(),
+                      &r->D_out);
+  } else {
+    r->A_out = m.fit.A;
+    r->B_out = m.fit.B;
+    r->C_out = m.fit.C;
+    if (mc.feedthrough) r->D_out = m.fit.D;
   }
   VerifyOptions vo;
   vo.dc_gain_tolerance = config.dc_gain_tolerance;
-  const FitResult& fit = r->model.fit;
-  r->verify = VerifyLinearModel(fit.A, fit.B, fit.C, vo);
+  // Assumption 1 and the IOS bounds are about v = C z following v* of the same dimension.
+  r->verified = data.m == data.p && !mc.feedthrough;
+  if (r->verified) r->verify = VerifyLinearModel(r->A_out, r->B_out, r->C_out, vo);
   for (Comparison& c : r->compared) {
     c.eval = EvaluateModel(c.name, c.A, c.B, c.C, data, mc.offset, mc.increments);
     c.verify = VerifyLinearModel(c.A, c.B, c.C, vo);
@@ -304,10 +345,16 @@ void FitTable(const IdentifyReport& r, bool velocity, std::ostringstream& os) {
   const Dataset& d = r.data;
   std::vector<const Evaluation*> evals = {&r.best().eval};
   for (const Comparison& c : r.compared) evals.push_back(&c.eval);
-  const char* unit = velocity ? "m/s" : (d.position ? "m" : "m/s");
+  // Units as configured (data.units); the quadrotor's m and m/s by default.
+  const DataConfig& dc = r.config.data;
+  const std::string out_unit =
+      !dc.output_unit.empty() ? dc.output_unit : (d.position ? "m" : "m/s");
+  const std::string unit = velocity && d.position
+                               ? (dc.output_unit.empty() ? "m/s" : out_unit + "/" + dc.time_unit)
+                               : out_unit;
   os << "  " << Pad("model", 16) << Pad("set", 12) << Pad("record", 12);
   for (int a = 0; a < d.p; ++a) os << LPad(d.output_names[a] + " fit %", 14);
-  for (int a = 0; a < d.p; ++a) os << LPad(std::string("RMSE ") + unit, 13);
+  for (int a = 0; a < d.p; ++a) os << LPad("RMSE " + unit, 13);
   os << LPad("samples", 9) << "\n";
   for (int set = 0; set < 2; ++set) {
     if (d.Segments(set == 1) == 0) continue;
@@ -360,6 +407,19 @@ std::string EvalJson(const Evaluation& e, const Dataset& d) {
 
 }  // namespace
 
+// "2 samples (0.1 s), Pade order 3 in the model file", per input if they differ.
+std::string DelayText(const IdentifyReport& r) {
+  std::ostringstream os;
+  const bool same =
+      std::all_of(r.delay.begin(), r.delay.end(), [&](int d) { return d == r.delay[0]; });
+  for (int a = 0; a < (same ? 1 : r.data.m); ++a) {
+    os << (a ? ", " : "") << (same ? "" : r.data.input_names[a] + " ") << r.delay[a] << " samples ("
+       << F(r.delay_seconds[a]) << " s)";
+  }
+  os << ", Pade order " << r.config.model.delay_pade_order << " in the model file";
+  return os.str();
+}
+
 std::string IdentifyText(const IdentifyReport& r) {
   std::ostringstream os;
   const Dataset& d = r.data;
@@ -370,7 +430,9 @@ std::string IdentifyText(const IdentifyReport& r) {
   os << "; outputs ";
   for (int a = 0; a < d.p; ++a) os << (a ? ", " : "") << d.output_names[a];
   os << " ("
-     << (d.position ? "positions: the model includes the integrator p' = C z" : "velocities")
+     << (d.position ? "integrated outputs: the model includes the integrator y' = C z"
+         : !c.data.output_unit.empty() ? "outputs y = C z"
+                                       : "velocities")
      << ")\n";
   os << "  records: " << d.record_keys.size()
      << (d.record_column.empty() ? "" : " (by column " + d.record_column + ")") << "; median step "
@@ -389,13 +451,16 @@ std::string IdentifyText(const IdentifyReport& r) {
   }
   os << "orders (fit % of " << (d.position ? "step-mean velocity" : "velocity")
      << ", mean over outputs; selection by " << SelectionName(c.model.selection) << "):\n";
+  const bool delays = c.model.delay_max > 0;
   os << "  " << (c.model.structure == ModelConfig::Structure::kDiagonal ? Pad("axis", 10) : "")
+     << (delays ? "delay  " : "")
      << "order   est fit %   val fit %         BIC         AIC  iterations  status            "
         "final cost  starts"
         "  time s\n";
   for (size_t i = 0; i < r.orders.size(); ++i) {
     const OrderResult& o = r.orders[i];
-    const std::string axis = o.axis >= 0 ? Pad(d.output_names[o.axis], 10) : "";
+    const std::string axis = (o.axis >= 0 ? Pad(d.output_names[o.axis], 10) : "") +
+                             (delays ? LPad(std::to_string(o.delay), 5) + "  " : "");
     if (!o.ok) {
       os << "  " << axis << LPad(std::to_string(o.order), 5) << "   not fitted: " << o.why << "\n";
       continue;
@@ -420,6 +485,7 @@ std::string IdentifyText(const IdentifyReport& r) {
      << ", initialised by " << b.fit.init_method
      << (c.model.unit_dc_gain ? ", constrained C A^-1 B = -I" : ", DC gain free")
      << (c.model.offset ? ", velocity offset per segment" : "")
+     << (delays || c.model.delay_min > 0 ? ", input delay " + DelayText(r) : "")
      << (d.position ? (c.model.increments ? ", criterion: step-mean velocity error"
                                           : ", criterion: position error")
                     : "")
@@ -436,16 +502,26 @@ std::string IdentifyText(const IdentifyReport& r) {
   os << "  cost " << F(b.fit.initial_cost, 6) << " -> " << F(b.fit.final_cost, 6)
      << " (1/2 sum of squares, " << b.fit.residuals << " residuals, " << b.fit.free_parameters
      << " free parameters)\n";
+  // Neutral labels when units are configured (general data), the quadrotor's otherwise.
+  const bool neutral = !c.data.output_unit.empty();
   if (d.position) {
-    os << "fit on the step-mean velocity (p_k+1 - p_k) / h_k, measured vs simulated:\n";
+    os << (neutral ? "fit on the step-mean rate (y_k+1 - y_k) / h_k of the outputs, measured vs "
+                     "simulated:\n"
+                   : "fit on the step-mean velocity (p_k+1 - p_k) / h_k, measured vs simulated:\n");
     FitTable(r, true, os);
-    os << "fit on the measured positions:\n";
+    os << (neutral ? "fit on the measured outputs:\n" : "fit on the measured positions:\n");
     FitTable(r, false, os);
   } else {
-    os << "fit on the measured velocities:\n";
+    os << (neutral ? "fit on the measured outputs:\n" : "fit on the measured velocities:\n");
     FitTable(r, true, os);
   }
-  os << "verification of " << c.model.name << ":\n" << VerifyText(r.verify, "  ");
+  if (r.verified) {
+    os << "verification of " << c.model.name << ":\n" << VerifyText(r.verify, "  ");
+  } else {
+    os << "verification of " << c.model.name << ": not applicable (" << d.p << " outputs, " << d.m
+       << " inputs" << (c.model.feedthrough ? ", feedthrough D" : "")
+       << "; Assumption 1 is about v = C z following v* of the same dimension)\n";
+  }
   for (const Comparison& cm : r.compared) {
     os << "verification of " << cm.name << " (" << cm.file << "): Assumption 1 "
        << (cm.verify.passes() ? "holds" : "FAILS")
@@ -479,7 +555,7 @@ std::string IdentifyJson(const IdentifyReport& r) {
   for (size_t i = 0; i < r.orders.size(); ++i) {
     const OrderResult& o = r.orders[i];
     os << (i ? "," : "") << "{\"order\":" << o.order << ",\"axis\":" << o.axis
-       << ",\"ok\":" << (o.ok ? "true" : "false");
+       << ",\"delay\":" << o.delay << ",\"ok\":" << (o.ok ? "true" : "false");
     if (o.ok) {
       os << ",\"estimation_fit\":" << JsonNumber(o.est_fit)
          << ",\"validation_fit\":" << JsonNumber(o.val_fit) << ",\"bic\":" << JsonNumber(o.bic)
@@ -504,8 +580,12 @@ std::string IdentifyJson(const IdentifyReport& r) {
                                                                                  : "coupled")
      << ",\"selection\":" << JsonString(SelectionName(r.config.model.selection))
      << ",\"model\":{\"name\":" << JsonString(r.config.model.name)
-     << ",\"A\":" << JsonMatrix(b.fit.A) << ",\"B\":" << JsonMatrix(b.fit.B)
-     << ",\"C\":" << JsonMatrix(b.fit.C)
+     << ",\"A\":" << JsonMatrix(r.A_out) << ",\"B\":" << JsonMatrix(r.B_out)
+     << ",\"C\":" << JsonMatrix(r.C_out)
+     << ",\"delay_samples\":" << JsonArray(std::vector<double>(r.delay.begin(), r.delay.end()))
+     << ",\"delay_seconds\":" << JsonArray(r.delay_seconds)
+     << ",\"delay_states\":" << r.A_out.rows() - b.fit.A.rows()
+     << (r.D_out.size() > 0 ? ",\"D\":" + JsonMatrix(r.D_out) : std::string())
      << ",\"unit_dc_gain\":" << (r.config.model.unit_dc_gain ? "true" : "false")
      << ",\"init\":" << JsonString(b.fit.init_method)
      << "},\"ceres\":{\"brief\":" << JsonString(b.fit.ceres_brief)
@@ -517,7 +597,8 @@ std::string IdentifyJson(const IdentifyReport& r) {
      << ",\"final_cost\":" << JsonNumber(b.fit.final_cost) << ",\"residuals\":" << b.fit.residuals
      << ",\"free_parameters\":" << b.fit.free_parameters << "},\"fit\":[" << EvalJson(b.eval, d);
   for (const Comparison& c : r.compared) os << "," << EvalJson(c.eval, d);
-  os << "],\"verification\":" << VerifyJson(r.verify) << ",\"compared\":[";
+  os << "],\"verification\":" << (r.verified ? VerifyJson(r.verify) : std::string("null"))
+     << ",\"compared\":[";
   for (size_t i = 0; i < r.compared.size(); ++i) {
     os << (i ? "," : "") << "{\"name\":" << JsonString(r.compared[i].name)
        << ",\"file\":" << JsonString(r.compared[i].file)
@@ -558,9 +639,11 @@ bool WriteIdentifyH5(const std::string& path, const IdentifyReport& r, std::stri
   for (const Comparison& c : r.compared) models.push_back(dataset_name(c.name));
   w.Attr("/", "models", models);
   w.Group("/model");
-  mat("/model/A", b.fit.A);
-  mat("/model/B", b.fit.B);
-  mat("/model/C", b.fit.C);
+  mat("/model/A", r.A_out);
+  mat("/model/B", r.B_out);
+  mat("/model/C", r.C_out);
+  w.Write("/model/delay_samples", {r.delay.size()},
+          std::vector<double>(r.delay.begin(), r.delay.end()).data());
   w.Group("/segments");
   for (size_t i = 0; i < d.segments.size(); ++i) {
     const Segment& s = d.segments[i];
@@ -603,9 +686,10 @@ bool WriteIdentifiedModel(const std::string& path, const IdentifyReport& r, std:
   LinearModelFile m;
   m.name = r.config.model.name;
   m.description = r.config.model.description;
-  m.A = b.fit.A;
-  m.B = b.fit.B;
-  m.C = b.fit.C;
+  m.A = r.A_out;
+  m.B = r.B_out;
+  m.C = r.C_out;
+  m.D = r.D_out;
   std::ostringstream c;
   c << "Identified by `safeqp identify " << r.config.config_file << "` from " << r.data.file
     << "\n";
@@ -613,6 +697,15 @@ bool WriteIdentifiedModel(const std::string& path, const IdentifyReport& r, std:
     << (r.config.model.unit_dc_gain ? "C A^-1 B = -I enforced" : "DC gain free") << "); input v* (";
   for (int a = 0; a < r.data.m; ++a) c << (a ? ", " : "") << r.data.input_names[a];
   c << "), output v = C z\n";
+  if (r.A_out.rows() > b.fit.A.rows()) {
+    c << "input delay (samples x median step " << F(r.data.median_step) << " s):";
+    for (int a = 0; a < r.data.m; ++a)
+      c << " " << r.data.input_names[a] << " " << r.delay[a] << " (" << F(r.delay_seconds[a])
+        << " s)";
+    c << "; the first " << r.A_out.rows() - b.fit.A.rows() << " states are its order-"
+      << r.config.model.delay_pade_order << " Pade approximant, the last " << b.order
+      << " the identified model\n";
+  }
   c << "fit % (" << (r.data.position ? "step-mean velocity" : "velocity")
     << ", mean over outputs): estimation " << Fixed(b.est_fit, 2) << ", validation "
     << Fixed(b.val_fit, 2) << "\n";
@@ -620,6 +713,11 @@ bool WriteIdentifiedModel(const std::string& path, const IdentifyReport& r, std:
     << (b.fit.converged ? "converged"
                         : "NOT converged: " + b.fit.status + " (" + b.fit.termination + ")")
     << "\n";
+  if (!r.verified) {
+    c << "not an actuation model for scenarios (" << r.data.p << " outputs, " << r.data.m
+      << " inputs" << (m.D.size() > 0 ? ", v = C z + D u" : "") << "); not verified";
+    return WriteModelFile(path, m, c.str(), error);
+  }
   c << "|I + C A^-1 B| = " << F(r.verify.dc_residual) << "; Assumption 1 "
     << (r.verify.passes() ? "holds" : "FAILS (set allow_unverified or dc_gain_tolerance to use it)")
     << "; stability margin " << F(r.verify.stability_margin) << " 1/s";

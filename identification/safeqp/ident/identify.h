@@ -26,6 +26,7 @@ namespace safeqp::ident {
 struct OrderResult {
   int order = 0;
   int axis = -1;  ///< Diagonal structure: the axis fitted; -1 for a coupled fit.
+  int delay = 0;  ///< Input delay of this fit, samples (model.delay).
   bool ok = false;
   std::string why;  ///< When !ok.
   FitResult fit;
@@ -48,9 +49,16 @@ struct IdentifyReport {
   Dataset data;
   std::vector<LoadMessage> warnings;
   SubspaceData subspace;
-  std::vector<OrderResult> orders;  ///< Every fit tried (per axis for diagonal).
-  std::vector<int> chosen;          ///< Indices into orders: the selected fit (per axis).
-  OrderResult model;                ///< The identified model (assembled for diagonal).
+  std::vector<OrderResult> orders;    ///< Every fit tried (per axis for diagonal).
+  std::vector<int> chosen;            ///< Indices into orders: the selected fit (per axis).
+  OrderResult model;                  ///< The identified model (assembled for diagonal).
+  std::vector<int> delay;             ///< Selected input delay per input, samples.
+  std::vector<double> delay_seconds;  ///< The same in s (samples x median step).
+  /// The model as written and verified: model.fit's (A, B, C), with the input
+  /// delays as Pade states in front (ident/delay.h) when any is nonzero.
+  Eigen::MatrixXd A_out, B_out, C_out;
+  Eigen::MatrixXd D_out;  ///< With model.feedthrough: D of the written model; else empty.
+  bool verified = false;  ///< verify is filled (as many outputs as inputs, no feedthrough).
   VerifyReport verify;
   std::vector<Comparison> compared;
   double seconds_load = 0.0, seconds_total = 0.0;

@@ -123,7 +123,8 @@ LoadMessage LogTable::Where(int row, int col, const std::string& message, bool w
 
 bool ReadTextTable(const std::string& path, Delimiter delimiter,
                    const std::vector<std::string>& wanted, LogTable* out,
-                   std::vector<LoadMessage>* errors) {
+                   std::vector<LoadMessage>* errors, const std::vector<std::string>& columns) {
+  const bool headerless = !columns.empty();
   *out = LogTable();
   out->file = path;
   std::ifstream in(path, std::ios::binary);
@@ -165,7 +166,11 @@ bool ReadTextTable(const std::string& path, Delimiter delimiter,
           sep = '\t';
           break;
       }
-      names = Split(line, sep);
+      names = headerless ? columns : Split(line, sep);
+      if (headerless) {
+        // No header: this is the first data row; its fields must match data.columns.
+        if (!SelectColumns(names, wanted, out, errors, 0)) return false;
+      }
       if (names.size() > kMaxFields) {
         errors->push_back({path, lineno, 0, "", "header has more than 10000 fields"});
         return false;
@@ -177,21 +182,24 @@ bool ReadTextTable(const std::string& path, Delimiter delimiter,
               {path, lineno, 0, "", "header field " + std::to_string(i + 1) + " is empty"});
           return false;
         }
-        if (i == 0 && ParseField(names[i], &d) && !std::isnan(d)) {
+        if (!headerless && i == 0 && ParseField(names[i], &d) && !std::isnan(d)) {
           errors->push_back({path, lineno, 1, "",
                              "the first row must be a header of column names, found the number '" +
                                  names[i] + "'"});
           return false;
         }
       }
-      if (!SelectColumns(names, wanted, out, errors, header_line)) return false;
-      continue;
+      if (!headerless) {
+        if (!SelectColumns(names, wanted, out, errors, header_line)) return false;
+        continue;
+      }
     }
     const std::vector<std::string> fields = Split(line, sep);
     if (fields.size() != names.size()) {
       errors->push_back({path, lineno, 0, "",
-                         "row has " + std::to_string(fields.size()) +
-                             " fields but the header has " + std::to_string(names.size())});
+                         "row has " + std::to_string(fields.size()) + " fields but " +
+                             (headerless ? "data.columns names " : "the header has ") +
+                             std::to_string(names.size())});
       if (errors->size() >= 20) return false;
       continue;
     }
@@ -210,7 +218,9 @@ bool ReadTextTable(const std::string& path, Delimiter delimiter,
     }
   }
   if (header_line == 0) {
-    errors->push_back({path, 0, 0, "", "the file is empty (no header row)"});
+    errors->push_back(
+        {path, 0, 0, "",
+         headerless ? "the file is empty (no data row)" : "the file is empty (no header row)"});
     return false;
   }
   if (out->line.empty() && errors->empty()) {

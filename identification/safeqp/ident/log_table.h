@@ -5,6 +5,7 @@
 //          separated by commas, semicolons, tabs or runs of whitespace
 //          ("auto": comma if the header has one, else semicolon if it has one,
 //          else whitespace). Blank lines and lines starting with '#' are skipped.
+//          Headerless files: the column names are given (data.columns).
 //          Only the requested columns are parsed: a non-numeric field there is an
 //          error (file:line:column, column = 1-based field number and name);
 //          empty fields and "nan" are NaN (the caller decides what NaN means).
@@ -48,10 +49,12 @@ struct LogTable {
 enum class Delimiter { kAuto, kWhitespace, kComma, kSemicolon, kTab };
 
 /// Reads the requested columns of a text table. False with errors on failure
-/// (missing columns are listed with the available ones).
+/// (missing columns are listed with the available ones). `columns` non-empty:
+/// the file has no header row, these are its column names, and every row must
+/// have exactly as many fields.
 bool ReadTextTable(const std::string& path, Delimiter delimiter,
                    const std::vector<std::string>& wanted, LogTable* out,
-                   std::vector<LoadMessage>* errors);
+                   std::vector<LoadMessage>* errors, const std::vector<std::string>& columns = {});
 
 /// Reads a safeqp HDF5 trace; `run` "" picks the only run (error if several).
 bool ReadTraceTable(const std::string& path, const std::string& run,

@@ -206,7 +206,7 @@ void BlockStepExact(int n, double s, double q, double h, BlockStep* out) {
 }
 
 void ModalToMatrices(const ModalStructure& s, const double* theta, Eigen::MatrixXd* A,
-                     Eigen::MatrixXd* B, Eigen::MatrixXd* C) {
+                     Eigen::MatrixXd* B, Eigen::MatrixXd* C, Eigen::MatrixXd* D) {
   const int nz = s.nz(), m = s.m, p = s.p;
   std::vector<std::array<double, 4>> Ab;
   modal_internal::Blocks(s, theta, &Ab);
@@ -229,6 +229,12 @@ void ModalToMatrices(const ModalStructure& s, const double* theta, Eigen::Matrix
   C->resize(p, nz);
   for (int i = 0; i < p; ++i) {
     for (int j = 0; j < nz; ++j) (*C)(i, j) = Cv[i * nz + j];
+  }
+  if (D) {
+    D->setZero(p, m);
+    for (int i = 0; i < p && s.feedthrough; ++i) {
+      for (int j = 0; j < m; ++j) (*D)(i, j) = theta[s.d_index() + i * m + j];
+    }
   }
 }
 

@@ -11,7 +11,8 @@
 //   real   A_j = [-s],  s = sigma_min + e^a.
 // Every A in this family is Hurwitz with max Re lambda < -sigma_min.
 // Parameter vector theta = [(a_j, b_j) per pair, a_j per real mode |
-// B (nz x m, row-major) | C0 (p x nz, row-major)]. With the unit-DC-gain
+// B (nz x m, row-major) | C0 (p x nz, row-major) | D (p x m, row-major, only
+// with a feedthrough)]. With the unit-DC-gain
 // constraint, C is the minimum-norm correction of C0 onto {C : C G = -I},
 // G = A^-1 B:  C = C0 - (C0 G + I) (G^T G)^-1 G^T.
 //
@@ -42,11 +43,16 @@ struct ModalStructure {
   /// A constant velocity offset b per segment (a disturbance, not a mode):
   /// v = C z + b, i.e. p_k+1 = p_k + C int z + b h.
   bool offset = false;
+  /// A direct feedthrough D (p x m, after C0 in theta): v = C z + D u, the
+  /// input u_k held on [t_k, t_k+1) (positions: p_k+1 = p_k + ... + D u_k h).
+  bool feedthrough = false;
   double sigma_min = 1e-3;
   std::vector<int> blocks;  ///< 2 (pair) or 1 (real mode), in state order.
   int nz() const;
   int num_mode_params() const { return nz(); }  ///< (a, b) per pair, a per real mode.
-  int num_params() const { return num_mode_params() + nz() * m + p * nz(); }
+  int num_params() const { return num_mode_params() + nz() * m + p * nz() + num_d_params(); }
+  int num_d_params() const { return feedthrough ? p * m : 0; }
+  int d_index() const { return num_mode_params() + nz() * m + p * nz(); }
   /// Per-segment entries: [p0 (position only); b (offset only); z0].
   int x0_size() const { return nz() + (position ? p : 0) + (offset ? p : 0); }
   int offset_index() const { return position ? p : 0; }
@@ -68,9 +74,10 @@ StepPlan MakeStepPlan(const Eigen::VectorXd& t);
 /// two real poles re1 >= re2 (im = 0).
 void PairParameters(double re1, double re2, double im, double sigma_min, double* a, double* b);
 
-/// (A, B, C) of theta (C with the DC projection applied when unit_dc).
+/// (A, B, C) of theta (C with the DC projection applied when unit_dc), and D
+/// (p x m, zero without a feedthrough) when `D` is given.
 void ModalToMatrices(const ModalStructure& s, const double* theta, Eigen::MatrixXd* A,
-                     Eigen::MatrixXd* B, Eigen::MatrixXd* C);
+                     Eigen::MatrixXd* B, Eigen::MatrixXd* C, Eigen::MatrixXd* D = nullptr);
 
 /// The exact discretisation of one block for one step, and its derivatives
 /// with respect to the block's s and q (ModalStructure, above): X[0] = Phi,
@@ -190,6 +197,7 @@ void SimulateModal(const ModalStructure& s, const T* theta, const T* x0, const S
                    const double* u, int T_len, T* y) {
   const int nz = s.nz(), m = s.m, p = s.p;
   const T* B = theta + s.num_mode_params();
+  const T* D = s.feedthrough ? theta + s.d_index() : nullptr;
   std::vector<T> C(p * nz);
   EffectiveC(s, theta, C.data());
   const int q = static_cast<int>(s.blocks.size());
@@ -235,6 +243,9 @@ void SimulateModal(const ModalStructure& s, const T* theta, const T* x0, const S
       } else {
         T acc = T(0.0);
         for (int i = 0; i < nz; ++i) acc += C[a * nz + i] * z[i];
+        if (D) {
+          for (int b = 0; b < m; ++b) acc += D[a * m + b] * u[k * m + b];
+        }
         y[k * p + a] = s.offset ? acc + x0[boff + a] : acc;
       }
     }
@@ -269,6 +280,9 @@ void SimulateModal(const ModalStructure& s, const T* theta, const T* x0, const S
       for (int a = 0; a < p; ++a) {
         T acc = s.offset ? x0[boff + a] * T(plan.steps[id]) : T(0.0);
         for (int i = 0; i < nz; ++i) acc += C[a * nz + i] * w[i];
+        if (D) {
+          for (int b = 0; b < m; ++b) acc += D[a * m + b] * (uk[b] * plan.steps[id]);
+        }
         pos[a] += acc;
       }
     }

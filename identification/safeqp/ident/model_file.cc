@@ -16,7 +16,8 @@ bool ReadModelFile(const std::string& path, LinearModelFile* out,
   YamlReader r(path);
   YamlValue root;
   YamlFields f;
-  bool ok = r.LoadFile(path, &root) && r.Mapping(root, {"name", "description", "A", "B", "C"}, &f);
+  bool ok =
+      r.LoadFile(path, &root) && r.Mapping(root, {"name", "description", "A", "B", "C", "D"}, &f);
   if (ok) {
     if (const YamlValue* v = r.Find(f, "name")) ok = r.String(*v, &out->name) && ok;
     if (const YamlValue* v = r.Find(f, "description")) ok = r.String(*v, &out->description) && ok;
@@ -24,6 +25,13 @@ bool ReadModelFile(const std::string& path, LinearModelFile* out,
     const YamlValue* vB = r.Required(f, root, "B");
     const YamlValue* vC = r.Required(f, root, "C");
     ok = vA && vB && vC && ok;
+    if (const YamlValue* vD = r.Find(f, "D")) {
+      r.Error(
+          *vD,
+          "a direct feedthrough D is not part of an actuation model (z' = A z + B v*, v = C z); "
+          "a model identified with model.feedthrough is for analysis, not for scenarios");
+      ok = false;
+    }
     if (vA) ok = r.Rows(*vA, &out->A) && ok;
     if (vB) ok = r.Rows(*vB, &out->B) && ok;
     if (vC) ok = r.Rows(*vC, &out->C) && ok;
@@ -71,6 +79,7 @@ bool WriteModelFile(const std::string& path, const LinearModelFile& model,
   matrix("A", model.A);
   matrix("B", model.B);
   matrix("C", model.C);
+  if (model.D.size() > 0) matrix("D", model.D);
   const std::string tmp = path + ".tmp-" + std::to_string(::getpid());
   {
     std::ofstream f(tmp, std::ios::binary | std::ios::trunc);

@@ -26,6 +26,10 @@ struct LinearModelFile {
   std::string name;
   std::string description;
   Eigen::MatrixXd A, B, C;
+  /// Optional direct feedthrough (outputs x inputs), written only when
+  /// non-empty: an identified model with D (or with more or fewer outputs than
+  /// inputs) is not an actuation model for scenarios, which have none.
+  Eigen::MatrixXd D;
 };
 
 /// Reads `path`; on failure returns false and fills `errors`.
