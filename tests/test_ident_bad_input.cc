@@ -157,7 +157,7 @@ TEST_CASE("identify: no output column (ny = 0) is an error at data.outputs", "[i
   const Outcome o = IdentifyFixture("no_outputs.yaml");
   CHECK(o.rc == -2);
   CHECK_THAT(o.errors, Contains("no_outputs.yaml:6:"));
-  CHECK_THAT(o.errors, Contains("needs at least one output column"));
+  CHECK_THAT(o.errors, Contains("data.outputs: expected at least one name"));
 }
 
 TEST_CASE("identify: detrending a record shorter than the order is an error at data.detrend",

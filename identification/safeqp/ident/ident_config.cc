@@ -208,10 +208,6 @@ bool ReadIdentConfig(const std::string& path, IdentConfig* out, std::vector<Load
       if (vr && r.Number(*vr, &d.rate) && !(d.rate > 0)) r.Error(*vr, "must be > 0 (Hz)");
       if (const YamlValue* v = r.Required(f, *dv, "inputs")) r.StringList(*v, &d.inputs);
       if (const YamlValue* v = r.Required(f, *dv, "outputs")) r.StringList(*v, &d.outputs);
-      if (const YamlValue* v = r.Find(f, "inputs"); v && d.inputs.empty())
-        r.Error(*v, "needs at least one input column");
-      if (const YamlValue* v = r.Find(f, "outputs"); v && d.outputs.empty())
-        r.Error(*v, "needs at least one output column (ny = 0 leaves nothing to fit)");
       if (const YamlValue* v = r.Find(f, "output_kind")) {
         std::string s;
         if (r.Enum(*v, {"velocity", "position"}, &s)) {

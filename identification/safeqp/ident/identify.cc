@@ -449,7 +449,10 @@ std::string IdentifyText(const IdentifyReport& r) {
     }
     os << "\n";
   }
-  os << "orders (fit % of " << (d.position ? "step-mean velocity" : "velocity")
+  os << "orders (fit % of "
+     << (!c.data.output_unit.empty() ? (d.position ? "step-mean rate of the outputs" : "outputs")
+         : d.position                ? "step-mean velocity"
+                                     : "velocity")
      << ", mean over outputs; selection by " << SelectionName(c.model.selection) << "):\n";
   const bool delays = c.model.delay_max > 0;
   os << "  " << (c.model.structure == ModelConfig::Structure::kDiagonal ? Pad("axis", 10) : "")
