@@ -19,7 +19,11 @@ if(SAFEQP_BUILD_IDENT)
   target_link_libraries(safeqp PRIVATE safeqp_ident)
   target_compile_definitions(safeqp PRIVATE SAFEQP_WITH_IDENT)
 endif()
-target_compile_definitions(safeqp PRIVATE SAFEQP_DEFAULT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# Where the shipped data is (DataDir in common.h): bin/../share/safeqp once
+# installed, the source tree for the executable of this build tree.
+file(RELATIVE_PATH safeqp_data_from_bin /prefix/${CMAKE_INSTALL_BINDIR} /prefix/${SAFEQP_INSTALL_DATADIR})
+set_source_files_properties(common.cc PROPERTIES COMPILE_DEFINITIONS
+  "SAFEQP_DATA_DIR_FROM_BIN=\"${safeqp_data_from_bin}\";SAFEQP_BUILD_EXE_DIR=\"${CMAKE_CURRENT_BINARY_DIR}\";SAFEQP_BUILD_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\"")
 
 # Build identity for `safeqp bench` results: build type, flags, and the commit
 # (regenerated at every build by build_commit.cmake).
@@ -41,4 +45,4 @@ target_include_directories(safeqp PRIVATE ${CMAKE_BINARY_DIR}/generated)
 if(TARGET CLI11::CLI11)
   target_link_libraries(safeqp PRIVATE CLI11::CLI11)
 endif()
-install(TARGETS safeqp RUNTIME DESTINATION bin)
+install(TARGETS safeqp RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

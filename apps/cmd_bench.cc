@@ -67,9 +67,6 @@
 #include "safeqp_build_commit.h"
 #include "subprocess.h"
 
-#ifndef SAFEQP_DEFAULT_SOURCE_DIR
-#define SAFEQP_DEFAULT_SOURCE_DIR "."
-#endif
 #ifndef SAFEQP_BUILD_TYPE
 #define SAFEQP_BUILD_TYPE "unknown"
 #endif
@@ -91,7 +88,7 @@ struct BenchOptions {
   double resolution = 0.03;
   double confidence = 0.95;
   int rounds = 0;
-  std::string scenarios = std::string(SAFEQP_DEFAULT_SOURCE_DIR) + "/scenarios";
+  std::string scenarios = DataDir() + "/scenarios";
   std::vector<std::string> only;
   bool worker = false;
 };

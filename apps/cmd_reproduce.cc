@@ -40,19 +40,15 @@
 #include "safeqp/ident/replay.h"
 #endif
 
-#ifndef SAFEQP_DEFAULT_SOURCE_DIR
-#define SAFEQP_DEFAULT_SOURCE_DIR "."
-#endif
-
 namespace safeqp::app {
 
 namespace {
 
 struct ReproduceOptions {
   std::string out;
-  std::string scenarios = std::string(SAFEQP_DEFAULT_SOURCE_DIR) + "/scenarios";
-  std::string tools = std::string(SAFEQP_DEFAULT_SOURCE_DIR) + "/tools";
-  std::string identification = std::string(SAFEQP_DEFAULT_SOURCE_DIR) + "/identification";
+  std::string scenarios = DataDir() + "/scenarios";
+  std::string tools = DataDir() + "/tools";
+  std::string identification = DataDir() + "/identification";
   bool plots = true;
 };
 

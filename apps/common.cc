@@ -2,9 +2,16 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
 #include <iostream>
+#include <system_error>
 
 #include "safeqp/io/scenario_loader.h"
+
+#ifndef SAFEQP_DATA_DIR_FROM_BIN
+#define SAFEQP_DATA_DIR_FROM_BIN "../share/safeqp"
+#endif
 
 namespace safeqp::app {
 
@@ -15,6 +22,33 @@ std::optional<Scenario> LoadOrReport(const std::string& path,
   for (const LoadMessage& e : r.errors) std::cerr << e.ToString() << "\n";
   if (!r.ok()) return std::nullopt;
   return std::move(r.scenario);
+}
+
+namespace {
+
+// The executable's folder, resolved through symbolic links ("" when unknown).
+std::filesystem::path ExecutableDir() {
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::canonical("/proc/self/exe", ec);
+  return ec ? std::filesystem::path() : exe.parent_path();
+}
+
+}  // namespace
+
+std::string DataDir() {
+  if (const char* env = std::getenv("SAFEQP_DATA_DIR"); env != nullptr && *env != '\0') return env;
+  const std::filesystem::path dir = ExecutableDir();
+  const std::filesystem::path installed = (dir / SAFEQP_DATA_DIR_FROM_BIN).lexically_normal();
+  std::error_code ec;
+#ifdef SAFEQP_BUILD_EXE_DIR
+  // The build tree's executable reads the sources' data unless the tree was
+  // installed over itself.
+  if (!std::filesystem::is_directory(installed / "scenarios", ec) &&
+      std::filesystem::equivalent(dir, SAFEQP_BUILD_EXE_DIR, ec)) {
+    return SAFEQP_BUILD_SOURCE_DIR;
+  }
+#endif
+  return installed.string();
 }
 
 std::vector<std::string> NeighborNames(const Scenario& s, int agent) {

@@ -29,6 +29,12 @@ std::vector<std::string> NeighborNames(const Scenario& s, int agent);
 /// Human name of QP row `row` of `filter` for an agent with these neighbours.
 std::string RowName(const SafetyFilter& filter, const std::vector<std::string>& neighbors, int row);
 
+/// Folder of the data safeqp ships (scenarios/, tools/, identification/data/):
+/// $SAFEQP_DATA_DIR when set; else, for an installed executable, its
+/// bin/../share/safeqp (the relative path of the install layout); for the
+/// executable of a build tree, the source tree it was built from.
+std::string DataDir();
+
 using safeqp::JsonNumber;
 using safeqp::JsonString;
 

@@ -1,3 +1,5 @@
+include(GNUInstallDirs)
+
 # safeqp_core: Eigen only. Geometry, QP, safety filters, maps.
 add_library(safeqp_core
   safeqp/core/actuation.cc
@@ -20,7 +22,8 @@ add_library(safeqp_core
 )
 target_include_directories(safeqp_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
-  $<BUILD_INTERFACE:${CMAKE_BINARY_DIR}/generated>)
+  $<BUILD_INTERFACE:${CMAKE_BINARY_DIR}/generated>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 find_package(Threads REQUIRED)
 target_link_libraries(safeqp_core PUBLIC Eigen3::Eigen Threads::Threads)
 
@@ -37,5 +40,22 @@ add_library(safeqp_io
   safeqp/io/result_compare.cc
 )
 target_include_directories(safeqp_io PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
-  $<BUILD_INTERFACE:${HDF5_INCLUDE_DIRS}>)
+  $<BUILD_INTERFACE:${HDF5_INCLUDE_DIRS}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(safeqp_io PUBLIC safeqp_core PRIVATE yaml-cpp ${HDF5_C_LIBRARIES})
+
+# The installed package (find_package(safeqp)): safeqp::core, safeqp::io and,
+# with the identification module, safeqp::ident; headers under
+# include/safeqp/{core,io,ident}; the shipped data under share/safeqp.
+add_library(safeqp::core ALIAS safeqp_core)
+add_library(safeqp::io ALIAS safeqp_io)
+# Position-independent so that shared libraries (the Python module,
+# lib/python) can link them.
+set_target_properties(safeqp_core PROPERTIES EXPORT_NAME core POSITION_INDEPENDENT_CODE ON)
+set_target_properties(safeqp_io PROPERTIES EXPORT_NAME io POSITION_INDEPENDENT_CODE ON)
+install(TARGETS safeqp_core safeqp_io EXPORT safeqpTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY safeqp/core safeqp/io DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/safeqp
+  FILES_MATCHING PATTERN "*.h")
+install(FILES ${CMAKE_BINARY_DIR}/generated/safeqp/core/version.h
+  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/safeqp/core)
+include(cmake/safeqp_package.cmake)

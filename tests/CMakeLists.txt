@@ -37,3 +37,19 @@ add_test(NAME figures
   COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test_figures.py)
 set_tests_properties(figures PROPERTIES LABELS "fast"
   ENVIRONMENT "SAFEQP_BINARY=$<TARGET_FILE:safeqp>;SAFEQP_SOURCE_DIR=${PROJECT_SOURCE_DIR};MPLBACKEND=Agg")
+
+# The installed package: `cmake --install` into a fresh prefix, the installed
+# executable's data folder, and tests/package (find_package(safeqp)) built
+# against the prefix and compared with the installed `safeqp qp --json`.
+add_test(NAME package
+  COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${CMAKE_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/package_test -P ${CMAKE_CURRENT_SOURCE_DIR}/package/run_package_test.cmake)
+set_tests_properties(package PROPERTIES LABELS "slow")
+
+# The Python module (lib/python) against the CLI's numbers and messages (pytest).
+if(TARGET safeqp_python)
+  add_test(NAME python_module
+    COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(python_module PROPERTIES LABELS "fast"
+    ENVIRONMENT "SAFEQP_BINARY=$<TARGET_FILE:safeqp>;SAFEQP_SOURCE_DIR=${PROJECT_SOURCE_DIR};SAFEQP_PYTHON_DIR=$<TARGET_FILE_DIR:safeqp_python>")
+endif()

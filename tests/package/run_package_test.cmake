@@ -1,0 +1,95 @@
+# The package test (ctest "package"): installs the build tree BUILD_DIR into a
+# fresh prefix under WORK_DIR, checks the installed layout and that the
+# installed executable finds its data under the prefix (never the sources),
+# builds the consumer project SOURCE_DIR/tests/package against the prefix with
+# find_package(safeqp), and compares the consumer's filter evaluations with
+# the installed `safeqp qp --json` on the same installed scenario.
+#   cmake -DBUILD_DIR=... -DSOURCE_DIR=... -DWORK_DIR=... -P run_package_test.cmake
+cmake_minimum_required(VERSION 3.19)  # string(JSON)
+foreach(var BUILD_DIR SOURCE_DIR WORK_DIR)
+  if(NOT DEFINED ${var})
+    message(FATAL_ERROR "run_package_test.cmake: -D${var}=... is required")
+  endif()
+endforeach()
+
+function(run)
+  execute_process(COMMAND ${ARGN} RESULT_VARIABLE code OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  if(NOT code EQUAL 0)
+    string(REPLACE ";" " " cmd "${ARGN}")
+    message(FATAL_ERROR "failed (${code}): ${cmd}\n${out}\n${err}")
+  endif()
+  set(run_out "${out}" PARENT_SCOPE)
+endfunction()
+
+set(prefix ${WORK_DIR}/prefix)
+file(REMOVE_RECURSE ${WORK_DIR})
+file(MAKE_DIRECTORY ${WORK_DIR})
+run(${CMAKE_COMMAND} --install ${BUILD_DIR} --prefix ${prefix})
+
+set(data ${prefix}/share/safeqp)
+foreach(f bin/safeqp include/safeqp/core/safety_filter.h include/safeqp/core/version.h
+          include/safeqp/io/scenario_loader.h lib/cmake/safeqp/safeqpConfig.cmake
+          lib/cmake/safeqp/safeqpConfigVersion.cmake lib/cmake/safeqp/safeqpTargets.cmake
+          share/safeqp/scenarios/paper/sec6b.yaml share/safeqp/scenarios/models/crazyflie.yaml
+          share/safeqp/tools/plot_trace.py share/safeqp/tools/trace_common.py)
+  if(NOT EXISTS ${prefix}/${f})
+    message(FATAL_ERROR "not installed: ${prefix}/${f}")
+  endif()
+endforeach()
+
+# The installed executable's default folders are the installed data.
+run(${prefix}/bin/safeqp reproduce --help)
+string(FIND "${run_out}" "${data}/scenarios" at)
+if(at LESS 0)
+  message(FATAL_ERROR "installed `safeqp reproduce --help` does not default to ${data}:\n${run_out}")
+endif()
+string(FIND "${run_out}" "${SOURCE_DIR}" at)
+if(NOT at LESS 0)
+  message(FATAL_ERROR "installed `safeqp reproduce --help` names the source tree:\n${run_out}")
+endif()
+
+# A consumer built against the prefix only.
+run(${CMAKE_COMMAND} -S ${SOURCE_DIR}/tests/package -B ${WORK_DIR}/consumer
+    -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH=${prefix})
+run(${CMAKE_COMMAND} --build ${WORK_DIR}/consumer)
+set(scenario ${data}/scenarios/paper/sec6b.yaml)
+run(${WORK_DIR}/consumer/safeqp_consumer ${scenario})
+set(consumer "${run_out}")
+message(STATUS "consumer:\n${consumer}")
+run(${prefix}/bin/safeqp qp ${scenario} --json)
+set(json "${run_out}")
+
+# The consumer's evaluations are qp's: every field compared after reading both
+# texts with the same JSON reader (numbers as the same double).
+string(JSON nf LENGTH "${json}" filters)
+string(JSON nf_consumer LENGTH "${consumer}" filters)
+if(nf LESS 1 OR NOT nf EQUAL nf_consumer)
+  message(FATAL_ERROR "consumer: ${nf_consumer} filters, safeqp qp: ${nf}")
+endif()
+math(EXPR nf_last "${nf} - 1")
+set(compared 0)
+foreach(f RANGE ${nf_last})
+  string(JSON na LENGTH "${json}" filters ${f} agents)
+  string(JSON na_consumer LENGTH "${consumer}" filters ${f} agents)
+  if(NOT na EQUAL na_consumer)
+    message(FATAL_ERROR "filter ${f}: consumer ${na_consumer} agents, safeqp qp ${na}")
+  endif()
+  math(EXPR na_last "${na} - 1")
+  foreach(a RANGE ${na_last})
+    foreach(field agent status d v_star)
+      string(JSON want GET "${json}" filters ${f} agents ${a} ${field})
+      string(JSON got GET "${consumer}" filters ${f} agents ${a} ${field})
+      if(NOT want STREQUAL got)
+        message(FATAL_ERROR "filters[${f}].agents[${a}].${field}: consumer ${got}, safeqp qp ${want}")
+      endif()
+      math(EXPR compared "${compared} + 1")
+    endforeach()
+  endforeach()
+endforeach()
+if(EXISTS ${BUILD_DIR}/identification)
+  string(JSON passes GET "${consumer}" verify passes)
+  if(NOT passes STREQUAL "ON")
+    message(FATAL_ERROR "consumer: the installed Crazyflie model does not verify (${passes})")
+  endif()
+endif()
+message(STATUS "package test: ${compared} fields agree with safeqp qp --json")
