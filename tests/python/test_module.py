@@ -26,6 +26,9 @@ SCENARIOS = os.path.join(SRC, "scenarios")
 MODEL = os.path.join(SCENARIOS, "models", "crazyflie.yaml")
 HAS_IDENT = hasattr(safeqp, "verify")
 
+# Loader warnings are Python UserWarnings (test_warnings_are_the_cli_warnings checks them).
+pytestmark = pytest.mark.filterwarnings("ignore::UserWarning")
+
 
 def cli(*args, ok=(0,)):
     r = subprocess.run([BIN, *args], capture_output=True, text=True)
@@ -172,6 +175,17 @@ def test_simulate_matches_cli_run_circle8_threads(tmp_path):
     check_run_against_cli(tmp_path, "more/circle8.yaml", {"simulation.duration": 1}, threads=3)
 
 
+@pytest.mark.filterwarnings("error::UserWarning")
+def test_warnings_are_the_cli_warnings():
+    path = os.path.join(SCENARIOS, "paper", "sec6b.yaml")
+    r = cli("qp", path)
+    want = [l for l in r.stderr.splitlines() if ": warning: " in l]
+    assert want, "sec6b.yaml is expected to carry a loader warning (c_K below 1/c_A)"
+    with pytest.warns(UserWarning) as record:
+        s = safeqp.load_scenario(path)
+    assert [str(w.message) for w in record] == want == s.warnings
+
+
 def test_set_accepts_python_values_and_cli_strings():
     path = os.path.join(SCENARIOS, "paper", "sec6b.yaml")
     a = safeqp.load_scenario(path, set={"agents[0].position": np.array([-1.25, 1.5]),
@@ -274,8 +288,10 @@ def test_bad_simulate_arguments_raise(sec6b):
         safeqp.simulate(sec6b, sec6b.filters[0], threads=0)
     with pytest.raises(ValueError, match="record_every: must be >= 1"):
         safeqp.simulate(sec6b, sec6b.filters[0], record_every=-2)
-    with pytest.raises(IndexError, match=r"agent: 7 is not in \[0, 2\)"):
+    with pytest.raises(IndexError, match=rf"agent: 7 is not in \[0, {len(sec6b.agents)}\)"):
         sec6b.neighbours(7)
+    with pytest.raises(IndexError, match=r"agent: -1 is not in"):
+        sec6b.command(-1)
     s3 = safeqp.load_scenario(os.path.join(SCENARIOS, "more", "swarm3d512.yaml"))
     with pytest.raises(ValueError, match="filter: built for dimension 3"):
         safeqp.simulate(sec6b, s3.filters[0])
