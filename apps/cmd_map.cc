@@ -1,4 +1,5 @@
 // safeqp map SCENARIO.yaml -o OUT.h5 [--filter NAME]... [--grid N] [--json]
+//            [--set PATH=VALUE]...
 //
 // Evaluates filters on the scenario's map grid (SPEC section 6: the map
 // Lipschitz figure) and writes the HDF5 layout documented in actions.cc.
@@ -15,6 +16,7 @@ namespace {
 
 struct MapOptions {
   std::string scenario;
+  std::vector<std::string> sets;
   std::string output;
   std::vector<std::string> filters;
   int grid = 0;
@@ -22,7 +24,7 @@ struct MapOptions {
 };
 
 int RunMap(const MapOptions& opt) {
-  std::optional<Scenario> loaded = LoadOrReport(opt.scenario);
+  std::optional<Scenario> loaded = LoadOrReport(opt.scenario, opt.sets);
   if (!loaded) return kExitBadInput;
   Scenario& s = *loaded;
   if (opt.grid != 0) {
@@ -81,6 +83,7 @@ void AddMapCommand(CLI::App& app, int* exit_code) {
   cmd->add_option("--grid", opt->grid,
                   "Points per axis, overriding the scenario's map.x/map.y counts (2..4001)");
   cmd->add_flag("--json", opt->json, "Print a JSON summary instead of text");
+  AddSetOption(cmd, &opt->sets);
   cmd->callback([opt, exit_code]() { *exit_code = RunMap(*opt); });
 }
 

@@ -1,6 +1,6 @@
-// safeqp qp SCENARIO.yaml [--json]: evaluates every filter of the scenario once,
-// for every agent at its scenario position, and reports status, v*, d_i, the
-// active constraints and, for an infeasible conventional QP, the conflicting ones.
+// safeqp qp SCENARIO.yaml [--json] [--set PATH=VALUE]...: evaluates every filter of the scenario
+// once, for every agent at its scenario position, and reports status, v*, d_i, the active
+// constraints and, for an infeasible conventional QP, the conflicting ones.
 #include <iostream>
 #include <memory>
 #include <sstream>
@@ -14,6 +14,7 @@ namespace {
 
 struct QpOptions {
   std::string scenario;
+  std::vector<std::string> sets;
   bool json = false;
 };
 
@@ -32,7 +33,7 @@ std::string JsonVec(const double* v, int n) {
 }
 
 int RunQp(const QpOptions& opt) {
-  std::optional<Scenario> loaded = LoadOrReport(opt.scenario);
+  std::optional<Scenario> loaded = LoadOrReport(opt.scenario, opt.sets);
   if (!loaded) return kExitBadInput;
   const Scenario& s = *loaded;
   const int n = s.dimension;
@@ -122,6 +123,7 @@ void AddQpCommand(CLI::App& app, int* exit_code) {
       "qp", "Evaluate every filter once at the scenario's positions and report the QP outcome");
   cmd->add_option("scenario", opt->scenario, "Scenario YAML file")->required();
   cmd->add_flag("--json", opt->json, "Print one JSON object instead of text");
+  AddSetOption(cmd, &opt->sets);
   cmd->callback([opt, exit_code]() { *exit_code = RunQp(*opt); });
 }
 

@@ -139,16 +139,20 @@ int RunRun(const RunOptions& opt) {
 
 }  // namespace
 
+void AddSetOption(CLI::App* cmd, std::vector<std::string>* sets) {
+  cmd->add_option("--set", *sets,
+                  "Override a scenario field, PATH=VALUE with VALUE in YAML syntax, e.g. "
+                  "--set agents[0].position=[-1.5,1.5] --set simulation.dt=0.0005 (repeatable)")
+      ->allow_extra_args(false);  // One value per --set: a later positional is the scenario.
+}
+
 void AddRunCommand(CLI::App& app, int* exit_code) {
   auto opt = std::make_shared<RunOptions>();
   CLI::App* cmd = app.add_subcommand(
       "run", "Simulate a scenario once per filter and write an HDF5 trace with metrics");
   cmd->add_option("scenario", opt->scenario, "Scenario YAML file")->required();
   cmd->add_option("-o,--output", opt->output, "Output HDF5 trace")->required();
-  cmd->add_option("--set", opt->sets,
-                  "Override a scenario field, PATH=VALUE with VALUE in YAML syntax, e.g. "
-                  "--set agents[0].position=[-1.5,1.5] --set simulation.dt=0.0005 (repeatable)")
-      ->allow_extra_args(false);  // One value per --set: a later positional is the scenario.
+  AddSetOption(cmd, &opt->sets);
   cmd->add_option("--filter", opt->filters, "Only run these filters (by name; repeatable)")
       ->allow_extra_args(false);
   cmd->add_option("--record-every", opt->record_every,

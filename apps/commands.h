@@ -4,6 +4,8 @@
 #define SAFEQP_APPS_COMMANDS_H_
 
 #include <CLI/CLI.hpp>
+#include <string>
+#include <vector>
 
 namespace safeqp::app {
 
@@ -17,6 +19,10 @@ void AddReplayCommand(CLI::App& app, int* exit_code);
 void AddSweepCommand(CLI::App& app, int* exit_code);
 void AddBenchCommand(CLI::App& app, int* exit_code);
 void AddCompareCommand(CLI::App& app, int* exit_code);
+
+/// The `--set PATH=VALUE` option (repeatable) of every subcommand that reads a
+/// scenario: overrides applied by LoadScenarioFile before validation.
+void AddSetOption(CLI::App* cmd, std::vector<std::string>* sets);
 
 }  // namespace safeqp::app
 

@@ -192,6 +192,58 @@ TEST_CASE("map of a scenario without a map section is bad input", "[cli]") {
   CHECK(box.Files().empty());
 }
 
+TEST_CASE("qp and map apply --set overrides as an edited scenario file does", "[cli]") {
+  Sandbox box;
+  // Example 2 with three fields changed in the text, against --set on the original.
+  std::string text = ReadText(kExample2);
+  const std::vector<std::pair<std::string, std::string>> edits = {
+      {"position: [0.0, 0.0]", "position: [0.25, -0.75]"},
+      {"delta: 100", "delta: 50"},
+      {"c: 1.0", "c: 2.0"}};
+  for (const auto& [from, to] : edits) {
+    const std::size_t at = text.find(from);
+    REQUIRE(at != std::string::npos);
+    text.replace(at, from.size(), to);
+  }
+  const fs::path edited = box.work() / "edited.yaml";
+  std::ofstream(edited) << text;
+  const std::vector<std::string> sets = {"--set", "agents[0].position=[0.25, -0.75]",
+                                         "--set", "filters[0].delta=50",
+                                         "--set", "safety.alpha_V.c=2.0"};
+  auto with_sets = [&](std::vector<std::string> args) {
+    args.insert(args.end(), sets.begin(), sets.end());
+    return args;
+  };
+  const Result q_edit = box.Run({"qp", edited.string(), "--json"});
+  const Result q_set = box.Run(with_sets({"qp", kExample2, "--json"}));
+  const Result q_orig = box.Run({"qp", kExample2, "--json"});
+  INFO(Show(q_edit) << Show(q_set));
+  CHECK(q_edit.code == 0);
+  CHECK(q_set.code == 0);
+  CHECK(q_set.out == q_edit.out);
+  CHECK(q_orig.out != q_edit.out);
+  const Result m_edit = box.Run({"map", edited.string(), "-o", "M.h5", "--grid", "21", "--json"});
+  const Result m_set =
+      box.Run(with_sets({"map", kExample2, "-o", "M.h5", "--grid", "21", "--json"}));
+  const Result m_orig = box.Run({"map", kExample2, "-o", "M.h5", "--grid", "21", "--json"});
+  INFO(Show(m_edit) << Show(m_set));
+  CHECK(m_edit.code == 0);
+  CHECK(m_set.code == 0);
+  CHECK(m_set.out == m_edit.out);
+  CHECK(m_orig.out != m_edit.out);
+  // A bad value is reported against the --set argument, exit 2.
+  const std::vector<std::vector<std::string>> bad = {
+      {"qp", kExample2, "--set", "filters[0].delta=-1"},
+      {"map", kExample2, "-o", "B.h5", "--set", "filters[0].delta=-1"}};
+  for (const std::vector<std::string>& args : bad) {
+    const Result b = box.Run(args);
+    INFO(Show(b));
+    CHECK(b.code == 2);
+    CHECK_THAT(b.err, Contains("--set filters[0].delta=-1") && Contains("delta"));
+  }
+  CHECK_FALSE(fs::exists(box.work() / "B.h5"));
+}
+
 // --- run ------------------------------------------------------------------------
 
 TEST_CASE("run of Sec. VI-B: RP collides, RPRF does not", "[cli]") {
