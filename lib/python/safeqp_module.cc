@@ -15,16 +15,23 @@
 // reaches a C++ assertion or crashes the interpreter.
 //
 // Thread safety: a Filter is immutable and may be evaluated from several
-// Python threads; simulate releases the GIL while it runs.
+// Python threads; simulate releases the GIL while it runs and stops on Ctrl-C
+// (KeyboardInterrupt).
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <atomic>
+#include <chrono>
 #include <cmath>
+#include <condition_variable>
+#include <exception>
 #include <memory>
+#include <mutex>
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "safeqp/core/safety_filter.h"
@@ -313,12 +320,44 @@ py::dict SimulateRun(const LoadedScenario& sc, const py::object& filter, int rec
   const SimWorld world = s.BuildWorld();
   MemorySink sink;
   RunSummary summary;
+  std::exception_ptr failure;
+  bool interrupted = false;
   {
+    // The run proceeds on a worker thread without the GIL while this thread
+    // checks Python's signals: Ctrl-C stops the run and raises KeyboardInterrupt.
     py::gil_scoped_release release;
     ExecutionOptions exec;
     exec.threads = threads;
-    summary = Simulate(world, f->get(), config, &sink, nullptr, exec);
+    std::atomic<bool> cancel{false};
+    std::mutex mutex;
+    std::condition_variable cv;
+    bool done = false;
+    std::thread worker([&] {
+      try {
+        summary = Simulate(world, f->get(), config, &sink, &cancel, exec);
+      } catch (...) {  // std::bad_alloc of the in-memory trace: MemoryError in Python.
+        failure = std::current_exception();
+      }
+      std::lock_guard<std::mutex> lock(mutex);
+      done = true;
+      cv.notify_one();
+    });
+    for (;;) {
+      {
+        std::unique_lock<std::mutex> lock(mutex);
+        if (cv.wait_for(lock, std::chrono::milliseconds(50), [&] { return done; })) break;
+      }
+      py::gil_scoped_acquire acquire;
+      if (PyErr_CheckSignals() != 0) {
+        interrupted = true;
+        cancel.store(true);
+        break;
+      }
+    }
+    worker.join();
   }
+  if (failure) std::rethrow_exception(failure);
+  if (interrupted) throw py::error_already_set();  // Set by PyErr_CheckSignals.
   const auto frames = static_cast<py::ssize_t>(sink.t.size());
   const py::ssize_t na = sink.info.num_agents, n = sink.info.dim;
   py::dict out;

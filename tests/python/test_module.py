@@ -10,8 +10,10 @@ import glob
 import json
 import math
 import os
+import signal
 import subprocess
 import sys
+import time
 
 import h5py
 import numpy as np
@@ -295,3 +297,28 @@ def test_bad_simulate_arguments_raise(sec6b):
     s3 = safeqp.load_scenario(os.path.join(SCENARIOS, "more", "swarm3d512.yaml"))
     with pytest.raises(ValueError, match="filter: built for dimension 3"):
         safeqp.simulate(sec6b, s3.filters[0])
+
+
+def test_ctrl_c_stops_a_simulation(tmp_path):
+    # A long run (about 10^7 agent-steps) interrupted by SIGINT: KeyboardInterrupt, no crash.
+    script = tmp_path / "long_run.py"
+    script.write_text(
+        "import sys, warnings\n"
+        f"sys.path.insert(0, {os.path.dirname(safeqp.__file__)!r})\n"
+        "warnings.simplefilter('ignore')\n"
+        "import safeqp\n"
+        f"s = safeqp.load_scenario({os.path.join(SCENARIOS, 'more', 'circle32.yaml')!r},\n"
+        "                        set={'simulation.duration': 600})\n"
+        "print('running', flush=True)\n"
+        "safeqp.simulate(s, s.filters[0], record_every=10000)\n"
+        "print('completed', flush=True)\n")
+    p = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
+    assert p.stdout.readline().strip() == "running"
+    time.sleep(0.5)
+    p.send_signal(signal.SIGINT)  # The run takes minutes: it is still running.
+    out, err = p.communicate(timeout=120)
+    assert "completed" not in out
+    # Python exits through SIGINT (-2) or with 1 after an uncaught KeyboardInterrupt.
+    assert p.returncode in (1, -2), err
+    assert err.rstrip().endswith("KeyboardInterrupt") and "safeqp.simulate" in err, err
