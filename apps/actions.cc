@@ -134,7 +134,6 @@ bool RunScenario(const Scenario& s, const std::vector<const FilterParams*>& filt
     *error = out.error();
     return false;
   }
-  WriteTraceHeader(&out, s.name, s.text, s.source_path, names, world);
   SimulationConfig config = s.simulation;
   config.record_every = ResolveRecordEvery(s, static_cast<int>(filters.size()));
   TraceWriterOptions trace;
@@ -147,7 +146,12 @@ bool RunScenario(const Scenario& s, const std::vector<const FilterParams*>& filt
     exec.threads = threads;
     summaries->push_back(Simulate(world, *filter, config, &sink, cancel, exec));
     if (summaries->back().status == "interrupted") break;
+    if (!out.ok()) break;  // The file failed: simulating the other filters is wasted.
   }
+  // Written last, so that `runs` names exactly the run groups the file holds
+  // (an interrupted run has its group, the runs after it have none).
+  names.resize(summaries->size());
+  WriteTraceHeader(&out, s.name, s.text, s.source_path, names, world);
   if (!out.Commit()) {
     *error = out.error();
     return false;

@@ -64,6 +64,7 @@
 #include "common.h"
 #include "safeqp/core/robust_stats.h"
 #include "safeqp/core/version.h"
+#include "safeqp/io/yaml_guard.h"
 #include "safeqp_build_commit.h"
 #include "subprocess.h"
 
@@ -237,7 +238,7 @@ class RemoteRunner final : public Runner {
       return false;
     }
     try {
-      const YAML::Node h = YAML::Load(line);
+      const YAML::Node h = ParseYaml(line).root;
       if (!h.IsMap() || !h["safeqp_bench_worker"]) throw std::runtime_error("no hello");
       info->suite = h["safeqp_bench_worker"].as<int>();
       info->build_json = FlatJson(h["build"]);
@@ -288,7 +289,7 @@ class RemoteRunner final : public Runner {
       return std::nullopt;
     }
     try {
-      YAML::Node n = YAML::Load(line);
+      YAML::Node n = ParseYaml(line).root;
       if (n["error"]) {
         *error = binary_ + ": " + n["error"].as<std::string>();
         return std::nullopt;
@@ -436,13 +437,18 @@ constexpr double kLoadMismatchPerCore = 0.5;
 
 /// Reads a result of `bench -o`; false with *error (bad input).
 bool ReadBaseline(const std::string& path, Baseline* b, std::string* error) {
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const std::exception& e) {
-    *error = path + ": not a safeqp bench result (" + e.what() + ")";
+  std::string text, why;
+  if (!ReadInputText(path, "bench result", &text, &why)) {
+    *error = path + ": " + why;
     return false;
   }
+  const YamlParse parsed = ParseYaml(text);  // Never hangs (io/yaml_guard.h).
+  if (!parsed.ok) {
+    *error = path + ":" + std::to_string(parsed.error_mark.line + 1) +
+             ": not a safeqp bench result (" + parsed.error + ")";
+    return false;
+  }
+  const YAML::Node root = parsed.root;
   if (!root.IsMap() || !root["benchmarks"]) {
     *error = path + ": not a safeqp bench result (no \"benchmarks\")";
     return false;

@@ -10,6 +10,7 @@
 
 #include "commands.h"
 #include "common.h"
+#include "safeqp/io/output_guard.h"
 #include "safeqp/ident/identify.h"
 
 namespace safeqp::app {
@@ -29,6 +30,22 @@ int RunIdentify(const IdentifyCmdOptions& opt) {
   if (!ident::ReadIdentConfig(opt.config, &config, &errors, &warnings)) {
     for (const LoadMessage& w : warnings) std::cerr << w.ToString() << "\n";
     for (const LoadMessage& e : errors) std::cerr << e.ToString() << "\n";
+    return kExitBadInput;
+  }
+  // Before fitting (tens of seconds): the outputs overwrite no input and can be written.
+  std::vector<std::string> inputs = {opt.config, config.data.file};
+  inputs.insert(inputs.end(), config.compare.begin(), config.compare.end());
+  if (!CheckOutput(opt.output, inputs)) return kExitBadInput;
+  if (!opt.report.empty()) {
+    if (opt.report == opt.output || SameFile(opt.report, opt.output)) {
+      std::cerr << "--report " << opt.report << ": is the model file -o; choose another name\n";
+      return kExitBadInput;
+    }
+    if (!CheckOutput(opt.report, inputs, "--report")) return kExitBadInput;
+  }
+  const OutputLock lock(opt.output);
+  if (!lock.ok()) {
+    std::cerr << lock.error() << "\n";
     return kExitBadInput;
   }
   ident::IdentifyReport report;

@@ -8,6 +8,7 @@
 #include "actions.h"
 #include "commands.h"
 #include "common.h"
+#include "safeqp/io/output_guard.h"
 
 namespace safeqp::app {
 
@@ -41,6 +42,12 @@ int RunMap(const MapOptions& opt) {
   std::string error;
   if (!SelectFilters(s, opt.filters, &filters, &error)) {
     std::cerr << opt.scenario << ": " << error << "\n";
+    return kExitBadInput;
+  }
+  if (!CheckOutput(opt.output, ScenarioInputs(opt.scenario, s))) return kExitBadInput;
+  const OutputLock lock(opt.output);
+  if (!lock.ok()) {
+    std::cerr << lock.error() << "\n";
     return kExitBadInput;
   }
   std::vector<MapSummary> maps;

@@ -8,6 +8,7 @@
 
 #include "commands.h"
 #include "common.h"
+#include "safeqp/io/output_guard.h"
 #include "safeqp/ident/replay.h"
 
 namespace safeqp::app {
@@ -34,6 +35,14 @@ int RunReplay(const ReplayCmdOptions& opt) {
       std::cerr << "safeqp replay: " << why << "\n";
       return kExitBadInput;
     }
+  }
+  std::vector<std::string> inputs = {opt.config};
+  inputs.insert(inputs.end(), opt.models.begin(), opt.models.end());
+  if (!CheckOutput(opt.output, inputs)) return kExitBadInput;
+  const OutputLock lock(opt.output);
+  if (!lock.ok()) {
+    std::cerr << lock.error() << "\n";
+    return kExitBadInput;
   }
   std::vector<ident::ReplayModel> models;
   std::vector<ident::PhaseLog> logs;

@@ -24,6 +24,7 @@
 #include "commands.h"
 #include "common.h"
 #include "safeqp/core/thread_pool.h"
+#include "safeqp/io/output_guard.h"
 #include "safeqp/io/run_plan.h"
 #include "safeqp/io/trace_writer.h"
 
@@ -94,6 +95,12 @@ int RunRun(const RunOptions& opt) {
     std::cerr << opt.scenario << ": " << error << "\n";
     return kExitBadInput;
   }
+  if (!CheckOutput(opt.output, ScenarioInputs(opt.scenario, s))) return kExitBadInput;
+  const OutputLock lock(opt.output);
+  if (!lock.ok()) {
+    std::cerr << lock.error() << "\n";
+    return kExitBadInput;
+  }
   // Refuse what cannot fit on the disk or in memory before simulating.
   const RunPlan plan = PlanRun(s, static_cast<int>(filters.size()), opt.output, threads);
   const std::string problem = RunPlanProblem(plan);
@@ -108,12 +115,12 @@ int RunRun(const RunOptions& opt) {
               << "simulation.record_every or --record-every to choose\n";
   }
   g_cancel.store(false);
-  std::signal(SIGINT, OnSignal);
-  std::signal(SIGTERM, OnSignal);
+  const auto previous_int = std::signal(SIGINT, OnSignal);
+  const auto previous_term = std::signal(SIGTERM, OnSignal);
   std::vector<RunSummary> runs;
   const bool written = RunScenario(s, filters, opt.output, &g_cancel, &runs, &error, threads);
-  std::signal(SIGINT, SIG_DFL);
-  std::signal(SIGTERM, SIG_DFL);
+  std::signal(SIGINT, previous_int);
+  std::signal(SIGTERM, previous_term);
   if (!written) {
     std::cerr << error << "\n";
     return kExitRunFailed;

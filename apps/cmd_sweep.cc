@@ -16,10 +16,12 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cerrno>
 #include <cmath>
 #include <condition_variable>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <iostream>
 #include <memory>
@@ -34,6 +36,7 @@
 #include "safeqp/core/sweep.h"
 #include "safeqp/core/thread_pool.h"
 #include "safeqp/io/h5_writer.h"
+#include "safeqp/io/output_guard.h"
 #include "safeqp/io/results_table.h"
 #include "safeqp/io/scenario_loader.h"
 #include "safeqp/io/sweep_loader.h"
@@ -46,6 +49,8 @@ namespace {
 
 std::atomic<bool> g_stop{false};
 extern "C" void OnSweepSignal(int) { g_stop.store(true); }
+/// Set when a --traces file could not be written (reported once, exit 1).
+std::atomic<bool> g_trace_failed{false};
 
 bool ParseShard(const std::string& s, Shard* out, std::string* error) {
   if (s.empty()) return true;
@@ -183,7 +188,9 @@ RunRecord ExecuteRun(const SweepSpec& spec, const std::vector<std::string>& filt
       sink.Record(f);
     }
     sink.End(sum);
-    out.Commit();
+    if (!out.Commit() && !g_trace_failed.exchange(true)) {
+      std::cerr << "--traces: " << out.error() << "\n";
+    }
   }
   FillMetrics(sum, &rec);
   return rec;
@@ -214,11 +221,14 @@ void PrintSummary(const SweepHeader& h, const std::vector<RunRecord>& records) {
   }
 }
 
+/// Writes the table (and CSV); *written false when a file could not be
+/// written (the previous file stays; the caller keeps the journal).
 int Finish(const SweepHeader& h, std::vector<RunRecord>* records, const std::string& output,
-           const std::string& csv, bool complete, bool quiet) {
+           const std::string& csv, bool complete, bool quiet, bool* written = nullptr) {
   std::sort(records->begin(), records->end(),
             [](const RunRecord& a, const RunRecord& b) { return a.run < b.run; });
   std::string error;
+  if (written != nullptr) *written = false;
   if (!WriteResults(output, h, *records, complete, &error)) {
     std::cerr << error << "\n";
     return kExitRunFailed;
@@ -227,6 +237,7 @@ int Finish(const SweepHeader& h, std::vector<RunRecord>* records, const std::str
     std::cerr << error << "\n";
     return kExitRunFailed;
   }
+  if (written != nullptr) *written = true;
   if (!quiet) PrintSummary(h, *records);
   long failed = 0;
   for (const RunRecord& r : *records) failed += r.status != "completed" ? 1 : 0;
@@ -273,6 +284,22 @@ int RunSweep(const SweepOptions& opt) {
   h.sweep_text = spec.text;
   h.base_text = spec.base_text;
   const std::string journal_path = opt.output + ".journal";
+  // The output is no input, its directory is writable, and no other sweep writes it.
+  for (const auto& [option, path] : {std::pair<std::string, std::string>{"-o", opt.output},
+                                     {"--csv", opt.csv}}) {
+    if (path.empty()) continue;
+    const std::string problem =
+        OutputPathProblem(path, {opt.sweep, spec.base_path, journal_path}, option);
+    if (!problem.empty()) {
+      std::cerr << problem << "\n";
+      return kExitBadInput;
+    }
+  }
+  const OutputLock lock(opt.output);
+  if (!lock.ok()) {
+    std::cerr << lock.error() << "\n";
+    return kExitBadInput;
+  }
 
   // A finished sweep is never recomputed.
   std::vector<RunRecord> records;
@@ -294,9 +321,11 @@ int RunSweep(const SweepOptions& opt) {
       return kExitBadInput;
     }
     if (complete) {
-      std::remove(journal_path.c_str());
       if (!opt.quiet) std::cout << opt.output << ": finished sweep, nothing to compute\n";
-      return Finish(h, &records, opt.output, opt.csv, true, opt.quiet);
+      bool written = false;
+      const int code = Finish(h, &records, opt.output, opt.csv, true, opt.quiet, &written);
+      if (written) std::remove(journal_path.c_str());
+      return code;
     }
   }
   // Resume from the journal (its well-formed prefix). A journal without one
@@ -319,17 +348,26 @@ int RunSweep(const SweepOptions& opt) {
     }
     for (RunRecord& r : done) records.push_back(std::move(r));
     if (good < text.size()) {
-      // Drop a torn last line before appending.
-      std::ofstream f(journal_path + ".tmp", std::ios::binary);
+      // Drop a torn last line before appending (the journal itself stays on failure).
+      const std::string tmp = journal_path + ".tmp";
+      std::ofstream f(tmp, std::ios::binary);
       f.write(text.data(), static_cast<std::streamsize>(good));
       f.close();
-      std::rename((journal_path + ".tmp").c_str(), journal_path.c_str());
+      if (!f || std::rename(tmp.c_str(), journal_path.c_str()) != 0) {
+        std::cerr << journal_path << ": cannot drop its torn last line (" << std::strerror(errno)
+                  << "); the journal is kept as it was\n";
+        std::remove(tmp.c_str());
+        return kExitRunFailed;
+      }
     }
   } else {
     std::ofstream f(journal_path, std::ios::binary);
     f << HeaderLine(h) << "\n";
+    f.close();
     if (!f) {
-      std::cerr << journal_path << ": cannot write the journal\n";
+      std::cerr << journal_path << ": cannot write the journal (" << std::strerror(errno)
+                << ")\n";
+      std::remove(journal_path.c_str());  // Holds no run yet.
       return kExitRunFailed;
     }
   }
@@ -364,9 +402,11 @@ int RunSweep(const SweepOptions& opt) {
   std::mutex mu;
   std::condition_variable cv;
   long completed_now = 0;
+  std::string journal_error;  // The first failed journal write; stops the sweep.
   g_stop.store(false);
-  std::signal(SIGINT, OnSweepSignal);
-  std::signal(SIGTERM, OnSweepSignal);
+  g_trace_failed.store(false);
+  const auto previous_int = std::signal(SIGINT, OnSweepSignal);
+  const auto previous_term = std::signal(SIGTERM, OnSweepSignal);
   auto worker = [&]() {
     for (;;) {
       if (g_stop.load()) return;
@@ -376,8 +416,17 @@ int RunSweep(const SweepOptions& opt) {
       if (rec.status == "interrupted") return;  // Not finished: rerun on resume.
       const std::string line = RecordLine(rec) + "\n";
       std::lock_guard<std::mutex> lock(mu);
-      std::fwrite(line.data(), 1, line.size(), journal);
-      std::fflush(journal);
+      if (!journal_error.empty()) return;
+      errno = 0;
+      if (std::fwrite(line.data(), 1, line.size(), journal) != line.size() ||
+          std::fflush(journal) != 0) {
+        // A run not in the journal is not finished: resume recomputes it (a torn line is dropped).
+        journal_error = journal_path + ": cannot append to the journal (" +
+                        std::strerror(errno != 0 ? errno : EIO) + ")";
+        g_stop.store(true);
+        cv.notify_all();
+        return;
+      }
       records.push_back(std::move(rec));
       ++completed_now;
       cv.notify_all();
@@ -405,19 +454,33 @@ int RunSweep(const SweepOptions& opt) {
     }
   }
   for (std::thread& t : pool) t.join();
-  std::fclose(journal);
-  std::signal(SIGINT, SIG_DFL);
-  std::signal(SIGTERM, SIG_DFL);
+  if (std::fclose(journal) != 0 && journal_error.empty()) {
+    journal_error = journal_path + ": cannot write the journal (" + std::strerror(errno) + ")";
+  }
+  std::signal(SIGINT, previous_int);
+  std::signal(SIGTERM, previous_term);
   if (tty) std::fprintf(stderr, "\n");
+  if (!journal_error.empty()) {
+    std::cerr << journal_error << "; " << records.size() << " of " << shard_total
+              << " runs are safe in it; free space and rerun the same command to resume\n";
+    return kExitRunFailed;
+  }
   const bool complete = static_cast<long>(records.size()) == shard_total;
   if (!complete) {
     std::cerr << "interrupted: " << records.size() << " of " << shard_total << " runs are in "
               << journal_path << "; rerun the same command to resume\n";
     return kExitRunFailed;
   }
-  const int code = Finish(h, &records, opt.output, opt.csv, true, opt.quiet);
+  bool written = false;
+  const int code = Finish(h, &records, opt.output, opt.csv, true, opt.quiet, &written);
+  if (!written) {
+    // Every computed run is still in the journal: the same command writes the table again.
+    std::cerr << "the journal " << journal_path << " keeps all " << records.size()
+              << " runs; free space and rerun the same command to write the table\n";
+    return kExitRunFailed;
+  }
   std::remove(journal_path.c_str());
-  return code;
+  return g_trace_failed.load() ? kExitRunFailed : code;
 }
 
 namespace {
@@ -429,6 +492,20 @@ struct MergeOptions {
 };
 
 int RunMerge(const MergeOptions& opt) {
+  for (const auto& [option, path] : {std::pair<std::string, std::string>{"-o", opt.output},
+                                     {"--csv", opt.csv}}) {
+    if (path.empty()) continue;
+    const std::string problem = OutputPathProblem(path, opt.inputs, option);
+    if (!problem.empty()) {
+      std::cerr << problem << "\n";
+      return kExitBadInput;
+    }
+  }
+  const OutputLock lock(opt.output);
+  if (!lock.ok()) {
+    std::cerr << lock.error() << "\n";
+    return kExitBadInput;
+  }
   SweepHeader h;
   std::vector<RunRecord> all;
   std::set<int> shards;

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <iostream>
 
+#include "safeqp/io/output_guard.h"
 #include "safeqp/io/scenario_loader.h"
 
 namespace safeqp::app {
@@ -15,6 +16,22 @@ std::optional<Scenario> LoadOrReport(const std::string& path,
   for (const LoadMessage& e : r.errors) std::cerr << e.ToString() << "\n";
   if (!r.ok()) return std::nullopt;
   return std::move(r.scenario);
+}
+
+std::vector<std::string> ScenarioInputs(const std::string& path, const Scenario& s) {
+  std::vector<std::string> out = {path};
+  for (const AgentSpec& a : s.agents) {
+    if (!a.actuation.model_file.empty()) out.push_back(a.actuation.model_file);
+  }
+  return out;
+}
+
+bool CheckOutput(const std::string& output, const std::vector<std::string>& inputs,
+                 const std::string& option) {
+  const std::string problem = OutputPathProblem(output, inputs, option);
+  if (problem.empty()) return true;
+  std::cerr << problem << "\n";
+  return false;
 }
 
 std::vector<std::string> NeighborNames(const Scenario& s, int agent) {

@@ -23,6 +23,15 @@ constexpr int kExitBadInput = 2;
 std::optional<Scenario> LoadOrReport(const std::string& path,
                                      const std::vector<std::string>& sets = {});
 
+/// The files a loaded scenario was read from: `path` and every actuation
+/// model file its agents name (what an output must never overwrite).
+std::vector<std::string> ScenarioInputs(const std::string& path, const Scenario& s);
+
+/// Prints OutputPathProblem(output, inputs) and returns false when `output`
+/// cannot be written (io/output_guard.h).
+bool CheckOutput(const std::string& output, const std::vector<std::string>& inputs,
+                 const std::string& option = "-o");
+
 /// Names of the neighbours of `agent` in QP row order (other agents, then obstacles).
 std::vector<std::string> NeighborNames(const Scenario& s, int agent);
 

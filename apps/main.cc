@@ -6,8 +6,11 @@
 #include "commands.h"
 #include "common.h"
 #include "safeqp/core/version.h"
+#include "safeqp/io/h5_writer.h"
 
 int main(int argc, char** argv) {
+  // SIGINT/SIGTERM remove the temporary file of an output being written.
+  safeqp::InstallTemporaryCleanup();
   CLI::App app{
       "safeqp: QP-based safety filters (conventional, RP, RPRF) for multi-agent systems "
       "under uncertain actuation dynamics"};

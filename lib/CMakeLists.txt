@@ -35,6 +35,8 @@ add_library(safeqp_io
   safeqp/io/results_table.cc
   safeqp/io/units.cc
   safeqp/io/result_compare.cc
+  safeqp/io/output_guard.cc
+  safeqp/io/yaml_guard.cc
 )
 target_include_directories(safeqp_io PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
   $<BUILD_INTERFACE:${HDF5_INCLUDE_DIRS}>)

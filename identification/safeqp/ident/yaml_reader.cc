@@ -1,5 +1,7 @@
 #include "safeqp/ident/yaml_reader.h"
 
+#include <sys/stat.h>
+
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
@@ -7,6 +9,8 @@
 #include <cstring>
 #include <fstream>
 #include <sstream>
+
+#include "safeqp/io/yaml_guard.h"
 
 namespace safeqp::ident {
 
@@ -51,6 +55,11 @@ YamlValue Child(const YAML::Node& n, const std::string& path, const YamlValue& f
 }  // namespace
 
 bool YamlReader::LoadFile(const std::string& path, YamlValue* root) {
+  struct stat st;
+  if (::stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode)) {
+    Error(0, 0, "", "is a directory, not a YAML file");
+    return false;
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) {
     Error(0, 0, "", "cannot open file (" + std::string(std::strerror(errno)) + ")");
@@ -81,21 +90,21 @@ bool YamlReader::LoadFile(const std::string& path, YamlValue* root) {
 }
 
 bool YamlReader::LoadString(const std::string& text, YamlValue* root) {
-  try {
-    const std::vector<YAML::Node> docs = YAML::LoadAll(text);
-    if (docs.size() > 1) {
-      Error(docs[1].Mark().line + 1, docs[1].Mark().column + 1, "",
-            "the file holds more than one YAML document; expected exactly one");
-      return false;
-    }
-    YAML::Node doc = docs.empty() ? YAML::Node() : docs[0];
-    *root =
-        YamlValue{doc, "", std::max(1, doc.Mark().line + 1), std::max(1, doc.Mark().column + 1)};
-    return true;
-  } catch (const YAML::Exception& e) {
-    Error(e.mark.line + 1, e.mark.column + 1, "", "YAML syntax error: " + e.msg);
+  // Through io/yaml_guard.h: yaml-cpp never returns on some texts (" ,").
+  const YamlParse parsed = ParseYaml(text);
+  if (!parsed.ok) {
+    Error(std::max(1, parsed.error_mark.line + 1), std::max(1, parsed.error_mark.column + 1), "",
+          parsed.error);
     return false;
   }
+  if (parsed.documents.size() > 1) {
+    Error(parsed.documents[1].line + 1, parsed.documents[1].column + 1, "",
+          "the file holds more than one YAML document; expected exactly one");
+    return false;
+  }
+  const YAML::Node doc = parsed.root;
+  *root = YamlValue{doc, "", std::max(1, doc.Mark().line + 1), std::max(1, doc.Mark().column + 1)};
+  return true;
 }
 
 bool YamlReader::Mapping(const YamlValue& v, const std::vector<std::string>& allowed,

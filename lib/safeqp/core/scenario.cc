@@ -21,6 +21,16 @@ void CheckVector(const Eigen::VectorXd& v, int dim, const std::string& path, Pro
   }
 }
 
+/// A finite vector's entries against a documented bound (kMaxCoordinate, kMaxSpeed).
+void CheckBound(const Eigen::VectorXd& v, double bound, const char* unit, const std::string& path,
+                Problems* out) {
+  if (!v.allFinite() || v.size() == 0 || v.cwiseAbs().maxCoeff() <= bound) return;
+  std::ostringstream os;
+  os << "entries must lie within +-" << bound << " " << unit << " (got " << v.cwiseAbs().maxCoeff()
+     << ")";
+  out->push_back({path, os.str()});
+}
+
 /// Every pair (a, b), a < b, of `p` (positions of `dim` <= 3 finite entries)
 /// closer than `reach` > 0, with possibly some farther ones, in lexicographic
 /// order: the pairs the all-pairs loop would visit that can matter, in its
@@ -110,6 +120,18 @@ Problems Scenario::Validate() const {
   PrefixPaths("safety", &sp);
   out.insert(out.end(), sp.begin(), sp.end());
   if (agents.empty()) out.push_back({"agents", "needs at least one agent"});
+  if (agents.size() > kMaxAgents) {
+    // Refused before the per-agent checks: the pair checks alone are O(N log N) but
+    // a simulation step would evaluate up to N (N - 1) neighbour rows.
+    std::ostringstream os;
+    const double n = static_cast<double>(agents.size());
+    os << "has " << agents.size() << " agents, more than the limit of " << kMaxAgents
+       << " (each control update would solve " << agents.size() << " QPs over up to "
+       << n * (n - 1) << " neighbour rows, about " << n * (n - 1) * 8 * dimension / 1e9
+       << " GB of positions per step)";
+    out.push_back({"agents", os.str()});
+    return out;
+  }
   struct Point {
     std::string path;
     const Eigen::VectorXd* p;
@@ -119,7 +141,19 @@ Problems Scenario::Validate() const {
     const std::string base = "agents[" + std::to_string(i) + "]";
     const size_t before = out.size();
     CheckVector(agents[i].position, dimension, base + ".position", &out);
+    CheckBound(agents[i].position, kMaxCoordinate, "m", base + ".position", &out);
     if (out.size() == before) points.push_back({base + ".position", &agents[i].position});
+    const CommandSpec& c = agents[i].command;
+    if (c.velocity.size() == dimension) {
+      CheckBound(c.velocity, kMaxSpeed, "m/s", base + ".command.velocity", &out);
+    }
+    if (c.goal.size() == dimension) {
+      CheckBound(c.goal, kMaxCoordinate, "m", base + ".command.goal", &out);
+    }
+    if (std::isfinite(c.vmax) && std::abs(c.vmax) > kMaxSpeed) {
+      out.push_back({base + ".command.vmax", "must be at most " + std::to_string(static_cast<int>(kMaxSpeed)) +
+                                                 " m/s"});
+    }
     Problems cp = agents[i].command.Validate(dimension);
     PrefixPaths(base + ".command", &cp);
     out.insert(out.end(), cp.begin(), cp.end());
@@ -134,6 +168,7 @@ Problems Scenario::Validate() const {
     out.insert(out.end(), ap.begin(), ap.end());
     if (agents[i].initial_velocity.size() > 0) {
       CheckVector(agents[i].initial_velocity, dimension, base + ".initial_velocity", &out);
+      CheckBound(agents[i].initial_velocity, kMaxSpeed, "m/s", base + ".initial_velocity", &out);
     }
   }
   Problems sim = simulation.Validate();
@@ -146,6 +181,7 @@ Problems Scenario::Validate() const {
     const std::string base = "obstacles[" + std::to_string(i) + "]";
     const size_t before = out.size();
     CheckVector(obstacles[i].position, dimension, base + ".position", &out);
+    CheckBound(obstacles[i].position, kMaxCoordinate, "m", base + ".position", &out);
     if (out.size() == before) points.push_back({base + ".position", &obstacles[i].position});
   }
   // Coinciding positions, and agents closer than D, over every pair (in the

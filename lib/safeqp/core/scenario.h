@@ -65,6 +65,17 @@ struct OutputConfig {
   bool Records(TraceField f) const { return fields[static_cast<int>(f)]; }
 };
 
+/// Most agents of one scenario (10^4): each control update solves one QP per
+/// agent over its neighbours, so a step costs up to N (N - 1) rows.
+constexpr std::size_t kMaxAgents = 10000;
+/// Largest |coordinate| of a position (agents, obstacles, goals), m: far
+/// beyond any scene, and small enough that squared distances stay exact to
+/// well below D.
+constexpr double kMaxCoordinate = 1e6;
+/// Largest |component| of a velocity given in the scenario (command
+/// velocities, initial velocities, vmax), m/s.
+constexpr double kMaxSpeed = 1e3;
+
 /// A whole scenario.
 struct Scenario {
   std::string name;
@@ -85,8 +96,9 @@ struct Scenario {
   bool record_every_auto = false;
   OutputConfig output;
 
-  /// Semantic checks needing the whole scenario: dimensions of every vector,
-  /// finite values, each filter's Validate, positions of agents/obstacles
+  /// Semantic checks needing the whole scenario: at most kMaxAgents agents,
+  /// dimensions of every vector, finite values, positions within
+  /// kMaxCoordinate and velocities within kMaxSpeed, each filter's Validate, positions of agents/obstacles
   /// coinciding (closer than kSingularDistance), map agent index and grid,
   /// output.agents indices (in range, ascending, unique).
   /// Paths are absolute field paths such as "agents[1].position" or

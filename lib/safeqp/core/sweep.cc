@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <random>
 
 #include "safeqp/core/actuation.h"
@@ -18,9 +19,13 @@ std::uint64_t Fnv1a(const std::string& s, std::uint64_t h) {
 }
 
 long SweepSpec::NumPoints() const {
+  // Saturating: a product beyond LONG_MAX is LONG_MAX (the loader refuses it).
   long n = 1;
-  for (const SweepAxis& a : axes) n *= static_cast<long>(a.size());
-  if (random_count > 0) n *= random_count;
+  auto times = [&n](long k) {
+    if (n != 0 && __builtin_mul_overflow(n, k, &n)) n = std::numeric_limits<long>::max();
+  };
+  for (const SweepAxis& a : axes) times(static_cast<long>(a.size()));
+  if (random_count > 0) times(random_count);
   return n;
 }
 

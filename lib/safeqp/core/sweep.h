@@ -46,7 +46,8 @@ struct SweepSpec {
   long random_count = 0;
   std::vector<RandomParam> random;  ///< Sampled per random index, independent per point.
 
-  /// Number of points (product of axis sizes; random_count counts as an axis).
+  /// Number of points (product of axis sizes; random_count counts as an axis),
+  /// saturating at LONG_MAX.
   long NumPoints() const;
   /// Parameter paths in column order (every axis path, then every random path).
   std::vector<std::string> ParameterPaths() const;

@@ -7,6 +7,13 @@
 // Files are created under a temporary name "<path>.tmp-<pid>" and renamed to
 // <path> by Commit(); a writer destroyed without Commit() removes its
 // temporary file, so an interrupted run never leaves a half-written <path>.
+// Nothing lost: the result of every HDF5 call is checked (the first failure
+// is kept, with the system's reason, e.g. "No space left on device"), and
+// Commit() flushes the file, closes it, fsyncs it, then reopens it and reads
+// back every dataset and attribute, comparing a checksum of its bytes with
+// what was written, before the rename; on any failure the temporary file is
+// removed and a previous <path> stays as it was. InstallTemporaryCleanup()
+// removes the temporary files of live writers on SIGINT/SIGTERM too.
 // Errors are reported as strings (HDF5's own error stack is silenced), never
 // thrown. Not thread-safe: one writer per thread, and HDF5 itself is built
 // without thread safety on Debian, so serialise access from several threads.
@@ -68,8 +75,13 @@ class H5Writer {
   /// compress each chunk once.
   void AppendRows(int stream, std::uint64_t rows, const void* data);
 
-  /// Flushes, closes and renames to the final path. Returns false on error.
+  /// Flushes, closes, fsyncs, verifies (reads every dataset and attribute
+  /// back) and renames to the final path. Returns false on error, having
+  /// removed the temporary file.
   bool Commit();
+
+  /// The temporary file's name ("<path>.tmp-<pid>").
+  const std::string& temporary_path() const { return tmp_path_; }
 
  private:
   void WriteRaw(const std::string& path, const std::vector<std::uint64_t>& dims, long type,
@@ -77,21 +89,55 @@ class H5Writer {
   void AttrRaw(const std::string& object, const std::string& name, long type,
                const std::vector<std::uint64_t>& dims, const void* data);
   void Fail(const std::string& what);
+  /// Fails with `what` and HDF5's reason when `status` < 0; returns status >= 0.
+  bool Check(long status, const std::string& what);
+  /// Records the checksum of `bytes` bytes written to `object` (a dataset, or
+  /// "object@name" for an attribute) for Commit()'s verification.
+  void Remember(const std::string& object, const void* data, std::uint64_t bytes);
+  /// Reads every remembered object back from the closed temporary file.
+  bool Verify();
+  /// Closes the file after a failure, so that HDF5 holds no dirty state of it.
+  void Abandon();
 
   struct Stream {
     std::int64_t id;
     std::int64_t type;
     std::vector<std::uint64_t> dims;  // current shape
+    std::string path;
+    std::uint64_t hash;  // FNV-1a of the bytes appended so far
+    std::uint64_t bytes;
   };
   void CloseStreams();
 
+  /// Checksum and size of one written object.
+  struct Written {
+    std::string object;
+    std::uint64_t hash;
+    std::uint64_t bytes;
+  };
+  std::vector<Written> written_;
   std::vector<Stream> streams_;
   std::string path_;
   std::string tmp_path_;
   std::int64_t file_ = -1;
   bool committed_ = false;
+  int slot_ = -1;  // Index in the registry of InstallTemporaryCleanup.
   std::string error_;
 };
+
+/// Installs SIGINT and SIGTERM handlers that remove the temporary file of
+/// every live H5Writer and then end the process the way the signal would
+/// have (default action, re-raised). Commands that handle these signals
+/// themselves restore the previous handler when they are done. Call once,
+/// before any writer is created.
+void InstallTemporaryCleanup();
+
+/// Adds `path` to the files InstallTemporaryCleanup's handler removes (at most
+/// 16 at a time, paths < 4096 bytes); returns a slot for
+/// UnregisterRemoveOnSignal, or -1 when none is free. Thread-safe.
+int RegisterRemoveOnSignal(const std::string& path);
+/// Forgets a slot of RegisterRemoveOnSignal (-1: nothing).
+void UnregisterRemoveOnSignal(int slot);
 
 }  // namespace safeqp
 

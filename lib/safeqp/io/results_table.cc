@@ -4,8 +4,10 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <limits>
 #include <map>
@@ -15,6 +17,7 @@
 #include "safeqp/core/version.h"
 #include "safeqp/io/h5_writer.h"
 #include "safeqp/io/units.h"
+#include "safeqp/io/yaml_guard.h"
 
 namespace safeqp {
 
@@ -113,12 +116,8 @@ bool ParseJournal(const std::string& text, SweepHeader* h, std::vector<RunRecord
     const std::size_t nl = text.find('\n', pos);
     if (nl == std::string::npos) break;  // A torn last line (no newline yet).
     const std::string line = text.substr(pos, nl - pos);
-    YAML::Node n;
-    try {
-      n = YAML::Load(line);
-    } catch (const YAML::Exception&) {
-      break;
-    }
+    // Through the guard: a damaged line must end the parse, never hang it.
+    const YAML::Node n = ParseYaml(line).root;
     if (!n.IsMap()) break;
     try {
       if (!have_header) {
@@ -144,16 +143,22 @@ bool ParseJournal(const std::string& text, SweepHeader* h, std::vector<RunRecord
         r.params = n["params"].as<std::vector<std::string>>();
         r.status = n["status"].as<std::string>();
         r.message = n["message"].as<std::string>();
-        for (auto it = n["numbers"].begin(); it != n["numbers"].end(); ++it) {
-          r.numbers.emplace_back(it->first.as<std::string>(), ToDouble(it->second));
+        // Named nodes: iterators and range-for over a temporary node (n["..."],
+        // it->second) would outlive it.
+        const YAML::Node numbers = n["numbers"], texts = n["texts"], arrays = n["arrays"];
+        for (auto it = numbers.begin(); it != numbers.end(); ++it) {
+          const YAML::Node key = it->first, value = it->second;
+          r.numbers.emplace_back(key.as<std::string>(), ToDouble(value));
         }
-        for (auto it = n["texts"].begin(); it != n["texts"].end(); ++it) {
-          r.texts.emplace_back(it->first.as<std::string>(), it->second.as<std::string>());
+        for (auto it = texts.begin(); it != texts.end(); ++it) {
+          const YAML::Node key = it->first, value = it->second;
+          r.texts.emplace_back(key.as<std::string>(), value.as<std::string>());
         }
-        for (auto it = n["arrays"].begin(); it != n["arrays"].end(); ++it) {
+        for (auto it = arrays.begin(); it != arrays.end(); ++it) {
+          const YAML::Node key = it->first, values = it->second;
           std::vector<double> v;
-          for (const YAML::Node& x : it->second) v.push_back(ToDouble(x));
-          r.arrays.emplace_back(it->first.as<std::string>(), v);
+          for (std::size_t k = 0; k < values.size(); ++k) v.push_back(ToDouble(values[k]));
+          r.arrays.emplace_back(key.as<std::string>(), v);
         }
         records->push_back(std::move(r));
       }
@@ -381,7 +386,8 @@ bool WriteCsv(const std::string& path, const SweepHeader& h, const std::vector<R
   }
   out.close();
   if (!out || std::rename(tmp.c_str(), path.c_str()) != 0) {
-    *error = path + ": cannot write";
+    *error = path + ": cannot write (" + std::strerror(errno) + ")";
+    std::remove(tmp.c_str());  // The previous CSV, if any, stays.
     return false;
   }
   return true;

@@ -14,6 +14,8 @@
 #include <system_error>
 #include <utility>
 
+#include "safeqp/io/yaml_guard.h"
+
 namespace safeqp {
 
 std::string LoadMessage::ToString() const {
@@ -297,38 +299,7 @@ bool ReadTextFile(const std::string& path, const std::string& what, std::string*
 /// consumes (a stray ',' at block level, jbeder/yaml-cpp#1040): every
 /// HandleNextDocument then returns the same empty document again. Such a
 /// document starts where the previous one did, which is how `stuck` detects it.
-class DocumentScanner : public YAML::EventHandler {
- public:
-  /// Scans at most `max_documents` documents of `text`. Throws YAML::ParserException.
-  void Scan(const std::string& text, int max_documents) {
-    std::istringstream in(text);
-    YAML::Parser parser(in);
-    while (static_cast<int>(starts.size()) < max_documents && parser.HandleNextDocument(*this)) {
-      const std::size_t n = starts.size();
-      if (n >= 2 && starts[n - 1].pos == starts[n - 2].pos) {
-        stuck = true;
-        starts.pop_back();
-        return;
-      }
-    }
-  }
-
-  std::vector<YAML::Mark> starts;  ///< Start of each document scanned.
-  bool stuck = false;              ///< A token no document consumes follows starts.back().
-
-  void OnDocumentStart(const YAML::Mark& mark) override { starts.push_back(mark); }
-  void OnDocumentEnd() override {}
-  void OnNull(const YAML::Mark&, YAML::anchor_t) override {}
-  void OnAlias(const YAML::Mark&, YAML::anchor_t) override {}
-  void OnScalar(const YAML::Mark&, const std::string&, YAML::anchor_t,
-                const std::string&) override {}
-  void OnSequenceStart(const YAML::Mark&, const std::string&, YAML::anchor_t,
-                       YAML::EmitterStyle::value) override {}
-  void OnSequenceEnd() override {}
-  void OnMapStart(const YAML::Mark&, const std::string&, YAML::anchor_t,
-                  YAML::EmitterStyle::value) override {}
-  void OnMapEnd() override {}
-};
+using DocumentScanner = YamlDocumentScanner;  // io/yaml_guard.h
 
 /// A node of the document with its field path and location.
 struct Value {
@@ -1149,11 +1120,9 @@ void Loader::ReadModelFile(const Value& v, ActuationSpec* a) {
       if (bad != std::string::npos) {
         sub.Error(LocOfOffset(text, bad), "", NotText(text[bad]));
       } else {
-        try {
-          doc = YAML::Load(text);
-        } catch (const YAML::Exception& e) {
-          sub.Error(ToLoc(e.mark), "", "YAML syntax error: " + e.msg);
-        }
+        YamlParse parsed = ParseYaml(text);
+        if (!parsed.ok) sub.Error(ToLoc(parsed.error_mark), "", parsed.error);
+        doc = parsed.root;
       }
       if (sub.errors_.empty()) {
         Value root{doc, "", ToLoc(doc.Mark()), {}};
@@ -1248,13 +1217,12 @@ bool Loader::ApplyOverrides(YAML::Node root) {
       continue;
     }
     const std::string path = spec.substr(0, eq);
-    YAML::Node value;
-    try {
-      value = YAML::Load(spec.substr(eq + 1));
-    } catch (const YAML::Exception& e) {
-      fail("the value is not valid YAML: " + e.msg);
+    const YamlParse parsed_value = ParseYaml(spec.substr(eq + 1));
+    if (!parsed_value.ok) {
+      fail("the value is not valid YAML: " + parsed_value.error);
       continue;
     }
+    YAML::Node value = parsed_value.root;
     // Split PATH into keys and [indices].
     struct Segment {
       std::string key;
@@ -1275,7 +1243,13 @@ bool Loader::ApplyOverrides(YAML::Node root) {
         }
         segs.push_back({"", idx});
         i = close + 1;
+        // After ']': the end, '[' or '.' and a key (agents[0]position lacks the '.').
+        if (i < path.size() && path[i] != '.' && path[i] != '[') {
+          parsed = false;
+          break;
+        }
         if (i < path.size() && path[i] == '.') ++i;
+        if (i == path.size() && path.back() == '.') parsed = false;
       } else {
         const std::size_t end = path.find_first_of(".[", i);
         const std::string key =
@@ -1283,11 +1257,12 @@ bool Loader::ApplyOverrides(YAML::Node root) {
         if (key.empty()) parsed = false;
         segs.push_back({key, -1});
         i = end == std::string::npos ? path.size() : end + (path[end] == '.' ? 1 : 0);
+        if (i == path.size() && path.back() == '.') parsed = false;  // A trailing '.'.
       }
     }
     if (!parsed || segs.empty()) {
       fail("malformed field path '" + path +
-           "'; write keys joined by '.', indices as [k], e.g. "
+           "'; write keys joined by '.', indices as [k] followed by '.' or '[', e.g. "
            "filters[1].basis.n_p");
       continue;
     }

@@ -5,8 +5,11 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <sstream>
+
+#include "safeqp/io/yaml_guard.h"
 
 namespace safeqp {
 
@@ -18,12 +21,25 @@ std::string Num(double v) {
   return buf;
 }
 
+/// Most errors reported for one sweep file (the rest are counted).
+constexpr std::size_t kMaxSweepErrors = 100;
+/// Most points of one sweep (10^5; each run keeps about 2 kB of record in
+/// memory and in the journal): larger studies are split into several sweeps.
+constexpr long kMaxSweepPoints = 100000;
+/// Most runs (points x filters) of one sweep.
+constexpr long kMaxSweepRuns = 400000;
+constexpr double kRecordBytes = 2048;
+
 class SweepReader {
  public:
   explicit SweepReader(std::string file) : file_(std::move(file)) {}
 
   void Error(const YAML::Node& n, const std::string& path, const std::string& message) {
     const YAML::Mark m = n.Mark();
+    if (errors.size() >= kMaxSweepErrors) {
+      ++more;  // Reported as one "... and N more errors" line.
+      return;
+    }
     errors.push_back({file_, m.line >= 0 ? m.line + 1 : 0, m.column >= 0 ? m.column + 1 : 0, path,
                       message, false});
   }
@@ -139,6 +155,7 @@ class SweepReader {
   }
 
   std::vector<LoadMessage> errors;
+  std::size_t more = 0;  ///< Errors beyond kMaxSweepErrors, not kept.
   /// Where each parameter path was given (for mapping base-scenario errors).
   std::map<std::string, YAML::Mark> path_marks;
 
@@ -147,12 +164,14 @@ class SweepReader {
 };
 
 bool ReadFile(const std::string& path, std::string* text) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) return false;
-  std::ostringstream ss;
-  ss << f.rdbuf();
-  *text = ss.str();
-  return true;
+  std::string why;
+  return ReadInputText(path, "scenario file", text, &why);
+}
+
+std::string Megabytes(double runs) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.0f MB", runs * kRecordBytes / 1e6);
+  return buf;
 }
 
 }  // namespace
@@ -162,23 +181,29 @@ SweepLoadResult LoadSweepFile(const std::string& path) {
   SweepSpec& spec = out.spec;
   spec.source_path = path;
   SweepReader rd(path);
-  if (!ReadFile(path, &spec.text)) {
-    out.errors.push_back({path, 0, 0, "", "cannot open sweep file", false});
+  std::string why;
+  if (!ReadInputText(path, "sweep file", &spec.text, &why)) {
+    out.errors.push_back({path, 0, 0, "", why, false});
     return out;
   }
-  YAML::Node root;
-  try {
-    root = YAML::Load(spec.text);
-  } catch (const YAML::ParserException& e) {
-    out.errors.push_back(
-        {path, e.mark.line + 1, e.mark.column + 1, "", "YAML syntax error: " + e.msg, false});
-    return out;
-  } catch (const YAML::Exception& e) {
-    out.errors.push_back({path, 0, 0, "", std::string("YAML error: ") + e.what(), false});
+  const YamlParse parsed = ParseYaml(spec.text);
+  if (!parsed.ok) {
+    const YAML::Mark& m = parsed.error_mark;
+    out.errors.push_back({path, m.line >= 0 ? m.line + 1 : 0, m.column >= 0 ? m.column + 1 : 0,
+                          "", parsed.error, false});
     return out;
   }
+  const YAML::Node root = parsed.root;
   if (!root || root.IsNull()) {
-    out.errors.push_back({path, 0, 0, "", "empty sweep file", false});
+    out.errors.push_back(
+        {path, 0, 0, "", "empty sweep file (no YAML content, only blank lines or comments)", false});
+    return out;
+  }
+  if (parsed.documents.size() > 1) {
+    const YAML::Mark& m = parsed.documents[1];
+    out.errors.push_back({path, m.line + 1, m.column + 1, "",
+                          "a sweep file holds one YAML document; found a second one (after '---')",
+                          false});
     return out;
   }
   try {
@@ -318,9 +343,26 @@ SweepLoadResult LoadSweepFile(const std::string& path) {
     rd.Error(root, "", std::string("malformed sweep: ") + e.what());
   }
   out.errors = rd.errors;
+  if (rd.more > 0) {
+    out.errors.push_back(
+        {path, 0, 0, "", "... and " + std::to_string(rd.more) + " more errors", false});
+  }
   if (!out.errors.empty()) return out;
-  if (spec.NumPoints() > 100000000) {
-    out.errors.push_back({path, 0, 0, "axes", "more than 10^8 points; split the sweep", false});
+  const long points = spec.NumPoints();  // Saturates at LONG_MAX.
+  if (points > kMaxSweepPoints) {
+    std::string sizes;
+    for (const SweepAxis& a : spec.axes) sizes += (sizes.empty() ? "" : " x ") + std::to_string(a.size());
+    if (spec.random_count > 0) {
+      sizes += (sizes.empty() ? "" : " x ") + std::to_string(spec.random_count) + " random";
+    }
+    out.errors.push_back(
+        {path, 0, 0, "axes",
+         "the sweep has " + (points == std::numeric_limits<long>::max() ? std::string("over 9.2e18")
+                                                                        : std::to_string(points)) +
+             " points (" + sizes + "), more than the limit of " + std::to_string(kMaxSweepPoints) +
+             " (its records alone would need about " + Megabytes(static_cast<double>(points)) +
+             " of memory and journal per filter); split it into several sweeps",
+         false});
     return out;
   }
   // The first point against the base scenario: unknown paths and refused values.
@@ -336,6 +378,18 @@ SweepLoadResult LoadSweepFile(const std::string& path) {
       }
     }
     out.errors.push_back(m);
+  }
+  const long filters = static_cast<long>(
+      spec.filters.empty() ? base.scenario.filters.size() : spec.filters.size());
+  if (out.ok() && points * filters > kMaxSweepRuns) {
+    out.errors.push_back({path, 0, 0, "filters",
+                          "the sweep has " + std::to_string(points) + " points x " +
+                              std::to_string(filters) + " filters = " +
+                              std::to_string(points * filters) + " runs, more than the limit of " +
+                              std::to_string(kMaxSweepRuns) + " (about " +
+                              Megabytes(static_cast<double>(points * filters)) +
+                              " of records); split it into several sweeps",
+                          false});
   }
   if (out.ok()) {
     for (const std::string& f : spec.filters) {
