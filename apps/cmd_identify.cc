@@ -10,8 +10,8 @@
 
 #include "commands.h"
 #include "common.h"
-#include "safeqp/io/output_guard.h"
 #include "safeqp/ident/identify.h"
+#include "safeqp/io/output_guard.h"
 
 namespace safeqp::app {
 

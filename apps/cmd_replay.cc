@@ -8,8 +8,8 @@
 
 #include "commands.h"
 #include "common.h"
-#include "safeqp/io/output_guard.h"
 #include "safeqp/ident/replay.h"
+#include "safeqp/io/output_guard.h"
 
 namespace safeqp::app {
 

@@ -15,8 +15,8 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cerrno>
+#include <chrono>
 #include <cmath>
 #include <condition_variable>
 #include <csignal>
@@ -285,8 +285,8 @@ int RunSweep(const SweepOptions& opt) {
   h.base_text = spec.base_text;
   const std::string journal_path = opt.output + ".journal";
   // The output is no input, its directory is writable, and no other sweep writes it.
-  for (const auto& [option, path] : {std::pair<std::string, std::string>{"-o", opt.output},
-                                     {"--csv", opt.csv}}) {
+  for (const auto& [option, path] :
+       {std::pair<std::string, std::string>{"-o", opt.output}, {"--csv", opt.csv}}) {
     if (path.empty()) continue;
     const std::string problem =
         OutputPathProblem(path, {opt.sweep, spec.base_path, journal_path}, option);
@@ -365,8 +365,7 @@ int RunSweep(const SweepOptions& opt) {
     f << HeaderLine(h) << "\n";
     f.close();
     if (!f) {
-      std::cerr << journal_path << ": cannot write the journal (" << std::strerror(errno)
-                << ")\n";
+      std::cerr << journal_path << ": cannot write the journal (" << std::strerror(errno) << ")\n";
       std::remove(journal_path.c_str());  // Holds no run yet.
       return kExitRunFailed;
     }
@@ -492,8 +491,8 @@ struct MergeOptions {
 };
 
 int RunMerge(const MergeOptions& opt) {
-  for (const auto& [option, path] : {std::pair<std::string, std::string>{"-o", opt.output},
-                                     {"--csv", opt.csv}}) {
+  for (const auto& [option, path] :
+       {std::pair<std::string, std::string>{"-o", opt.output}, {"--csv", opt.csv}}) {
     if (path.empty()) continue;
     const std::string problem = OutputPathProblem(path, opt.inputs, option);
     if (!problem.empty()) {

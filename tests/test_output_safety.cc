@@ -88,8 +88,8 @@ bool Skipped(const Tmpfs& disk) {
 // `upto`; `previous` is the content `out` holds before each attempt ("" none).
 void EveryFreeSize(const Sandbox& box, const Tmpfs& disk, const fs::path& disk_dir,
                    const std::vector<std::string>& args, const std::string& out,
-                   const std::string& reference, const std::string& previous,
-                   std::uintmax_t upto, bool allow_plan_refusal) {
+                   const std::string& reference, const std::string& previous, std::uintmax_t upto,
+                   bool allow_plan_refusal) {
   int failed = 0, succeeded = 0;
   for (std::uintmax_t free_bytes = 0; free_bytes <= upto; free_bytes += kPage) {
     INFO("free bytes " << free_bytes);
@@ -197,8 +197,7 @@ TEST_CASE("sweep on a full disk keeps every finished run: the same command compl
   CHECK(failed > 0);
 }
 
-TEST_CASE("A second writer of the same output is refused while the first holds the lock",
-          "[cli]") {
+TEST_CASE("A second writer of the same output is refused while the first holds the lock", "[cli]") {
   Sandbox box;
   const std::string scene = CopyScene(box);
   const fs::path lock = box.work() / "out.h5.lock";
@@ -268,10 +267,9 @@ TEST_CASE("SIGINT during run keeps a trace whose runs attribute names only group
   Sandbox box;
   const std::string scene = CopyScene(box);
   // Two filters, a long run: the signal arrives during the first.
-  const pid_t pid =
-      Start(box.work(), {"run", scene, "-o", "out.h5", "--set", "simulation.duration=1000",
-                         "--set", "simulation.dt=0.001", "--set",
-                         "filters[1]={name: rp2, type: rp, delta: 50}"});
+  const pid_t pid = Start(
+      box.work(), {"run", scene, "-o", "out.h5", "--set", "simulation.duration=1000", "--set",
+                   "simulation.dt=0.001", "--set", "filters[1]={name: rp2, type: rp, delta: 50}"});
   REQUIRE(pid > 0);
   std::this_thread::sleep_for(std::chrono::milliseconds(700));
   ::kill(pid, SIGINT);

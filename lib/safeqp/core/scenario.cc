@@ -126,8 +126,8 @@ Problems Scenario::Validate() const {
     std::ostringstream os;
     const double n = static_cast<double>(agents.size());
     os << "has " << agents.size() << " agents, more than the limit of " << kMaxAgents
-       << " (each control update would solve " << agents.size() << " QPs over up to "
-       << n * (n - 1) << " neighbour rows, about " << n * (n - 1) * 8 * dimension / 1e9
+       << " (each control update would solve " << agents.size() << " QPs over up to " << n * (n - 1)
+       << " neighbour rows, about " << n * (n - 1) * 8 * dimension / 1e9
        << " GB of positions per step)";
     out.push_back({"agents", os.str()});
     return out;
@@ -151,8 +151,8 @@ Problems Scenario::Validate() const {
       CheckBound(c.goal, kMaxCoordinate, "m", base + ".command.goal", &out);
     }
     if (std::isfinite(c.vmax) && std::abs(c.vmax) > kMaxSpeed) {
-      out.push_back({base + ".command.vmax", "must be at most " + std::to_string(static_cast<int>(kMaxSpeed)) +
-                                                 " m/s"});
+      out.push_back({base + ".command.vmax",
+                     "must be at most " + std::to_string(static_cast<int>(kMaxSpeed)) + " m/s"});
     }
     Problems cp = agents[i].command.Validate(dimension);
     PrefixPaths(base + ".command", &cp);

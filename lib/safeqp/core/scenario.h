@@ -98,8 +98,8 @@ struct Scenario {
 
   /// Semantic checks needing the whole scenario: at most kMaxAgents agents,
   /// dimensions of every vector, finite values, positions within
-  /// kMaxCoordinate and velocities within kMaxSpeed, each filter's Validate, positions of agents/obstacles
-  /// coinciding (closer than kSingularDistance), map agent index and grid,
+  /// kMaxCoordinate and velocities within kMaxSpeed, each filter's Validate, positions of
+  /// agents/obstacles coinciding (closer than kSingularDistance), map agent index and grid,
   /// output.agents indices (in range, ascending, unique).
   /// Paths are absolute field paths such as "agents[1].position" or
   /// "filters[0].basis.n_p".

@@ -75,8 +75,8 @@ std::string Hdf5Reason(int saved_errno) {
     const std::size_t at = d.find(key);
     if (at == std::string::npos) continue;
     const std::size_t end = d.find('\'', at + key.size());
-    return d.substr(at + key.size(), end == std::string::npos ? std::string::npos
-                                                              : end - at - key.size());
+    return d.substr(at + key.size(),
+                    end == std::string::npos ? std::string::npos : end - at - key.size());
   }
   if (saved_errno != 0) return std::strerror(saved_errno);
   return descs.empty() ? "HDF5 error" : descs.back();
@@ -354,8 +354,7 @@ int H5Writer::OpenStream(const std::string& path, Type type,
   }
   hid_t set = -1;
   if (made) {
-    set = H5Dcreate2(file_, path.c_str(), NativeType(type), space, H5P_DEFAULT, plist,
-                     H5P_DEFAULT);
+    set = H5Dcreate2(file_, path.c_str(), NativeType(type), space, H5P_DEFAULT, plist, H5P_DEFAULT);
     made = Check(set, "cannot create dataset " + path);
   }
   if (plist >= 0) Check(H5Pclose(plist), "cannot close the layout of " + path);
@@ -383,9 +382,9 @@ void H5Writer::AppendRows(int stream, std::uint64_t rows, const void* data) {
   if (!Check(fspace, "cannot select rows of dataset " + s.path)) return;
   const hid_t mspace = H5Screate_simple(static_cast<int>(count.size()), count.data(), nullptr);
   if (Check(mspace, "cannot describe rows of dataset " + s.path) &&
-      Check(H5Sselect_hyperslab(fspace, H5S_SELECT_SET, start.data(), nullptr, count.data(),
-                                nullptr),
-            "cannot select rows of dataset " + s.path) &&
+      Check(
+          H5Sselect_hyperslab(fspace, H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr),
+          "cannot select rows of dataset " + s.path) &&
       Check(H5Dwrite(s.id, s.type, mspace, fspace, H5P_DEFAULT, data),
             "cannot write dataset " + s.path)) {
     std::uint64_t elems = 1;
@@ -430,7 +429,9 @@ bool HashDataset(hid_t set, std::uint64_t* hash, std::uint64_t* bytes) {
     for (int k = 1; k < rank; ++k) row *= dims[k];
     const std::uint64_t n0 = rank == 0 ? 1 : dims[0];
     const std::uint64_t step =
-        rank == 0 ? 1 : std::max<std::uint64_t>(1, (std::uint64_t{8} << 20) / std::max<std::uint64_t>(row, 1));
+        rank == 0 ? 1
+                  : std::max<std::uint64_t>(
+                        1, (std::uint64_t{8} << 20) / std::max<std::uint64_t>(row, 1));
     std::vector<unsigned char> buf;
     for (std::uint64_t first = 0; good && first < n0 && row > 0; first += step) {
       const std::uint64_t rows = std::min(step, n0 - first);

@@ -189,14 +189,15 @@ SweepLoadResult LoadSweepFile(const std::string& path) {
   const YamlParse parsed = ParseYaml(spec.text);
   if (!parsed.ok) {
     const YAML::Mark& m = parsed.error_mark;
-    out.errors.push_back({path, m.line >= 0 ? m.line + 1 : 0, m.column >= 0 ? m.column + 1 : 0,
-                          "", parsed.error, false});
+    out.errors.push_back({path, m.line >= 0 ? m.line + 1 : 0, m.column >= 0 ? m.column + 1 : 0, "",
+                          parsed.error, false});
     return out;
   }
   const YAML::Node root = parsed.root;
   if (!root || root.IsNull()) {
-    out.errors.push_back(
-        {path, 0, 0, "", "empty sweep file (no YAML content, only blank lines or comments)", false});
+    out.errors.push_back({path, 0, 0, "",
+                          "empty sweep file (no YAML content, only blank lines or comments)",
+                          false});
     return out;
   }
   if (parsed.documents.size() > 1) {
@@ -351,14 +352,16 @@ SweepLoadResult LoadSweepFile(const std::string& path) {
   const long points = spec.NumPoints();  // Saturates at LONG_MAX.
   if (points > kMaxSweepPoints) {
     std::string sizes;
-    for (const SweepAxis& a : spec.axes) sizes += (sizes.empty() ? "" : " x ") + std::to_string(a.size());
+    for (const SweepAxis& a : spec.axes)
+      sizes += (sizes.empty() ? "" : " x ") + std::to_string(a.size());
     if (spec.random_count > 0) {
       sizes += (sizes.empty() ? "" : " x ") + std::to_string(spec.random_count) + " random";
     }
     out.errors.push_back(
         {path, 0, 0, "axes",
-         "the sweep has " + (points == std::numeric_limits<long>::max() ? std::string("over 9.2e18")
-                                                                        : std::to_string(points)) +
+         "the sweep has " +
+             (points == std::numeric_limits<long>::max() ? std::string("over 9.2e18")
+                                                         : std::to_string(points)) +
              " points (" + sizes + "), more than the limit of " + std::to_string(kMaxSweepPoints) +
              " (its records alone would need about " + Megabytes(static_cast<double>(points)) +
              " of memory and journal per filter); split it into several sweeps",
@@ -379,15 +382,15 @@ SweepLoadResult LoadSweepFile(const std::string& path) {
     }
     out.errors.push_back(m);
   }
-  const long filters = static_cast<long>(
-      spec.filters.empty() ? base.scenario.filters.size() : spec.filters.size());
+  const long filters =
+      static_cast<long>(spec.filters.empty() ? base.scenario.filters.size() : spec.filters.size());
   if (out.ok() && points * filters > kMaxSweepRuns) {
     out.errors.push_back({path, 0, 0, "filters",
                           "the sweep has " + std::to_string(points) + " points x " +
-                              std::to_string(filters) + " filters = " +
-                              std::to_string(points * filters) + " runs, more than the limit of " +
-                              std::to_string(kMaxSweepRuns) + " (about " +
-                              Megabytes(static_cast<double>(points * filters)) +
+                              std::to_string(filters) +
+                              " filters = " + std::to_string(points * filters) +
+                              " runs, more than the limit of " + std::to_string(kMaxSweepRuns) +
+                              " (about " + Megabytes(static_cast<double>(points * filters)) +
                               " of records); split it into several sweeps",
                           false});
   }
