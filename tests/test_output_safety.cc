@@ -89,9 +89,14 @@ bool Skipped(const Tmpfs& disk) {
 void EveryFreeSize(const Sandbox& box, const Tmpfs& disk, const fs::path& disk_dir,
                    const std::vector<std::string>& args, const std::string& out,
                    const std::string& reference, const std::string& previous, std::uintmax_t upto,
-                   bool allow_plan_refusal) {
+                   bool allow_plan_refusal, std::uintmax_t roomy = 0) {
   int failed = 0, succeeded = 0;
+  std::vector<std::uintmax_t> sizes;
   for (std::uintmax_t free_bytes = 0; free_bytes <= upto; free_bytes += kPage) {
+    sizes.push_back(free_bytes);
+  }
+  if (roomy > 0) sizes.push_back(roomy);
+  for (const std::uintmax_t free_bytes : sizes) {
     INFO("free bytes " << free_bytes);
     for (const auto& e : fs::directory_iterator(disk_dir)) {
       if (e.path().filename() != "filler") fs::remove_all(e.path());
@@ -148,10 +153,12 @@ TEST_CASE("run on a full disk: exit 1 (or refused before simulating), the previo
   REQUIRE(ref.code == 0);
   const std::string reference = ReadText(box.work() / "ref.h5");
   const fs::path dir = box.work() / "disk";
-  const Tmpfs disk(dir, 1 << 20);
+  // `run` refuses before simulating a trace that may not fit (up to one
+  // chunk per dataset: 10 MiB here), so only a roomy disk lets it write.
+  const Tmpfs disk(dir, 12 << 20);
   if (Skipped(disk)) return;
   EveryFreeSize(box, disk, dir, {"run", scene, "-o", (dir / "out.h5").string()}, "out.h5",
-                reference, "previous trace\n", reference.size() + 4 * kPage, true);
+                reference, "previous trace\n", reference.size() + 4 * kPage, true, 11 << 20);
 }
 
 TEST_CASE("sweep on a full disk keeps every finished run: the same command completes the table",

@@ -88,6 +88,10 @@ int RegisterRemoveOnSignal(const std::string& path) { return Register(path); }
 void UnregisterRemoveOnSignal(int slot) { Unregister(slot); }
 
 void InstallTemporaryCleanup() {
+  // HDF5's exit-time cleanup closes every id still open, and crashes on a file
+  // whose close failed (a full disk): each writer closes its own objects, so
+  // the cleanup has nothing else to do. Only effective before any other HDF5 call.
+  H5dont_atexit();
   std::signal(SIGINT, RemoveTemporariesAndDie);
   std::signal(SIGTERM, RemoveTemporariesAndDie);
 }
@@ -99,15 +103,19 @@ H5Writer::H5Writer(const std::string& path)
   errno = 0;
   const hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
   if (!Check(fapl, "cannot create a file access list")) return;
-  if (Check(H5Pset_libver_bounds(fapl, H5F_LIBVER_V18, H5F_LIBVER_V18), "cannot set the format")) {
+  const hid_t fcpl = H5Pcreate(H5P_FILE_CREATE);
+  if (Check(fcpl, "cannot create a file creation list") &&
+      Check(H5Pset_obj_track_times(fcpl, false), "cannot set the root group's times") &&
+      Check(H5Pset_libver_bounds(fapl, H5F_LIBVER_V18, H5F_LIBVER_V18), "cannot set the format")) {
     errno = 0;
-    file_ = H5Fcreate(tmp_path_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
+    file_ = H5Fcreate(tmp_path_.c_str(), H5F_ACC_TRUNC, fcpl, fapl);
     if (file_ < 0) {
       const int e = errno;
       H5Eclear2(H5E_DEFAULT);
       Fail("cannot create " + tmp_path_ + " (" + std::strerror(e != 0 ? e : EIO) + ")");
     }
   }
+  if (fcpl >= 0) H5Pclose(fcpl);
   H5Pclose(fapl);
 }
 
@@ -139,28 +147,26 @@ void H5Writer::Abandon() {
     if (s.id >= 0) H5Dclose(s.id);
     s.id = -1;
   }
-  if (file_ >= 0) {
-    // A failed close (a full disk) leaves the file open in HDF5 with data it
-    // could not write; closing every object of it and the file again lets
-    // the library shut down without touching it.
-    for (int attempt = 0; attempt < 3 && H5Iis_valid(file_) > 0; ++attempt) {
-      const ssize_t n = H5Fget_obj_count(file_, H5F_OBJ_ALL & ~H5F_OBJ_FILE);
-      if (n > 0) {
-        std::vector<hid_t> ids(static_cast<std::size_t>(n));
-        H5Fget_obj_ids(file_, H5F_OBJ_ALL & ~H5F_OBJ_FILE, ids.size(), ids.data());
-        for (hid_t id : ids) H5Idec_ref(id);
-      }
-      H5Fclose(file_);
-    }
-    H5Eclear2(H5E_DEFAULT);
-    file_ = -1;
-  }
+  // Closed at most once: after a failed H5Fclose (a full disk) HDF5 keeps the
+  // id but has freed part of the file's state, so a second close (or the
+  // library's own exit-time cleanup, which InstallTemporaryCleanup turns off)
+  // would crash.
+  if (file_ >= 0) H5Fclose(file_);
+  file_ = -1;
+  H5Eclear2(H5E_DEFAULT);
 }
 
 void H5Writer::Group(const std::string& path) {
   if (!ok()) return;
   errno = 0;
-  const hid_t g = H5Gcreate2(file_, path.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  const hid_t gcpl = H5Pcreate(H5P_GROUP_CREATE);
+  if (!Check(gcpl, "cannot create group " + path) ||
+      !Check(H5Pset_obj_track_times(gcpl, false), "cannot create group " + path)) {
+    if (gcpl >= 0) H5Pclose(gcpl);
+    return;
+  }
+  const hid_t g = H5Gcreate2(file_, path.c_str(), H5P_DEFAULT, gcpl, H5P_DEFAULT);
+  H5Pclose(gcpl);
   if (!Check(g, "cannot create group " + path)) return;
   Check(H5Gclose(g), "cannot close group " + path);
 }
@@ -172,8 +178,16 @@ void H5Writer::WriteRaw(const std::string& path, const std::vector<std::uint64_t
   errno = 0;
   const hid_t space = H5Screate_simple(static_cast<int>(d.size()), d.data(), nullptr);
   if (!Check(space, "cannot describe dataset " + path)) return;
+  const hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
+  if (!Check(dcpl, "cannot create dataset " + path) ||
+      !Check(H5Pset_obj_track_times(dcpl, false), "cannot create dataset " + path)) {
+    if (dcpl >= 0) H5Pclose(dcpl);
+    H5Sclose(space);
+    return;
+  }
   const hid_t set = H5Dcreate2(file_, path.c_str(), static_cast<hid_t>(type), space, H5P_DEFAULT,
-                               H5P_DEFAULT, H5P_DEFAULT);
+                               dcpl, H5P_DEFAULT);
+  H5Pclose(dcpl);
   hsize_t count = 1;
   for (hsize_t x : d) count *= x;
   if (Check(set, "cannot create dataset " + path)) {
@@ -343,6 +357,7 @@ int H5Writer::OpenStream(const std::string& path, Type type,
   if (!Check(space, "cannot describe dataset " + path)) return -1;
   const hid_t plist = H5Pcreate(H5P_DATASET_CREATE);
   bool made = Check(plist, "cannot create the layout of " + path) &&
+              Check(H5Pset_obj_track_times(plist, false), "cannot create dataset " + path) &&
               Check(H5Pset_chunk(plist, static_cast<int>(cdims.size()), cdims.data()),
                     "cannot set the chunks of " + path);
   if (made && deflate_level > 0) {
@@ -519,7 +534,8 @@ bool H5Writer::Commit() {
   if (ok()) {
     errno = 0;
     const herr_t closed = H5Fclose(file_);
-    if (Check(closed, "cannot close " + tmp_path_)) file_ = -1;
+    file_ = -1;  // Even when the close failed: never closed twice (see Abandon).
+    Check(closed, "cannot close " + tmp_path_);
   }
   if (ok()) {
     // The data on the device before the name: a crash never leaves a renamed, empty file.

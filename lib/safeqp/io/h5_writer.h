@@ -1,12 +1,12 @@
 // Minimal HDF5 writer for safeqp outputs (C API, RAII).
 //
-// Files use the HDF5 1.8 file format (H5Pset_libver_bounds V18..V18): it
-// stores attributes of any size (dense attribute storage; the 1.6 default
-// limits an object's attributes to 64 KiB, too little for the scenario text
-// of a crowd), and every HDF5 >= 1.8 reads it (h5py on Debian 12: 1.10.8).
-// Files are created under a temporary name "<path>.tmp-<pid>" and renamed to
-// <path> by Commit(); a writer destroyed without Commit() removes its
-// temporary file, so an interrupted run never leaves a half-written <path>.
+// Objects carry no modification times (H5Pset_obj_track_times off), so the
+// same content gives the same bytes. Files use the HDF5 1.8 file format
+// (H5Pset_libver_bounds V18..V18): it stores attributes of any size (dense attribute storage;
+// the 1.6 default limits an object's attributes to 64 KiB, too little for the scenario text of a
+// crowd), and every HDF5 >= 1.8 reads it (h5py on Debian 12: 1.10.8). Files are created under a
+// temporary name "<path>.tmp-<pid>" and renamed to <path> by Commit(); a writer destroyed without
+// Commit() removes its temporary file, so an interrupted run never leaves a half-written <path>.
 // Nothing lost: the result of every HDF5 call is checked (the first failure
 // is kept, with the system's reason, e.g. "No space left on device"), and
 // Commit() flushes the file, closes it, fsyncs it, then reopens it and reads
@@ -128,8 +128,9 @@ class H5Writer {
 /// Installs SIGINT and SIGTERM handlers that remove the temporary file of
 /// every live H5Writer and then end the process the way the signal would
 /// have (default action, re-raised). Commands that handle these signals
-/// themselves restore the previous handler when they are done. Call once,
-/// before any writer is created.
+/// themselves restore the previous handler when they are done. Also turns off
+/// HDF5's exit-time cleanup (H5dont_atexit), which crashes on a file whose
+/// close failed. Call once, first thing in main(), before any HDF5 call.
 void InstallTemporaryCleanup();
 
 /// Adds `path` to the files InstallTemporaryCleanup's handler removes (at most

@@ -129,8 +129,11 @@ class SweepReader {
         !Integer(r[2], rp + "[2]", &count)) {
       return false;
     }
-    if (count < 1 || count > 1000000) {
-      Error(r[2], rp + "[2]", "number of points must be in [1, 10^6] (an empty axis has no runs)");
+    if (count < 1 || count > kMaxSweepPoints) {
+      Error(r[2], rp + "[2]",
+            "number of points must be in [1, " + std::to_string(kMaxSweepPoints) +
+                "] (an empty axis has no runs; a sweep has at most " +
+                std::to_string(kMaxSweepPoints) + " points)");
       return false;
     }
     if (log && (a <= 0 || b <= 0)) {
