@@ -213,6 +213,10 @@ SweepLoadResult LoadSweepFile(const std::string& path) {
   try {
     if (!rd.Keys(root, "", {"base", "seed", "filters", "axes", "random", "description"})) {
       out.errors = rd.errors;
+      if (rd.more > 0) {
+        out.errors.push_back(
+            {path, 0, 0, "", "... and " + std::to_string(rd.more) + " more errors", false});
+      }
       return out;
     }
     if (!root["base"] || !root["base"].IsScalar()) {
