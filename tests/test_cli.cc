@@ -274,23 +274,24 @@ TEST_CASE("run --set simulation.dt=-1 exits 2, reported against the --set", "[cl
   CHECK(box.Files().empty());
 }
 
-TEST_CASE("An unwritable output path exits 1 with a clear message", "[cli]") {
+TEST_CASE("An unwritable output path exits 2 before any work, with a clear message", "[cli]") {
   Sandbox box;
   const std::string target = "/nonexistent/dir/x.h5";
   const Result run = box.Run({"run", kSec6b, "-o", target, "--set", "simulation.duration=0.1"});
   INFO(Show(run));
-  CHECK(run.code == 1);
-  CHECK_THAT(run.err, Contains(target) && Contains("No such file or directory"));
+  CHECK(run.code == 2);
+  CHECK_THAT(run.err, Contains(target) && Contains("directory /nonexistent/dir does not exist") &&
+                          Contains("No such file or directory"));
   const Result map = box.Run({"map", kExample2, "-o", target, "--grid", "11"});
   INFO(Show(map));
-  CHECK(map.code == 1);
+  CHECK(map.code == 2);
   CHECK_THAT(map.err, Contains(target) && Contains("No such file or directory"));
-  // An existing directory where the file should go: the rename fails.
+  // An existing directory where the file should go.
   fs::create_directory(box.work() / "taken.h5");
   const Result dir = box.Run({"map", kExample2, "-o", "taken.h5", "--grid", "11"});
   INFO(Show(dir));
-  CHECK(dir.code == 1);
-  CHECK_THAT(dir.err, Contains("taken.h5"));
+  CHECK(dir.code == 2);
+  CHECK_THAT(dir.err, Contains("-o taken.h5: is a directory"));
   CHECK(box.Files() == std::set<std::string>{"taken.h5"});
   CHECK(fs::is_empty(box.work() / "taken.h5"));
 }

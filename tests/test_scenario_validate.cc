@@ -56,9 +56,12 @@ Problems ReferencePositionProblems(const Scenario& s) {
   return out;
 }
 
+// Problems of the pair checks (coinciding, closer than D); the bound on
+// coordinates (kMaxCoordinate) is checked on its own.
 Problems PositionProblems(const Scenario& s) {
   Problems out;
   for (const Problem& p : s.Validate()) {
+    if (p.message.rfind("entries must lie within", 0) == 0) continue;
     if (p.path.size() > 9 && p.path.compare(p.path.size() - 9, 9, ".position") == 0) {
       out.push_back(p);
     }
@@ -176,6 +179,12 @@ TEST_CASE("Positions too far out for cell indices are still compared pairwise", 
         "is 0.5 m from agents[1].position, inside the safety distance D = 0.6 (agents must "
         "start at least D from every agent and obstacle)");
   CheckSameAsReference(s);
+  // And such positions are beyond the documented bound.
+  int beyond = 0;
+  for (const Problem& p : s.Validate()) {
+    if (p.message == "entries must lie within +-1e+06 m (got 3e+17)") ++beyond;
+  }
+  CHECK(beyond == 2);
 }
 
 TEST_CASE("A duplicate position among 10^4 agents is reported at the later agent's line",

@@ -141,8 +141,8 @@ Problems Scenario::Validate() const {
     const std::string base = "agents[" + std::to_string(i) + "]";
     const size_t before = out.size();
     CheckVector(agents[i].position, dimension, base + ".position", &out);
-    CheckBound(agents[i].position, kMaxCoordinate, "m", base + ".position", &out);
     if (out.size() == before) points.push_back({base + ".position", &agents[i].position});
+    CheckBound(agents[i].position, kMaxCoordinate, "m", base + ".position", &out);
     const CommandSpec& c = agents[i].command;
     if (c.velocity.size() == dimension) {
       CheckBound(c.velocity, kMaxSpeed, "m/s", base + ".command.velocity", &out);
@@ -181,8 +181,8 @@ Problems Scenario::Validate() const {
     const std::string base = "obstacles[" + std::to_string(i) + "]";
     const size_t before = out.size();
     CheckVector(obstacles[i].position, dimension, base + ".position", &out);
-    CheckBound(obstacles[i].position, kMaxCoordinate, "m", base + ".position", &out);
     if (out.size() == before) points.push_back({base + ".position", &obstacles[i].position});
+    CheckBound(obstacles[i].position, kMaxCoordinate, "m", base + ".position", &out);
   }
   // Coinciding positions, and agents closer than D, over every pair (in the
   // order of a loop over a < b) but examining only pairs of nearby cells.
