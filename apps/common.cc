@@ -7,6 +7,7 @@
 #include <iostream>
 #include <system_error>
 
+#include "safeqp/io/output_guard.h"
 #include "safeqp/io/scenario_loader.h"
 
 #ifndef SAFEQP_DATA_DIR_FROM_BIN
@@ -49,6 +50,22 @@ std::string DataDir() {
   }
 #endif
   return installed.string();
+}
+
+std::vector<std::string> ScenarioInputs(const std::string& path, const Scenario& s) {
+  std::vector<std::string> out = {path};
+  for (const AgentSpec& a : s.agents) {
+    if (!a.actuation.model_file.empty()) out.push_back(a.actuation.model_file);
+  }
+  return out;
+}
+
+bool CheckOutput(const std::string& output, const std::vector<std::string>& inputs,
+                 const std::string& option) {
+  const std::string problem = OutputPathProblem(output, inputs, option);
+  if (problem.empty()) return true;
+  std::cerr << problem << "\n";
+  return false;
 }
 
 std::vector<std::string> NeighborNames(const Scenario& s, int agent) {
