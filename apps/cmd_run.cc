@@ -56,11 +56,21 @@ void PrintText(const Scenario& s, const RunSummary& r) {
   std::cout << "\n  max |dv*|/dt_control " << r.max_vstar_rate << " m/s^2 (dt_control "
             << r.dt_control << " s), max |v - v*| " << r.max_tracking_error
             << " m/s, mean |v* - v^c| " << r.mean_command_deviation << " m/s\n";
+  std::cout << "  liveness: ";
+  if (r.goal_agents > 0) {
+    std::cout << "goal reached by " << r.reached_goal << " of " << r.goal_agents << ", ";
+  }
+  std::cout << "deadlocked " << r.deadlocked_agents << " (" << r.deadlocked_at_end
+            << " to the end), braked " << r.braked_agents << " of " << s.agents.size() << "\n";
   for (size_t i = 0; i < s.agents.size() && i < r.agent_max_vstar_rate.size(); ++i) {
     std::cout << "  " << s.agents[i].name << ": max |dv*|/dt " << r.agent_max_vstar_rate[i]
               << ", TV(v*) " << r.vstar_total_variation[i] << ", stall " << r.stall_time[i] << " s";
     if (!std::isnan(r.braking_time[i])) std::cout << ", braking from t = " << r.braking_time[i];
     if (!std::isnan(r.time_to_goal[i])) std::cout << ", goal at t = " << r.time_to_goal[i];
+    if (i < r.deadlock_start.size() && !std::isnan(r.deadlock_start[i])) {
+      std::cout << ", deadlocked from t = " << r.deadlock_start[i] << " (" << r.deadlock_time[i]
+                << " s)";
+    }
     std::cout << "\n";
   }
   std::cout << "  QP: " << r.qp_evaluations << " evaluations, mean " << r.qp_mean_iterations

@@ -192,10 +192,12 @@ RunRecord ExecuteRun(const SweepSpec& spec, const std::vector<std::string>& filt
 void PrintSummary(const SweepHeader& h, const std::vector<RunRecord>& records) {
   std::cout
       << "per filter: runs, completed, collision rate, min_distance [min q05 median q95 max], "
-         "max_vstar_rate [median q95 max]\n";
+         "max_vstar_rate [median q95 max], goals reached (of agents with goals), deadlocked "
+         "agents, mean deadlock time per run (s)\n";
   for (std::size_t f = 0; f < h.filters.size(); ++f) {
     std::vector<double> md, rate;
     long runs = 0, done = 0, coll = 0;
+    double goals = 0, goal_agents = 0, deadlocked = 0, deadlock_time = 0;
     for (const RunRecord& r : records) {
       if (r.filter != static_cast<int>(f)) continue;
       ++runs;
@@ -205,12 +207,27 @@ void PrintSummary(const SweepHeader& h, const std::vector<RunRecord>& records) {
         if (x.first == "min_distance") md.push_back(x.second);
         if (x.first == "max_vstar_rate") rate.push_back(x.second);
         if (x.first == "collision" && x.second > 0.5) ++coll;
+        if (x.first == "reached_goal") goals += x.second;
+        if (x.first == "goal_agents") goal_agents += x.second;
+        if (x.first == "deadlocked_agents") deadlocked += x.second;
+      }
+      for (const auto& a : r.arrays) {
+        if (a.first != "deadlock_time") continue;
+        for (double t : a.second) deadlock_time += t;
       }
     }
     std::printf("  %-12s %6ld %6ld  %5.1f %%  [%.4g %.4g %.4g %.4g %.4g]  [%.4g %.4g %.4g]\n",
                 h.filters[f].c_str(), runs, done, done ? 100.0 * coll / done : 0.0, Quantile(md, 0),
                 Quantile(md, 0.05), Quantile(md, 0.5), Quantile(md, 0.95), Quantile(md, 1),
                 Quantile(rate, 0.5), Quantile(rate, 0.95), Quantile(rate, 1));
+    if (goal_agents > 0) {
+      std::printf("  %-12s goals %.0f / %.0f (%.1f %%)", "", goals, goal_agents,
+                  100.0 * goals / goal_agents);
+    } else {
+      std::printf("  %-12s goals -", "");
+    }
+    std::printf(", deadlocked %.0f, deadlock time %.3g s\n", deadlocked,
+                done ? deadlock_time / done : 0.0);
   }
 }
 

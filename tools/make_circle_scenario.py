@@ -4,11 +4,18 @@ points, with a few static obstacles in the way (scenarios/more/circle*.yaml).
 
 usage: tools/make_circle_scenario.py N RADIUS [--obstacles K] [--duration T] > scenarios/more/circleN.yaml
        tools/make_circle_scenario.py N --spacing S --flow [--obstacles 0] [--duration T] > ...
+       ... [--release RAMP] [--deadlock-breaking RULE] [--dt-control DT]
 
 --spacing S chooses RADIUS so that neighbours start S m apart (chord
 2 RADIUS sin(pi / N) = S). --flow writes one line per agent (flow style), the
 form for large N. Without --flow and --spacing the output is the original
 block-style form of circle8.yaml and circle32.yaml.
+
+--release RAMP adds a third filter, rprf_release: RPRF whose braking is released
+when the reshaped set is non-empty again (braking: {release: when_feasible, ramp:
+RAMP}). --deadlock-breaking RULE (right_hand, perturb) sets
+simulation.deadlock_breaking for every agent. --dt-control sets the control period
+(default: dt = 1 ms).
 """
 import argparse
 import math
@@ -54,6 +61,10 @@ def main():
     ap.add_argument("--vmax", type=float, default=1.0)
     ap.add_argument("--flow", action="store_true", help="one line per agent")
     ap.add_argument("--name", help="scenario name (default circleN)")
+    ap.add_argument("--release", type=float, metavar="RAMP",
+                    help="add the filter rprf_release (braking released, ramp RAMP s)")
+    ap.add_argument("--deadlock-breaking", choices=["right_hand", "perturb"])
+    ap.add_argument("--dt-control", type=float, default=0.001)
     a = ap.parse_args()
     if (a.radius is None) == (a.spacing is None):
         ap.error("give exactly one of RADIUS and --spacing")
@@ -61,10 +72,18 @@ def main():
         ap.error("N must be >= 2")
     if a.spacing is not None:
         a.radius = a.spacing / (2 * math.sin(math.pi / a.n))
-    legacy = not a.flow and a.spacing is None and a.vmax == 1.0 and a.name is None
+    legacy = (not a.flow and a.spacing is None and a.vmax == 1.0 and a.name is None
+              and a.release is None and a.deadlock_breaking is None and a.dt_control == 0.001)
     name = a.name or f"circle{a.n}"
     command = "tools/make_circle_scenario.py " + " ".join(sys.argv[1:])
     print(legacy_header(a) if legacy else flow_header(a, command))
+    if a.release is not None or a.deadlock_breaking:
+        print("# Liveness (beyond the paper): "
+              + (f"rprf_release leaves braking when the reshaped set is non-empty again "
+                 f"(ramp {a.release:g} s); " if a.release is not None else "")
+              + (f"every command breaks deadlocks with the {a.deadlock_breaking} rule; "
+                 if a.deadlock_breaking else "")
+              + f"control period {a.dt_control:g} s.")
     around = f"around {a.obstacles} obstacles" if a.obstacles else "(no obstacles)"
     print(f"""name: {name}
 description: {a.n} quadrotors swapping antipodes {around}
@@ -101,8 +120,19 @@ safety:
     delta: 100
     basis: {{type: polygon, n_p: 11}}
     c_K: 1
+    c_P: 1""")
+    if a.release is not None:
+        print(f"""  - name: rprf_release
+    type: rprf
+    delta: 100
+    basis: {{type: polygon, n_p: 11}}
+    c_K: 1
     c_P: 1
-simulation: {{dt: 0.001, dt_control: 0.001, duration: {duration}}}""")
+    braking: {{release: when_feasible, ramp: {a.release:g}}}""")
+    breaking = (f", deadlock_breaking: {{rule: {a.deadlock_breaking}}}"
+                if a.deadlock_breaking else "")
+    dtc = "0.001" if legacy else f"{a.dt_control:g}"
+    print(f"simulation: {{dt: 0.001, dt_control: {dtc}, duration: {duration}{breaking}}}")
 
 
 if __name__ == "__main__":

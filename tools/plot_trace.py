@@ -7,7 +7,9 @@ PREFIX_trajectories.png  one panel per run: with obstacles, a zoom on them showi
     each obstacle's D-disc (grey: the agent's centre must stay outside) and D_s
     circle (dashed), the paths inside the zoom, start (o) and goal (*) markers, the
     closest approach (min distance, a line to the partner) and the first collision
-    (red x and line to the partner); an inset shows the whole paths when they leave
+    (red x and line to the partner), every colliding pair (red line at its first
+    frame closer than D), deadlocked (red square) and braked (black X) agents at
+    their final position, goals reached in the title; an inset shows the whole paths when they leave
     the zoom. Without obstacles the panel spans the paths and agents are drawn as
     D/2-discs (two discs touching = distance D) at the closest approach. 3-D scenes
     are drawn in 3-D (mplot3d) with obstacles at their (x, y, z) and their D-spheres.
@@ -44,6 +46,7 @@ import trace_common as tc  # noqa: E402
 COLORS = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown"]
 MAX_TRAILS = 200   # agents whose paths are drawn (evenly chosen beyond)
 MAX_POINTS = 4000  # points per drawn line
+MAX_COLLISION_PAIRS = 100  # colliding pairs drawn
 
 
 def clean(x):
@@ -87,7 +90,42 @@ class Run:
         self.record_every = int(tc.number(g, "record_every", 1))
         self.dt = tc.number(g, "dt")
         self.p = g["p"][...] if "p" in g else None
+        # Liveness per recorded agent (run_metrics.h): deadlock start, braking time.
+        self.deadlock = self.recorded(tc.per_agent(g, "deadlock_start"))
+        self.braking = self.recorded(tc.per_agent(g, "braking_times"))
+        self.reached = tc.number(g, "reached_goal")
+        self.goal_agents = tc.number(g, "goal_agents")
         self.obstacles, self.obstacle_names = obstacles, obstacle_names
+
+    def recorded(self, values):
+        if values is None:
+            return None
+        return np.array([values[i] if i < len(values) else math.nan for i in self.indices])
+
+    def collision_pairs(self, obstacles, most=MAX_COLLISION_PAIRS):
+        """Every pair closer than D in the recorded frames, at its first such frame:
+        [(i, j or None, obstacle k or None, frame)], agent-agent then agent-obstacle,
+        at most `most` (frames decimated to MAX_POINTS)."""
+        if self.p is None or not math.isfinite(self.D):
+            return []
+        out, seen = [], set()
+        for k in tc.decimate(len(self.t), MAX_POINTS):
+            x = self.p[k]
+            d = np.linalg.norm(x[:, None, :] - x[None, :, :], axis=2)
+            ii, jj = np.nonzero(np.triu(d < self.D, 1))
+            for i, j in zip(ii, jj):
+                if (i, j) not in seen:
+                    seen.add((i, j))
+                    out.append((int(i), int(j), None, int(k)))
+            if len(obstacles):
+                do = np.linalg.norm(x[:, None, :] - obstacles[None, :, :x.shape[1]], axis=2)
+                for i, o in zip(*np.nonzero(do < self.D)):
+                    if (i, -1 - o) not in seen:
+                        seen.add((i, -1 - o))
+                        out.append((int(i), None, int(o), int(k)))
+            if len(out) >= most:
+                break
+        return out[:most]
 
     def partner_position(self, kind, name, k):
         if kind == "obstacle":
@@ -158,7 +196,54 @@ def title_of(r):
         t += f"\nCOLLISION at t = {r.coll_time:.3f} s ({r.coll_pair})"
     if r.status != "completed":
         t += f" [{r.status}]"
+    live = []
+    if math.isfinite(r.goal_agents) and r.goal_agents > 0 and math.isfinite(r.reached):
+        live.append(f"goals {int(r.reached)}/{int(r.goal_agents)}")
+    if r.deadlock is not None:
+        live.append(f"deadlocked {int(np.sum(np.isfinite(r.deadlock)))}")
+    if r.braking is not None:
+        live.append(f"braked {int(np.sum(np.isfinite(r.braking)))}")
+    if live:
+        t += "\n" + ", ".join(live) + f" of {len(r.agents)} recorded agents"
     return t
+
+
+def mark_liveness(ax, r, obstacles, json_run, three_d=False):
+    """Deadlocked (red square) and braked (black X) agents at their final position;
+    every colliding pair joined by a red line at its first colliding frame."""
+    if r.p is None:
+        return
+    last = r.p[-1]
+    for values, marker, color, label, key in (
+            (r.deadlock, "s", "red", "deadlocked", "deadlocked_agents"),
+            (r.braking, "X", "k", "braked", "braked_agents")):
+        if values is None:
+            continue
+        idx = np.nonzero(np.isfinite(values))[0]
+        json_run[key] = [r.agents[i] for i in idx]
+        if len(idx) == 0:
+            continue
+        pts = last[idx]
+        if three_d:
+            ax.scatter(pts[:, 0], pts[:, 1], pts[:, 2], marker=marker, s=30, facecolors="none",
+                       edgecolors=color, label=f"{label} ({len(idx)}, final position)")
+        else:
+            ax.plot(pts[:, 0], pts[:, 1], marker, ms=7, mfc="none", mec=color, mew=1.2, ls="none",
+                    label=f"{label} ({len(idx)}, final position)")
+    pairs = r.collision_pairs(obstacles)
+    json_run["collision_pairs"] = [
+        [r.agents[i], r.agents[j] if j is not None else "obstacle " + (
+            r.obstacle_names[o] if o < len(r.obstacle_names) else str(o)), clean(r.t[k])]
+        for i, j, o, k in pairs]
+    for n, (i, j, o, k) in enumerate(pairs):
+        a = r.p[k, i]
+        b = r.p[k, j] if j is not None else obstacles[o]
+        seg = np.stack([a, b])
+        lab = f"colliding pairs ({len(pairs)})" if n == 0 else None
+        if three_d:
+            ax.plot(*seg.T, color="red", lw=1.2, label=lab)
+        else:
+            ax.plot(seg[:, 0], seg[:, 1], color="red", lw=1.2, label=lab)
 
 
 def plot_trajectories_2d(runs, obstacles, goal_map, refs, prefix, out_json, dim):
@@ -201,6 +286,7 @@ def plot_trajectories_2d(runs, obstacles, goal_map, refs, prefix, out_json, dim)
                                         color=COLORS[i], lw=1,
                                         label=f"D/2-discs at t = {r.t[k]:.2f} s" if i == 0 else None))
         mark_events(ax, r, jr)
+        mark_liveness(ax, r, obstacles, jr)
         ax.set_aspect("equal")
         if box is not None:
             ax.set_xlim(box[0][0], box[1][0])
@@ -258,6 +344,7 @@ def plot_trajectories_3d(runs, obstacles, goal_map, prefix, out_json):
             if len(obstacles) <= 20:
                 sphere(ax, o, r.D, color="0.5")
         mark_events(ax, r, out_json[r.name], three_d=True)
+        mark_liveness(ax, r, obstacles, out_json[r.name], three_d=True)
         ax.set_title(title_of(r) + (f"\n{len(drawn_agents(n))} of {n} agents drawn"
                                     if len(drawn_agents(n)) < n else ""), fontsize=8)
         ax.set_xlabel("x (m)")

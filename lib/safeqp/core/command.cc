@@ -1,6 +1,10 @@
 #include "safeqp/core/command.h"
 
+#include <algorithm>
 #include <cmath>
+#include <string>
+
+#include "safeqp/core/actuation.h"
 
 namespace safeqp {
 
@@ -174,6 +178,65 @@ bool CommandSpec::AtGoal(const double* p) const {
   double d2 = 0.0;
   for (int a = 0; a < goal.size(); ++a) d2 += (p[a] - goal[a]) * (p[a] - goal[a]);
   return std::sqrt(d2) <= tolerance;
+}
+
+const char* ToString(DeadlockBreaking::Rule r) {
+  switch (r) {
+    case DeadlockBreaking::Rule::kNone:
+      return "none";
+    case DeadlockBreaking::Rule::kRightHand:
+      return "right_hand";
+    case DeadlockBreaking::Rule::kPerturb:
+      return "perturb";
+  }
+  return "unknown";
+}
+
+Problems DeadlockBreaking::Validate() const {
+  Problems out;
+  if (!(angle > 0.0 && angle < kTwoPi / 2)) {
+    out.push_back({"angle", "must be in (0, pi) rad (got " + std::to_string(angle) + ")"});
+  }
+  CheckPositive(after, "after", &out);
+  CheckPositive(hold, "hold", &out);
+  if (!(fraction > 0.0 && fraction < 1.0)) {
+    out.push_back({"fraction", "must be in (0, 1) (got " + std::to_string(fraction) + ")"});
+  }
+  return out;
+}
+
+void ApplyDeadlockBreaking(const DeadlockBreaking& b, int dim, double dt_control,
+                           std::uint64_t seed, int agent, const double* v_star_prev,
+                           BreakingState* st, double* v) {
+  if (b.rule == DeadlockBreaking::Rule::kNone) return;
+  if (st->left == 0) {
+    double vs2 = 0.0, vc2 = 0.0;
+    for (int a = 0; a < dim; ++a) {
+      vs2 += v_star_prev[a] * v_star_prev[a];
+      vc2 += v[a] * v[a];
+    }
+    const bool stuck = vc2 > 0.0 && std::sqrt(vs2) < b.fraction * std::sqrt(vc2);
+    st->stuck = stuck ? st->stuck + 1 : 0;
+    // `after` and `hold` in whole control updates (the 1e-9 absorbs rounding).
+    const long after = std::max(1L, static_cast<long>(std::ceil(b.after / dt_control - 1e-9)));
+    if (st->stuck < after) return;
+    ++st->episodes;
+    st->stuck = 0;
+    st->left = std::max(1L, std::lround(b.hold / dt_control));
+    if (b.rule == DeadlockBreaking::Rule::kRightHand) {
+      st->theta = -b.angle;
+    } else {
+      const std::uint64_t x = MixSeed(MixSeed(seed + static_cast<std::uint64_t>(agent)) +
+                                      static_cast<std::uint64_t>(st->episodes));
+      const double u = static_cast<double>(x >> 11) * 0x1.0p-53;  // [0, 1)
+      st->theta = (2.0 * u - 1.0) * b.angle;
+    }
+  }
+  --st->left;
+  const double c = std::cos(st->theta), s = std::sin(st->theta);
+  const double x = v[0], y = v[1];
+  v[0] = c * x - s * y;
+  v[1] = s * x + c * y;
 }
 
 }  // namespace safeqp

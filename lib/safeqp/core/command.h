@@ -9,10 +9,24 @@
 //     waypoints:  piecewise-linear through (t_k, p_k), held before t_0 and after t_last
 //   goto_goal     v^c = -k (p - goal), scaled down to |v^c| <= vmax; the agent
 //                 has reached the goal when |p - goal| <= tolerance
+//
+// Deadlock breaking (beyond the paper; simulation.deadlock_breaking, every
+// agent): the command's v^c is modified before the safety filter sees it,
+// the filter itself is untouched. At each control update, with v*_prev the
+// agent's v* of the previous update, the agent is stuck when
+// |v*_prev| < fraction |v^c|. After ceil(after / dt_control) consecutive stuck
+// updates an episode starts: for round(hold / dt_control) updates (at least
+// one each) v^c is rotated by an angle theta (in 3-D about the z axis, the
+// x-y components), then the stuck count restarts from 0:
+//   right_hand  theta = -angle (clockwise: every agent veers to its right)
+//   perturb     theta uniform in [-angle, angle], drawn per episode from
+//               MixSeed(MixSeed(seed + agent index) + episode number)
+// Both are reproducible from the simulation seed; |v^c| is unchanged.
 #ifndef SAFEQP_CORE_COMMAND_H_
 #define SAFEQP_CORE_COMMAND_H_
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -52,6 +66,34 @@ struct CommandSpec {
   bool AtGoal(const double* p) const;
   bool HasGoal() const { return type == Type::kGotoGoal; }
 };
+
+/// The deadlock-breaking rule applied to every agent's command (file comment).
+/// Plain value type; rule none (the default) leaves v^c as the command gives it.
+struct DeadlockBreaking {
+  enum class Rule { kNone, kRightHand, kPerturb };
+  Rule rule = Rule::kNone;
+  double angle = 0.7853981633974483;  ///< rad; in (0, pi).
+  double after = 0.5;                 ///< s of stuck updates before an episode; > 0.
+  double hold = 1.0;                  ///< s an episode lasts; > 0.
+  double fraction = 0.05;             ///< |v*| < fraction |v^c| is stuck; in (0, 1).
+  /// Paths "rule", "angle", ... relative to deadlock_breaking.
+  Problems Validate() const;
+};
+const char* ToString(DeadlockBreaking::Rule r);
+
+/// Per-agent state of deadlock breaking (carried between control updates).
+struct BreakingState {
+  long stuck = 0;      ///< Consecutive stuck updates.
+  long left = 0;       ///< Updates left of the current episode (0: none).
+  double theta = 0.0;  ///< Rotation of the current episode, rad.
+  long episodes = 0;
+};
+
+/// Applies `b` to agent `agent`'s command v (dim entries, in place) at a control
+/// update of period dt_control, with v*_prev the agent's previous v*. No allocation.
+void ApplyDeadlockBreaking(const DeadlockBreaking& b, int dim, double dt_control,
+                           std::uint64_t seed, int agent, const double* v_star_prev,
+                           BreakingState* state, double* v);
 
 const char* ToString(CommandSpec::Type t);
 const char* ToString(CommandSpec::Reference r);

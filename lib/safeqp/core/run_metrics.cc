@@ -26,7 +26,13 @@ RunMetrics::RunMetrics(const SimWorld& world, double dt_control, RunSummary* sum
   s.time_to_goal.assign(na_, kNaN);
   s.first_collision_time = kNaN;
   s.min_distance = kInf;
+  s.deadlock_start.assign(na_, kNaN);
+  s.deadlock_time.assign(na_, 0.0);
   prev_v_star_.assign(static_cast<size_t>(na_) * n_, 0.0);
+  deadlock_updates_ = std::max(1L, static_cast<long>(std::ceil(kDeadlockTime / dtc_ - 1e-9)));
+  stuck_.assign(na_, 0);
+  stuck_run_.assign(na_, 0);
+  stuck_since_.assign(na_, kNaN);
 }
 
 double RunMetrics::Threshold(bool recorded) const {
@@ -67,7 +73,11 @@ void RunMetrics::OnControl(double t, const double* v_star, const double* v_c,
     }
     deviation_sum_ += std::sqrt(dev2);
     if (vc2 > 0.0 && std::sqrt(vs2) < 0.05 * std::sqrt(vc2)) s.stall_time[i] += dtc_;
+    stuck_[i] = vc2 > 0.0 && std::sqrt(vs2) < kDeadlockFraction * std::sqrt(vc2) &&
+                status[i] != static_cast<std::int8_t>(FilterStatus::kBraking);
   }
+  control_pending_ = true;
+  control_t_ = t;
   std::copy(v_star, v_star + static_cast<size_t>(na_) * n, prev_v_star_.begin());
   ++updates_;
 }
@@ -95,10 +105,24 @@ double RunMetrics::OnStep(double t, const double* p, const double* v, const doub
       }
     }
     const CommandSpec& c = world_.agents[i].command;
-    if (c.HasGoal() && std::isnan(s.time_to_goal[i]) && c.AtGoal(&p[i * n])) {
-      s.time_to_goal[i] = t;
+    const bool at_goal = c.HasGoal() && c.AtGoal(&p[i * n]);
+    if (at_goal && std::isnan(s.time_to_goal[i])) s.time_to_goal[i] = t;
+    if (control_pending_) {
+      if (stuck_[i] && !at_goal) {
+        if (stuck_run_[i] == 0) stuck_since_[i] = control_t_;
+        ++stuck_run_[i];
+        if (stuck_run_[i] == deadlock_updates_) {
+          if (std::isnan(s.deadlock_start[i])) s.deadlock_start[i] = stuck_since_[i];
+          s.deadlock_time[i] += deadlock_updates_ * dtc_;
+        } else if (stuck_run_[i] > deadlock_updates_) {
+          s.deadlock_time[i] += dtc_;
+        }
+      } else {
+        stuck_run_[i] = 0;
+      }
     }
   }
+  control_pending_ = false;
   if (pi < 0) return kNaN;
   const double step_min = std::sqrt(best2);
   if (step_min < s.min_distance) {
@@ -121,6 +145,13 @@ void RunMetrics::Finish(const double* p) {
       s.qp_evaluations > 0 ? static_cast<double>(iterations_sum_) / s.qp_evaluations : 0.0;
   s.mean_command_deviation = updates_ > 0 && na_ > 0 ? deviation_sum_ / (updates_ * na_) : 0.0;
   for (double r : s.agent_max_vstar_rate) s.max_vstar_rate = std::max(s.max_vstar_rate, r);
+  for (int i = 0; i < na_; ++i) {
+    s.deadlocked_agents += !std::isnan(s.deadlock_start[i]);
+    s.deadlocked_at_end += stuck_run_[i] >= deadlock_updates_;
+    s.braked_agents += !std::isnan(s.braking_time[i]);
+    s.goal_agents += world_.agents[i].command.HasGoal();
+    s.reached_goal += !std::isnan(s.time_to_goal[i]);
+  }
   if (!std::isfinite(s.min_distance)) s.min_distance = kNaN;
 }
 

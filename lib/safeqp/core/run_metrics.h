@@ -18,6 +18,17 @@
 // the first in (i, j) order among those at the minimum, i < j, as a brute-force
 // double loop over pairs finds it.
 //
+// Liveness. At a control update t_k agent i is *stuck* when
+//   |v^c_i| > 0, |v*_i| < kDeadlockFraction |v^c_i|, its filter status is not
+//   braking, and it is not at its goal (goto_goal commands; others have none);
+// the test runs in the OnStep that follows OnControl at the same t_k, on the
+// positions p(t_k). A stretch of consecutive stuck updates lasting at least
+// kDeadlockTime (ceil(kDeadlockTime / dt_control) updates) is a deadlock:
+// deadlock_start is the first such stretch's first t_k, deadlock_time sums
+// the stretches' lengths (updates x dt_control), deadlocked_at_end counts the
+// agents whose deadlock lasts to the last update. Braked agents (v* = 0 by the
+// braking rule) are counted apart, in braked_agents.
+//
 // Thread safety: none (one observer per run, driven by one thread).
 #ifndef SAFEQP_CORE_RUN_METRICS_H_
 #define SAFEQP_CORE_RUN_METRICS_H_
@@ -28,6 +39,11 @@
 #include "safeqp/core/simulator.h"
 
 namespace safeqp {
+
+/// |v*| below this fraction of |v^c| counts as stuck (SPEC section 6's stall fraction).
+constexpr double kDeadlockFraction = 0.05;
+/// A stuck stretch at least this long is a deadlock, s.
+constexpr double kDeadlockTime = 1.0;
 
 class RunMetrics {
  public:
@@ -65,6 +81,12 @@ class RunMetrics {
   double deviation_sum_ = 0.0;
   long iterations_sum_ = 0;
   std::vector<double> prev_v_star_;
+  long deadlock_updates_;            // ceil(kDeadlockTime / dt_control)
+  bool control_pending_ = false;     // OnControl ran at this step's t
+  double control_t_ = 0.0;           // its t_k
+  std::vector<char> stuck_;          // per agent: stuck by v*, v^c, status at t_k
+  std::vector<long> stuck_run_;      // per agent: consecutive stuck updates
+  std::vector<double> stuck_since_;  // per agent: t of the stretch's first update
 };
 
 }  // namespace safeqp

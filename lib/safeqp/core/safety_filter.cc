@@ -47,6 +47,16 @@ const char* ToString(BasisType t) {
   return "unknown";
 }
 
+const char* ToString(BrakingRelease r) {
+  switch (r) {
+    case BrakingRelease::kLatch:
+      return "latch";
+    case BrakingRelease::kWhenFeasible:
+      return "when_feasible";
+  }
+  return "unknown";
+}
+
 namespace {
 std::string Num(double v) {
   std::ostringstream os;
@@ -90,6 +100,18 @@ Problems FilterParams::Validate(int dim) const {
   }
   if (!std::isfinite(c_K) || c_K <= 0) {
     out.push_back({"c_K", "must be a finite number > 0 (got " + Num(c_K) + ")"});
+  }
+  if (!std::isfinite(braking.ramp) || braking.ramp <= 0) {
+    out.push_back(
+        {"braking.ramp", "must be a finite number > 0 (s; got " + Num(braking.ramp) + ")"});
+  }
+  if (!std::isfinite(braking.margin) || braking.margin < 0) {
+    out.push_back(
+        {"braking.margin", "must be a finite number >= 0 (m/s; got " + Num(braking.margin) + ")"});
+  }
+  if (braking.release != BrakingRelease::kLatch &&
+      (!std::isfinite(braking.control_period) || braking.control_period <= 0)) {
+    out.push_back({"braking.release", "needs the control period (simulation.dt_control) > 0"});
   }
   bool basis_ok = true;
   switch (basis) {
@@ -341,6 +363,7 @@ class RprfFilter final : public SafetyFilter {
     if (sing >= 0) {
       out->status = FilterStatus::kSingular;
       out->singular_neighbor = sing;
+      Release(false, state, ws, out);
       return;
     }
     double q[kMaxQpVars];
@@ -352,6 +375,7 @@ class RprfFilter final : public SafetyFilter {
       for (int a = 0; a < n; ++a) out->v_star[a] = v_c[a];
       out->d = delta;
       ws->rows = 0;
+      Release(false, state, ws, out);
       return;
     }
     const double cp = params_.c_P / delta;
@@ -429,13 +453,62 @@ class RprfFilter final : public SafetyFilter {
     state->warm = r.active;
     if (brake) {
       out->status = FilterStatus::kBraking;
-      state->braked = true;
+      state->braked = params_.braking.release == BrakingRelease::kLatch;
+      Release(true, state, ws, out);
       return;
     }
     out->status = FilterStatus::kOk;
     for (int a = 0; a < n; ++a) out->v_star[a] = r.x[a];
     out->d = std::min(d, delta);  // d > 0 here; the solver meets d <= delta to ~1e-14.
     out->active = r.active;
+    Release(true, state, ws, out);
+  }
+
+  // The release policy (file comment) on the answer in *out; `reshaped`: ws
+  // holds a^r of this evaluation (false: no neighbour, or singular).
+  void Release(bool reshaped, FilterState* state, FilterWorkspace* ws, FilterResult* out) const {
+    const BrakingPolicy& b = params_.braking;
+    if (b.release == BrakingRelease::kLatch) return;
+    if (out->status == FilterStatus::kBraking) {
+      state->held = true;
+      state->ramp = 0.0;
+      return;
+    }
+    if (out->status != FilterStatus::kOk) {  // singular, solver failure: v* = 0
+      state->ramp = 0.0;
+      return;
+    }
+    if (state->held) {
+      if (reshaped && !HasMargin(ws)) {
+        const int iterations = out->iterations;
+        SetZero(dim_, out);
+        out->iterations = iterations;
+        out->status = FilterStatus::kBraking;
+        return;
+      }
+      state->held = false;
+      state->ramp = 0.0;
+    }
+    if (state->ramp >= 1.0) return;
+    state->ramp = std::min(1.0, state->ramp + b.control_period / b.ramp);
+    const double s = state->ramp;
+    for (int a = 0; a < dim_; ++a) out->v_star[a] *= s;
+    out->d *= s;
+  }
+
+  // Is {w : A^r w <= -(a^r + margin / delta)} non-empty (a^r in ws->a_r)?
+  // Projection of 0 onto it in units of its largest right-hand side, as the
+  // braking decision decides P_w.
+  bool HasMargin(FilterWorkspace* ws) const {
+    const double shift = params_.braking.margin / params_.delta;
+    double scale = 0.0;
+    for (int k = 0; k < n_p_; ++k) scale = std::max(scale, std::fabs(ws->a_r[k] + shift));
+    if (scale == 0.0) return true;  // w = 0 meets every row
+    for (int k = 0; k < n_p_; ++k) ws->pw_h[k] = -(ws->a_r[k] + shift) / scale;
+    double y[kMaxQpVars] = {0.0, 0.0, 0.0, 0.0};
+    QpResult pw;
+    SolveQp(dim_, n_p_, rows_.data(), ws->pw_h.data(), y, nullptr, &pw);
+    return pw.status == QpStatus::kOptimal;
   }
 
   double c_A_ = 0.0;

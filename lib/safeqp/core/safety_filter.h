@@ -34,6 +34,37 @@
 // So positions where P_w is empty by more than ~1e-12 max|a^r| brake, with
 // v* = 0 and d_i = 0 exactly.
 //
+// Braking release (beyond the paper; FilterParams::braking, RPRF only). The
+// default, release = latch, is the paper's rule above. With release =
+// when_feasible the latch is replaced by a per-agent hold in FilterState:
+//   - a braking answer (P_w = {} now) sets the hold: v* = 0, d_i = 0;
+//   - while held, the agent stays braking until P_w has a margin, i.e. some
+//     v with A^r v + a^r delta <= -margin on every row (margin in m/s: the
+//     slack of every reshaped row at d_i = delta), decided by projecting onto
+//     {A^r w <= -(a^r + margin / delta)} as the braking decision does; then
+//     the hold is released;
+//   - from a release, the answer (v_QP, d_QP) of the QP is scaled by
+//     s_k = min(1, k dt_control / ramp) at the k-th update after it (k = 1 at
+//     the release): (v*, d_i) = s_k (v_QP, d_QP).
+// What of the paper's guarantee holds, and under which assumption:
+//   - every (v*, d_i) is in the reshaped set (it is a cone in (v*, d_i): s_k
+//     times a point of it is in it), so in the RP set P^s too
+//     [proposition.calP_i.subset], with d_i = s_k d_QP. With ideal actuation
+//     (v = v*) an agent inside D_s of a neighbour never moves towards it
+//     (-phat^T v* + a^s d_i <= 0 with a^s >= 0 there), as under the paper's rule;
+//   - the paper's margin against tracking error needs d_i >= delta/2; during
+//     a ramp d_i = s_k d_QP is smaller, so with actuation dynamics safety
+//     rests on the tracking error being small over the ramp (a longer ramp
+//     means a smaller |dv*/dt|, hence a smaller IOS bound on |v - v*|, but a
+//     reduced margin for longer). Not proved; the sweeps measure it;
+//   - Lipschitz in time: between two updates without braking,
+//       |v*_k - v*_{k-1}| <= |v_QP,k - v_QP,k-1| + (dt_control / ramp) |v_QP,k-1|,
+//     and the release itself is a step of at most (dt_control / ramp) |v_QP,k|
+//     from 0: the policy adds at most max |v_QP| / ramp (m/s^2) to the rate of
+//     RPRF's own answer (Lipschitz in p and v^c), instead of the jump
+//     |v_QP| / dt_control of releasing at once. A new braking answer is a jump
+//     to 0, as under the paper's rule (it is the only safe answer then).
+//
 // Outcomes are statuses, never exceptions or NaNs:
 //   ok          a solution was found;
 //   infeasible  conventional QP only: v* = 0 and `conflict` names the rows;
@@ -103,6 +134,22 @@ inline double ReshapingTerm(double K, double a, double c_A, double c_K, double c
 enum class BasisType : std::int8_t { kPolygon, kFibonacci, kExplicit };
 const char* ToString(BasisType t);
 
+/// What happens after RPRF brakes (see the file comment).
+enum class BrakingRelease : std::int8_t { kLatch, kWhenFeasible };
+/// "latch", "when_feasible".
+const char* ToString(BrakingRelease r);
+
+/// The braking release policy of an RPRF filter. Plain value type; the
+/// default is the paper's rule (latch).
+struct BrakingPolicy {
+  BrakingRelease release = BrakingRelease::kLatch;
+  double ramp = 1.0;     ///< s; > 0: time to scale v* from 0 back to the QP's answer.
+  double margin = 0.05;  ///< m/s; >= 0: slack of every reshaped row at d_i = delta to release.
+  /// s; the control period dt_control the ramp advances by per evaluation
+  /// (the scenario loader sets it from simulation.dt_control); > 0 unless latch.
+  double control_period = 0.0;
+};
+
 /// Parameters of one filter. Plain value type with the paper's Sec. VI-B defaults.
 struct FilterParams {
   std::string name = "filter";  ///< Label in outputs.
@@ -116,6 +163,7 @@ struct FilterParams {
   double c_A = 0.0;                       ///< Explicit basis only; in (0, 1).
   double c_K = 1.0;                       ///< > 0; the paper's theory asks c_K >= 1/c_A.
   double c_P = 2.0 * 1.4142135623730951;  ///< > 0.
+  BrakingPolicy braking;                  ///< RPRF only; "braking.*" paths.
 
   /// Every problem with the parameters for positions of dimension `dim`
   /// (paths relative to the filter: "delta", "basis.n_p", ...). For RPRF this
@@ -127,7 +175,9 @@ struct FilterParams {
 
 /// Per-agent mutable state carried between control updates.
 struct FilterState {
-  bool braked = false;  ///< RPRF braking latch.
+  bool braked = false;  ///< RPRF braking latch (release = latch).
+  bool held = false;    ///< RPRF braking hold (release = when_feasible).
+  double ramp = 1.0;    ///< Scale s_k of the release ramp (1: no ramp under way).
   ActiveSet warm;       ///< Active set of the previous solve.
   void Reset() { *this = FilterState(); }
 };

@@ -30,6 +30,12 @@ Problems SimulationConfig::Validate() const {
     out.push_back({"duration", "more than 10^9 steps of dt; increase dt or shorten the run"});
   }
   if (record_every < 1) out.push_back({"record_every", "must be an integer >= 1"});
+  if (deadlock_breaking.rule != DeadlockBreaking::Rule::kNone) {
+    for (Problem p : deadlock_breaking.Validate()) {
+      p.path = "deadlock_breaking." + p.path;
+      out.push_back(p);
+    }
+  }
   return out;
 }
 
@@ -72,6 +78,13 @@ void VisitMetrics(const RunSummary& s, MetricVisitor* v) {
   v->Integer("culling_fallbacks", s.culling_fallbacks);
   v->Integer("culling_full_fallbacks", s.culling_full_fallbacks);
   v->Scalar("culling_mean_rows", s.culling_mean_rows);
+  v->PerAgent("deadlock_start", s.deadlock_start);
+  v->PerAgent("deadlock_time", s.deadlock_time);
+  v->Integer("deadlocked_agents", s.deadlocked_agents);
+  v->Integer("deadlocked_at_end", s.deadlocked_at_end);
+  v->Integer("braked_agents", s.braked_agents);
+  v->Integer("goal_agents", s.goal_agents);
+  v->Integer("reached_goal", s.reached_goal);
 }
 
 void MemorySink::Begin(const TraceInfo& i) { info = i; }
@@ -132,6 +145,7 @@ class Engine {
   std::vector<std::int8_t> status_;
   std::vector<std::int32_t> active_;
   std::vector<FilterState> fstate_;
+  std::vector<BreakingState> breaking_;
   std::vector<std::unique_ptr<ActuationStepper>> steppers_;
   // Per thread.
   std::vector<FilterWorkspace> ws_;
@@ -171,6 +185,7 @@ Engine::Engine(const SimWorld& world, const SafetyFilter& filter, const Simulati
   status_.assign(na_, 0);
   active_.assign(static_cast<size_t>(na_) * kMaxQpVars, -1);
   fstate_.assign(na_, FilterState());
+  breaking_.assign(na_, BreakingState());
   memory_.assign(static_cast<size_t>(na_) * culler_.memory_size(), -1);
   if (filter.params().type == FilterType::kRprf) certs_.assign(na_, CullingCertificate(n_p));
   disp2_.assign(na_, 0.0);
@@ -219,6 +234,8 @@ void Engine::Filter(double t) {
     FilterResult& res = res_[b];
     for (int i = begin; i < end; ++i) {
       world_.agents[i].command.Evaluate(t, &pts_[i * n], &v_c_[i * n]);
+      ApplyDeadlockBreaking(config_.deadlock_breaking, n, config_.ControlStride() * config_.dt,
+                            config_.seed, i, &v_star_[i * n], &breaking_[i], &v_c_[i * n]);
       culler_.Evaluate(i, tree_, pts_.data(), &v_c_[i * n], &fstate_[i],
                        &memory_[static_cast<size_t>(i) * culler_.memory_size()], &ws_[b],
                        &scratch_[b], &res, &stats_[b], certs_.empty() ? nullptr : &certs_[i],

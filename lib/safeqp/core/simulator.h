@@ -9,7 +9,8 @@
 //   for k = 0 .. N:
 //     (a) sense:     k-d tree over the snapshot {p_j} + obstacles
 //     (b) filter:    if k % c == 0 and k < N (sampled-data control update), for each
-//                    agent i in parallel: v^c_i = command_i(t_k, p_i);
+//                    agent i in parallel: v^c_i = command_i(t_k, p_i), then the
+//                    deadlock-breaking rule on v^c_i (core/command.h; v*_i of t_{k-1});
 //                    v*_i, d_i, status_i = filter(p_i, neighbours of i, v^c_i, state_i)
 //                    with the neighbours chosen by exact culling (core/neighbor_culling.h:
 //                    the answer with every other agent and obstacle)
@@ -55,7 +56,10 @@ struct SimulationConfig {
   std::uint64_t seed = 1;    ///< Drives per-agent actuation uncertainty.
   int record_every = 1;      ///< Record every k-th step (decimation); >= 1.
   CullingConfig culling;     ///< Which neighbours each filter evaluation sees.
-  /// Paths "dt", "dt_control", "duration", "record_every", "culling.*".
+  /// Applied to every agent's v^c before its filter (core/command.h).
+  DeadlockBreaking deadlock_breaking;
+  /// Paths "dt", "dt_control", "duration", "record_every", "culling.*",
+  /// "deadlock_breaking.*".
   Problems Validate() const;
   /// Number of steps N and control stride c (valid config only).
   long Steps() const;
@@ -133,6 +137,15 @@ struct RunSummary {
   std::vector<double> braking_time;           ///< Per agent, s; NaN when never braking.
   std::vector<double> stall_time;             ///< Per agent, s.
   std::vector<double> time_to_goal;           ///< Per agent, s; NaN when no goal or not reached.
+  /// Liveness (core/run_metrics.h: kDeadlockFraction, kDeadlockTime). Per agent:
+  /// start of the first deadlock (s; NaN when none) and the time spent deadlocked (s).
+  std::vector<double> deadlock_start;
+  std::vector<double> deadlock_time;
+  long deadlocked_agents = 0;  ///< Agents deadlocked at some time.
+  long deadlocked_at_end = 0;  ///< Agents whose deadlock lasts to the last control update.
+  long braked_agents = 0;      ///< Agents that braked at some time (FilterStatus::kBraking).
+  long goal_agents = 0;        ///< Agents with a goal (goto_goal commands).
+  long reached_goal = 0;       ///< Agents with a goal that reached it.
   long qp_evaluations = 0;
   double qp_mean_iterations = 0;
   int qp_max_iterations = 0;

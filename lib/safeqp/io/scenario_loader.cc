@@ -408,6 +408,7 @@ class Loader {
   void ReadCommand(const Value& v, CommandSpec* c);
   void ReadFilter(const Value& v, FilterParams* f);
   void ReadBasis(const Value& v, FilterParams* f);
+  void ReadBraking(const Value& v, BrakingPolicy* b);
   bool ReadRows(const Value& v, Eigen::MatrixXd* out);
   void ReadMap(const Value& v, MapConfig* m);
   void ReadGridAxis(const Value& v, double* min, double* max, int* n);
@@ -693,6 +694,8 @@ void Loader::ReadScenario(const Value& root, Scenario* s) {
   }
   if (const Value* v = Find(fields, "map")) ReadMap(*v, &s->map);
   if (const Value* v = Find(fields, "simulation")) ReadSimulation(*v, &s->simulation);
+  // The release ramp advances by the control period (safety_filter.h).
+  for (FilterParams& f : s->filters) f.braking.control_period = s->simulation.dt_control;
   // Without simulation.record_every, `run` chooses the decimation (io/trace_writer.h).
   const Value* sim = Find(fields, "simulation");
   s->record_every_auto = sim == nullptr || !sim->node.IsMap() ||
@@ -1189,8 +1192,10 @@ void Loader::ReadModelFile(const Value& v, ActuationSpec* a) {
 
 void Loader::ReadSimulation(const Value& v, SimulationConfig* c) {
   Fields fields;
-  if (!ReadMapping(v, {"dt", "dt_control", "duration", "seed", "record_every", "culling"},
-                   &fields)) {
+  if (!ReadMapping(
+          v,
+          {"dt", "dt_control", "duration", "seed", "record_every", "culling", "deadlock_breaking"},
+          &fields)) {
     suppressed_.push_back(v.path);
     return;
   }
@@ -1218,6 +1223,26 @@ void Loader::ReadSimulation(const Value& v, SimulationConfig* c) {
       } else {
         suppressed_.push_back(x->path);
       }
+    }
+  }
+  if (const Value* x = Find(fields, "deadlock_breaking")) {
+    // deadlock_breaking: {rule: none | right_hand | perturb, angle, after, hold, fraction}.
+    const std::vector<Choice<DeadlockBreaking::Rule>> rules = {
+        {"none", DeadlockBreaking::Rule::kNone},
+        {"right_hand", DeadlockBreaking::Rule::kRightHand},
+        {"perturb", DeadlockBreaking::Rule::kPerturb}};
+    Fields bf;
+    if (ReadMapping(*x, {"rule", "angle", "after", "hold", "fraction"}, &bf)) {
+      DeadlockBreaking& b = c->deadlock_breaking;
+      if (const Value* r = Required(bf, *x, "rule")) {
+        if (!ReadEnum(*r, "deadlock-breaking rule", rules, &b.rule)) suppressed_.push_back(x->path);
+      }
+      OptionalNumber(bf, "angle", &b.angle);
+      OptionalNumber(bf, "after", &b.after);
+      OptionalNumber(bf, "hold", &b.hold);
+      OptionalNumber(bf, "fraction", &b.fraction);
+    } else {
+      suppressed_.push_back(x->path);
     }
   }
   if (const Value* x = Find(fields, "seed")) {
@@ -1350,7 +1375,7 @@ bool Loader::ApplyOverrides(YAML::Node root) {
 }
 
 void Loader::ReadFilter(const Value& v, FilterParams* f) {
-  const std::vector<std::string> keys = {"name", "type", "delta", "basis", "c_K", "c_P"};
+  const std::vector<std::string> keys = {"name", "type", "delta", "basis", "c_K", "c_P", "braking"};
   const std::vector<Choice<FilterType>> types = {{"conventional", FilterType::kConventional},
                                                  {"rp", FilterType::kRp},
                                                  {"rprf", FilterType::kRprf}};
@@ -1381,6 +1406,22 @@ void Loader::ReadFilter(const Value& v, FilterParams* f) {
   if (const Value* c_K = rprf_only("c_K")) ReadNumber(*c_K, &f->c_K);
   if (const Value* c_P = rprf_only("c_P")) ReadNumber(*c_P, &f->c_P);
   if (const Value* basis = rprf_only("basis")) ReadBasis(*basis, f);
+  if (const Value* braking = rprf_only("braking")) ReadBraking(*braking, &f->braking);
+}
+
+void Loader::ReadBraking(const Value& v, BrakingPolicy* b) {
+  const std::vector<Choice<BrakingRelease>> releases = {
+      {"latch", BrakingRelease::kLatch}, {"when_feasible", BrakingRelease::kWhenFeasible}};
+  Fields fields;
+  if (!ReadMapping(v, {"release", "ramp", "margin"}, &fields)) {
+    suppressed_.push_back(v.path);
+    return;
+  }
+  if (const Value* r = Find(fields, "release")) {
+    if (!ReadEnum(*r, "braking release", releases, &b->release)) suppressed_.push_back(v.path);
+  }
+  OptionalNumber(fields, "ramp", &b->ramp);
+  OptionalNumber(fields, "margin", &b->margin);
 }
 
 void Loader::ReadBasis(const Value& v, FilterParams* f) {

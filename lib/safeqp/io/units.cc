@@ -44,6 +44,11 @@ constexpr Entry kFields[] = {
     {"simulation.duration", "s"},
     {"simulation.record_every", "steps"},
     {"simulation.culling.near_radius", "m"},
+    {"simulation.deadlock_breaking.angle", "rad"},
+    {"simulation.deadlock_breaking.after", "s"},
+    {"simulation.deadlock_breaking.hold", "s"},
+    {"braking.ramp", "s"},
+    {"braking.margin", "m/s"},
     {"map.x", "m"},
     {"map.y", "m"},
     {"map.feasible_sets_at", "m"},
@@ -67,6 +72,8 @@ constexpr Entry kMetrics[] = {
     {"braking_times", "s"},
     {"stall_time", "s"},
     {"time_to_goal", "s"},
+    {"deadlock_start", "s"},
+    {"deadlock_time", "s"},
 };
 
 bool EndsWithKey(const std::string& path, const char* key) {
