@@ -368,9 +368,13 @@ TEST_CASE("Deadlock breaking: right_hand rotates v^c clockwise for `hold` after 
     CHECK(std::hypot(v[0], v[1]) == Approx(2.0));
     const bool rot = std::fabs(v[1]) > 1e-12;
     if (rot) {
-      CHECK(v[0] == Approx(2.0 * std::cos(0.6)));
-      CHECK(v[1] == Approx(-2.0 * std::sin(0.6)));  // clockwise: to the right of +x
       if (first < 0) first = k;
+      if (k - first < 20) {  // the first episode: theta sin(pi j / 21), j = 1..20
+        const double phi = -0.6 * std::sin(M_PI * (k - first + 1) / 21.0);
+        CHECK(v[0] == Approx(2.0 * std::cos(phi)));
+        CHECK(v[1] == Approx(2.0 * std::sin(phi)));  // clockwise: to the right of +x
+        CHECK(v[1] < 0.0);
+      }
       ++rotated;
     }
   }

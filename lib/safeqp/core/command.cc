@@ -222,7 +222,8 @@ void ApplyDeadlockBreaking(const DeadlockBreaking& b, int dim, double dt_control
     if (st->stuck < after) return;
     ++st->episodes;
     st->stuck = 0;
-    st->left = std::max(1L, std::lround(b.hold / dt_control));
+    st->length = std::max(1L, std::lround(b.hold / dt_control));
+    st->left = st->length;
     if (b.rule == DeadlockBreaking::Rule::kRightHand) {
       st->theta = -b.angle;
     } else {
@@ -232,8 +233,12 @@ void ApplyDeadlockBreaking(const DeadlockBreaking& b, int dim, double dt_control
       st->theta = (2.0 * u - 1.0) * b.angle;
     }
   }
+  // theta sin(pi k / (length + 1)) at the k-th update of the episode: v^c turns
+  // away and back without a jump.
+  const long k = st->length - st->left + 1;
   --st->left;
-  const double c = std::cos(st->theta), s = std::sin(st->theta);
+  const double phi = st->theta * std::sin(kTwoPi / 2 * k / (st->length + 1));
+  const double c = std::cos(phi), s = std::sin(phi);
   const double x = v[0], y = v[1];
   v[0] = c * x - s * y;
   v[1] = s * x + c * y;

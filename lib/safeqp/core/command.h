@@ -16,8 +16,10 @@
 // agent's v* of the previous update, the agent is stuck when
 // |v*_prev| < fraction |v^c|. After ceil(after / dt_control) consecutive stuck
 // updates an episode starts: for round(hold / dt_control) updates (at least
-// one each) v^c is rotated by an angle theta (in 3-D about the z axis, the
-// x-y components), then the stuck count restarts from 0:
+// one each) v^c is rotated by theta sin(pi k / (K + 1)) at the k-th of the
+// episode's K updates (in 3-D about the z axis: the x-y components), so v^c
+// turns away and back without a jump (|dv^c/dt| grows by at most
+// |v^c| |theta| pi / hold), then the stuck count restarts from 0:
 //   right_hand  theta = -angle (clockwise: every agent veers to its right)
 //   perturb     theta uniform in [-angle, angle], drawn per episode from
 //               MixSeed(MixSeed(seed + agent index) + episode number)
@@ -85,6 +87,7 @@ const char* ToString(DeadlockBreaking::Rule r);
 struct BreakingState {
   long stuck = 0;      ///< Consecutive stuck updates.
   long left = 0;       ///< Updates left of the current episode (0: none).
+  long length = 0;     ///< Updates of the current episode.
   double theta = 0.0;  ///< Rotation of the current episode, rad.
   long episodes = 0;
 };
