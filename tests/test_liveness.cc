@@ -216,8 +216,9 @@ void RunRprf(const Scenario& s, Traced* out) {
 
 // a^r_k of agent i at snapshot positions p (agents) and obstacles, straight
 // from [eq.chi.A_ia_i, eq.reshapedfeasibleset.api].
-std::vector<double> ReshapedOffsets(const Scenario& s, const std::vector<double>& p, int i) {
-  const FilterParams& fp = s.filters[1];
+std::vector<double> ReshapedOffsets(const Scenario& s, int filter, const std::vector<double>& p,
+                                    int i) {
+  const FilterParams& fp = s.filters[filter];
   const safeqp::PositiveBasis basis = fp.MakeBasis(2);
   const int n_p = static_cast<int>(basis.rows.rows());
   std::vector<std::array<double, 2>> others;
@@ -245,7 +246,7 @@ double Norm2(const double* x) { return std::hypot(x[0], x[1]); }
 
 TEST_CASE("Braking release: absent, or latch with any ramp, is the paper's rule bit for bit",
           "[liveness][braking]") {
-  const std::vector<std::string> base = {"simulation.duration=6"};
+  const std::vector<std::string> base = {"simulation.duration=20"};
   Traced absent, latch;
   RunRprf(LoadCircle8(base), &absent);
   std::vector<std::string> sets = base;
@@ -272,19 +273,29 @@ TEST_CASE("Braking release: absent, or latch with any ramp, is the paper's rule 
 
 TEST_CASE("Braking release: never into an empty reshaped set; the ramp keeps its Lipschitz bound",
           "[liveness][braking]") {
-  const double ramp = 0.25;
-  const Scenario s = LoadCircle8(
-      {"simulation.duration=12", "filters[1].braking={release: when_feasible, ramp: 0.25}"});
+  // circle32_liveness: filters[2] is RPRF with release: when_feasible, ramp 0.5 s;
+  // dt_control = 10 dt, so recording every 10th step records every control update.
+  const LoadResult lr = safeqp::LoadScenarioFile(
+      std::string(SAFEQP_SOURCE_DIR) + "/scenarios/more/circle32_liveness.yaml",
+      {"simulation.duration=30", "simulation.deadlock_breaking={rule: none}",
+       "simulation.record_every=10"});
+  REQUIRE(lr.ok());
+  const Scenario& s = lr.scenario;
+  const int fi = 2;
+  const double ramp = s.filters[fi].braking.ramp;
+  REQUIRE(s.filters[fi].braking.release == safeqp::BrakingRelease::kWhenFeasible);
   Traced run;
-  RunRprf(s, &run);
+  {
+    const auto filter = safeqp::SafetyFilter::Create(s.filters[fi], s.dimension);
+    run.sum = safeqp::Simulate(s.BuildWorld(), *filter, s.simulation, &run.sink);
+  }
   const MemorySink& tr = run.sink;
   const int na = tr.info.num_agents;
   const double dtc = tr.info.dt_control;
-  REQUIRE(tr.info.dt == dtc);  // every frame is a control update (circle8: dt = dt_control)
-  REQUIRE(tr.info.record_every == 1);
+  REQUIRE(tr.info.record_every * tr.info.dt == Approx(dtc));  // every frame a control update
   const size_t frames = tr.t.size() - 1;  // the last frame is t = N dt, no update
   // v_QP: a fresh filter (paper's rule, no history) on each recorded snapshot.
-  FilterParams plain = s.filters[1];
+  FilterParams plain = s.filters[fi];
   plain.braking = safeqp::BrakingPolicy();
   const auto fresh = safeqp::SafetyFilter::Create(plain, 2);
   const int m = na - 1 + static_cast<int>(s.obstacles.size());
@@ -311,7 +322,7 @@ TEST_CASE("Braking release: never into an empty reshaped set; the ramp keeps its
         ++ok_updates;
         // (v*, d) witnesses a non-empty reshaped set: d > 0 and A^r v*/d <= -a^r.
         REQUIRE(d > 0.0);
-        const std::vector<double> a_r = ReshapedOffsets(s, p, i);
+        const std::vector<double> a_r = ReshapedOffsets(s, fi, p, i);
         const safeqp::PositiveBasis basis = plain.MakeBasis(2);
         double worst = -1e300, scale = 0.0;
         for (size_t k = 0; k < a_r.size(); ++k) {
