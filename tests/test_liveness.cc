@@ -271,7 +271,7 @@ TEST_CASE("Braking release: absent, or latch with any ramp, is the paper's rule 
   }
 }
 
-TEST_CASE("Braking release: never into an empty reshaped set; the ramp keeps its Lipschitz bound",
+TEST_CASE("Braking release: never into an empty reshaped set, the ramp keeps its Lipschitz bound",
           "[liveness][braking]") {
   // circle32_liveness: filters[2] is RPRF with release: when_feasible, ramp 0.5 s;
   // dt_control = 10 dt, so recording every 10th step records every control update.
