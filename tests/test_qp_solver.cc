@@ -20,12 +20,15 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <limits>
 #include <random>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include "qp_check.h"
 #include "qp_oracle.h"
 #include "safeqp/core/qp_solver.h"
 
@@ -957,4 +960,224 @@ TEST_CASE("ToString names every QpStatus", "[qp]") {
   CHECK(std::string(safeqp::ToString(QpStatus::kInfeasible)) == "infeasible");
   CHECK(std::string(safeqp::ToString(QpStatus::kMaxIterations)) == "max_iterations");
   CHECK(std::string(safeqp::ToString(QpStatus::kInvalidInput)) == "invalid_input");
+}
+
+namespace {
+
+// One instance of tests/fixtures/qp/*.txt: lines "n N", "G ...", "h ...",
+// "q ...", optional "expect optimal|infeasible" and "x ..." (the known
+// optimum); '#' starts a comment.
+struct QpFixture {
+  std::string path;
+  Instance in;
+  std::string expect;
+  std::vector<double> x;
+};
+
+QpFixture ReadQpFixture(const std::string& path) {
+  QpFixture f;
+  f.path = path;
+  std::ifstream is(path);
+  std::string line;
+  while (std::getline(is, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream ls(line);
+    std::string key;
+    ls >> key;
+    std::vector<double>* dst = key == "G"   ? &f.in.G
+                               : key == "h" ? &f.in.h
+                               : key == "q" ? &f.in.q
+                               : key == "x" ? &f.x
+                                            : nullptr;
+    if (key == "n") {
+      ls >> f.in.n;
+    } else if (key == "expect") {
+      ls >> f.expect;
+    } else if (dst != nullptr) {
+      std::string tok;
+      while (ls >> tok) dst->push_back(std::strtod(tok.c_str(), nullptr));
+    }
+  }
+  f.in.m = static_cast<int>(f.in.h.size());
+  f.in.family = path;
+  return f;
+}
+
+// Row k of `in` multiplied by c[k] (with h_k): the same feasible set.
+Instance ScaleRows(const Instance& in, const std::vector<double>& c) {
+  Instance out = in;
+  for (int k = 0; k < in.m; ++k) {
+    for (int i = 0; i < in.n; ++i) out.G[k * in.n + i] *= c[k];
+    out.h[k] *= c[k];
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("SolveQp keeps its promises on every instance of tests/fixtures/qp", "[qp]") {
+  const std::filesystem::path dir = std::filesystem::path(SAFEQP_SOURCE_DIR) / "tests/fixtures/qp";
+  int files = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    if (entry.path().extension() != ".txt") continue;
+    ++files;
+    const QpFixture f = ReadQpFixture(entry.path().string());
+    const Instance& in = f.in;
+    INFO(f.path << "\n" << Describe(in));
+    REQUIRE(in.n >= 1);
+    REQUIRE(static_cast<int>(in.G.size()) == in.n * in.m);
+    REQUIRE(static_cast<int>(in.q.size()) == in.n);
+    ActiveSet warm;  // a warm start naming every row it can
+    warm.size = std::min(in.m, safeqp::kMaxQpVars);
+    for (int c = 0; c < warm.size; ++c) warm.index[c] = in.m - 1 - c;
+    const ActiveSet* warm_or_cold[2] = {nullptr, &warm};
+    for (const ActiveSet* w : warm_or_cold) {
+      QpResult r;
+      SolveQp(in.n, in.m, in.G.data(), in.h.data(), in.q.data(), w, &r);
+      INFO((w ? "warm" : "cold") << ": status " << safeqp::ToString(r.status));
+      CHECK(safeqp_test::CheckQpPromises(in.n, in.m, in.G.data(), in.h.data(), in.q.data(), r) ==
+            "");
+      if (f.expect == "infeasible") {
+        CHECK(r.status == QpStatus::kInfeasible);
+      } else if (f.expect == "optimal") {
+        REQUIRE(r.status == QpStatus::kOptimal);
+        if (!f.x.empty()) {
+          REQUIRE(static_cast<int>(f.x.size()) == in.n);
+          CHECK(SameX(in, "known optimum", r.x.data(), f.x.data(), 1e-12) == "");
+        }
+      }
+    }
+  }
+  CHECK(files >= 8);
+}
+
+TEST_CASE("SolveQp never returns a violated optimum on QPs with entries from 1e-8 to 1", "[qp]") {
+  // Random instances whose entries have random signs and magnitudes
+  // 10^U(-8, 0) (15% zeros); many are infeasible and badly conditioned. Every
+  // answer must keep the promises of qp_solver.h; infeasible answers must
+  // carry a certificate (checked in CheckQpPromises).
+  std::mt19937_64 rng(15);
+  std::uniform_real_distribution<double> mag(-8.0, 0.0), u(0.0, 1.0);
+  auto entry = [&]() {
+    if (u(rng) < 0.15) return 0.0;
+    const double v = std::pow(10.0, mag(rng));
+    return u(rng) < 0.5 ? -v : v;
+  };
+  long optimal = 0, infeasible = 0, failures = 0;
+  for (long t = 0; t < 200000; ++t) {
+    const int n = 1 + static_cast<int>(rng() % 4);
+    const int m = 1 + static_cast<int>(rng() % 8);
+    std::vector<double> G(n * m), h(m), q(n);
+    for (double& v : G) v = entry();
+    for (double& v : h) v = entry();
+    for (double& v : q) v = entry();
+    QpResult r;
+    SolveQp(n, m, G.data(), h.data(), q.data(), nullptr, &r);
+    (r.status == QpStatus::kOptimal ? optimal : infeasible)++;
+    const std::string e = safeqp_test::CheckQpPromises(n, m, G.data(), h.data(), q.data(), r);
+    if (!e.empty() && ++failures <= 3) {
+      Instance in;
+      in.n = n;
+      in.m = m;
+      in.G = G;
+      in.h = h;
+      in.q = q;
+      FAIL_CHECK(e << "\n" << Describe(in));
+    }
+  }
+  INFO(optimal << " optimal, " << infeasible << " not optimal");
+  CHECK(failures == 0);
+  CHECK(optimal > 1000);
+  CHECK(infeasible > 1000);
+}
+
+TEST_CASE("SolveQp is invariant under scaling each row and its h_k by 1e-250 .. 1e250", "[qp]") {
+  // The violation and dependence tests are relative to |g_k| (file comment
+  // of qp_solver.h), so a row and its right-hand side scaled by any c_k > 0
+  // describe the same QP: same status, same x (to the oracle comparison's
+  // 1e-7 xscale), multipliers scaled by 1 / c_k. Rows above 2^100 or below
+  // 2^-100 are scaled back into range by a power of two inside the solver.
+  Generator gen(777);
+  std::mt19937_64 rng(778);
+  std::uniform_real_distribution<double> expo(-250.0, 250.0);
+  long compared = 0, failures = 0;
+  for (long i = 0; i < 20000; ++i) {
+    const Family fam = static_cast<Family>(i % 11);  // every family but kLarge
+    const Instance in = gen.Make(fam, i);
+    if (in.m == 0) continue;
+    std::vector<double> c(in.m);
+    for (double& v : c) v = std::pow(10.0, expo(rng));
+    const Instance sc = ScaleRows(in, c);
+    QpResult r0, r1;
+    SolveQp(in.n, in.m, in.G.data(), in.h.data(), in.q.data(), nullptr, &r0);
+    SolveQp(sc.n, sc.m, sc.G.data(), sc.h.data(), sc.q.data(), nullptr, &r1);
+    std::string e;
+    if (r0.status != r1.status) {
+      e = std::string("status ") + safeqp::ToString(r0.status) + " became " +
+          safeqp::ToString(r1.status);
+    } else if (r0.status == QpStatus::kOptimal) {
+      e = SameX(in, "scaled vs unscaled", r1.x.data(), r0.x.data(), 1e-7);
+      if (e.empty())
+        e = safeqp_test::CheckQpPromises(sc.n, sc.m, sc.G.data(), sc.h.data(), sc.q.data(), r1);
+      // Same active set => multipliers scale by 1 / c_k.
+      bool same_set = r0.active.size == r1.active.size;
+      for (int a = 0; same_set && a < r0.active.size; ++a)
+        same_set = r1.active.Contains(r0.active.index[a]);
+      for (int a = 0; e.empty() && same_set && a < r1.active.size; ++a) {
+        const int k = r1.active.index[a];
+        double lam0 = 0.0;
+        for (int b = 0; b < r0.active.size; ++b) {
+          if (r0.active.index[b] == k) lam0 = r0.multiplier[b];
+        }
+        const double lam1 = r1.multiplier[a] * c[k];
+        if (!(std::fabs(lam1 - lam0) <= 1e-6 * (1.0 + std::fabs(lam0)))) {
+          e = Fmt("multiplier not scaled by 1/c_k", lam1 - lam0, 1e-6 * (1.0 + std::fabs(lam0)));
+        }
+      }
+      ++compared;
+    } else if (r0.status == QpStatus::kInfeasible) {
+      e = safeqp_test::CheckQpPromises(sc.n, sc.m, sc.G.data(), sc.h.data(), sc.q.data(), r1);
+    }
+    if (!e.empty() && ++failures <= 3) FAIL_CHECK(e << "\n" << Describe(in));
+  }
+  CHECK(failures == 0);
+  CHECK(compared > 5000);
+}
+
+TEST_CASE("SolveQp solves a QP scaled by 2^332 .. 2^664 (|g.x| up to 1e200) to the scaled answer",
+          "[qp]") {
+  // x* scales with (h, q) -> s (h, q); with s a power of two every residual
+  // and tolerance scales exactly, so the answer is x* s and the same status,
+  // although |g_k^T x| (up to ~1e200) squares to inf.
+  Generator gen(4242);
+  long failures = 0, compared = 0;
+  for (long i = 0; i < 20000; ++i) {
+    const Instance in = gen.Make(static_cast<Family>(i % 11), i);
+    QpResult r0;
+    SolveQp(in.n, in.m, in.G.data(), in.h.data(), in.q.data(), nullptr, &r0);
+    if (Norm(in.n, in.q.data()) < 1.0) continue;  // xs = max(1, ...) would not scale
+    for (const int k : {332, 531, 664}) {
+      const double s = std::ldexp(1.0, k);
+      Instance sc = in;
+      for (double& v : sc.h) v *= s;
+      for (double& v : sc.q) v *= s;
+      QpResult r1;
+      SolveQp(sc.n, sc.m, sc.G.data(), sc.h.data(), sc.q.data(), nullptr, &r1);
+      std::string e;
+      if (r0.status != r1.status) {
+        e = std::string("2^") + std::to_string(k) + ": status " + safeqp::ToString(r0.status) +
+            " became " + safeqp::ToString(r1.status);
+      } else if (r0.status == QpStatus::kOptimal) {
+        double back[4];
+        for (int a = 0; a < in.n; ++a) back[a] = r1.x[a] / s;
+        e = SameX(in, "scaled back", back, r0.x.data(), 1e-12);
+        if (e.empty())
+          e = safeqp_test::CheckQpPromises(sc.n, sc.m, sc.G.data(), sc.h.data(), sc.q.data(), r1);
+        ++compared;
+      }
+      if (!e.empty() && ++failures <= 3) FAIL_CHECK(e << "\n" << Describe(in));
+    }
+  }
+  CHECK(failures == 0);
+  CHECK(compared > 1000);
 }

@@ -1,5 +1,6 @@
 #include "safeqp/core/qp_solver.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -46,6 +47,29 @@ inline double Dot(const double* a, const double* b) {
   return s;
 }
 
+// Rows whose largest entry lies in [2^-kRowExp, 2^kRowExp] are used as given;
+// others are scaled by a power of two into [1, 2) (exact: the scaled row
+// gives the same bits as a row of that size), so |g|^2, |z|^2 and the
+// violation test never overflow or underflow.
+constexpr int kRowExp = 100;
+
+// Power of two s with max_i |s g_i| in [1, 2), or 1 when max_i |g_i| is in
+// [2^-kRowExp, 2^(kRowExp+1)) or the row is zero. The common case reads the
+// exponent bits only.
+template <int N>
+inline double RowScale(const double* g) {
+  double mx = 0.0;
+  for (int i = 0; i < N; ++i) mx = std::fmax(mx, std::fabs(g[i]));
+  std::uint64_t b;
+  std::memcpy(&b, &mx, sizeof b);
+  const int biased = static_cast<int>(b >> 52);  // sign bit is 0
+  if (mx == 0.0 || (biased >= 1023 - kRowExp && biased <= 1023 + kRowExp)) return 1.0;
+  int e = 0;
+  std::frexp(mx, &e);  // mx = f 2^e, f in [0.5, 1)
+  // |1 - e| <= 1000 keeps s finite and normal for subnormal and huge rows.
+  return std::ldexp(1.0, std::min(1000, std::max(-1000, 1 - e)));
+}
+
 // Thin QR of the active normals: N = Q R with orthonormal columns Q[c] and
 // upper-triangular R (R[r][c], r <= c).
 template <int N>
@@ -63,11 +87,11 @@ struct ActiveFactor {
   }
 
   // x = q - Q (Q^T q - R^{-T} h_A): the projection of q onto the affine set
-  // {N^T x = h_A} of the active rows.
-  void Project(int na, const int* act, const double* h, const double* q, double* x) const {
+  // {N^T x = h_A} of the active rows (ha: their right-hand sides).
+  void Project(int na, const double* ha, const double* q, double* x) const {
     double y[N];
     for (int c = 0; c < na; ++c) {
-      double s = h[act[c]];
+      double s = ha[c];
       for (int j = 0; j < c; ++j) s -= R[j][c] * y[j];
       y[c] = s / R[c][c];
     }
@@ -78,12 +102,12 @@ struct ActiveFactor {
     }
   }
 
-  // Rebuilds the factor of the rows G[act[0..na)] by modified Gram-Schmidt
-  // with one re-orthogonalisation pass.
-  void Rebuild(int na, const int* act, const double* G) {
+  // Rebuilds the factor of the rows ga[0..na) by modified Gram-Schmidt with
+  // one re-orthogonalisation pass.
+  void Rebuild(int na, const double (*ga)[N]) {
     for (int c = 0; c < na; ++c) {
       double v[N];
-      const double* g = G + static_cast<long>(act[c]) * N;
+      const double* g = ga[c];
       for (int i = 0; i < N; ++i) v[i] = g[i];
       for (int j = 0; j < c; ++j) {
         const double s = Dot<N>(Q[j], v);
@@ -127,18 +151,37 @@ void SolveImpl(int m, const double* G, const double* h, const double* q, const A
   // violation of rows through x (a feasible QP then looks infeasible, or a
   // duplicate of an active row is swapped in and out forever).
   double xs = xscale;
-  auto violated = [&](const double* g, double v, double hk) {
-    // v - tol |h_k| > tol xs |g_k|, compared in squares (no sqrt).
+  double x[N];
+  for (int i = 0; i < N; ++i) x[i] = q[i];
+  // v - tol |h_k| > tol xs |g_k| for a row g in range (RowScale 1) with
+  // residual v and right-hand side hk, compared in squares (no sqrt) while
+  // the squares neither overflow nor underflow.
+  auto violated_scaled = [&](const double* g, double v, double hk) {
     const double a = v - kFeasibilityTol * std::fabs(hk);
+    if (!(a > 0.0)) return false;
     const double b = kFeasibilityTol * xs;
-    return a > 0.0 && a * a > b * b * Dot<N>(g, g);
+    const double gg = Dot<N>(g, g);
+    const double lhs = a * a;
+    const double rhs = b * b * gg;
+    if (lhs < 1e300 && rhs < 1e300 && lhs > 1e-300) return lhs > rhs;
+    return a > b * std::sqrt(gg);
+  };
+  // The same for a row of G: v = g^T x - hk as computed, recomputed from the
+  // scaled row when the row is out of range (v may then be inf or NaN).
+  auto violated = [&](const double* g, double v, double hk) {
+    const double sc = RowScale<N>(g);
+    if (sc == 1.0) return violated_scaled(g, v, hk);
+    double gs[N];
+    for (int i = 0; i < N; ++i) gs[i] = g[i] * sc;
+    return violated_scaled(gs, Dot<N>(gs, x) - hk * sc, hk * sc);
   };
   constexpr double kDep2 = kDependenceTol * kDependenceTol;
 
-  double x[N];
-  for (int i = 0; i < N; ++i) x[i] = q[i];
   int act[N] = {};
-  double lam[N] = {};
+  double lam[N] = {};  // multipliers of the scaled active rows
+  double sa[N] = {};   // RowScale of each active row
+  double ga[N][N];     // the scaled active rows
+  double ha[N] = {};   // their scaled right-hand sides
   int na = 0;
   ActiveFactor<N> f;
   int warm_pos = 0;
@@ -162,12 +205,16 @@ void SolveImpl(int m, const double* G, const double* h, const double* q, const A
     return false;
   };
   auto finish = [&](QpStatus status) {
+    if (status == QpStatus::kOptimal && !AllFinite(x, N)) {
+      // The minimiser is beyond the floating-point range.
+      status = QpStatus::kInvalidInput;
+    }
     res->status = status;
     for (int i = 0; i < N; ++i) res->x[i] = x[i];
     res->active.size = na;
     for (int c = 0; c < na; ++c) {
       res->active.index[c] = act[c];
-      res->multiplier[c] = lam[c];
+      res->multiplier[c] = lam[c] * sa[c];
     }
     res->iterations = it;
   };
@@ -199,9 +246,10 @@ void SolveImpl(int m, const double* G, const double* h, const double* q, const A
       const double* g = G;
       for (int k = 0; k < m; ++k, g += N) {
         const double v = Dot<N>(g, x) - h[k];
-        if (v > viol && !is_active(k) && violated(g, v, h[k])) {
+        // !(v <= viol) also lets a NaN residual (an out-of-range row) through.
+        if (!(v <= viol) && !is_active(k) && violated(g, v, h[k])) {
           p = k;
-          viol = v;
+          viol = v == v ? v : kInf;
         }
       }
     }
@@ -210,7 +258,13 @@ void SolveImpl(int m, const double* G, const double* h, const double* q, const A
       return;
     }
 
-    const double* g = G + static_cast<long>(p) * N;
+    // Row p scaled into range: g = sp g_p, hp = sp h_p, viol = g^T x - hp.
+    const double* gp = G + static_cast<long>(p) * N;
+    const double sp = RowScale<N>(gp);
+    double g[N];
+    for (int i = 0; i < N; ++i) g[i] = gp[i] * sp;
+    const double hp = h[p] * sp;
+    if (sp != 1.0 || !(viol < kInf)) viol = Dot<N>(g, x) - hp;
     const double gg = Dot<N>(g, g);
     double lam_p = 0.0;
     for (;;) {
@@ -247,8 +301,7 @@ void SolveImpl(int m, const double* G, const double* h, const double* q, const A
           // is below the dependence tolerance (or rounding); taking it for a
           // positive coefficient would start a dual step of size lam_c / r_c
           // on noise.
-          const double* gc = G + static_cast<long>(act[c]) * N;
-          if (r[c] * r[c] * Dot<N>(gc, gc) <= kDep2 * gg) r[c] = 0.0;
+          if (r[c] * r[c] * Dot<N>(ga[c], ga[c]) <= kDep2 * gg) r[c] = 0.0;
         }
         if (r[c] > 0.0) {
           const double tc = lam[c] / r[c];
@@ -263,14 +316,20 @@ void SolveImpl(int m, const double* G, const double* h, const double* q, const A
         // g_p = sum_c r_c g_c with every r_c <= 0: rows p and {c : r_c < 0}
         // have a non-negative combination 0 whose right-hand side
         // wh = h_p - sum_c r_c h_c is -viol in exact arithmetic.
-        double wh = h[p];
-        double wscale = std::fabs(h[p]) + std::sqrt(gg) * xs;
+        double wh = hp;
+        double wscale = std::fabs(hp) + std::sqrt(gg) * xs;
         for (int c = 0; c < na; ++c) {
-          const double* gc = G + static_cast<long>(act[c]) * N;
-          wh -= r[c] * h[act[c]];
-          wscale += std::fabs(r[c]) * (std::fabs(h[act[c]]) + std::sqrt(Dot<N>(gc, gc)) * xs);
+          wh -= r[c] * ha[c];
+          wscale += std::fabs(r[c]) * (std::fabs(ha[c]) + std::sqrt(Dot<N>(ga[c], ga[c])) * xs);
         }
-        if (!(wh < -kFeasibilityTol * wscale)) {
+        // At x the active rows hold with equality, so viol = -wh + z^T x:
+        // a violation beyond |z| xs (plus rounding) makes wh negative
+        // whatever the size of x, and the certificate holds.
+        const bool certified =
+            wh < -kFeasibilityTol * wscale ||
+            (wh < 0.0 &&
+             viol - std::sqrt(zz) * xs > kFeasibilityTol * (std::sqrt(gg) * xs + std::fabs(hp)));
+        if (!certified) {
           // The certificate does not hold: the violation comes from the part
           // of g_p outside the span of the active rows (below kDependenceTol)
           // or from rounding. With g_p replaced by its projection onto that
@@ -287,11 +346,11 @@ void SolveImpl(int m, const double* G, const double* h, const double* q, const A
         ConflictSet& cs = res->conflict;
         cs.size = 0;
         cs.index[cs.size] = p;
-        cs.weight[cs.size++] = 1.0;
+        cs.weight[cs.size++] = sp;
         for (int c = 0; c < na; ++c) {
           if (r[c] < 0.0) {
             cs.index[cs.size] = act[c];
-            cs.weight[cs.size++] = -r[c];
+            cs.weight[cs.size++] = -r[c] * sa[c];
           }
         }
         finish(QpStatus::kInfeasible);
@@ -310,22 +369,28 @@ void SolveImpl(int m, const double* G, const double* h, const double* q, const A
         f.Append(na, w, z, std::sqrt(zz));
         act[na] = p;
         lam[na] = lam_p;
+        sa[na] = sp;
+        for (int i = 0; i < N; ++i) ga[na][i] = g[i];
+        ha[na] = hp;
         ++na;
         // x is now the projection of q onto {g_c^T x = h_c, c active};
         // recompute it from the factor instead of trusting x -= t z, whose
         // rounding error grows with t (a nearly dependent row gives
         // t ~ 1/|z|^2) and can make rows through x look violated, and a
         // feasible QP look infeasible.
-        f.Project(na, act, h, q, x);
+        f.Project(na, ha, q, x);
         break;
       }
       // Partial step: row act[l] leaves the active set.
       for (int c = l; c + 1 < na; ++c) {
         act[c] = act[c + 1];
         lam[c] = lam[c + 1];
+        sa[c] = sa[c + 1];
+        for (int i = 0; i < N; ++i) ga[c][i] = ga[c + 1][i];
+        ha[c] = ha[c + 1];
       }
       --na;
-      f.Rebuild(na, act, G);
+      f.Rebuild(na, ga);
     }
   }
 }
