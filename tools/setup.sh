@@ -7,7 +7,7 @@ cd "$(dirname "$0")/.."
 packages=(g++ make cmake libeigen3-dev libceres-dev libyaml-cpp-dev libcli11-dev
           libhdf5-dev catch2 libbenchmark-dev python3-matplotlib python3-h5py
           python3-numpy python3-scipy python3-pil python3-yaml python3-pytest
-          clang-format)
+          clang-format clang)  # clang: libFuzzer harnesses (tools/fuzz.sh)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

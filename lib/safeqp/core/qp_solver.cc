@@ -40,6 +40,23 @@ inline bool AllFinite(const double* v, long n) {
   return (carry >> 63) == 0;
 }
 
+// True when some non-zero |v[k]| lies outside [2^-100, 2^101): then a row
+// may be out of RowScale's range and the scan judges every row scaled.
+// Integer operations on the exponent bits, vectorised like AllFinite.
+inline bool AnyOutOfRange(const double* v, long n) {
+  constexpr std::uint64_t kAbs = 0x7fffffffffffffffULL;
+  std::uint64_t out = 0;
+  for (long k = 0; k < n; ++k) {
+    std::uint64_t b;
+    std::memcpy(&b, v + k, sizeof b);
+    const std::uint64_t a = b & kAbs;
+    const std::uint64_t e = a >> 52;
+    out |= static_cast<std::uint64_t>(a != 0) &
+           static_cast<std::uint64_t>(e < 1023 - 100 || e > 1023 + 100);
+  }
+  return out != 0;
+}
+
 template <int N>
 inline double Dot(const double* a, const double* b) {
   double s = 0.0;
@@ -150,6 +167,8 @@ void SolveImpl(int m, const double* G, const double* h, const double* q, const A
   // with |g_k|, |x| and |h_k|, and a test blind to them reads it as a
   // violation of rows through x (a feasible QP then looks infeasible, or a
   // duplicate of an active row is swapped in and out forever).
+  // Rows of any size are exact only when each is judged scaled (RowScale).
+  const bool careful = AnyOutOfRange(G, static_cast<long>(m) * N);
   double xs = xscale;
   double x[N];
   for (int i = 0; i < N; ++i) x[i] = q[i];
@@ -245,7 +264,16 @@ void SolveImpl(int m, const double* G, const double* h, const double* q, const A
     if (p < 0) {
       const double* g = G;
       for (int k = 0; k < m; ++k, g += N) {
-        const double v = Dot<N>(g, x) - h[k];
+        double v = Dot<N>(g, x) - h[k];
+        if (careful) {
+          // The residual of a tiny row may underflow to 0: judge it scaled.
+          const double sc = RowScale<N>(g);
+          if (sc != 1.0) {
+            double gs[N];
+            for (int i = 0; i < N; ++i) gs[i] = g[i] * sc;
+            v = Dot<N>(gs, x) - h[k] * sc;
+          }
+        }
         // !(v <= viol) also lets a NaN residual (an out-of-range row) through.
         if (!(v <= viol) && !is_active(k) && violated(g, v, h[k])) {
           p = k;
@@ -343,14 +371,18 @@ void SolveImpl(int m, const double* G, const double* h, const double* q, const A
           for (int c = 0; c < na; ++c) lam[c] = std::fmax(0.0, lam[c] + lam_p * r[c]);
           break;
         }
+        // Weights of the unscaled rows, divided by the largest row scale (a
+        // power of two, so 1 for rows in range) to stay finite.
+        double smax = sp;
+        for (int c = 0; c < na; ++c) smax = std::fmax(smax, sa[c]);
         ConflictSet& cs = res->conflict;
         cs.size = 0;
         cs.index[cs.size] = p;
-        cs.weight[cs.size++] = sp;
+        cs.weight[cs.size++] = sp / smax;
         for (int c = 0; c < na; ++c) {
           if (r[c] < 0.0) {
             cs.index[cs.size] = act[c];
-            cs.weight[cs.size++] = -r[c] * sa[c];
+            cs.weight[cs.size++] = -r[c] * (sa[c] / smax);
           }
         }
         finish(QpStatus::kInfeasible);

@@ -36,10 +36,22 @@
 // violated row that depends on the active rows is reported infeasible only
 // when the Farkas certificate's right-hand side sum w_k h_k is negative beyond
 // rounding; otherwise it is judged with g_k replaced by its projection onto
-// the active rows' span, where it holds, and is accepted (its residual is then
-// at most ~kDependenceTol |g_k| |x|).
+// the active rows' span, where it holds, and is accepted. The certificate
+// is also taken when its right-hand side is negative and the violation
+// exceeds what the part z of g_p outside the span can cause (|z| xs plus the
+// violation tolerance), whatever |x| is; so an accepted row's residual is at
+// most |z| xs + kFeasibilityTol (|g_k| xs + |h_k|) <= kDependenceTol |g_k| xs
+// + kFeasibilityTol (|g_k| xs + |h_k|), the bound every row of a returned
+// optimum meets.
 // After each added row x is recomputed as the projection of q onto the
 // active rows' intersection, so rounding errors do not accumulate over steps.
+//
+// Scale: every test above is invariant under scaling a row and its h_k by
+// c > 0. Rows whose largest entry is outside [2^-100, 2^101) are scaled by a
+// power of two into [1, 2) where they are used (exactly: the bits are those
+// of the scaled row), and the violation test falls back from squares to a
+// square root where the squares would overflow or underflow, so a row of any
+// finite size counts (|g_k^T x| up to ~1e308).
 //
 // Thread safety: Solve is a pure function of its arguments; no state, no
 // allocation.
@@ -64,7 +76,8 @@ enum class QpStatus : std::int8_t {
   kOptimal = 0,        ///< x is the unique minimiser.
   kInfeasible = 1,     ///< {G x <= h} is empty; `conflict` names the rows.
   kMaxIterations = 2,  ///< Iteration limit hit (cycling on a degenerate instance).
-  kInvalidInput = 3,   ///< n out of [1, kMaxQpVars], m < 0 or a non-finite entry.
+  kInvalidInput = 3,   ///< n out of [1, kMaxQpVars], m < 0, a non-finite entry, or a
+                       ///< finite input whose minimiser overflows the double range.
 };
 
 /// Human-readable name of a status ("optimal", "infeasible", ...).

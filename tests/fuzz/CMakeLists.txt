@@ -1,0 +1,21 @@
+# libFuzzer harnesses (clang only; -DSAFEQP_FUZZ=ON instruments every target
+# for coverage with ASan and UBSan). tools/fuzz.sh builds and runs them.
+# The solver alone (no Eigen, nothing else to build).
+add_executable(fuzz_qp fuzz_qp.cc ${PROJECT_SOURCE_DIR}/lib/safeqp/core/qp_solver.cc)
+target_include_directories(fuzz_qp PRIVATE ${PROJECT_SOURCE_DIR}/lib)
+foreach(h scenario sweep)
+  add_executable(fuzz_${h} fuzz_${h}.cc)
+  target_link_libraries(fuzz_${h} PRIVATE safeqp_io safeqp_core)
+endforeach()
+if(SAFEQP_BUILD_IDENT)
+  foreach(h ident_config ident_log)
+    add_executable(fuzz_${h} fuzz_${h}.cc)
+    target_link_libraries(fuzz_${h} PRIVATE safeqp_ident safeqp_io safeqp_core)
+  endforeach()
+endif()
+get_property(SAFEQP_FUZZ_TARGETS DIRECTORY PROPERTY BUILDSYSTEM_TARGETS)
+foreach(t ${SAFEQP_FUZZ_TARGETS})
+  target_include_directories(${t} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/.. ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${t} PRIVATE SAFEQP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_link_options(${t} PRIVATE -fsanitize=fuzzer)
+endforeach()
