@@ -965,7 +965,7 @@ TEST_CASE("ToString names every QpStatus", "[qp]") {
 namespace {
 
 // One instance of tests/fixtures/qp/*.txt: lines "n N", "G ...", "h ...",
-// "q ...", optional "expect optimal|infeasible" and "x ..." (the known
+// "q ...", optional "expect optimal|infeasible|invalid_input" and "x ..." (the known
 // optimum); '#' starts a comment.
 struct QpFixture {
   std::string path;
@@ -1039,6 +1039,8 @@ TEST_CASE("SolveQp keeps its promises on every instance of tests/fixtures/qp", "
             "");
       if (f.expect == "infeasible") {
         CHECK(r.status == QpStatus::kInfeasible);
+      } else if (f.expect == "invalid_input") {
+        CHECK(r.status == QpStatus::kInvalidInput);
       } else if (f.expect == "optimal") {
         REQUIRE(r.status == QpStatus::kOptimal);
         if (!f.x.empty()) {

@@ -87,6 +87,14 @@ inline double RowScale(const double* g) {
   return std::ldexp(1.0, std::min(1000, std::max(-1000, 1 - e)));
 }
 
+// h s for a row scaled by s = RowScale: +inf (a row every point in range
+// meets) becomes the largest double; -inf (one no point in range meets)
+// stays, and the solve answers kInvalidInput.
+inline double ScaledRhs(double hk, double s) {
+  const double r = hk * s;
+  return r == std::numeric_limits<double>::infinity() ? std::numeric_limits<double>::max() : r;
+}
+
 // Thin QR of the active normals: N = Q R with orthonormal columns Q[c] and
 // upper-triangular R (R[r][c], r <= c).
 template <int N>
@@ -192,7 +200,9 @@ void SolveImpl(int m, const double* G, const double* h, const double* q, const A
     if (sc == 1.0) return violated_scaled(g, v, hk);
     double gs[N];
     for (int i = 0; i < N; ++i) gs[i] = g[i] * sc;
-    return violated_scaled(gs, Dot<N>(gs, x) - hk * sc, hk * sc);
+    const double hs = ScaledRhs(hk, sc);
+    if (hs == -kInf) return true;  // no point in range meets it: taken, then rejected
+    return violated_scaled(gs, Dot<N>(gs, x) - hs, hs);
   };
   constexpr double kDep2 = kDependenceTol * kDependenceTol;
 
@@ -271,7 +281,7 @@ void SolveImpl(int m, const double* G, const double* h, const double* q, const A
           if (sc != 1.0) {
             double gs[N];
             for (int i = 0; i < N; ++i) gs[i] = g[i] * sc;
-            v = Dot<N>(gs, x) - h[k] * sc;
+            v = Dot<N>(gs, x) - ScaledRhs(h[k], sc);
           }
         }
         // !(v <= viol) also lets a NaN residual (an out-of-range row) through.
@@ -291,7 +301,12 @@ void SolveImpl(int m, const double* G, const double* h, const double* q, const A
     const double sp = RowScale<N>(gp);
     double g[N];
     for (int i = 0; i < N; ++i) g[i] = gp[i] * sp;
-    const double hp = h[p] * sp;
+    const double hp = ScaledRhs(h[p], sp);
+    if (hp == -kInf) {
+      // g^T x <= -inf: no point of the double range meets row p.
+      finish(QpStatus::kInvalidInput);
+      return;
+    }
     if (sp != 1.0 || !(viol < kInf)) viol = Dot<N>(g, x) - hp;
     const double gg = Dot<N>(g, g);
     double lam_p = 0.0;

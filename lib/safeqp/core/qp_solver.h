@@ -77,7 +77,8 @@ enum class QpStatus : std::int8_t {
   kInfeasible = 1,     ///< {G x <= h} is empty; `conflict` names the rows.
   kMaxIterations = 2,  ///< Iteration limit hit (cycling on a degenerate instance).
   kInvalidInput = 3,   ///< n out of [1, kMaxQpVars], m < 0, a non-finite entry, or a
-                       ///< finite input whose minimiser overflows the double range.
+                       ///< finite input whose minimiser overflows the double range
+                       ///< (or with a row no point of the double range meets).
 };
 
 /// Human-readable name of a status ("optimal", "infeasible", ...).
