@@ -386,19 +386,37 @@ void SolveImpl(int m, const double* G, const double* h, const double* q, const A
           for (int c = 0; c < na; ++c) lam[c] = std::fmax(0.0, lam[c] + lam_p * r[c]);
           break;
         }
-        // Weights of the unscaled rows, divided by the largest row scale (a
-        // power of two, so 1 for rows in range) to stay finite.
-        double smax = sp;
-        for (int c = 0; c < na; ++c) smax = std::fmax(smax, sa[c]);
+        // Weights of the unscaled rows: r_c s_c (row p: s_p). With rows of
+        // different scales (RowScale) they are shifted by one power of two
+        // so the largest and smallest straddle 1 and stay representable.
         ConflictSet& cs = res->conflict;
         cs.size = 0;
         cs.index[cs.size] = p;
-        cs.weight[cs.size++] = sp / smax;
+        cs.weight[cs.size++] = 1.0;
+        bool scaled = sp != 1.0;
         for (int c = 0; c < na; ++c) {
           if (r[c] < 0.0) {
             cs.index[cs.size] = act[c];
-            cs.weight[cs.size++] = -r[c] * (sa[c] / smax);
+            cs.weight[cs.size++] = -r[c];
+            scaled = scaled || sa[c] != 1.0;
           }
+        }
+        if (scaled) {
+          int e[kMaxQpVars + 1];
+          int emax = std::numeric_limits<int>::min(), emin = std::numeric_limits<int>::max();
+          for (int k = 0, c = 0; k < cs.size; ++k) {
+            double s_k = sp;
+            if (k > 0) {
+              while (!(r[c] < 0.0)) ++c;
+              s_k = sa[c++];
+            }
+            e[k] = std::ilogb(s_k);
+            const int mag = e[k] + std::ilogb(cs.weight[k]);
+            emax = std::max(emax, mag);
+            emin = std::min(emin, mag);
+          }
+          const int shift = std::min(-(emax + emin) / 2, 1000 - emax);
+          for (int k = 0; k < cs.size; ++k) cs.weight[k] = std::ldexp(cs.weight[k], e[k] + shift);
         }
         finish(QpStatus::kInfeasible);
         return;

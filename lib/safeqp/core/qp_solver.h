@@ -101,7 +101,8 @@ struct ActiveSet {
 struct ConflictSet {
   int size = 0;
   std::array<int, kMaxQpVars + 1> index{};
-  /// Non-negative weights w with sum_k w_k g_k = 0 and sum_k w_k h_k < 0.
+  /// Non-negative weights w with sum_k w_k g_k = 0 and sum_k w_k h_k < 0 (up to
+  /// one power-of-two factor for rows of very different sizes, so they stay finite).
   std::array<double, kMaxQpVars + 1> weight{};
 };
 
