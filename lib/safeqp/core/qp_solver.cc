@@ -368,10 +368,26 @@ void SolveImpl(int m, const double* G, const double* h, const double* q, const A
         // At x the active rows hold with equality, so viol = -wh + z^T x:
         // a violation beyond |z| xs (plus rounding) makes wh negative
         // whatever the size of x, and the certificate holds.
-        const bool certified =
-            wh < -kFeasibilityTol * wscale ||
-            (wh < 0.0 &&
-             viol - std::sqrt(zz) * xs > kFeasibilityTol * (std::sqrt(gg) * xs + std::fabs(hp)));
+        bool certified = wh < -kFeasibilityTol * wscale ||
+                         (wh < 0.0 && viol - std::sqrt(zz) * xs >
+                                          kFeasibilityTol * (std::sqrt(gg) * xs + std::fabs(hp)));
+        if (!certified && !(std::fabs(wh) + wscale + std::fabs(viol) < kInf)) {
+          // |x| or h near the double range overflowed a term: the same tests
+          // in units of xs.
+          const double ix = 1.0 / xs;
+          double xu[N];
+          for (int i = 0; i < N; ++i) xu[i] = x[i] * ix;
+          double whu = hp * ix;
+          double wsu = std::fabs(hp) * ix + std::sqrt(gg);
+          for (int c = 0; c < na; ++c) {
+            whu -= r[c] * (ha[c] * ix);
+            wsu += std::fabs(r[c]) * (std::fabs(ha[c]) * ix + std::sqrt(Dot<N>(ga[c], ga[c])));
+          }
+          const double violu = Dot<N>(g, xu) - hp * ix;
+          certified = whu < -kFeasibilityTol * wsu ||
+                      (whu < 0.0 && violu - std::sqrt(zz) >
+                                        kFeasibilityTol * (std::sqrt(gg) + std::fabs(hp) * ix));
+        }
         if (!certified) {
           // The certificate does not hold: the violation comes from the part
           // of g_p outside the span of the active rows (below kDependenceTol)
