@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "alloc_counter.h"
+#include "qp_oracle.h"
 #include "safeqp/core/filter_map.h"
 #include "safeqp/core/qp_solver.h"
 #include "safeqp/core/safety_filter.h"
@@ -515,6 +516,143 @@ TEST_CASE("Rprf decides braking exactly where P_w is empty by a hair", "[filter]
         CHECK(ra.v_star[1] == 0.0);
         CHECK(rb.status == FilterStatus::kOk);
         CHECK(rb.d >= ps->delta / 2.0);
+      }
+      CHECK(segments == 40);
+    }
+  }
+}
+
+namespace {
+
+// LP oracle for RP: mu = min_w max_j (-phat_j^T w + a^s_j), so P_w = {w :
+// -phat_j^T w + a^s_j <= 0} is empty iff mu > 0. -inf when every phat_j lies
+// in an open half-plane (then a direction w -> infinity satisfies every row),
+// else the least t over the feasible vertices of {(w, t) : -phat_j^T w - t <=
+// -a^s_j} (triples of rows).
+double RpPwMargin(const RefRows& rows) {
+  const int m = static_cast<int>(rows.a_s.size());
+  std::vector<double> ang;
+  for (const auto& ph : rows.phat) ang.push_back(std::atan2(ph[1], ph[0]));
+  std::sort(ang.begin(), ang.end());
+  double gap = ang.empty() ? 2 * kPi : ang.front() + 2 * kPi - ang.back();
+  for (size_t k = 1; k < ang.size(); ++k) gap = std::max(gap, ang[k] - ang[k - 1]);
+  if (gap > kPi) return -std::numeric_limits<double>::infinity();
+  const double tol = 1e-13 * std::max(MaxAbs(rows.a_s), 1e-300);
+  double best = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < m; ++i) {
+    for (int j = i + 1; j < m; ++j) {
+      for (int l = j + 1; l < m; ++l) {
+        Eigen::Matrix3d M;
+        Eigen::Vector3d b;
+        const int idx[3] = {i, j, l};
+        for (int r = 0; r < 3; ++r) {
+          M.row(r) << -rows.phat[idx[r]][0], -rows.phat[idx[r]][1], -1.0;
+          b[r] = -rows.a_s[idx[r]];
+        }
+        Eigen::FullPivLU<Eigen::Matrix3d> lu(M);
+        if (lu.rank() < 3) continue;
+        const Eigen::Vector3d s = lu.solve(b);
+        if (!(s[2] < best)) continue;
+        bool feasible = true;
+        for (int k = 0; k < m && feasible; ++k) {
+          feasible = -rows.phat[k][0] * s[0] - rows.phat[k][1] * s[1] + rows.a_s[k] <= s[2] + tol;
+        }
+        if (feasible) best = s[2];
+      }
+    }
+  }
+  return best;
+}
+
+double RpRelativeMargin(const PaperSet& ps, const Config& c) {
+  const RefRows rows = ReferenceRows(ps, c);
+  return RpPwMargin(rows) / MaxAbs(rows.a_s);
+}
+
+}  // namespace
+
+TEST_CASE("Rp decides the empty set exactly where P_w is empty by a hair", "[filter]") {
+  // RP's rows are homogeneous in (v*, d_i): d_i = 0 is forced exactly when
+  // P_w = {w : -phat_j^T w + a^s_j <= 0} is empty, which is also exactly
+  // where the conventional QP is infeasible. On a segment from an empty to a
+  // non-empty position (LP oracle above), bisect for relative margins in
+  // [1e-10, 3e-10] and [-3e-10, -1e-10] (the solvers' tolerance is ~1e-12 of
+  // |w| + 1, and P_w's points may lie far out: 4.5e-11 was seen to be within
+  // it on one of 120 segments). Empty side: RP d = 0 exactly, v*
+  // the projection of v^c onto the cone {phat_j^T v >= 0} (brute-force QP
+  // oracle, 1e-9), conventional infeasible. Other side: RP d > 0 with its rows
+  // met, conventional ok.
+  for (const PaperSet* ps : kPaperSets) {
+    SECTION(ps->name) {
+      auto rp = Make(*ps, FilterType::kRp);
+      auto conv = Make(*ps, FilterType::kConventional);
+      ConfigGenerator gen(56);
+      int segments = 0, attempts = 0;
+      while (segments < 40 && attempts < 400000) {
+        ++attempts;
+        const Config a = gen.Make(*ps);
+        if (a.m() < 3 || !(RpRelativeMargin(*ps, a) > 1e-10)) continue;
+        const double r = gen.U(0.0, 0.5 * ps->D), th = gen.U(0, 2 * kPi);
+        const Config b = WithPosition(a, a.p[0] + r * std::cos(th), a.p[1] + r * std::sin(th));
+        bool outside = true;
+        for (int j = 0; j < b.m(); ++j) {
+          outside = outside && std::hypot(b.p[0] - b.nb[2 * j], b.p[1] - b.nb[2 * j + 1]) > ps->D;
+        }
+        if (!outside || !(RpRelativeMargin(*ps, b) < -1e-10)) continue;
+        auto at = [&](double t) {
+          return WithPosition(a, a.p[0] + t * (b.p[0] - a.p[0]), a.p[1] + t * (b.p[1] - a.p[1]));
+        };
+        auto find = [&](double lo, double hi, double w_lo, double w_hi, double* margin) {
+          for (int it = 0; it < 200; ++it) {
+            const double t = 0.5 * (lo + hi);
+            const double mt = RpRelativeMargin(*ps, at(t));
+            *margin = mt;
+            if (mt > w_hi) {
+              lo = t;
+            } else if (mt < w_lo) {
+              hi = t;
+            } else {
+              return t;
+            }
+          }
+          return -1.0;
+        };
+        double m_a = 0.0, m_b = 0.0;
+        const double t_a = find(0.0, 1.0, 1e-10, 3e-10, &m_a);
+        const double t_b = find(0.0, 1.0, -3e-10, -1e-10, &m_b);
+        if (t_a < 0.0 || t_b < 0.0) continue;
+        ++segments;
+        const Config ca = at(t_a), cb = at(t_b);
+        const FilterResult ra = EvaluateFresh(*rp, ca);
+        const FilterResult rb = EvaluateFresh(*rp, cb);
+        const FilterResult ca_conv = EvaluateFresh(*conv, ca);
+        const FilterResult cb_conv = EvaluateFresh(*conv, cb);
+        INFO("empty side (margin " << m_a << "): " << Describe(ca) << "\n  rp "
+                                   << ToString(ra.status) << ", d = " << ra.d << ", conventional "
+                                   << ToString(ca_conv.status));
+        INFO("non-empty side (margin " << m_b << "): " << Describe(cb) << "\n  rp "
+                                       << ToString(rb.status) << ", d = " << rb.d
+                                       << ", conventional " << ToString(cb_conv.status));
+        CHECK(ra.status == FilterStatus::kOk);
+        CHECK(ra.d == 0.0);
+        CHECK(ca_conv.status == FilterStatus::kInfeasible);
+        // The cone projection, by the brute-force oracle on rows -phat_j, h = 0.
+        const RefRows rows = ReferenceRows(*ps, ca);
+        std::vector<double> G, h(ca.m(), 0.0);
+        for (const auto& ph : rows.phat) {
+          G.push_back(-ph[0]);
+          G.push_back(-ph[1]);
+        }
+        const safeqp_test::OracleResult o =
+            safeqp_test::OracleSolve(2, ca.m(), G.data(), h.data(), ca.vc.data());
+        REQUIRE(o.feasible);
+        const double scale = std::max({1.0, std::hypot(ca.vc[0], ca.vc[1])});
+        CHECK(std::hypot(ra.v_star[0] - o.x[0], ra.v_star[1] - o.x[1]) <= 1e-9 * scale);
+        CHECK(rb.status == FilterStatus::kOk);
+        CHECK(rb.d > 0.0);
+        CHECK(WorstRpRow(*ps, cb, rb) <=
+              1e-9 * std::max(1.0, ps->delta * MaxAbs(ReferenceRows(*ps, cb).a_s)));
+        CHECK(cb_conv.status == FilterStatus::kOk);
       }
       CHECK(segments == 40);
     }

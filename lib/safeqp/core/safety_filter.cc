@@ -143,7 +143,7 @@ FilterWorkspace::FilterWorkspace(int max_neighbors, int max_basis_rows)
   phat.assign(static_cast<size_t>(max_neighbors_) * kMaxDim, 0.0);
   a_s.assign(max_neighbors_, 0.0);
   a_r.assign(max_basis_rows_, 0.0);
-  pw_h.assign(max_basis_rows_, 0.0);
+  pw_h.assign(std::max(max_neighbors_, max_basis_rows_), 0.0);
 }
 
 SafetyFilter::SafetyFilter(const FilterParams& params, int dim) : params_(params), dim_(dim) {
@@ -264,11 +264,13 @@ class RpFilter final : public SafetyFilter {
       out->singular_neighbor = sing;
       return;
     }
+    double as_max_abs = 0.0;
     for (int j = 0; j < m; ++j) {
       double* g = ws->G.data() + j * nv;
       for (int a = 0; a < n; ++a) g[a] = -ws->phat[j * n + a];
       g[n] = ws->a_s[j];
       ws->h[j] = 0.0;
+      as_max_abs = std::max(as_max_abs, std::fabs(ws->a_s[j]));
     }
     AppendBounds(n, delta, m, ws);
     ws->rows = m + 2;
@@ -282,11 +284,63 @@ class RpFilter final : public SafetyFilter {
       out->status = FilterStatus::kSolverFailure;
       return;
     }
+    state->warm = r.active;
+    const double d = r.x[n];
+    // d_i <= kBrakingTol delta counts as d_i = 0 (as RPRF's braking).
+    const bool d_zero = !(d > kBrakingTol * delta) ||
+                        (as_max_abs > 0.0 && PwEmpty(r.x.data(), 1.0 / d, m, as_max_abs, ws));
+    if (m > 0 && d_zero) {
+      // P_w is empty: the feasible d_i are {0}, and v* is the projection of
+      // v^c onto the cone {phat_j^T v >= 0} (written for v' = -v as
+      // phat_j^T v' <= 0, q = -v^c, so the rows are ws->phat as stored).
+      double* zero = ws->pw_h.data();
+      for (int j = 0; j < m; ++j) zero[j] = 0.0;
+      double q_neg[kMaxQpVars];
+      for (int a = 0; a < n; ++a) q_neg[a] = -v_c[a];
+      QpResult c;
+      SolveQp(n, m, ws->phat.data(), zero, q_neg, nullptr, &c);
+      out->iterations += c.iterations;
+      if (c.status != QpStatus::kOptimal) {
+        out->status = FilterStatus::kSolverFailure;
+        return;
+      }
+      out->status = FilterStatus::kOk;
+      for (int a = 0; a < n; ++a) out->v_star[a] = -c.x[a];
+      out->d = 0.0;
+      out->active = c.active;  // neighbour rows j, then row m: d_i >= 0
+      if (out->active.size < kMaxQpVars) out->active.index[out->active.size++] = m;
+      return;
+    }
     out->status = FilterStatus::kOk;
     for (int a = 0; a < n; ++a) out->v_star[a] = r.x[a];
-    out->d = std::clamp(r.x[n], 0.0, delta);  // The solver meets the bounds to ~1e-14.
+    out->d = std::clamp(d, 0.0, delta);  // The solver meets the bounds to ~1e-14.
     out->active = r.active;
-    state->warm = r.active;
+  }
+
+ private:
+  // True when P_w = {w : -phat_j^T w + a^s_j <= 0} is empty, decided as for
+  // RPRF (file comment): w = v* / d_i (v* = x[0..n), inv_d = 1 / d_i) is
+  // checked first; only when it does not witness P_w != {} within
+  // kPwWitnessTol max|a^s| is the projection of -w / s onto
+  // {phat_j^T y <= -a^s_j / s}, s = max|a^s|, solved (ws->phat as rows,
+  // ws->pw_h as right-hand sides).
+  bool PwEmpty(const double* x, double inv_d, int m, double as_max_abs, FilterWorkspace* ws) const {
+    const int n = dim_;
+    double worst = -std::numeric_limits<double>::infinity();
+    for (int j = 0; j < m; ++j) {
+      const double* ph = ws->phat.data() + j * n;
+      double s = ws->a_s[j];
+      for (int a = 0; a < n; ++a) s -= ph[a] * x[a] * inv_d;
+      worst = std::max(worst, s);
+    }
+    if (!(worst > kPwWitnessTol * as_max_abs)) return false;
+    const double inv_s = 1.0 / as_max_abs;
+    for (int j = 0; j < m; ++j) ws->pw_h[j] = -ws->a_s[j] * inv_s;
+    double y[kMaxQpVars];
+    for (int a = 0; a < n; ++a) y[a] = -x[a] * inv_d * inv_s;
+    QpResult pw;
+    SolveQp(n, m, ws->phat.data(), ws->pw_h.data(), y, nullptr, &pw);
+    return pw.status == QpStatus::kInfeasible;
   }
 };
 

@@ -34,6 +34,20 @@
 // So positions where P_w is empty by more than ~1e-12 max|a^r| brake, with
 // v* = 0 and d_i = 0 exactly.
 //
+// Exact empty-set decision (RP). RP's rows are homogeneous in (v*, d_i) too:
+// the feasible d_i are [0, delta] exactly when P_w = {w : -phat_j^T w + a^s_j
+// <= 0} (the conventional filter's feasible set divided by delta) is
+// non-empty, and {0} otherwise. After the QP, d_i <= kBrakingTol * delta
+// counts as d_i = 0 (as for RPRF's braking); otherwise w = v*/d_i is checked
+// against P_w (tolerance kPwWitnessTol max|a^s|) and, when it fails, P_w is
+// decided by projecting -w / max|a^s| onto {phat_j^T y <= -a^s_j / max|a^s|}
+// as above. When d_i = 0 the answer is the exact one for d_i = 0: v* the
+// projection of v^c onto the cone
+// {phat_j^T v >= 0} (status ok, active rows: the cone's rows j and row m).
+// So RP answers d_i = 0 exactly where the conventional QP is infeasible
+// (outside a band of ~1e-12 relative width where the two solves' rounding
+// may differ). RP has no latch.
+//
 // Outcomes are statuses, never exceptions or NaNs:
 //   ok          a solution was found;
 //   infeasible  conventional QP only: v* = 0 and `conflict` names the rows;
@@ -157,7 +171,7 @@ class FilterWorkspace {
   std::vector<double> phat;  ///< Unit vectors phat_ij, m x n row-major.
   std::vector<double> a_s;   ///< a^s_j (RP, RPRF) or a^o_j (conventional).
   std::vector<double> a_r;   ///< a^r_k (RPRF).
-  std::vector<double> pw_h;  ///< Scratch of the RPRF braking decision (n_p entries).
+  std::vector<double> pw_h;  ///< Scratch of the P_w decisions (max(n_p, m) entries).
   int rows = 0;              ///< Number of QP rows used.
 
  private:

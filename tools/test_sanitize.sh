@@ -1,0 +1,44 @@
+#!/usr/bin/env bash
+# The fast suite under AddressSanitizer and UndefinedBehaviorSanitizer
+# (-fsanitize=address,undefined -fno-sanitize-recover=all; any report fails
+# the test that triggers it), built in its own directory (build-asan/,
+# benchmarks off), then one short sweep killed part-way, resumed, run again
+# in two shards and merged: the tables must agree. .ci/run calls it after
+# tools/test.sh; it expects tools/setup.sh to have run.
+#
+# Cases that only repeat sanitized code at a larger size are left out
+# (SAFEQP_SANITIZE_EXCLUDE, a ctest -E regex): the figure tools (Python
+# driving the same binary), reproduce and the 1e5-instance solver sweeps,
+# which the QP fuzz harness (tools/fuzz.sh) covers.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+build="${SAFEQP_ASAN_BUILD_DIR:-build-asan}"
+jobs="$(nproc)"
+exclude="${SAFEQP_SANITIZE_EXCLUDE:-^figures$|reproduce|1e5 random|1e6 random|15 to 24 rows}"
+flags="-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer"
+start=$(date +%s)
+cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DSAFEQP_BUILD_BENCH=OFF \
+  -DCMAKE_CXX_FLAGS="$flags" -DCMAKE_C_FLAGS="$flags" \
+  -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" >/dev/null
+cmake --build "$build" -j "$jobs"
+built=$(date +%s)
+export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1"
+export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
+ctest --test-dir "$build" -L fast -E "$exclude" --output-on-failure -j "$jobs"
+tested=$(date +%s)
+
+# Sweep: interrupted, resumed, and sharded + merged; the two tables agree.
+bin="$build/apps/safeqp"
+[[ -x "$bin" ]] || bin="$(find "$build" -name safeqp -type f -perm -u+x | head -n 1)"
+tmp="$(mktemp -d)"
+trap 'rm -rf "$tmp"' EXIT
+sweep=tests/fixtures/sweep/resume.yaml
+timeout -s INT 5 "$bin" sweep "$sweep" -o "$tmp/full.h5" -j 2 >/dev/null 2>&1 || true
+"$bin" sweep "$sweep" -o "$tmp/full.h5" -j 2 >/dev/null
+"$bin" sweep "$sweep" -o "$tmp/s1.h5" --shard 1/2 >/dev/null
+"$bin" sweep "$sweep" -o "$tmp/s2.h5" --shard 2/2 >/dev/null
+"$bin" merge "$tmp/s1.h5" "$tmp/s2.h5" -o "$tmp/merged.h5" >/dev/null
+"$bin" compare "$tmp/full.h5" "$tmp/merged.h5" --abs 0 --rel 0
+done_t=$(date +%s)
+echo "sanitized: build $((built - start)) s, fast suite $((tested - built)) s," \
+  "sweep resume/merge $((done_t - tested)) s, load $(cut -d' ' -f1-3 /proc/loadavg)"
