@@ -297,8 +297,14 @@ class RpFilter final : public SafetyFilter {
       for (int j = 0; j < m; ++j) zero[j] = 0.0;
       double q_neg[kMaxQpVars];
       for (int a = 0; a < n; ++a) q_neg[a] = -v_c[a];
+      // Warm-started from the QP's neighbour rows, so the rows enter in the
+      // same order whichever neighbours are present (culling stays bitwise).
+      ActiveSet cone_warm;
+      for (int k = 0; k < r.active.size; ++k) {
+        if (r.active.index[k] < m) cone_warm.index[cone_warm.size++] = r.active.index[k];
+      }
       QpResult c;
-      SolveQp(n, m, ws->phat.data(), zero, q_neg, nullptr, &c);
+      SolveQp(n, m, ws->phat.data(), zero, q_neg, &cone_warm, &c);
       out->iterations += c.iterations;
       if (c.status != QpStatus::kOptimal) {
         out->status = FilterStatus::kSolverFailure;
@@ -309,6 +315,7 @@ class RpFilter final : public SafetyFilter {
       out->d = 0.0;
       out->active = c.active;  // neighbour rows j, then row m: d_i >= 0
       if (out->active.size < kMaxQpVars) out->active.index[out->active.size++] = m;
+      state->warm = out->active;
       return;
     }
     out->status = FilterStatus::kOk;
