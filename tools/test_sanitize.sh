@@ -2,7 +2,8 @@
 # The fast suite under AddressSanitizer and UndefinedBehaviorSanitizer
 # (-fsanitize=address,undefined -fno-sanitize-recover=all; any report fails
 # the test that triggers it), built in its own directory (build-asan/,
-# benchmarks off), then one short sweep killed part-way, resumed, run again
+# benchmarks and the Python module off: an ASan module cannot load into an
+# uninstrumented interpreter), then one short sweep killed part-way, resumed, run again
 # in two shards and merged: the tables must agree. .ci/run calls it after
 # tools/test.sh; it expects tools/setup.sh to have run.
 #
@@ -17,7 +18,7 @@ jobs="$(nproc)"
 exclude="${SAFEQP_SANITIZE_EXCLUDE:-^figures$|reproduce|1e5 random|1e6 random|15 to 24 rows}"
 flags="-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer"
 start=$(date +%s)
-cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DSAFEQP_BUILD_BENCH=OFF \
+cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DSAFEQP_BUILD_BENCH=OFF -DSAFEQP_BUILD_PYTHON=OFF \
   -DCMAKE_CXX_FLAGS="$flags" -DCMAKE_C_FLAGS="$flags" \
   -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" >/dev/null
 cmake --build "$build" -j "$jobs"
