@@ -16,6 +16,7 @@
 #include "safeqp/core/actuation.h"
 #include "safeqp/core/run_metrics.h"
 #include "safeqp/core/safety_filter.h"
+#include "safeqp/core/scenario.h"
 #include "safeqp/core/simulator.h"
 #include "safeqp/core/thread_pool.h"
 
@@ -370,4 +371,52 @@ TEST_CASE("RunMetrics: control figures follow SPEC section 6", "[engine][metrics
   CHECK(sum.max_vstar_rate == Approx(std::max(0.4, std::sqrt(2.0)) / dtc));
   CHECK(sum.stall_time[1] == Approx(3 * dtc));  // |v*| = 0.01 < 0.05 |v^c| every update
   CHECK(sum.stall_time[0] == 0.0);
+}
+
+TEST_CASE("BuildWorld shares a model between agents with equal deterministic specs only",
+          "[engine]") {
+  safeqp::Scenario sc;
+  sc.dimension = 2;
+  sc.simulation.dt = 0.001;
+  sc.simulation.dt_control = 0.001;
+  sc.simulation.duration = 0.2;
+  safeqp::ActuationSpec crazyflie;
+  crazyflie.type = safeqp::ActuationSpec::Type::kLinear;
+  safeqp::CrazyflieModel(&crazyflie.A, &crazyflie.B, &crazyflie.C);
+  safeqp::ActuationSpec lag;
+  lag.type = safeqp::ActuationSpec::Type::kFirstOrder;
+  lag.tau = VectorXd::Constant(2, 0.1);
+  for (int k = 0; k < 6; ++k) {
+    safeqp::AgentSpec a;
+    a.name = "a" + std::to_string(k);
+    a.position = VectorXd::Zero(2);
+    a.position[0] = 1.5 * k;
+    a.position[1] = 0.3 * (k % 2);
+    a.command.type = CommandSpec::Type::kConstant;
+    a.command.velocity = VectorXd::Zero(2);
+    a.command.velocity[0] = k < 3 ? 1.0 : -1.0;
+    a.actuation = k % 3 == 2 ? lag : crazyflie;
+    sc.agents.push_back(a);
+  }
+  const SimWorld w = sc.BuildWorld();
+  CHECK(w.agents[0].model.get() == w.agents[1].model.get());
+  CHECK(w.agents[0].model.get() == w.agents[3].model.get());
+  CHECK(w.agents[2].model.get() == w.agents[5].model.get());
+  CHECK(w.agents[0].model.get() != w.agents[2].model.get());
+  // Sharing changes no number: the same run with one model object per agent.
+  SimWorld own = w;
+  for (size_t i = 0; i < own.agents.size(); ++i) {
+    own.agents[i].model = sc.agents[i].actuation.Build(2, safeqp::MixSeed(sc.simulation.seed + i));
+  }
+  CHECK(own.agents[0].model.get() != own.agents[1].model.get());
+  const auto f = SafetyFilter::Create(Filter(FilterType::kRprf, 2), 2);
+  REQUIRE(f);
+  MemorySink shared_trace, own_trace;
+  Simulate(w, *f, sc.simulation, &shared_trace);
+  Simulate(own, *f, sc.simulation, &own_trace);
+  RequireSameTrace(shared_trace, own_trace);
+  // An uncertain spec draws per agent: no sharing.
+  for (safeqp::AgentSpec& a : sc.agents) a.actuation.time_scale_sigma = 0.1;
+  const SimWorld drawn = sc.BuildWorld();
+  CHECK(drawn.agents[0].model.get() != drawn.agents[1].model.get());
 }
