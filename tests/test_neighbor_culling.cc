@@ -374,7 +374,7 @@ void CheckRectangle(const NeighborCuller& culler, double c_A, double c_K, double
 // ---------------------------------------------------------------------------
 // 2. Snapshots.
 
-enum class Layout { kUniform, kClustered, kCrowdAndStragglers };
+enum class Layout { kUniform, kClustered, kCrowdAndStragglers, kRing };
 
 const char* Name(Layout l) {
   switch (l) {
@@ -384,6 +384,8 @@ const char* Name(Layout l) {
       return "clustered";
     case Layout::kCrowdAndStragglers:
       return "crowd + stragglers";
+    case Layout::kRing:
+      return "ring far from the origin";
   }
   return "?";
 }
@@ -415,7 +417,23 @@ World MakeWorld(std::mt19937_64& rng, int dim, int na, int no, Layout layout, do
   for (int id = 0; id < num; ++id) {
     double* x = &w.pts[static_cast<size_t>(id) * dim];
     const bool obstacle = id >= na;
+    if (layout == Layout::kRing) {
+      // The circle swap's geometry: a ring of agents `spacing` apart (nodes
+      // of the tree are thin arcs, boxes oriented), centred far from the
+      // origin so that coordinates are large against the distances.
+      const double kPi = 3.14159265358979323846;
+      const double radius = na * spacing / (2.0 * kPi);
+      const double t = 2.0 * kPi * (id + 0.1 * g(rng)) / std::max(na, 1);
+      const double centre[3] = {337.1, -211.7, 45.3};
+      const double rx = obstacle ? radius * (2.0 * u(rng) - 1.0) : radius * std::cos(t);
+      const double ry = obstacle ? radius * (2.0 * u(rng) - 1.0) : radius * std::sin(t);
+      x[0] = centre[0] + rx;
+      x[1] = centre[1] + ry;
+      if (dim == 3) x[2] = centre[2] + 0.3 * spacing * g(rng);
+      continue;  // obstacles: anywhere in the ring's square
+    }
     Layout l = obstacle ? Layout::kUniform : layout;
+    if (l == Layout::kRing) l = Layout::kUniform;
     if (l == Layout::kCrowdAndStragglers) l = u(rng) < 0.85 ? Layout::kClustered : Layout::kUniform;
     if (l == Layout::kUniform) {
       for (int a = 0; a < dim; ++a)
@@ -813,7 +831,7 @@ Tally RunOracle(const OracleRun& run) {
         auto f = Make(fp, run.dim);
         const int na = run.sizes[static_cast<size_t>(run.sizes.size() * u(rng)) % run.sizes.size()];
         const int no = u(rng) < 0.3 ? 0 : static_cast<int>(12 * u(rng));
-        const Layout layout = static_cast<Layout>(static_cast<int>(3 * u(rng)) % 3);
+        const Layout layout = static_cast<Layout>(static_cast<int>(4 * u(rng)) % 4);
         const World w = MakeWorld(rng, run.dim, na, no, layout, D_s);
         REQUIRE_FALSE(safeqp::HasErrors(
             CullingConfig{CullingConfig::Mode::kExact, near_radius}.Validate(D_s)));

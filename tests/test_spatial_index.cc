@@ -175,6 +175,27 @@ void CheckStructure(const KdTree& tree, const std::vector<double>& pts, int dim)
       REQUIRE(nd.lo[a] == lo);
       REQUIRE(nd.hi[a] == hi);
     }
+    // The ball and (2-D) the oriented box hold every point, computed in long
+    // double from the points themselves.
+    const long double e0 = nd.e[0], e1 = nd.e[1];
+    if (dim == 2) REQUIRE(std::fabs(static_cast<double>(e0 * e0 + e1 * e1) - 1.0) < 1e-15);
+    for (int s = nd.begin; s < nd.end; ++s) {
+      long double d2 = 0.0L, u = 0.0L, v = 0.0L;
+      for (int a = 0; a < dim; ++a) {
+        const long double d = static_cast<long double>(tree.Point(s)[a]) - nd.c[a];
+        d2 += d * d;
+      }
+      REQUIRE(std::sqrt(d2) <= static_cast<long double>(nd.rad));
+      if (dim != 2) continue;
+      const long double dx = static_cast<long double>(tree.Point(s)[0]) - nd.c[0];
+      const long double dy = static_cast<long double>(tree.Point(s)[1]) - nd.c[1];
+      u = dx * e0 + dy * e1;
+      v = -dx * e1 + dy * e0;
+      REQUIRE(u >= nd.olo[0]);
+      REQUIRE(u <= nd.ohi[0]);
+      REQUIRE(v >= nd.olo[1]);
+      REQUIRE(v <= nd.ohi[1]);
+    }
     if (nd.left < 0) {
       REQUIRE(nd.right < 0);
       REQUIRE(nd.end - nd.begin <= KdTree::kLeafSize);

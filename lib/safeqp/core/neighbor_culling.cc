@@ -317,17 +317,53 @@ struct RprfCertifier {
 
   // Writes the rows of `open` the node cannot prune to `still_open`.
   int Visit(const KdTree::Node& nd, const int* open, int n_open, int* still_open) const {
+    return n == 2 ? Visit2(nd, open, n_open, still_open) : VisitBox(nd, open, n_open, still_open);
+  }
+
+  // The a range of a node's points (r in [r_lo, r_hi]) and what the row
+  // bounds need of it.
+  struct Ranges {
+    double a_lo, a_hi, peak_lo, peak_hi, drift;
+    bool negative;
+  };
+  Ranges MakeRanges(double r_lo, double r_hi) const {
+    Ranges g;
+    g.a_hi = barrier.Offset(r_lo) * inv_scale;
+    g.a_lo = barrier.Offset(r_hi) * inv_scale;
+    // r > R > D_s: every culled a is negative (the fast bound's premise).
+    g.negative = g.a_hi < 0.0;
+    g.peak_hi = g.negative ? culler.PhiPeak(g.a_hi) : 0.0;
+    g.peak_lo = g.negative ? culler.PhiPeak(g.a_lo) : 0.0;
+    g.drift = rho > 0.0 ? culler.PhiLipschitz(r_lo - rho) * rho : 0.0;
+    return g;
+  }
+  // Whether row k may still reach its target over K in [K_lo, K_hi].
+  bool Open(int k, double K_lo, double K_hi, const Ranges& g) const {
+    const double target = s->target[k];
+    const double bound =
+        g.negative ? culler.PhiUpperBoundNegative(K_lo, K_hi, g.a_lo, g.a_hi, g.peak_lo, g.peak_hi)
+                   : culler.PhiUpperBound(K_lo, K_hi, g.a_lo, g.a_hi);
+    return bound + g.drift + kPhiMargin * (std::fabs(target) + cp) > target;
+  }
+
+  // Any dimension: the axis-aligned box lo/hi.
+  int VisitBox(const KdTree::Node& nd, const int* open, int n_open, int* still_open) const {
     const double far2 = tree.BoxFarDistance2(nd, p);
     if (far2 <= R2) return 0;
-    const double r_lo = std::max(std::sqrt(tree.BoxDistance2(nd, p)), R);
-    const double r_hi = std::sqrt(far2);
-    const double a_hi = barrier.Offset(r_lo) * inv_scale;
-    const double a_lo = barrier.Offset(r_hi) * inv_scale;
-    // r > R > D_s: every culled a is negative (the fast bound's premise).
-    const bool negative = a_hi < 0.0;
-    const double peak_hi = negative ? culler.PhiPeak(a_hi) : 0.0;
-    const double peak_lo = negative ? culler.PhiPeak(a_lo) : 0.0;
-    const double drift = rho > 0.0 ? culler.PhiLipschitz(r_lo - rho) * rho : 0.0;
+    // The ball |x - c| <= rad around the box centre: every direction from p
+    // to the node is within beta (sin beta = rad / D) of w = c - p.
+    double w[kMaxDim], D2 = 0.0;
+    for (int a = 0; a < n; ++a) {
+      w[a] = nd.c[a] - p[a];
+      D2 += w[a] * w[a];
+    }
+    const double D = std::sqrt(D2);
+    const double r_lo = std::max(std::max(std::sqrt(tree.BoxDistance2(nd, p)), R), D - nd.rad);
+    const double r_hi = std::min(std::sqrt(far2), D + nd.rad);
+    const bool cone = D > 2.0 * nd.rad;
+    const double sb = cone ? nd.rad / D : 1.0, cb = std::sqrt(1.0 - sb * sb);
+    const double invD = cone ? 1.0 / D : 0.0;
+    const Ranges g = MakeRanges(r_lo, r_hi);
     int count = 0;
     for (int q = 0; q < n_open; ++q) {
       const int k = open[q];
@@ -338,13 +374,92 @@ struct RprfCertifier {
         c += std::max(u, v);
         e += std::min(u, v);
       }
-      const double K_hi = c > 0.0 ? std::min(1.0, c / r_lo) : c / r_hi;
-      const double K_lo = e < 0.0 ? std::max(-1.0, e / r_lo) : e / r_hi;
-      const double target = s->target[k];
-      const double bound =
-          negative ? culler.PhiUpperBoundNegative(K_lo, K_hi, a_lo, a_hi, peak_lo, peak_hi)
-                   : culler.PhiUpperBound(K_lo, K_hi, a_lo, a_hi);
-      if (bound + drift + kPhiMargin * (std::fabs(target) + cp) > target) still_open[count++] = k;
+      double K_hi = c > 0.0 ? std::min(1.0, c / r_lo) : c / r_hi;
+      double K_lo = e < 0.0 ? std::max(-1.0, e / r_lo) : e / r_hi;
+      if (cone) {  // K in [cos(theta + beta), cos(theta - beta)], theta = angle(A_k, w)
+        double ct = 0.0;
+        for (int a = 0; a < n; ++a) ct += ak[a] * w[a];
+        ct *= invD;
+        const double st = std::sqrt(std::max(0.0, 1.0 - ct * ct));
+        if (ct < cb) K_hi = std::min(K_hi, ct * cb + st * sb + 1e-14);
+        if (ct > -cb) K_lo = std::max(K_lo, ct * cb - st * sb - 1e-14);
+      }
+      if (Open(k, K_lo, K_hi, g)) still_open[count++] = k;
+    }
+    return count;
+  }
+
+  // 2-D: the node's oriented box (spatial_index.h), in its own frame with
+  // origin c. The directions from p to a box that does not hold p form an
+  // angle interval whose ends are corners, so K over the box lies between the
+  // corners' K unless the line p + t A meets the box (t >= 0: K reaches 1;
+  // t <= 0: -1). Every quantity is a difference from c or p, so rounding is
+  // relative to the distances; K is widened past it (a wider bound only
+  // prunes less).
+  int Visit2(const KdTree::Node& nd, const int* open, int n_open, int* still_open) const {
+    const double e0 = nd.e[0], e1 = nd.e[1];
+    const double dx = p[0] - nd.c[0], dy = p[1] - nd.c[1];
+    const double qx = dx * e0 + dy * e1, qy = -dx * e1 + dy * e0;  // p in the box frame
+    double near2 = 0.0, far2 = 0.0;
+    {
+      const double q2[2] = {qx, qy};
+      for (int a = 0; a < 2; ++a) {
+        const double lo = nd.olo[a] - q2[a], hi = nd.ohi[a] - q2[a];
+        const double g = lo > 0.0 ? lo : (hi < 0.0 ? -hi : 0.0);
+        const double f = std::max(-lo, hi);
+        near2 += g * g;
+        far2 += f * f;
+      }
+    }
+    if (far2 <= R2) return 0;
+    const double r_lo = std::max(std::sqrt(near2), R);
+    const double r_hi = std::sqrt(far2);
+    const Ranges g = MakeRanges(r_lo, r_hi);
+    int count = 0;
+    if (!(near2 > 0.0)) {  // p may be inside: no direction is excluded
+      for (int q = 0; q < n_open; ++q) {
+        if (Open(open[q], -1.0, 1.0, g)) still_open[count++] = open[q];
+      }
+      return count;
+    }
+    // Rounding of the corner directions is relative to |p - c| + extent over
+    // the distance; K is widened by a generous multiple of it.
+    const double ext = std::max(nd.ohi[0] - nd.olo[0], nd.ohi[1] - nd.olo[1]);
+    const double widen = 1e-14 * (1.0 + (std::fabs(qx) + std::fabs(qy) + ext) / r_lo);
+    double cu[4][2];  // unit vectors from p to the corners, box frame
+    for (int c = 0; c < 4; ++c) {
+      const double x = (c & 1 ? nd.ohi[0] : nd.olo[0]) - qx;
+      const double y = (c & 2 ? nd.ohi[1] : nd.olo[1]) - qy;
+      const double inv = 1.0 / std::sqrt(x * x + y * y);
+      cu[c][0] = x * inv;
+      cu[c][1] = y * inv;
+    }
+    for (int q = 0; q < n_open; ++q) {
+      const int k = open[q];
+      const double* ak = rows + k * 2;
+      const double ax = ak[0] * e0 + ak[1] * e1, ay = -ak[0] * e1 + ak[1] * e0;
+      double kmax = -1.0, kmin = 1.0;
+      for (int c = 0; c < 4; ++c) {
+        const double kc = ax * cu[c][0] + ay * cu[c][1];
+        kmax = std::max(kmax, kc);
+        kmin = std::min(kmin, kc);
+      }
+      // Slab test of the line qx + t A' against the box: t in [t0, t1].
+      double t0 = -kInf, t1 = kInf;
+      const double a2[2] = {ax, ay}, q2[2] = {qx, qy};
+      for (int a = 0; a < 2; ++a) {
+        if (a2[a] != 0.0) {
+          const double u = (nd.olo[a] - q2[a]) / a2[a], v = (nd.ohi[a] - q2[a]) / a2[a];
+          t0 = std::max(t0, std::min(u, v));
+          t1 = std::min(t1, std::max(u, v));
+        } else if (q2[a] < nd.olo[a] || q2[a] > nd.ohi[a]) {
+          t0 = kInf;
+        }
+      }
+      const bool meets = t0 <= t1;
+      const double K_hi = meets && t1 >= 0.0 ? 1.0 : std::min(1.0, kmax + widen);
+      const double K_lo = meets && t0 <= 0.0 ? -1.0 : std::max(-1.0, kmin - widen);
+      if (Open(k, K_lo, K_hi, g)) still_open[count++] = k;
     }
     return count;
   }

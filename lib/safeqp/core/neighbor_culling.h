@@ -58,6 +58,17 @@
 //      margin; the points of the others are evaluated and added to S when
 //      they raise some row's maximum.
 //      The maximiser of each row found this way joins S.
+//      Tighter K ranges of a node (each is a valid range, so the bound stays
+//      rigorous): in 2-D the node's oriented box (spatial_index.h; the
+//      principal axes of its points, so that an arc or a line of agents gets
+//      a thin box): seen from p outside it, the directions to the box form an
+//      angle interval whose ends are corners, so K lies between the corners'
+//      values of K unless the line p + t A^r_k meets the box (t >= 0: K reaches
+//      1; t <= 0: -1), and r between the box's near and far distances. In 3-D
+//      the box bound above intersected with the cone of the node's ball
+//      (|x - c| <= rad, sin beta = rad / |c - p|): K in [cos(theta + beta),
+//      cos(theta - beta)] with theta the angle between A^r_k and c - p. K is
+//      widened past the rounding of these expressions.
 // The filter then evaluates a^r over S with its own code, so a^r, the QP and
 // the result are bitwise those of the unculled evaluation (the maximum does
 // not depend on the order, and phi is computed by the same function).

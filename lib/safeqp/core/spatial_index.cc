@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cassert>
+#include <cmath>
 #include <limits>
 
 namespace safeqp {
@@ -47,6 +48,28 @@ int KdTree::BuildNode(int begin, int end, int depth) {
       nd.hi[a] = std::max(nd.hi[a], x[a]);
     }
   }
+  double r2 = 0.0;
+  for (int a = 0; a < 3; ++a) nd.c[a] = a < n ? 0.5 * (nd.lo[a] + nd.hi[a]) : 0.0;
+  for (int s = begin; s < end; ++s) {
+    const double* x = src_ + ids_[s] * n;
+    double d2 = 0.0;
+    for (int a = 0; a < n; ++a) d2 += (x[a] - nd.c[a]) * (x[a] - nd.c[a]);
+    r2 = std::max(r2, d2);
+  }
+  // Rounded up by far more than the few rounding errors of |x - c|.
+  nd.rad = std::sqrt(r2) * (1.0 + 1e-12) + 1e-300;
+  nd.e[0] = 1.0;
+  nd.e[1] = 0.0;
+  {
+    // lo - c and hi - c are rounded: widened like the oriented box below.
+    const double ext = n == 2 ? std::max(nd.hi[0] - nd.lo[0], nd.hi[1] - nd.lo[1]) : 0.0;
+    const double pad = 1e-12 * ext + 1e-300;
+    for (int a = 0; a < 2; ++a) {
+      nd.olo[a] = n == 2 ? nd.lo[a] - nd.c[a] - pad : 0.0;
+      nd.ohi[a] = n == 2 ? nd.hi[a] - nd.c[a] + pad : 0.0;
+    }
+  }
+  if (n == 2 && end - begin >= 2) OrientBox(begin, end, &nd);
   if (end - begin > kLeafSize) {
     int axis = 0;
     for (int a = 1; a < n; ++a) {
@@ -66,6 +89,57 @@ int KdTree::BuildNode(int begin, int end, int depth) {
   }
   nodes_[k] = nd;
   return k;
+}
+
+void KdTree::OrientBox(int begin, int end, Node* nd) const {
+  // Principal axis of the points (about the box centre: the covariance's
+  // eigenvector does not depend on the origin, the sums stay small).
+  double mx = 0.0, my = 0.0;
+  const double cnt = end - begin;
+  for (int s = begin; s < end; ++s) {
+    const double* x = src_ + ids_[s] * 2;
+    mx += x[0] - nd->c[0];
+    my += x[1] - nd->c[1];
+  }
+  mx /= cnt;
+  my /= cnt;
+  double sxx = 0.0, sxy = 0.0, syy = 0.0;
+  for (int s = begin; s < end; ++s) {
+    const double* x = src_ + ids_[s] * 2;
+    const double dx = x[0] - nd->c[0] - mx, dy = x[1] - nd->c[1] - my;
+    sxx += dx * dx;
+    sxy += dx * dy;
+    syy += dy * dy;
+  }
+  const double angle = 0.5 * std::atan2(2.0 * sxy, sxx - syy);
+  const double e0 = std::cos(angle), e1 = std::sin(angle);
+  double lo0 = std::numeric_limits<double>::infinity(), hi0 = -lo0, lo1 = lo0, hi1 = -lo0;
+  for (int s = begin; s < end; ++s) {
+    const double* x = src_ + ids_[s] * 2;
+    const double dx = x[0] - nd->c[0], dy = x[1] - nd->c[1];
+    const double u = dx * e0 + dy * e1, v = -dx * e1 + dy * e0;
+    lo0 = std::min(lo0, u);
+    hi0 = std::max(hi0, u);
+    lo1 = std::min(lo1, v);
+    hi1 = std::max(hi1, v);
+  }
+  // Widened by far more than the rounding of the projections (relative to
+  // the extent, as every quantity here is a difference from c).
+  const double ext = std::max(std::max(hi0 - lo0, hi1 - lo1), 0.0);
+  const double pad = 1e-12 * ext + 1e-300;
+  lo0 -= pad;
+  lo1 -= pad;
+  hi0 += pad;
+  hi1 += pad;
+  const double area = (hi0 - lo0) * (hi1 - lo1);
+  const double box = (nd->hi[0] - nd->lo[0]) * (nd->hi[1] - nd->lo[1]);
+  if (!(area < box)) return;  // keep lo/hi
+  nd->e[0] = e0;
+  nd->e[1] = e1;
+  nd->olo[0] = lo0;
+  nd->olo[1] = lo1;
+  nd->ohi[0] = hi0;
+  nd->ohi[1] = hi1;
 }
 
 double KdTree::BoxDistance2(const Node& nd, const double* q) const {

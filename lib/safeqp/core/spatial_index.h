@@ -13,8 +13,10 @@
 //
 // Layout: points are copied in tree order (`Point(slot)`), `Id(slot)` is the
 // caller's index. Each node holds the tight bounding box of its points, the
-// slot range [begin, end) and its two children (-1 for a leaf). Splits are at
-// the median of the widest box side; leaves hold at most kLeafSize points.
+// slot range [begin, end) and its two children (-1 for a leaf), and for the
+// culling's bounds a ball around the box centre and (2-D) an oriented box
+// along the points' principal axes. Splits are at the median of the widest
+// box side; leaves hold at most kLeafSize points.
 //
 // Thread safety: Build mutates; every query is const and may run from many
 // threads at once.
@@ -33,8 +35,16 @@ class KdTree {
 
   struct Node {
     double lo[3], hi[3];  ///< Tight bounding box (first dim entries used).
-    int begin, end;       ///< Slot range of the node's points.
-    int left, right;      ///< Children; -1 for a leaf.
+    double c[3];          ///< Centre of the box.
+    double rad;           ///< Bounds |x - c| over the node's points (rounded up).
+    /// 2-D only: an oriented box holding the points. Axes e = (e0, e1) and
+    /// (-e1, e0); each point x has (x - c).e in [olo[0], ohi[0]] and
+    /// (x - c).(-e1, e0) in [olo[1], ohi[1]] (widened past rounding). The
+    /// principal axes of the points when that box is smaller than lo/hi,
+    /// else e = (1, 0) and the box lo/hi itself.
+    double e[2], olo[2], ohi[2];
+    int begin, end;   ///< Slot range of the node's points.
+    int left, right;  ///< Children; -1 for a leaf.
   };
 
   /// Builds the tree over `num` points (num x dim, row-major), dim in {2, 3}.
@@ -127,6 +137,7 @@ class KdTree {
 
  private:
   int BuildNode(int begin, int end, int depth);
+  void OrientBox(int begin, int end, Node* nd) const;
 
   int dim_ = 2;
   int num_ = 0;
