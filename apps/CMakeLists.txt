@@ -46,3 +46,22 @@ if(TARGET CLI11::CLI11)
   target_link_libraries(safeqp PRIVATE CLI11::CLI11)
 endif()
 install(TARGETS safeqp RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+# Bash completion (static, tools/safeqp-completion.bash) and, when help2man is
+# found, the man page generated from the --help texts (apps/man_page.cmake).
+install(FILES ${PROJECT_SOURCE_DIR}/tools/safeqp-completion.bash
+  DESTINATION ${CMAKE_INSTALL_DATADIR}/bash-completion/completions RENAME safeqp)
+find_program(SAFEQP_HELP2MAN help2man)
+if(SAFEQP_HELP2MAN)
+  add_custom_command(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/safeqp.1
+    COMMAND ${CMAKE_COMMAND} -DSAFEQP=$<TARGET_FILE:safeqp> -DHELP2MAN=${SAFEQP_HELP2MAN}
+      -DOUT=${CMAKE_CURRENT_BINARY_DIR}/safeqp.1 -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+      -DDATA_DIR=${CMAKE_INSTALL_PREFIX}/${SAFEQP_INSTALL_DATADIR}
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/man_page.cmake
+    DEPENDS safeqp ${CMAKE_CURRENT_SOURCE_DIR}/man_page.cmake
+    COMMENT "Generating the man page safeqp.1 (help2man)")
+  add_custom_target(safeqp_man ALL DEPENDS ${CMAKE_CURRENT_BINARY_DIR}/safeqp.1)
+  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/safeqp.1 DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
+else()
+  message(STATUS "help2man not found: no man page (Debian package help2man)")
+endif()

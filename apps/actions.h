@@ -10,31 +10,14 @@
 #include "safeqp/core/filter_map.h"
 #include "safeqp/core/scenario.h"
 #include "safeqp/core/simulator.h"
+#include "safeqp/io/map_writer.h"
 
 namespace safeqp::app {
-
-/// Figures of one filter's map.
-struct MapSummary {
-  std::string name;
-  FilterType type = FilterType::kRp;
-  double lipschitz = 0;
-  std::array<double, 2> lipschitz_p{}, lipschitz_q{};
-  double spacing = 0;
-  int braking_outside = 0;
-  bool has_feasible_set = false;
-  double feasible_d = 0;
-  int feasible_vertices = 0;
-};
 
 /// Selects filters by name (all when `names` is empty); false with a message
 /// naming the valid choices when a name is unknown.
 bool SelectFilters(const Scenario& s, const std::vector<std::string>& names,
                    std::vector<const FilterParams*>* out, std::string* error);
-
-/// Evaluates the maps of `filters` on the scenario's grid and writes the HDF5
-/// layout of cmd_map.cc to `path` (temporary name, renamed when complete).
-bool WriteMaps(const Scenario& s, const std::vector<const FilterParams*>& filters,
-               const std::string& path, std::vector<MapSummary>* out, std::string* error);
 
 /// Simulates the scenario once per filter into the trace layout of
 /// io/trace_writer.h at `path`, recording what s.output selects, every

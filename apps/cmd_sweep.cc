@@ -1,4 +1,5 @@
-// safeqp sweep SWEEP.yaml -o OUT.h5 [-j N] [--shard K/N] [--csv FILE] [--traces DIR]
+// safeqp sweep SWEEP.yaml -o OUT.h5 [--set PATH=VALUE]... [-j N] [--shard K/N] [--csv FILE]
+// [--traces DIR]
 //              [--decimate K] [--quiet]
 // safeqp merge SHARD.h5... -o OUT.h5 [--csv FILE]
 //
@@ -93,7 +94,7 @@ std::uint64_t SweepIdentity(const SweepSpec& spec) {
     std::string key;
     for (std::size_t c : model_columns) key += overrides[c] + "\n";
     if (!seen.insert(key).second) continue;
-    const LoadResult r = LoadScenarioFile(spec.base_path, overrides);
+    const LoadResult r = LoadScenarioFile(spec.base_path, spec.ScenarioOverrides(p));
     for (const AgentSpec& a : r.scenario.agents) {
       if (!a.actuation.model_file.empty()) files.insert(a.actuation.model_file);
     }
@@ -134,6 +135,7 @@ RunRecord ExecuteRun(const SweepSpec& spec, const std::vector<std::string>& filt
   rec.seed = PointSeed(spec.seed, rec.point);
   std::vector<std::string> sets = spec.Overrides(rec.point);
   for (const std::string& s : sets) rec.params.push_back(s.substr(s.find('=') + 1));
+  sets.insert(sets.begin(), spec.base_sets.begin(), spec.base_sets.end());
   sets.push_back("simulation.seed=" + std::to_string(rec.seed));
   LoadResult loaded = LoadScenarioFile(spec.base_path, sets);
   if (!loaded.ok()) {
@@ -266,7 +268,7 @@ int Finish(const SweepHeader& h, std::vector<RunRecord>* records, const std::str
 }  // namespace
 
 int RunSweep(const SweepOptions& opt) {
-  SweepLoadResult loaded = LoadSweepFile(opt.sweep);
+  SweepLoadResult loaded = LoadSweepFile(opt.sweep, opt.sets);
   for (const LoadMessage& e : loaded.errors) std::cerr << e.ToString() << "\n";
   if (!loaded.ok()) return kExitBadInput;
   const SweepSpec& spec = loaded.spec;
@@ -288,7 +290,7 @@ int RunSweep(const SweepOptions& opt) {
   // Filters: those named by the sweep, else every filter of the base scenario.
   std::vector<std::string> filters = spec.filters;
   if (filters.empty()) {
-    const LoadResult base = LoadScenarioFile(spec.base_path, spec.Overrides(0));
+    const LoadResult base = LoadScenarioFile(spec.base_path, spec.ScenarioOverrides(0));
     for (const FilterParams& f : base.scenario.filters) filters.push_back(f.name);
   }
   SweepHeader h;
@@ -300,6 +302,7 @@ int RunSweep(const SweepOptions& opt) {
   h.parameters = spec.ParameterPaths();
   h.sweep_text = spec.text;
   h.base_text = spec.base_text;
+  h.base_sets = spec.base_sets;
   const std::string journal_path = opt.output + ".journal";
   // The output is no input, its directory is writable, and no other sweep writes it.
   for (const auto& [option, path] :
@@ -576,6 +579,11 @@ void AddSweepCommand(CLI::App& app, int* exit_code) {
       "sweep", "Run a parameter sweep in parallel into an HDF5 results table (resumable)");
   cmd->add_option("sweep", opt->sweep, "Sweep YAML file (schema: scenarios/README.md)")->required();
   cmd->add_option("-o,--output", opt->output, "Output HDF5 results table")->required();
+  cmd->add_option("--set", opt->sets,
+                  "Override a field of the base scenario for every point, PATH=VALUE with VALUE "
+                  "in YAML syntax, e.g. --set simulation.duration=5 (repeatable; not on a path "
+                  "an axis sets; part of the sweep's identity)")
+      ->allow_extra_args(false);
   cmd->add_option("-j,--jobs", opt->jobs, "Parallel runs (default: cores / --threads; never more)");
   cmd->add_option("--threads", opt->threads,
                   "Threads within each run, for sweeps of many-agent scenes (default 1); results "

@@ -3,15 +3,17 @@
 #define SAFEQP_APPS_SWEEP_COMMAND_H_
 
 #include <string>
+#include <vector>
 
 namespace safeqp::app {
 
 struct SweepOptions {
   std::string sweep;
   std::string output;
-  int jobs = 0;       ///< Parallel runs; 0: cores / threads.
-  int threads = 1;    ///< Threads within each run (jobs x threads <= cores).
-  std::string shard;  ///< "K/N" or "".
+  std::vector<std::string> sets;  ///< --set PATH=VALUE on the base scenario.
+  int jobs = 0;                   ///< Parallel runs; 0: cores / threads.
+  int threads = 1;                ///< Threads within each run (jobs x threads <= cores).
+  std::string shard;              ///< "K/N" or "".
   std::string csv;
   std::string traces;  ///< Directory for per-run traces, "" for none.
   int decimate = 1;

@@ -33,6 +33,7 @@ add_library(safeqp_io
   safeqp/io/h5_reader.cc
   safeqp/io/h5_writer.cc
   safeqp/io/trace_writer.cc
+  safeqp/io/map_writer.cc
   safeqp/io/run_plan.cc
   safeqp/io/sweep_loader.cc
   safeqp/io/results_table.cc

@@ -53,3 +53,20 @@ if(TARGET safeqp_python)
   set_tests_properties(python_module PROPERTIES LABELS "fast"
     ENVIRONMENT "SAFEQP_BINARY=$<TARGET_FILE:safeqp>;SAFEQP_SOURCE_DIR=${PROJECT_SOURCE_DIR};SAFEQP_PYTHON_DIR=$<TARGET_FILE_DIR:safeqp_python>")
 endif()
+# Self-describing files: units on every dataset, texts as variable-length UTF-8 strings,
+# crowds above 64 KiB of scenario text (pytest on files the built safeqp writes).
+add_test(NAME self_describing_files
+  COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test_files.py)
+set_tests_properties(self_describing_files PROPERTIES LABELS "fast"
+  ENVIRONMENT "SAFEQP_BINARY=$<TARGET_FILE:safeqp>;SAFEQP_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+# One CLI convention: the bash completion against every --help, --set on every
+# subcommand reading a scenario (sweep: its base), the man page (help2man).
+if(SAFEQP_HELP2MAN)
+  set(safeqp_has_help2man 1)
+else()
+  set(safeqp_has_help2man 0)
+endif()
+add_test(NAME cli_conventions
+  COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test_cli_conventions.py)
+set_tests_properties(cli_conventions PROPERTIES LABELS "fast"
+  ENVIRONMENT "SAFEQP_BINARY=$<TARGET_FILE:safeqp>;SAFEQP_SOURCE_DIR=${PROJECT_SOURCE_DIR};SAFEQP_BUILD_DIR=${CMAKE_BINARY_DIR};SAFEQP_HAS_HELP2MAN=${safeqp_has_help2man}")

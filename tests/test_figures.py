@@ -139,19 +139,18 @@ def table(path):
         params = []
         for k in range(len(paths)):
             raw = g["param"][str(k)][...]
-            if raw.dtype.kind == "f":
+            if raw.dtype.kind in "fiub":
                 params.append([float(v) for v in raw])
             else:  # vector text "[a, b]"
                 params.append([json.loads(v.decode()) for v in raw])
+        filters = [x.decode() if isinstance(x, bytes) else x for x in g.attrs["filter_names"]]
         return {"paths": paths, "params": params,
-                "filters": [x.decode() if isinstance(x, bytes) else x for x in g.attrs["filter_names"]],
-                "filter": g["filter"][...].tolist(),
+                "filters": filters,
+                "filter": [filters.index(x.decode()) for x in g["filter"][...]],
                 "status": [s.decode() for s in g["status"][...]],
                 "collision": g["collision"][...].tolist(),
                 "min_distance": g["min_distance"][...].tolist(),
-                "units": {p: g["param"][str(k)].attrs["unit"].decode()
-                          if isinstance(g["param"][str(k)].attrs["unit"], bytes)
-                          else g["param"][str(k)].attrs["unit"] for k, p in enumerate(paths)}}
+                "units": {p: g["param"][str(k)].attrs["units"] for k, p in enumerate(paths)}}
 
 
 def expected_cells(t, xkey, ykey):
@@ -195,11 +194,11 @@ def compare(expected, drawn):
 def test_sweep_components_aggregate_over_the_axes_not_plotted(sweep3, work):
     t = table(sweep3)
     assert t["units"]["agents[0].position"] == "m" and t["units"]["safety.D_s"] == "m"
-    assert t["units"]["filters[1].c_P"] == ""
+    assert t["units"]["filters[1].c_P"] == "1"
     with h5py.File(sweep3, "r") as f:
         g = f["results"]
-        assert g["min_distance"].attrs["unit"] in ("m", b"m")
-        assert g["max_vstar_rate"].attrs["unit"] in ("m/s^2", b"m/s^2")
+        assert g["min_distance"].attrs["units"] == "m"
+        assert g["max_vstar_rate"].attrs["units"] == "m/s^2"
         assert int(g["collision"].attrs["boolean"]) == 1 and "boolean" not in g["min_distance"].attrs
     s = tool_json("plot_sweep.py", sweep3, "-o", str(work / "s3"))
     assert s["metric_unit"] == "m" and not s["metric_boolean"]

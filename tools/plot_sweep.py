@@ -64,6 +64,13 @@ def attr(obj, name, default=""):
     return v.decode() if isinstance(v, bytes) else (str(v) if isinstance(v, str) else v)
 
 
+def unit_of(ds, default=""):
+    """A column's unit for a label: its `units` attribute ("unit" in older files), "" when
+    dimensionless ("1")."""
+    u = attr(ds, "units", attr(ds, "unit", default))
+    return "" if u == "1" else u
+
+
 def parse_vector(text):
     """[a, b, ...] (YAML flow text of numbers) -> list of floats, else None."""
     m = re.fullmatch(r"\s*\[(.*)\]\s*", text)
@@ -137,9 +144,9 @@ def build_axes(g, paths, vector_mode):
     axes = []
     for k, path in enumerate(paths):
         ds = g["param"][str(k)]
-        unit = attr(ds, "unit", "")
+        unit = unit_of(ds)
         raw = ds[...]
-        if raw.dtype.kind == "f":
+        if raw.dtype.kind in "fiub":
             axes.append(Axis(path, unit, raw, "scalar"))
             continue
         text = strs(raw)
@@ -278,20 +285,24 @@ def main():
         g = f["results"]
         filters = strs(g.attrs["filter_names"])
         paths = strs(g.attrs["parameter_paths"]) if "parameter_paths" in g.attrs else []
-        fidx = g["filter"][...]
+        # Filter names per run (older tables: indices into filter_names).
+        fcol = g["filter"][...]
+        fidx = (np.array([filters.index(n) for n in strs(fcol)])
+                if h5py.check_string_dtype(g["filter"].dtype) is not None else fcol)
         status = strs(g["status"][...])
         ok = np.array([s == "completed" for s in status])
-        if args.metric not in g or g[args.metric].ndim != 1 or g[args.metric].dtype.kind != "f":
+        if args.metric not in g or g[args.metric].ndim != 1 or g[args.metric].dtype.kind not in "fiub":
             names = [k for k in g if isinstance(g[k], h5py.Dataset) and g[k].ndim == 1
-                     and g[k].dtype.kind == "f"]
+                     and g[k].dtype.kind in "fiub"]
             print(f"plot_sweep: no scalar metric {args.metric!r} in {args.results}; "
                   f"metrics: {', '.join(sorted(names))}", file=sys.stderr)
             sys.exit(2)
 
         def metric(name):
             ds = g[name]
-            boolean = int(attr(ds, "boolean", 0)) == 1 or (name == "collision" and "unit" not in ds.attrs)
-            return ds[...].astype(float), attr(ds, "unit", ""), boolean
+            boolean = int(attr(ds, "boolean", 0)) == 1 or (
+                name == "collision" and "unit" not in ds.attrs and "units" not in ds.attrs)
+            return ds[...].astype(float), unit_of(ds), boolean
 
         collision, _, _ = metric("collision")
         mvals, munit, mbool = metric(args.metric)
@@ -444,8 +455,8 @@ def main():
             axs[1].hist(rate[sel_r], bins=30, alpha=0.6, label=name)
             hist[name] = {"min_distance_min": clean(np.min(md[sel]) if sel.any() else np.nan),
                           "max_vstar_rate_median": clean(np.median(rate[sel_r]) if sel_r.any() else np.nan)}
-        axs[0].set_xlabel(with_unit("min_distance", attr(g["min_distance"], "unit", "m")))
-        axs[1].set_xlabel(with_unit("max_vstar_rate", attr(g["max_vstar_rate"], "unit", "m/s^2")))
+        axs[0].set_xlabel(with_unit("min_distance", unit_of(g["min_distance"], "m")))
+        axs[1].set_xlabel(with_unit("max_vstar_rate", unit_of(g["max_vstar_rate"], "m/s^2")))
         axs[0].set_title("smallest pair distance of each run", fontsize=9)
         axs[1].set_title("largest |dv*|/dt of each run", fontsize=9)
         for ax in axs:

@@ -8,6 +8,7 @@ packages=(g++ make cmake libeigen3-dev libceres-dev libyaml-cpp-dev libcli11-dev
           libhdf5-dev catch2 libbenchmark-dev python3-matplotlib python3-h5py
           python3-numpy python3-scipy python3-pil python3-yaml python3-pytest
           clang-format pybind11-dev python3-dev
+          hdf5-tools python3-pandas help2man  # h5dump and pandas in tests, the man page
           clang)  # clang: libFuzzer harnesses (tools/fuzz.sh)
 missing=()
 for p in "${packages[@]}"; do

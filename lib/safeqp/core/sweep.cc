@@ -91,7 +91,18 @@ std::vector<std::string> SweepSpec::Overrides(long point) const {
   return out;
 }
 
-std::uint64_t SweepSpec::Fingerprint() const { return Fnv1a(base_text, Fnv1a(text)); }
+std::vector<std::string> SweepSpec::ScenarioOverrides(long point) const {
+  std::vector<std::string> out = base_sets;
+  const std::vector<std::string> own = Overrides(point);
+  out.insert(out.end(), own.begin(), own.end());
+  return out;
+}
+
+std::uint64_t SweepSpec::Fingerprint() const {
+  std::uint64_t h = Fnv1a(base_text, Fnv1a(text));
+  for (const std::string& s : base_sets) h = Fnv1a(s + "\n", h);  // None: the plain sweep's.
+  return h;
+}
 
 double Quantile(std::vector<double> values, double q) {
   values.erase(std::remove_if(values.begin(), values.end(), [](double v) { return std::isnan(v); }),

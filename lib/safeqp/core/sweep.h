@@ -45,6 +45,9 @@ struct SweepSpec {
   std::vector<SweepAxis> axes;
   long random_count = 0;
   std::vector<RandomParam> random;  ///< Sampled per random index, independent per point.
+  /// "PATH=VALUE" overrides of the base scenario for every point (`sweep --set`),
+  /// applied before the point's own; never a path of an axis.
+  std::vector<std::string> base_sets;
 
   /// Number of points (product of axis sizes; random_count counts as an axis),
   /// saturating at LONG_MAX.
@@ -53,7 +56,9 @@ struct SweepSpec {
   std::vector<std::string> ParameterPaths() const;
   /// The "PATH=VALUE" overrides of point `point` (same order as ParameterPaths()).
   std::vector<std::string> Overrides(long point) const;
-  /// A 64-bit identity of the sweep (its text, its base scenario's text):
+  /// What point `point` loads the base scenario with: base_sets, then Overrides(point).
+  std::vector<std::string> ScenarioOverrides(long point) const;
+  /// A 64-bit identity of the sweep (its text, its base scenario's text, base_sets):
   /// result files of different sweeps are never mixed.
   std::uint64_t Fingerprint() const;
 };

@@ -20,6 +20,25 @@ std::vector<std::string> SplitFixed(const std::vector<char>& buf, std::size_t wi
   return out;
 }
 
+/// Variable-length strings (n of them) of an attribute (`attr` >= 0) or a dataset.
+bool ReadVlen(hid_t set, hid_t attr, std::size_t n, std::vector<std::string>* out) {
+  const hid_t mem = H5Tcopy(H5T_C_S1);
+  if (mem < 0) return false;
+  H5Tset_size(mem, H5T_VARIABLE);
+  H5Tset_cset(mem, H5T_CSET_UTF8);
+  std::vector<char*> chars(n, nullptr);
+  const bool good =
+      n == 0 || (attr >= 0 ? H5Aread(attr, mem, chars.data())
+                           : H5Dread(set, mem, H5S_ALL, H5S_ALL, H5P_DEFAULT, chars.data())) >= 0;
+  out->clear();
+  for (char* c : chars) {
+    if (good) out->push_back(c != nullptr ? c : "");
+    if (c != nullptr) H5free_memory(c);
+  }
+  H5Tclose(mem);
+  return good;
+}
+
 bool IsNumericClass(H5T_class_t c) { return c == H5T_INTEGER || c == H5T_FLOAT; }
 
 herr_t CollectName(hid_t, const char* name, const H5L_info_t*, void* data) {
@@ -126,8 +145,10 @@ bool H5Reader::ReadAttr(const std::string& path, const std::string& name,
   const hid_t type = H5Aget_type(a);
   const hid_t space = H5Aget_space(a);
   const hssize_t n = std::max<hssize_t>(H5Sget_simple_extent_npoints(space), 0);
-  bool good = H5Tget_class(type) == H5T_STRING && H5Tis_variable_str(type) <= 0;
-  if (good) {
+  bool good = H5Tget_class(type) == H5T_STRING;
+  if (good && H5Tis_variable_str(type) > 0) {
+    good = ReadVlen(-1, a, static_cast<std::size_t>(n), out);
+  } else if (good) {
     const std::size_t width = H5Tget_size(type);
     std::vector<char> buf(width * static_cast<std::size_t>(n) + 1, '\0');
     good = n == 0 || H5Aread(a, type, buf.data()) >= 0;
@@ -178,8 +199,10 @@ bool H5Reader::ReadDataset(const std::string& path, std::vector<std::string>* ou
   const hid_t type = H5Dget_type(set);
   const hid_t space = H5Dget_space(set);
   const hssize_t n = std::max<hssize_t>(H5Sget_simple_extent_npoints(space), 0);
-  bool good = H5Tget_class(type) == H5T_STRING && H5Tis_variable_str(type) <= 0;
-  if (good) {
+  bool good = H5Tget_class(type) == H5T_STRING;
+  if (good && H5Tis_variable_str(type) > 0) {
+    good = ReadVlen(set, -1, static_cast<std::size_t>(n), out);
+  } else if (good) {
     const std::size_t width = H5Tget_size(type);
     std::vector<char> buf(width * static_cast<std::size_t>(n) + 1, '\0');
     good = n == 0 || H5Dread(set, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()) >= 0;

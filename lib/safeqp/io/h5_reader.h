@@ -35,13 +35,14 @@ class H5Reader {
   /// A numeric attribute (any integer or float type), flattened; false when
   /// absent or not numeric.
   bool ReadAttr(const std::string& path, const std::string& name, std::vector<double>* out) const;
-  /// A string attribute (one string or a list); false when absent or not text.
+  /// A string attribute (one string or a list, fixed- or variable-length); false when absent
+  /// or not text.
   bool ReadAttr(const std::string& path, const std::string& name,
                 std::vector<std::string>* out) const;
   /// A numeric dataset, flattened row-major, with its shape.
   bool ReadDataset(const std::string& path, std::vector<double>* out,
                    std::vector<std::uint64_t>* dims) const;
-  /// A dataset of strings (1-D).
+  /// A dataset of strings (1-D, or one variable-length string: a scalar).
   bool ReadDataset(const std::string& path, std::vector<std::string>* out) const;
   /// True when the dataset's elements are strings.
   bool DatasetIsString(const std::string& path) const;

@@ -138,8 +138,9 @@ bool H5Writer::Check(long status, const std::string& what) {
   return false;
 }
 
-void H5Writer::Remember(const std::string& object, const void* data, std::uint64_t bytes) {
-  written_.push_back({object, Fnv1a64(data, bytes, kFnvBasis), bytes});
+void H5Writer::Remember(const std::string& object, const void* data, std::uint64_t bytes,
+                        bool text) {
+  written_.push_back({object, Fnv1a64(data, bytes, kFnvBasis), bytes, text});
 }
 
 void H5Writer::Abandon() {
@@ -220,6 +221,30 @@ void H5Writer::Write(const std::string& path, const std::vector<std::uint64_t>& 
                      const std::uint8_t* data) {
   WriteRaw(path, dims, H5T_NATIVE_UINT8, data);
 }
+void H5Writer::Write(const std::string& path, const std::vector<std::uint64_t>& dims,
+                     const std::int64_t* data) {
+  WriteRaw(path, dims, H5T_NATIVE_INT64, data);
+}
+void H5Writer::Write(const std::string& path, const std::vector<std::uint64_t>& dims,
+                     const std::uint64_t* data) {
+  WriteRaw(path, dims, H5T_NATIVE_UINT64, data);
+}
+
+void H5Writer::WriteBool(const std::string& path, const std::vector<std::uint64_t>& dims,
+                         const std::uint8_t* data) {
+  if (!ok()) return;
+  // h5py's layout of numpy bool: an enum over int8 with members FALSE and TRUE.
+  const hid_t type = H5Tenum_create(H5T_NATIVE_INT8);
+  const std::int8_t no = 0, yes = 1;
+  if (!Check(type, "cannot make the boolean type of " + path) ||
+      !Check(H5Tenum_insert(type, "FALSE", &no), "cannot make the boolean type of " + path) ||
+      !Check(H5Tenum_insert(type, "TRUE", &yes), "cannot make the boolean type of " + path)) {
+    if (type >= 0) H5Tclose(type);
+    return;
+  }
+  WriteRaw(path, dims, type, data);
+  Check(H5Tclose(type), "cannot close the boolean type of " + path);
+}
 
 namespace {
 
@@ -235,7 +260,43 @@ hid_t StringType(std::size_t width, bool padded) {
   return type;
 }
 
+// A variable-length UTF-8 string type; -1 on error.
+hid_t VlenStringType() {
+  const hid_t type = H5Tcopy(H5T_C_S1);
+  if (type < 0) return type;
+  if (H5Tset_size(type, H5T_VARIABLE) < 0 || H5Tset_cset(type, H5T_CSET_UTF8) < 0) {
+    H5Tclose(type);
+    return -1;
+  }
+  return type;
+}
+
 }  // namespace
+
+void H5Writer::WriteText(const std::string& path, const std::string& text) {
+  if (!ok()) return;
+  errno = 0;
+  const hid_t type = VlenStringType();
+  if (!Check(type, "cannot make the string type of " + path)) return;
+  const hid_t space = H5Screate(H5S_SCALAR);
+  const hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
+  if (Check(space, "cannot describe dataset " + path) &&
+      Check(dcpl, "cannot create dataset " + path) &&
+      Check(H5Pset_obj_track_times(dcpl, false), "cannot create dataset " + path)) {
+    const hid_t set = H5Dcreate2(file_, path.c_str(), type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT);
+    if (Check(set, "cannot create dataset " + path)) {
+      const char* chars = text.c_str();
+      if (Check(H5Dwrite(set, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, &chars),
+                "cannot write dataset " + path)) {
+        Remember(path, text.data(), text.size(), true);
+      }
+      Check(H5Dclose(set), "cannot write dataset " + path);
+    }
+  }
+  if (dcpl >= 0) H5Pclose(dcpl);
+  if (space >= 0) H5Sclose(space);
+  Check(H5Tclose(type), "cannot close the string type of " + path);
+}
 
 void H5Writer::Write(const std::string& path, const std::vector<std::string>& data) {
   if (!ok()) return;
@@ -251,7 +312,8 @@ void H5Writer::Write(const std::string& path, const std::vector<std::string>& da
 }
 
 void H5Writer::AttrRaw(const std::string& object, const std::string& name, long type,
-                       const std::vector<std::uint64_t>& dims, const void* data) {
+                       const std::vector<std::uint64_t>& dims, const void* data,
+                       const std::string* text) {
   if (!ok()) return;
   const std::string what = object + "@" + name;
   std::vector<hsize_t> d(dims.begin(), dims.end());
@@ -275,7 +337,11 @@ void H5Writer::AttrRaw(const std::string& object, const std::string& name, long 
       Remember(what, data, 0);
     } else if (Check(H5Awrite(attr, static_cast<hid_t>(type), data),
                      "cannot write attribute " + what)) {
-      Remember(what, data, count * H5Tget_size(static_cast<hid_t>(type)));
+      if (text != nullptr) {
+        Remember(what, text->data(), text->size(), true);
+      } else {
+        Remember(what, data, count * H5Tget_size(static_cast<hid_t>(type)));
+      }
     }
     Check(H5Aclose(attr), "cannot write attribute " + what);
   }
@@ -302,9 +368,10 @@ void H5Writer::Attr(const std::string& object, const std::string& name,
 
 void H5Writer::Attr(const std::string& object, const std::string& name, const std::string& value) {
   if (!ok()) return;
-  const hid_t type = StringType(value.empty() ? 1 : value.size(), false);
+  const hid_t type = VlenStringType();
   if (!Check(type, "cannot make the string type of " + object + "@" + name)) return;
-  AttrRaw(object, name, type, {}, value.empty() ? "" : value.data());
+  const char* chars = value.c_str();
+  AttrRaw(object, name, type, {}, &chars, &value);
   Check(H5Tclose(type), "cannot close the string type of " + object + "@" + name);
 }
 
@@ -475,6 +542,23 @@ bool HashDataset(hid_t set, std::uint64_t* hash, std::uint64_t* bytes) {
   return good;
 }
 
+// Reads the scalar variable-length string of a dataset (`attr` < 0) or an
+// attribute and returns the FNV-1a checksum of its characters.
+bool HashText(hid_t set, hid_t attr, std::uint64_t* hash, std::uint64_t* bytes) {
+  const hid_t type = VlenStringType();
+  char* chars = nullptr;
+  bool good =
+      type >= 0 && (attr >= 0 ? H5Aread(attr, type, &chars)
+                              : H5Dread(set, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, &chars)) >= 0;
+  good = good && chars != nullptr;
+  const std::uint64_t n = good ? std::strlen(chars) : 0;
+  *hash = Fnv1a64(chars, n, kFnvBasis);
+  *bytes = n;
+  if (chars != nullptr) H5free_memory(chars);
+  if (type >= 0) H5Tclose(type);
+  return good;
+}
+
 bool HashAttribute(hid_t attr, std::uint64_t* hash, std::uint64_t* bytes) {
   const hid_t type = H5Aget_type(attr);
   const hid_t space = H5Aget_space(attr);
@@ -505,12 +589,14 @@ bool H5Writer::Verify() {
     const std::size_t at = w.object.rfind('@');
     if (at == std::string::npos) {
       const hid_t set = H5Dopen2(file, w.object.c_str(), H5P_DEFAULT);
-      good = set >= 0 && HashDataset(set, &hash, &bytes);
+      good =
+          set >= 0 && (w.text ? HashText(set, -1, &hash, &bytes) : HashDataset(set, &hash, &bytes));
       if (set >= 0) H5Dclose(set);
     } else {
       const hid_t attr = H5Aopen_by_name(file, w.object.substr(0, at).c_str(),
                                          w.object.substr(at + 1).c_str(), H5P_DEFAULT, H5P_DEFAULT);
-      good = attr >= 0 && HashAttribute(attr, &hash, &bytes);
+      good = attr >= 0 &&
+             (w.text ? HashText(-1, attr, &hash, &bytes) : HashAttribute(attr, &hash, &bytes));
       if (attr >= 0) H5Aclose(attr);
     }
     if (!good || hash != w.hash || bytes != w.bytes) {

@@ -4,7 +4,10 @@
 // same content gives the same bytes. Files use the HDF5 1.8 file format
 // (H5Pset_libver_bounds V18..V18): it stores attributes of any size (dense attribute storage;
 // the 1.6 default limits an object's attributes to 64 KiB, too little for the scenario text of a
-// crowd), and every HDF5 >= 1.8 reads it (h5py on Debian 12: 1.10.8). Files are created under a
+// crowd), and every HDF5 >= 1.8 reads it (h5py on Debian 12: 1.10.8). A single string (an
+// attribute, or a text dataset of WriteText) is a variable-length UTF-8 string: h5py reads it as
+// str, h5dump prints it as text, and its bytes live in the global heap, so it may be of any
+// size in any format. Lists of strings are fixed-length UTF-8 strings. Files are created under a
 // temporary name "<path>.tmp-<pid>" and renamed to <path> by Commit(); a writer destroyed without
 // Commit() removes its temporary file, so an interrupted run never leaves a half-written <path>.
 // Nothing lost: the result of every HDF5 call is checked (the first failure
@@ -47,9 +50,22 @@ class H5Writer {
              const std::int8_t* data);
   void Write(const std::string& path, const std::vector<std::uint64_t>& dims,
              const std::uint8_t* data);
+  void Write(const std::string& path, const std::vector<std::uint64_t>& dims,
+             const std::int64_t* data);
+  void Write(const std::string& path, const std::vector<std::uint64_t>& dims,
+             const std::uint64_t* data);
+  /// A dataset of booleans (0 or 1): an 8-bit HDF5 enum {FALSE = 0, TRUE = 1},
+  /// which h5py (and so pandas) reads as numpy bool.
+  void WriteBool(const std::string& path, const std::vector<std::uint64_t>& dims,
+                 const std::uint8_t* data);
   /// A 1-D dataset of fixed-length strings (h5py reads bytes; .astype(str) decodes).
   void Write(const std::string& path, const std::vector<std::string>& data);
-  /// Attributes on the object at `object` ("/" for the file).
+  /// A scalar dataset holding one variable-length UTF-8 string of any size
+  /// (a scenario or journal text; h5py reads bytes, .asstr()[()] decodes).
+  void WriteText(const std::string& path, const std::string& text);
+  /// The `units` attribute of a dataset (SI; "1" for a dimensionless number, "" for text).
+  void Units(const std::string& path, const std::string& units) { Attr(path, "units", units); }
+  /// Attributes on the object at `object` ("/" for the file); a string is variable-length UTF-8.
   void Attr(const std::string& object, const std::string& name, double value);
   void Attr(const std::string& object, const std::string& name, std::int64_t value);
   void Attr(const std::string& object, const std::string& name, const std::string& value);
@@ -86,14 +102,19 @@ class H5Writer {
  private:
   void WriteRaw(const std::string& path, const std::vector<std::uint64_t>& dims, long type,
                 const void* data);
+  /// `text`, when given, is what a variable-length string attribute holds
+  /// (its checksum is taken over the text, not over the pointer in `data`).
   void AttrRaw(const std::string& object, const std::string& name, long type,
-               const std::vector<std::uint64_t>& dims, const void* data);
+               const std::vector<std::uint64_t>& dims, const void* data,
+               const std::string* text = nullptr);
   void Fail(const std::string& what);
   /// Fails with `what` and HDF5's reason when `status` < 0; returns status >= 0.
   bool Check(long status, const std::string& what);
   /// Records the checksum of `bytes` bytes written to `object` (a dataset, or
-  /// "object@name" for an attribute) for Commit()'s verification.
-  void Remember(const std::string& object, const void* data, std::uint64_t bytes);
+  /// "object@name" for an attribute) for Commit()'s verification; `text` when
+  /// the object is a variable-length string holding those bytes.
+  void Remember(const std::string& object, const void* data, std::uint64_t bytes,
+                bool text = false);
   /// Reads every remembered object back from the closed temporary file.
   bool Verify();
   /// Closes the file after a failure, so that HDF5 holds no dirty state of it.
@@ -114,6 +135,7 @@ class H5Writer {
     std::string object;
     std::uint64_t hash;
     std::uint64_t bytes;
+    bool text = false;  ///< A variable-length string: checked by its characters.
   };
   std::vector<Written> written_;
   std::vector<Stream> streams_;

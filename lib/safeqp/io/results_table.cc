@@ -79,7 +79,8 @@ std::string HeaderLine(const SweepHeader& h) {
          ",\"runs\":" + std::to_string(h.runs_total) + ",\"filters\":" + StringList(h.filters) +
          ",\"parameters\":" + StringList(h.parameters) +
          ",\"sweep_text\":" + JsonString(h.sweep_text) +
-         ",\"base_text\":" + JsonString(h.base_text) + "}";
+         ",\"base_text\":" + JsonString(h.base_text) + ",\"base_sets\":" + StringList(h.base_sets) +
+         "}";
 }
 
 std::string RecordLine(const RunRecord& r) {
@@ -133,6 +134,7 @@ bool ParseJournal(const std::string& text, SweepHeader* h, std::vector<RunRecord
         h->parameters = n["parameters"].as<std::vector<std::string>>();
         h->sweep_text = n["sweep_text"].as<std::string>();
         h->base_text = n["base_text"].as<std::string>();
+        if (n["base_sets"]) h->base_sets = n["base_sets"].as<std::vector<std::string>>();
         have_header = true;
       } else {
         RunRecord r;
@@ -207,10 +209,12 @@ const T* Lookup(const std::vector<std::pair<std::string, T>>& v, const std::stri
   return nullptr;
 }
 
-// Attributes unit (and boolean = 1 for a 0/1 flag) of metric column `name`.
+// Attributes units ("1" when dimensionless; boolean = 1 for a 0/1 flag) of
+// metric column `name`.
 void WriteUnit(H5Writer* f, const std::string& name) {
   bool boolean = false;
-  f->Attr("/results/" + name, "unit", MetricUnit(name, &boolean));
+  const std::string unit = MetricUnit(name, &boolean);
+  f->Units("/results/" + name, unit.empty() ? "1" : unit);
   if (boolean) f->Attr("/results/" + name, "boolean", std::int64_t{1});
 }
 
@@ -218,6 +222,92 @@ bool IsNumber(const std::string& s, double* out) {
   char* end = nullptr;
   *out = std::strtod(s.c_str(), &end);
   return !s.empty() && end == s.c_str() + s.size();
+}
+
+// Typed columns: what a column's values are, as written (YAML) or as VisitMetrics reports.
+enum class ValueKind { kBool, kInt, kFloat, kText };
+
+bool IsBool(const std::string& s, std::uint8_t* out) {
+  for (const char* t : {"true", "True", "TRUE"}) {
+    if (s == t) return *out = 1, true;
+  }
+  for (const char* f : {"false", "False", "FALSE"}) {
+    if (s == f) return *out = 0, true;
+  }
+  return false;
+}
+
+bool IsInteger(const std::string& s, std::int64_t* out) {
+  const std::size_t digits = s.find_first_not_of("+-") == 1 ? 1 : 0;
+  if (s.size() <= digits || s.find_first_not_of("0123456789", digits) != std::string::npos) {
+    return false;
+  }
+  errno = 0;
+  *out = std::strtoll(s.c_str(), nullptr, 10);
+  return errno != ERANGE;
+}
+
+// The kind of a parameter column: bool when every value is a YAML boolean, int
+// when every value is an integer, float when every value is a number, else text.
+ValueKind KindOf(const std::vector<std::string>& values) {
+  bool b = !values.empty(), i = b, f = b;
+  for (const std::string& v : values) {
+    std::uint8_t bv = 0;
+    std::int64_t iv = 0;
+    double fv = 0;
+    b = b && IsBool(v, &bv);
+    i = i && IsInteger(v, &iv);
+    f = f && IsNumber(v, &fv);
+  }
+  return b ? ValueKind::kBool : i ? ValueKind::kInt : f ? ValueKind::kFloat : ValueKind::kText;
+}
+
+// The kind of every scalar metric, from VisitMetrics itself.
+class KindVisitor final : public MetricVisitor {
+ public:
+  std::map<std::string, ValueKind> kinds;
+  void Scalar(const char* name, double) override { kinds[name] = ValueKind::kFloat; }
+  void Integer(const char* name, long) override { kinds[name] = ValueKind::kInt; }
+  void Boolean(const char* name, bool) override { kinds[name] = ValueKind::kBool; }
+  void Text(const char*, const std::string&) override {}
+  void PerAgent(const char*, const std::vector<double>&) override {}
+};
+
+// Agent names of a scenario text (its `name`, else "agent<k>"); empty when the
+// text has no agent list.
+std::vector<std::string> AgentNames(const std::string& scenario_text) {
+  std::vector<std::string> names;
+  const YAML::Node root = ParseYaml(scenario_text).root;
+  if (!root.IsMap()) return names;
+  const YAML::Node agents = root["agents"];
+  if (!agents.IsSequence()) return names;
+  for (std::size_t k = 0; k < agents.size(); ++k) {
+    const YAML::Node a = agents[k];
+    const YAML::Node name = a.IsMap() ? a["name"] : YAML::Node();
+    names.push_back(name && name.IsScalar() ? name.Scalar() : "agent" + std::to_string(k));
+  }
+  return names;
+}
+
+// Labels of the W columns of a per-agent metric: the agent names, or
+// "name,c" for c < W / agents (final_position); "0".."W-1" when W is no
+// multiple of the agent count.
+std::vector<std::string> AgentColumns(const std::vector<std::string>& agents, std::size_t width) {
+  std::vector<std::string> labels;
+  const std::size_t a = agents.size();
+  if (a == 0 || width % a != 0) {
+    for (std::size_t k = 0; k < width; ++k) labels.push_back(std::to_string(k));
+    return labels;
+  }
+  const std::size_t per = width / a;
+  for (std::size_t k = 0; k < width; ++k) {
+    labels.push_back(per == 1 ? agents[k] : agents[k / per] + "," + std::to_string(k % per));
+  }
+  return labels;
+}
+
+std::string FilterName(const SweepHeader& h, const RunRecord& r) {
+  return r.filter >= 0 && r.filter < static_cast<int>(h.filters.size()) ? h.filters[r.filter] : "?";
 }
 
 }  // namespace
@@ -228,48 +318,79 @@ bool WriteResults(const std::string& path, const SweepHeader& h,
   const std::uint64_t R = records.size();
   f.Attr("/", "safeqp_version", std::string(kVersion));
   f.Group("/results");
-  std::vector<std::int32_t> run(R), point(R), filter(R);
-  std::vector<double> seed(R);
-  std::vector<std::string> status(R), message(R);
+  std::vector<std::int32_t> run(R), point(R);
+  std::vector<std::uint64_t> seed(R);
+  std::vector<std::string> filter(R), status(R), message(R);
   for (std::size_t i = 0; i < R; ++i) {
     run[i] = static_cast<std::int32_t>(records[i].run);
     point[i] = static_cast<std::int32_t>(records[i].point);
-    filter[i] = records[i].filter;
-    seed[i] = static_cast<double>(records[i].seed);
+    filter[i] = FilterName(h, records[i]);
+    seed[i] = records[i].seed;
     status[i] = records[i].status;
     message[i] = records[i].message;
   }
   f.Write("/results/run", {R}, run.data());
   f.Write("/results/point", {R}, point.data());
-  f.Write("/results/filter", {R}, filter.data());
+  f.Write("/results/filter", filter);
   f.Write("/results/seed", {R}, seed.data());
   f.Write("/results/status", status);
   f.Write("/results/message", message);
+  for (const char* n : {"run", "point", "seed"}) f.Units(std::string("/results/") + n, "1");
+  f.Units("/results/filter", "");
+  f.Units("/results/status", "");
+  f.Units("/results/message", "");
   f.Group("/results/param");
   for (std::size_t k = 0; k < h.parameters.size(); ++k) {
-    std::vector<double> num(R);
     std::vector<std::string> text(R);
-    bool numeric = true;
     for (std::size_t i = 0; i < R; ++i) {
       text[i] = k < records[i].params.size() ? records[i].params[k] : "";
-      numeric = numeric && IsNumber(text[i], &num[i]);
     }
     const std::string name = "/results/param/" + std::to_string(k);
-    if (numeric) {
-      f.Write(name, {R}, num.data());
+    const ValueKind kind = KindOf(text);
+    const bool numeric = kind != ValueKind::kText;
+    if (kind == ValueKind::kBool) {
+      std::vector<std::uint8_t> v(R);
+      for (std::size_t i = 0; i < R; ++i) IsBool(text[i], &v[i]);
+      f.WriteBool(name, {R}, v.data());
+    } else if (kind == ValueKind::kInt) {
+      std::vector<std::int64_t> v(R);
+      for (std::size_t i = 0; i < R; ++i) IsInteger(text[i], &v[i]);
+      f.Write(name, {R}, v.data());
+    } else if (kind == ValueKind::kFloat) {
+      std::vector<double> v(R);
+      for (std::size_t i = 0; i < R; ++i) IsNumber(text[i], &v[i]);
+      f.Write(name, {R}, v.data());
     } else {
       f.Write(name, text);
     }
     f.Attr(name, "path", h.parameters[k]);
-    f.Attr(name, "unit", FieldUnit(h.parameters[k]));
+    const std::string unit = FieldUnit(h.parameters[k]);
+    // Text holding numbers (a vector "[-2, 2]") keeps the field's unit.
+    f.Units(name, numeric && unit.empty() ? "1" : unit);
   }
   const Columns c = Layout(records);
+  KindVisitor kinds;
+  VisitMetrics(RunSummary(), &kinds);
   for (const std::string& n : c.numbers) {
     std::vector<double> col(R, kNaN);
+    bool whole = true;  // Every run has a finite value: the column can keep its type.
     for (std::size_t i = 0; i < R; ++i) {
       if (const double* v = Lookup(records[i].numbers, n)) col[i] = *v;
+      whole = whole && std::isfinite(col[i]);
     }
-    f.Write("/results/" + n, {R}, col.data());
+    const auto kind = kinds.kinds.find(n);
+    const ValueKind k = kind == kinds.kinds.end() || !whole ? ValueKind::kFloat : kind->second;
+    if (k == ValueKind::kBool) {
+      std::vector<std::uint8_t> v(R);
+      for (std::size_t i = 0; i < R; ++i) v[i] = col[i] != 0 ? 1 : 0;
+      f.WriteBool("/results/" + n, {R}, v.data());
+    } else if (k == ValueKind::kInt) {
+      std::vector<std::int64_t> v(R);
+      for (std::size_t i = 0; i < R; ++i) v[i] = std::llround(col[i]);
+      f.Write("/results/" + n, {R}, v.data());
+    } else {
+      f.Write("/results/" + n, {R}, col.data());
+    }
     WriteUnit(&f, n);
   }
   for (const std::string& n : c.texts) {
@@ -278,7 +399,9 @@ bool WriteResults(const std::string& path, const SweepHeader& h,
       if (const std::string* v = Lookup(records[i].texts, n)) col[i] = *v;
     }
     f.Write("/results/" + n, col);
+    f.Units("/results/" + n, "");
   }
+  const std::vector<std::string> agents = AgentNames(h.base_text);
   for (const std::string& n : c.arrays) {
     const std::size_t W = c.array_width.at(n);
     std::vector<double> col(R * W, kNaN);
@@ -289,6 +412,8 @@ bool WriteResults(const std::string& path, const SweepHeader& h,
     }
     f.Write("/results/" + n, {R, static_cast<std::uint64_t>(W)}, col.data());
     WriteUnit(&f, n);
+    f.Attr("/results/" + n, "columns", AgentColumns(agents, W));
+    f.Attr("/results/" + n, "agent_names", agents);
   }
   f.Attr("/results", "parameter_paths", h.parameters);
   f.Attr("/results", "filter_names", h.filters);
@@ -298,7 +423,11 @@ bool WriteResults(const std::string& path, const SweepHeader& h,
   f.Attr("/results", "complete", static_cast<std::int64_t>(complete ? 1 : 0));
   std::string journal = HeaderLine(h) + "\n";
   for (const RunRecord& r : records) journal += RecordLine(r) + "\n";
-  f.Write("/journal", {journal.size()}, reinterpret_cast<const std::uint8_t*>(journal.data()));
+  f.Attr("/results", "sweep", h.sweep_text);
+  f.Attr("/results", "base_scenario", h.base_text);
+  f.Attr("/results", "base_sets", h.base_sets);
+  f.WriteText("/journal", journal);
+  f.Units("/journal", "");
   if (!f.Commit()) {
     *error = f.error();
     return false;
@@ -316,15 +445,27 @@ bool ReadResultsJournal(const std::string& path, std::string* journal, bool* com
   }
   bool ok = false;
   const hid_t set = H5Dopen2(file, "/journal", H5P_DEFAULT);
-  if (set >= 0) {
+  const hid_t type = set >= 0 ? H5Dget_type(set) : -1;
+  if (type >= 0 && H5Tget_class(type) == H5T_STRING && H5Tis_variable_str(type) > 0) {
+    // One variable-length UTF-8 string.
+    const hid_t mem = H5Tcopy(H5T_C_S1);
+    char* chars = nullptr;
+    ok = mem >= 0 && H5Tset_size(mem, H5T_VARIABLE) >= 0 &&
+         H5Dread(set, mem, H5S_ALL, H5S_ALL, H5P_DEFAULT, &chars) >= 0 && chars != nullptr;
+    if (ok) journal->assign(chars);
+    if (chars != nullptr) H5free_memory(chars);
+    if (mem >= 0) H5Tclose(mem);
+  } else if (type >= 0 && H5Tget_class(type) == H5T_INTEGER) {
+    // Older results files store the journal as uint8 bytes.
     const hid_t space = H5Dget_space(set);
     const hssize_t n = H5Sget_simple_extent_npoints(space);
     journal->assign(static_cast<std::size_t>(std::max<hssize_t>(n, 0)), '\0');
     ok = n >= 0 &&
          H5Dread(set, H5T_NATIVE_UINT8, H5S_ALL, H5S_ALL, H5P_DEFAULT, journal->data()) >= 0;
     H5Sclose(space);
-    H5Dclose(set);
   }
+  if (type >= 0) H5Tclose(type);
+  if (set >= 0) H5Dclose(set);
   *complete = false;
   const hid_t attr = H5Aopen_by_name(file, "/results", "complete", H5P_DEFAULT, H5P_DEFAULT);
   if (attr >= 0) {
@@ -361,9 +502,7 @@ bool WriteCsv(const std::string& path, const SweepHeader& h, const std::vector<R
   }
   out << "\n";
   for (const RunRecord& r : records) {
-    out << r.run << "," << r.point << ","
-        << (r.filter < static_cast<int>(h.filters.size()) ? h.filters[r.filter] : "?") << ","
-        << r.seed;
+    out << r.run << "," << r.point << "," << FilterName(h, r) << "," << r.seed;
     for (std::size_t k = 0; k < h.parameters.size(); ++k) {
       out << "," << quote(k < r.params.size() ? r.params[k] : "");
     }

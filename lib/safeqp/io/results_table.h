@@ -3,24 +3,39 @@
 //
 // Journal (OUT.journal while a sweep runs): JSON lines. The first line is the
 // header {"safeqp_sweep":1,"fingerprint":"<hex>","shard":"K/N","runs":R,"filters":[...],
-// "parameters":[...]}; each further line is one finished run. A line is
-// written and flushed as soon as its run finishes, so a killed sweep (even by
-// SIGKILL) loses at most the runs in flight; a torn last line is dropped on
-// resume.
+// "parameters":[...],"sweep_text":...,"base_text":...,"base_sets":[...]}; each further line is one
+// finished run. A line is written and flushed as soon as its run finishes, so a killed sweep (even
+// by SIGKILL) loses at most the runs in flight; a torn last line is dropped on resume.
 //
 // Results file (OUT.h5, written under a temporary name and renamed):
-//   /results/run, point, filter (int32, R)       run index, point index, filter index
-//   /results/seed (R)                             the point's seed
-//   /results/param/<k> (R)                        parameter k (numeric; or strings: a vector
-//                                                 value is its YAML flow text "[-2, 2]");
-//                                                 attrs path, unit (FieldUnit, io/units.h)
+//   /results/run, point (int32, R)               run index, point index
+//   /results/filter (strings, R)                  the run's filter name
+//   /results/seed (uint64, R)                     the point's seed
+//   /results/param/<k> (R)                        parameter k, typed as the sweep's values:
+//                                                 bool when all are YAML booleans, int64 when
+//                                                 all are integers, float64 when all are
+//                                                 numbers, else strings (a vector value is its
+//                                                 YAML flow text "[-2, 2]"); attrs path, units
+//                                                 (FieldUnit, io/units.h)
 //   /results/status, message                      strings (R)
-//   /results/<metric> (R) or (R, L)               every metric of `run --json`; attrs unit
-//                                                 (MetricUnit), boolean = 1 on 0/1 flags
+//   /results/<metric> (R) or (R, L)               every metric of `run --json`, typed as
+//                                                 VisitMetrics reports it (float64, int64, or
+//                                                 bool), float64 with NaN when some run lacks
+//                                                 it; attrs units (MetricUnit), boolean = 1 on
+//                                                 flags; (R, L) per-agent metrics also attrs
+//                                                 agent_names (the base scenario's) and
+//                                                 columns (L labels: agent names, or
+//                                                 "name,k" for final_position)
 //   /results attrs   parameter_paths, filter_names, fingerprint, shard, runs_total,
-//                    complete (1 when every run of the shard is present)
-//   /journal (uint8)                              the journal text (header + records):
+//                    complete (1 when every run of the shard is present),
+//                    sweep, base_scenario (the two files' texts), base_sets (sweep --set)
+//   /journal (scalar, variable-length UTF-8 string) the journal text (header + records):
 //                                                 what `safeqp merge` reads back
+// Every dataset carries a `units` attribute: SI, "1" when dimensionless, ""
+// for text (a parameter's text values keep its field's unit: "[-2, 2]" in m).
+// Texts are variable-length UTF-8 strings (h5_writer.h).
+// Booleans are 8-bit HDF5 enums {FALSE, TRUE} (h5py reads numpy bool).
+// tools/sweep_table.py loads the table into a pandas DataFrame.
 // Rows are sorted by run index, so merged shards equal a single run's table.
 #ifndef SAFEQP_IO_RESULTS_TABLE_H_
 #define SAFEQP_IO_RESULTS_TABLE_H_
@@ -42,6 +57,7 @@ struct SweepHeader {
   std::vector<std::string> filters;
   std::vector<std::string> parameters;
   std::string sweep_text, base_text;
+  std::vector<std::string> base_sets;  ///< `sweep --set` overrides of the base scenario.
 };
 
 /// One run's row.

@@ -2,6 +2,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -179,7 +180,7 @@ std::string Megabytes(double runs) {
 
 }  // namespace
 
-SweepLoadResult LoadSweepFile(const std::string& path) {
+SweepLoadResult LoadSweepFile(const std::string& path, const std::vector<std::string>& base_sets) {
   SweepLoadResult out;
   SweepSpec& spec = out.spec;
   spec.source_path = path;
@@ -375,8 +376,21 @@ SweepLoadResult LoadSweepFile(const std::string& path) {
          false});
     return out;
   }
+  // --set on the base: never on a path an axis sets (the axis would silently win).
+  spec.base_sets = base_sets;
+  const std::vector<std::string> axis_paths = spec.ParameterPaths();
+  for (const std::string& set : base_sets) {
+    const std::string p = set.substr(0, set.find('='));
+    if (std::find(axis_paths.begin(), axis_paths.end(), p) != axis_paths.end()) {
+      out.errors.push_back(
+          {"--set " + set, 0, 0, p,
+           "the sweep " + path + " has an axis on this path; drop --set " + p + " or the axis",
+           false});
+    }
+  }
+  if (!out.ok()) return out;
   // The first point against the base scenario: unknown paths and refused values.
-  LoadResult base = LoadScenarioFile(spec.base_path, spec.Overrides(0));
+  LoadResult base = LoadScenarioFile(spec.base_path, spec.ScenarioOverrides(0));
   for (const LoadMessage& e : base.errors) {
     LoadMessage m = e;
     for (const auto& pm : rd.path_marks) {

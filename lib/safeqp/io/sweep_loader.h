@@ -20,8 +20,11 @@ struct SweepLoadResult {
 /// Loads a sweep file and its base scenario. Besides the sweep's own schema,
 /// it loads the base scenario with the overrides of the first point, so an
 /// unknown field path (or a value the schema refuses) is reported here, at the
-/// axis that names it, before any run starts.
-SweepLoadResult LoadSweepFile(const std::string& path);
+/// axis that names it, before any run starts. `base_sets` ("PATH=VALUE", as
+/// `--set`) override the base scenario for every point (SweepSpec::base_sets);
+/// one on a path an axis sets is an error.
+SweepLoadResult LoadSweepFile(const std::string& path,
+                              const std::vector<std::string>& base_sets = {});
 
 }  // namespace safeqp
 

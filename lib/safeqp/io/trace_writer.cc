@@ -18,6 +18,7 @@ void WriteTraceHeader(H5Writer* file, const std::string& scenario_name, const st
   file->Attr("/", "runs", runs);
   const std::uint64_t no = world.num_obstacles();
   file->Write("/obstacles", {no, static_cast<std::uint64_t>(world.dim)}, world.obstacles.data());
+  file->Units("/obstacles", "m");
   file->Attr("/obstacles", "names", world.obstacle_names);
 }
 
@@ -48,6 +49,13 @@ class AttrVisitor final : public MetricVisitor {
 void WriteMetricAttrs(H5Writer* file, const std::string& group, const RunSummary& summary) {
   AttrVisitor v(file, group);
   VisitMetrics(summary, &v);
+}
+
+std::string TraceFieldUnits(const std::string& name) {
+  if (name == "t") return "s";
+  if (name == "p" || name == "min_distance") return "m";
+  if (name == "v" || name == "v_star" || name == "v_c") return "m/s";
+  return "1";  // d, status, active, and z (states of any unit: the model's).
 }
 
 H5TraceSink::H5TraceSink(H5Writer* file, const FilterParams& filter,
@@ -85,6 +93,7 @@ void H5TraceSink::Open(Column* c, const std::string& name, H5Writer::Type type,
     level = frames * c->frame_bytes >= kTraceCompressMinBytes ? kTraceDeflateLevel : 0;
   }
   c->stream = file_->OpenStream(group_ + "/" + name, type, inner, chunk, level);
+  file_->Units(group_ + "/" + name, TraceFieldUnits(name));
 }
 
 void H5TraceSink::Begin(const TraceInfo& info) {

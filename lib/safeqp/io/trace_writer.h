@@ -23,6 +23,9 @@
 //                            filter_type and parameters, and every metric of `run --json`
 //                            (per-agent metrics over all num_agents agents, scenario order)
 //
+// Every dataset carries a `units` attribute (TraceFieldUnits); the scenario
+// text is a variable-length UTF-8 string of any size (h5_writer.h).
+//
 // T frames: step 0, every record_every-th step, and the last step. A and the
 // datasets present follow the scenario's `output:` (OutputConfig; default:
 // every agent, every field); a field left out has no dataset.
@@ -87,6 +90,11 @@ constexpr std::uint64_t kTraceBudgetBytes = std::uint64_t{128} << 20;
 void WriteTraceHeader(H5Writer* file, const std::string& scenario_name, const std::string& text,
                       const std::string& source, const std::vector<std::string>& runs,
                       const SimWorld& world);
+
+/// The `units` attribute of trace dataset `name` (a field name, "t" or
+/// "min_distance"): s, m or m/s; "1" for d, status, active and z (whose
+/// states have the units of the model's own state vector).
+std::string TraceFieldUnits(const std::string& name);
 
 /// Writes every metric of `summary` as attributes of `group`.
 void WriteMetricAttrs(H5Writer* file, const std::string& group, const RunSummary& summary);
