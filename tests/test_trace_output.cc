@@ -111,6 +111,19 @@ std::vector<std::string> StringsAttr(const H5File& f, const std::string& object,
   const std::size_t width = H5Tget_size(type);
   const hid_t space = H5Aget_space(a);
   const hssize_t n = std::max<hssize_t>(H5Sget_simple_extent_npoints(space), 0);
+  if (H5Tis_variable_str(type) > 0) {  // One text (variable-length UTF-8).
+    std::vector<char*> chars(static_cast<std::size_t>(n), nullptr);
+    if (n > 0) REQUIRE(H5Aread(a, type, chars.data()) >= 0);
+    std::vector<std::string> out;
+    for (char* c : chars) {
+      out.push_back(c != nullptr ? c : "");
+      H5free_memory(c);
+    }
+    H5Sclose(space);
+    H5Tclose(type);
+    H5Aclose(a);
+    return out;
+  }
   std::vector<char> buf(width * static_cast<std::size_t>(n));
   if (n > 0) REQUIRE(H5Aread(a, type, buf.data()) >= 0);
   std::vector<std::string> out;

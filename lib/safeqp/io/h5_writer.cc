@@ -248,11 +248,11 @@ void H5Writer::WriteBool(const std::string& path, const std::vector<std::uint64_
 
 namespace {
 
-// A fixed-length UTF-8 string type of `width` bytes (NUL padded when `padded`); -1 on error.
-hid_t StringType(std::size_t width, bool padded) {
+// A fixed-length UTF-8 string type of `width` bytes, NUL padded; -1 on error.
+hid_t StringType(std::size_t width) {
   const hid_t type = H5Tcopy(H5T_C_S1);
   if (type < 0) return type;
-  if (H5Tset_size(type, width) < 0 || (padded && H5Tset_strpad(type, H5T_STR_NULLPAD) < 0) ||
+  if (H5Tset_size(type, width) < 0 || H5Tset_strpad(type, H5T_STR_NULLPAD) < 0 ||
       H5Tset_cset(type, H5T_CSET_UTF8) < 0) {
     H5Tclose(type);
     return -1;
@@ -305,7 +305,7 @@ void H5Writer::Write(const std::string& path, const std::vector<std::string>& da
   std::vector<char> buf(width * data.size(), '\0');
   for (size_t i = 0; i < data.size(); ++i)
     std::memcpy(&buf[i * width], data[i].data(), data[i].size());
-  const hid_t type = StringType(width, true);
+  const hid_t type = StringType(width);
   if (!Check(type, "cannot make the string type of " + path)) return;
   WriteRaw(path, {data.size()}, type, buf.data());
   Check(H5Tclose(type), "cannot close the string type of " + path);
@@ -383,7 +383,7 @@ void H5Writer::Attr(const std::string& object, const std::string& name,
   std::vector<char> buf(width * value.size(), '\0');
   for (size_t i = 0; i < value.size(); ++i)
     std::memcpy(&buf[i * width], value[i].data(), value[i].size());
-  const hid_t type = StringType(width, true);
+  const hid_t type = StringType(width);
   if (!Check(type, "cannot make the string type of " + object + "@" + name)) return;
   AttrRaw(object, name, type, {value.size()}, buf.data());
   Check(H5Tclose(type), "cannot close the string type of " + object + "@" + name);
@@ -550,8 +550,8 @@ bool HashText(hid_t set, hid_t attr, std::uint64_t* hash, std::uint64_t* bytes) 
   bool good =
       type >= 0 && (attr >= 0 ? H5Aread(attr, type, &chars)
                               : H5Dread(set, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, &chars)) >= 0;
-  good = good && chars != nullptr;
-  const std::uint64_t n = good ? std::strlen(chars) : 0;
+  // HDF5 may hand back an empty string as a null pointer.
+  const std::uint64_t n = good && chars != nullptr ? std::strlen(chars) : 0;
   *hash = Fnv1a64(chars, n, kFnvBasis);
   *bytes = n;
   if (chars != nullptr) H5free_memory(chars);

@@ -450,7 +450,7 @@ bool ReadResultsJournal(const std::string& path, std::string* journal, bool* com
     // One variable-length UTF-8 string.
     const hid_t mem = H5Tcopy(H5T_C_S1);
     char* chars = nullptr;
-    ok = mem >= 0 && H5Tset_size(mem, H5T_VARIABLE) >= 0 &&
+    ok = mem >= 0 && H5Tset_size(mem, H5T_VARIABLE) >= 0 && H5Tset_cset(mem, H5T_CSET_UTF8) >= 0 &&
          H5Dread(set, mem, H5S_ALL, H5S_ALL, H5P_DEFAULT, &chars) >= 0 && chars != nullptr;
     if (ok) journal->assign(chars);
     if (chars != nullptr) H5free_memory(chars);
