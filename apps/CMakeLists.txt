@@ -49,6 +49,7 @@ install(TARGETS safeqp RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # Bash completion (static, tools/safeqp-completion.bash) and, when help2man is
 # found, the man page generated from the --help texts (apps/man_page.cmake).
+include(GNUInstallDirs)
 install(FILES ${PROJECT_SOURCE_DIR}/tools/safeqp-completion.bash
   DESTINATION ${CMAKE_INSTALL_DATADIR}/bash-completion/completions RENAME safeqp)
 find_program(SAFEQP_HELP2MAN help2man)

@@ -36,6 +36,16 @@ foreach(f bin/safeqp include/safeqp/core/safety_filter.h include/safeqp/core/ver
     message(FATAL_ERROR "not installed: ${prefix}/${f}")
   endif()
 endforeach()
+# Bash completion always; the man page when the build made one (help2man found).
+set(shipped share/bash-completion/completions/safeqp share/safeqp/tools/sweep_table.py)
+if(EXISTS ${BUILD_DIR}/apps/safeqp.1)
+  list(APPEND shipped share/man/man1/safeqp.1)
+endif()
+foreach(f IN LISTS shipped)
+  if(NOT EXISTS ${prefix}/${f})
+    message(FATAL_ERROR "not installed: ${prefix}/${f}")
+  endif()
+endforeach()
 
 # The installed executable's default folders are the installed data.
 run(${prefix}/bin/safeqp reproduce --help)
