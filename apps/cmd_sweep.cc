@@ -1,6 +1,5 @@
-// safeqp sweep SWEEP.yaml -o OUT.h5 [--set PATH=VALUE]... [-j N] [--shard K/N] [--csv FILE]
-// [--traces DIR]
-//              [--decimate K] [--quiet]
+// safeqp sweep SWEEP.yaml -o OUT.h5 [--set PATH=VALUE]... [-j N] [--shard K/N]
+//              [--csv FILE] [--traces DIR] [--decimate K] [--quiet]
 // safeqp merge SHARD.h5... -o OUT.h5 [--csv FILE]
 //
 // sweep: runs every point of the sweep (core/sweep.h) once per filter, in
