@@ -137,9 +137,10 @@ def test_the_man_page_builds():
     if os.environ.get("SAFEQP_HAS_HELP2MAN") != "1":
         pytest.skip("help2man was not found when the build was configured (Debian package "
                     "help2man); no man page")
-    subprocess.run(["cmake", "--build", BUILD, "--target", "safeqp_man"], check=True,
-                   capture_output=True)
+    # Built by the default build (target safeqp_man, in ALL); not rebuilt here, since
+    # that could relink the safeqp other tests are running.
     page = os.path.join(BUILD, "apps", "safeqp.1")
+    assert os.path.exists(page), f"{page} missing: build the target safeqp_man"
     text = open(page).read()
     assert text.startswith(".\\\"") or text.startswith(".TH")
     assert re.search(r"^\.TH SAFEQP \"1\"", text, re.M)
