@@ -145,7 +145,7 @@ bool RunScenario(const Scenario& s, const std::vector<const FilterParams*>& filt
     ExecutionOptions exec;
     exec.threads = threads;
     summaries->push_back(Simulate(world, *filter, config, &sink, cancel, exec));
-    if (summaries->back().status == "interrupted") break;
+    if (summaries->back().status == RunStatus::kInterrupted) break;
     if (!out.ok()) break;  // The file failed: simulating the other filters is wasted.
   }
   // Written last, so that `runs` names exactly the run groups the file holds

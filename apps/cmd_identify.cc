@@ -49,10 +49,10 @@ int RunIdentify(const IdentifyCmdOptions& opt) {
     return kExitBadInput;
   }
   ident::IdentifyReport report;
-  const int rc = ident::Identify(config, &report, &errors);
+  const ident::IdentifyOutcome outcome = ident::Identify(config, &report, &errors);
   for (const LoadMessage& w : warnings) std::cerr << w.ToString() << "\n";
   for (const LoadMessage& w : report.warnings) std::cerr << w.ToString() << "\n";
-  if (rc == 2) {
+  if (outcome == ident::IdentifyOutcome::kBadInput) {
     for (const LoadMessage& e : errors) std::cerr << e.ToString() << "\n";
     return kExitBadInput;
   }

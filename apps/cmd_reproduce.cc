@@ -215,8 +215,9 @@ bool IdentifyAndFly(const ReproduceOptions& opt, const std::string& config_path,
                     std::string* why) {
   ident::IdentConfig config;
   std::vector<LoadMessage> errors, warnings;
-  const bool ok = ident::ReadIdentConfig(config_path, &config, &errors, &warnings) &&
-                  ident::Identify(config, &m->report, &errors) != 2;
+  const bool ok =
+      ident::ReadIdentConfig(config_path, &config, &errors, &warnings) &&
+      ident::Identify(config, &m->report, &errors) == ident::IdentifyOutcome::kIdentified;
   for (const LoadMessage& w : warnings) std::cerr << w.ToString() << "\n";
   for (const LoadMessage& w : m->report.warnings) std::cerr << w.ToString() << "\n";
   if (!ok) {
@@ -591,12 +592,12 @@ int RunReproduce(const ReproduceOptions& opt) {
        << "|---|---|---|---|---|---|---|\n";
     for (const RunSummary& r : runs) {
       const int n = s->dimension;
-      md << "| " << r.run_name << " | " << r.status << " | " << Fmt(r.min_distance) << " | "
-         << (r.collision ? "yes" : "no") << " | "
+      md << "| " << r.run_name << " | " << ToString(r.status) << " | " << Fmt(r.min_distance)
+         << " | " << (r.collision ? "yes" : "no") << " | "
          << (r.collision ? Fmt(r.first_collision_time) : std::string("-")) << " | "
          << Fmt(r.agent_max_vstar_rate[0]) << " at " << Fmt(r.vstar_rate_peak_time[0]) << " | ["
          << Fmt(r.final_position[0], 3) << ", " << Fmt(r.final_position[1 % n], 3) << "] |\n";
-      ok = ok && r.status == "completed";
+      ok = ok && r.status == RunStatus::kCompleted;
     }
     md << "\n";
     const RunSummary* rp = Find(runs, "rp");

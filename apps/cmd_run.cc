@@ -46,7 +46,7 @@ std::atomic<bool> g_cancel{false};
 extern "C" void OnSignal(int) { g_cancel.store(true); }
 
 void PrintText(const Scenario& s, const RunSummary& r) {
-  std::cout << r.run_name << ": " << r.status;
+  std::cout << r.run_name << ": " << ToString(r.status);
   if (!r.message.empty()) std::cout << " (" << r.message << ")";
   std::cout << "\n  min_distance " << r.min_distance << " m at t = " << r.min_distance_time
             << " s (" << r.min_distance_pair << "), D = " << s.safety.D << ": "
@@ -143,12 +143,12 @@ int RunRun(const RunOptions& opt) {
   json += "],\"runs\":[";
   for (size_t k = 0; k < runs.size(); ++k) {
     const RunSummary& r = runs[k];
-    failed = failed || r.status != "completed";
+    failed = failed || r.status != RunStatus::kCompleted;
     json += std::string(k ? "," : "") + "{\"name\":" + JsonString(r.run_name) +
             ",\"filter_type\":" + JsonString(ToString(filters[k]->type)) + "," + MetricsJson(r) +
             "}";
     if (!opt.json) PrintText(s, r);
-    if (r.status != "completed") std::cerr << r.run_name << ": " << r.message << "\n";
+    if (r.status != RunStatus::kCompleted) std::cerr << r.run_name << ": " << r.message << "\n";
   }
   if (opt.json) std::cout << json << "]}\n";
   return failed ? kExitRunFailed : kExitOk;

@@ -137,7 +137,7 @@ RunRecord ExecuteRun(const SweepSpec& spec, const std::vector<std::string>& filt
   sets.push_back("simulation.seed=" + std::to_string(rec.seed));
   LoadResult loaded = LoadScenarioFile(spec.base_path, sets);
   if (!loaded.ok()) {
-    rec.status = "bad_input";
+    rec.status = RunStatus::kBadInput;
     rec.message = loaded.errors[0].ToString();
     return rec;
   }
@@ -147,7 +147,7 @@ RunRecord ExecuteRun(const SweepSpec& spec, const std::vector<std::string>& filt
     if (f.name == filters[rec.filter]) fp = &f;
   }
   if (fp == nullptr) {
-    rec.status = "bad_input";
+    rec.status = RunStatus::kBadInput;
     rec.message = "no filter '" + filters[rec.filter] + "' in the scenario";
     return rec;
   }
@@ -208,7 +208,7 @@ void PrintSummary(const SweepHeader& h, const std::vector<RunRecord>& records) {
     for (const RunRecord& r : records) {
       if (r.filter != static_cast<int>(f)) continue;
       ++runs;
-      if (r.status != "completed") continue;
+      if (r.status != RunStatus::kCompleted) continue;
       ++done;
       for (const auto& x : r.numbers) {
         if (x.first == "min_distance") md.push_back(x.second);
@@ -257,7 +257,7 @@ int Finish(const SweepHeader& h, std::vector<RunRecord>* records, const std::str
   if (written != nullptr) *written = true;
   if (!quiet) PrintSummary(h, *records);
   long failed = 0;
-  for (const RunRecord& r : *records) failed += r.status != "completed" ? 1 : 0;
+  for (const RunRecord& r : *records) failed += r.status != RunStatus::kCompleted ? 1 : 0;
   if (failed > 0)
     std::cerr << failed << " run(s) did not complete; see status and message in " << output << "\n";
   return failed > 0 || !complete ? kExitRunFailed : kExitOk;
@@ -429,7 +429,7 @@ int RunSweep(const SweepOptions& opt) {
       const std::size_t i = next.fetch_add(1);
       if (i >= todo.size()) return;
       RunRecord rec = ExecuteRun(spec, filters, todo[i], opt);
-      if (rec.status == "interrupted") return;  // Not finished: rerun on resume.
+      if (rec.status == RunStatus::kInterrupted) return;  // Not finished: rerun on resume.
       const std::string line = RecordLine(rec) + "\n";
       std::lock_guard<std::mutex> lock(mu);
       if (!journal_error.empty()) return;

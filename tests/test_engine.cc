@@ -362,7 +362,7 @@ TEST_CASE("RunMetrics: control figures follow SPEC section 6", "[engine][metrics
   CHECK(sum.qp_evaluations == 9);
   CHECK(sum.qp_max_iterations == 3);
   CHECK(sum.qp_mean_iterations == Approx(2.0));
-  CHECK(sum.status_counts[2] == 2);
+  CHECK(sum.status_counts[static_cast<int>(safeqp::FilterStatus::kBraking)] == 2);
   CHECK(sum.braking_time[2] == Approx(dtc));
   CHECK(std::isnan(sum.braking_time[0]));
   CHECK(sum.vstar_total_variation[0] == Approx(0.3 + 0.4));

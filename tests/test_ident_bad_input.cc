@@ -32,7 +32,8 @@ Outcome IdentifyFixture(const std::string& config) {
     o.rc = -2;
   } else {
     IdentifyReport r;
-    o.rc = Identify(c, &r, &errors);
+    // As the command's exit code: 2 for bad input.
+    o.rc = Identify(c, &r, &errors) == safeqp::ident::IdentifyOutcome::kBadInput ? 2 : 0;
     warnings.insert(warnings.end(), r.warnings.begin(), r.warnings.end());
   }
   for (const LoadMessage& e : errors) o.errors += e.ToString() + "\n";

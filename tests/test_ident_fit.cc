@@ -44,19 +44,19 @@ IdentConfig LoadConfig(const std::string& name) {
   return c;
 }
 
-// Runs the pipeline (rc 0: a model was identified); unless `allow_unconverged`,
+// Runs the pipeline (a model must be identified); unless `allow_unconverged`,
 // every order fitted must report "converged".
 IdentifyReport Run(const IdentConfig& c, bool allow_unconverged = false) {
   IdentifyReport r;
   std::vector<safeqp::LoadMessage> errors;
-  const int rc = Identify(c, &r, &errors);
+  const safeqp::ident::IdentifyOutcome rc = Identify(c, &r, &errors);
   for (const auto& e : errors) INFO(e.ToString());
-  REQUIRE(rc == 0);
+  REQUIRE(rc == safeqp::ident::IdentifyOutcome::kIdentified);
   for (const OrderResult& o : r.orders) {
-    INFO("order " << o.order << " axis " << o.axis << ": " << o.fit.status << ", "
+    INFO("order " << o.order << " axis " << o.axis << ": " << ToString(o.fit.status) << ", "
                   << o.fit.termination);
     REQUIRE(o.ok);
-    if (!allow_unconverged) CHECK(o.fit.status == "converged");
+    if (!allow_unconverged) CHECK(o.fit.status == safeqp::ident::FitStatus::kConverged);
   }
   return r;
 }
@@ -411,8 +411,8 @@ TEST_CASE("real log: full identification (three agents, both phases) beats the p
   const IdentConfig c = LoadConfig("crazyflie_real.yaml");
   IdentifyReport r;
   std::vector<safeqp::LoadMessage> errors;
-  const int rc = Identify(c, &r, &errors);
-  REQUIRE(rc == 0);
+  const safeqp::ident::IdentifyOutcome rc = Identify(c, &r, &errors);
+  REQUIRE(rc == safeqp::ident::IdentifyOutcome::kIdentified);
   for (int a = 0; a < 2; ++a) {
     CHECK(r.best().eval.set[1].velocity[a].Fit() > r.compared[0].eval.set[1].velocity[a].Fit());
   }

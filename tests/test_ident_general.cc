@@ -96,13 +96,13 @@ IdentifyReport RunYaml(const std::string& name, const std::string& yaml) {
   for (const auto& e : errors) INFO(e.ToString());
   REQUIRE(ok);
   IdentifyReport r;
-  const int rc = Identify(c, &r, &errors);
+  const safeqp::ident::IdentifyOutcome rc = Identify(c, &r, &errors);
   for (const auto& e : errors) INFO(e.ToString());
-  REQUIRE(rc == 0);
+  REQUIRE(rc == safeqp::ident::IdentifyOutcome::kIdentified);
   for (const OrderResult& o : r.orders) {
     INFO("order " << o.order << " delay " << o.delay << ": " << o.fit.termination);
     REQUIRE(o.ok);
-    CHECK(o.fit.status == "converged");
+    CHECK(o.fit.status == safeqp::ident::FitStatus::kConverged);
   }
   std::remove(path.c_str());
   return r;

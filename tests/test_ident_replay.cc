@@ -91,7 +91,7 @@ safeqp::MemorySink SimulateSwap(FilterType type, bool steady = false) {
   auto filter = safeqp::SafetyFilter::Create(fp, 2);
   safeqp::MemorySink sink;
   const safeqp::RunSummary s = safeqp::Simulate(world, *filter, config, &sink);
-  REQUIRE(s.status == "completed");
+  REQUIRE(s.status == safeqp::RunStatus::kCompleted);
   return sink;
 }
 

@@ -421,7 +421,7 @@ TEST_CASE("Deadlock breaking: perturb is reproducible from the seed and thread c
   safeqp::Simulate(plain.BuildWorld(), *filter, plain.simulation, &d);
   CHECK(a.v_c != d.v_c);
   CHECK(a.v_c != c.v_c);
-  CHECK(ra.status == "completed");
+  CHECK(ra.status == safeqp::RunStatus::kCompleted);
 }
 
 TEST_CASE("Liveness options: bad input is a located error", "[liveness][bad_input]") {

@@ -5,6 +5,7 @@
 // Sec. VI-B and VI-C (SPEC section 5) as properties.
 #include <Eigen/Core>
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <catch2/catch.hpp>
 #include <cmath>
@@ -194,7 +195,7 @@ TEST_CASE("Ideal agent under a constant command moves exactly as p0 + v^c t", "[
       MemorySink sink;
       const SimulationConfig cfg = Config(1.0 / 64, 1.0 / 64, 2.0);
       const RunSummary s = safeqp::Simulate(w, *filter, cfg, &sink);
-      CHECK(s.status == "completed");
+      CHECK(s.status == safeqp::RunStatus::kCompleted);
       CHECK(s.steps == 128);
       CHECK(s.end_time == 2.0);
       const Trace tr{sink};
@@ -244,7 +245,7 @@ TEST_CASE("Without neighbours every filter passes the command through", "[sim][s
     MemorySink sink;
     const RunSummary s = safeqp::Simulate(w, *filter, Config(0.01, 0.01, 1.0), &sink);
     CAPTURE(safeqp::ToString(type));
-    CHECK(s.status == "completed");
+    CHECK(s.status == safeqp::RunStatus::kCompleted);
     CHECK(std::isnan(s.min_distance));  // no pair at all
     CHECK(!s.collision);
     CHECK(FinalPosition(sink, 0)[0] == Approx(1.0).epsilon(1e-14));
@@ -262,7 +263,7 @@ TEST_CASE("v* is held between control updates and moves the agent by ZOH", "[sim
   const SimulationConfig cfg = Config(dt, 10 * dt, 3.0);
   MemorySink sink;
   const RunSummary s = safeqp::Simulate(w, *filter, cfg, &sink);
-  REQUIRE(s.status == "completed");
+  REQUIRE(s.status == safeqp::RunStatus::kCompleted);
   const Trace tr{sink};
   REQUIRE(tr.frames() == 3001);
   int changes_at_updates = 0;
@@ -336,7 +337,7 @@ TEST_CASE("Two agents approaching symmetrically stay mirror-symmetric", "[sim][s
       auto filter = Make(fp);
       MemorySink sink;
       const RunSummary s = safeqp::Simulate(w, *filter, Config(1e-3, 1e-3, 3.0), &sink);
-      REQUIRE(s.status == "completed");
+      REQUIRE(s.status == safeqp::RunStatus::kCompleted);
       const Trace tr{sink};
       double worst = 0.0, min_gap = 1e9;
       for (size_t f = 0; f < tr.frames(); ++f) {
@@ -381,7 +382,7 @@ TEST_CASE("Three agents: the order in which they are listed does not matter", "[
   const SimulationConfig cfg = Config(1e-3, 1e-3, 3.0);
   MemorySink sink;
   const RunSummary s = safeqp::Simulate(w, *filter, cfg, &sink);
-  REQUIRE(s.status == "completed");
+  REQUIRE(s.status == safeqp::RunStatus::kCompleted);
   SimWorld perm = w;
   perm.agents = {w.agents[2], w.agents[0], w.agents[1]};  // new index q holds old agent order[q]
   const int order[3] = {2, 0, 1};
@@ -415,7 +416,7 @@ std::vector<VectorXd> Refinements(const SimWorld& w, const SafetyFilter& f, doub
     const SimulationConfig cfg = Config(dt, fixed_control ? dt0 : dt, duration);
     MemorySink sink;
     const RunSummary s = safeqp::Simulate(w, f, cfg, &sink);
-    REQUIRE(s.status == "completed");
+    REQUIRE(s.status == safeqp::RunStatus::kCompleted);
     REQUIRE(sink.t.back() == Approx(duration).epsilon(1e-12));
     out.push_back(FinalPosition(sink, 0));
   }
@@ -554,14 +555,15 @@ TEST_CASE("v* and tracking metrics equal their definitions on the trace",
     auto filter = Make(fp);
     MemorySink sink;
     const RunSummary s = safeqp::Simulate(w, *filter, Config(dt, stride * dt, 4.0), &sink);
-    REQUIRE(s.status == "completed");
+    REQUIRE(s.status == safeqp::RunStatus::kCompleted);
     const Trace tr{sink};
     const size_t N = tr.frames() - 1;
     REQUIRE(N == 4000);
     std::vector<double> rate(3, 0.0), tv(3, 0.0), stall(3, 0.0);
     std::vector<double> braking(3, std::numeric_limits<double>::quiet_NaN());
     double track = 0.0, dev = 0.0;
-    long updates = 0, status_sum[5] = {0, 0, 0, 0, 0};
+    long updates = 0;
+    std::array<long, safeqp::kNumFilterStatuses> status_sum{};
     for (size_t f = 0; f < N; f += stride) {
       ++updates;
       for (int i = 0; i < 3; ++i) {
@@ -606,7 +608,7 @@ TEST_CASE("v* and tracking metrics equal their definitions on the trace",
     CHECK(s.max_tracking_error == Approx(track).epsilon(1e-12));
     CHECK(track > 0.1);  // the lags do lag
     CHECK(s.mean_command_deviation == Approx(dev / (3 * updates)).epsilon(1e-12));
-    for (int k = 0; k < 5; ++k) CHECK(s.status_counts[k] == status_sum[k]);
+    for (int k = 0; k < safeqp::kNumFilterStatuses; ++k) CHECK(s.status_counts[k] == status_sum[k]);
   }
 }
 
@@ -626,7 +628,7 @@ TEST_CASE("RPRF braking: status 2 latches v* = 0 and the braking time is reporte
   const int stride = 2;
   MemorySink sink;
   const RunSummary s = safeqp::Simulate(w, *filter, Config(dt, stride * dt, 8.0), &sink);
-  REQUIRE(s.status == "completed");
+  REQUIRE(s.status == safeqp::RunStatus::kCompleted);
   const Trace tr{sink};
   size_t first = tr.frames();
   for (size_t f = 0; f < tr.frames(); ++f) {
@@ -717,7 +719,7 @@ TEST_CASE("A diverging actuation model stops the run with status non_finite", "[
   const double dt = 1e-3;
   MemorySink sink;
   const RunSummary s = safeqp::Simulate(w, *filter, Config(dt, dt, 5.0), &sink);
-  CHECK(s.status == "non_finite");
+  CHECK(s.status == safeqp::RunStatus::kNonFinite);
   CHECK(s.message.find("unstable") != std::string::npos);
   CHECK(s.message.find("t = ") != std::string::npos);
   // The frames up to then are kept, every one of them finite.
@@ -740,11 +742,11 @@ TEST_CASE("A cancel flag set before the run interrupts it at once", "[sim][simul
   std::atomic<bool> cancel{true};
   MemorySink sink;
   const RunSummary s = safeqp::Simulate(w, *filter, Config(1e-3, 1e-3, 1.0), &sink, &cancel);
-  CHECK(s.status == "interrupted");
+  CHECK(s.status == safeqp::RunStatus::kInterrupted);
   CHECK(s.message.find("interrupted") != std::string::npos);
   CHECK(s.end_time < 1.0);
   CHECK(sink.t.size() <= 2);
-  CHECK(sink.summary_.status == "interrupted");  // End is still called
+  CHECK(sink.summary_.status == safeqp::RunStatus::kInterrupted);  // End is still called
 }
 
 namespace {
@@ -781,16 +783,16 @@ TEST_CASE("Cancelling mid-run and a failing sink end the run with their statuses
   std::atomic<bool> cancel{false};
   TriggerSink stop(&cancel, 101, false);
   const RunSummary s = safeqp::Simulate(w, *filter, Config(1e-3, 1e-3, 1.0), &stop, &cancel);
-  CHECK(s.status == "interrupted");
+  CHECK(s.status == safeqp::RunStatus::kInterrupted);
   CHECK(stop.frames == 101);
   CHECK(s.end_time == Approx(0.1).epsilon(1e-12));
   CHECK(stop.expected == 1001);
-  CHECK(stop.summary.status == "interrupted");
+  CHECK(stop.summary.status == safeqp::RunStatus::kInterrupted);
 
   std::atomic<bool> never{false};
   TriggerSink fail(&never, 50, true);
   const RunSummary s2 = safeqp::Simulate(w, *filter, Config(1e-3, 1e-3, 1.0), &fail, &never);
-  CHECK(s2.status == "sink_error");
+  CHECK(s2.status == safeqp::RunStatus::kSinkError);
   CHECK(fail.frames == 50);
 }
 
@@ -943,8 +945,8 @@ TEST_CASE("Sec. VI-B: RP collides between the obstacles, RPRF passes the gap",
   MemorySink srp, srprf;
   const RunSummary a = safeqp::Simulate(w, *Make(rp), cfg, &srp);
   const RunSummary b = safeqp::Simulate(w, *Make(rprf), cfg, &srprf);
-  REQUIRE(a.status == "completed");
-  REQUIRE(b.status == "completed");
+  REQUIRE(a.status == safeqp::RunStatus::kCompleted);
+  REQUIRE(b.status == safeqp::RunStatus::kCompleted);
   CAPTURE(a.min_distance, b.min_distance, a.max_vstar_rate, b.max_vstar_rate);
   CHECK(a.min_distance < 0.6);
   CHECK(a.collision);
@@ -966,8 +968,8 @@ TEST_CASE("Sec. VI-C: both filters avoid collision, RP's v*_1 changes suddenly",
   REQUIRE(w.D == 0.2);
   const RunSummary rp = safeqp::Simulate(w, *Make(sc.filters[0]), sc.simulation, nullptr);
   const RunSummary rprf = safeqp::Simulate(w, *Make(sc.filters[1]), sc.simulation, nullptr);
-  REQUIRE(rp.status == "completed");
-  REQUIRE(rprf.status == "completed");
+  REQUIRE(rp.status == safeqp::RunStatus::kCompleted);
+  REQUIRE(rprf.status == safeqp::RunStatus::kCompleted);
   CAPTURE(rp.min_distance, rprf.min_distance, rp.agent_max_vstar_rate[0],
           rprf.agent_max_vstar_rate[0]);
   CHECK(!rp.collision);

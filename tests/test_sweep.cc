@@ -176,7 +176,7 @@ TEST_CASE("sweep gives the same table for any -j, and merged shards equal a sing
   REQUIRE(recs.size() == 24);
   for (std::size_t i = 0; i < recs.size(); ++i) {
     CHECK(recs[i].run == static_cast<long>(i));
-    CHECK(recs[i].status == "completed");
+    CHECK(recs[i].status == safeqp::RunStatus::kCompleted);
     // Both filters of a point share its seed (same actuation uncertainty).
     CHECK(recs[i].seed == safeqp::PointSeed(3, recs[i].point));
   }
@@ -246,10 +246,10 @@ TEST_CASE("A failing run is recorded with its status and message and the sweep g
   CHECK(err.find("1 run(s) did not complete") != std::string::npos);
   const auto recs = Records(d + "/b.h5");
   REQUIRE(recs.size() == 3);
-  CHECK(recs[0].status == "completed");
-  CHECK(recs[1].status == "bad_input");
+  CHECK(recs[0].status == safeqp::RunStatus::kCompleted);
+  CHECK(recs[1].status == safeqp::RunStatus::kBadInput);
   CHECK(recs[1].message.find("n_p") != std::string::npos);
-  CHECK(recs[2].status == "completed");
+  CHECK(recs[2].status == safeqp::RunStatus::kCompleted);
   CHECK(Number(recs[2], "min_distance") > 0.0);
   std::system(("rm -rf " + d).c_str());
 }
@@ -319,4 +319,36 @@ TEST_CASE("A changed actuation model file makes the results file a different swe
     CHECK(err.find("different sweep") != std::string::npos);
   }
   std::system(("rm -rf " + d).c_str());
+}
+
+TEST_CASE("Journal records keep their run status; an unknown status ends the journal there",
+          "[sweep]") {
+  safeqp::SweepHeader h;
+  h.fingerprint = "f";
+  h.filters = {"rp"};
+  std::string text = safeqp::HeaderLine(h) + "\n";
+  std::vector<safeqp::RunStatus> statuses;
+  for (const auto& e : safeqp::RunStatusNames()) {
+    safeqp::RunRecord r;
+    r.run = static_cast<long>(statuses.size());
+    r.status = e.value;
+    const std::string line = safeqp::RecordLine(r);
+    CHECK_THAT(line, Catch::Matchers::Contains(std::string("\"status\":\"") + e.name + "\""));
+    text += line + "\n";
+    statuses.push_back(e.value);
+  }
+  const std::size_t known = text.size();
+  safeqp::RunRecord bad;
+  bad.run = 99;
+  std::string line = safeqp::RecordLine(bad);
+  line.replace(line.find("\"completed\""), 11, "\"finished\"");
+  text += line + "\n";
+  safeqp::SweepHeader h2;
+  std::vector<safeqp::RunRecord> recs;
+  std::size_t good = 0;
+  std::string error;
+  REQUIRE(safeqp::ParseJournal(text, &h2, &recs, &good, &error));
+  REQUIRE(recs.size() == statuses.size());
+  for (std::size_t i = 0; i < recs.size(); ++i) CHECK(recs[i].status == statuses[i]);
+  CHECK(good == known);
 }

@@ -225,7 +225,7 @@ MemorySink RunBoth(const Scenario& s, const std::string& path,
   safeqp::WriteTraceHeader(&out, s.name, s.text, s.source_path, {s.filters[0].name}, world);
   safeqp::H5TraceSink sink(&out, s.filters[0], options);
   const safeqp::RunSummary summary = safeqp::Simulate(world, *filter, s.simulation, &sink);
-  REQUIRE(summary.status == "completed");
+  REQUIRE(summary.status == safeqp::RunStatus::kCompleted);
   REQUIRE(out.Commit());
   return mem;
 }

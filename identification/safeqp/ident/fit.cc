@@ -13,6 +13,15 @@
 
 namespace safeqp::ident {
 
+const EnumNames<FitStatus>& FitStatusNames() {
+  static const EnumNames<FitStatus> names = {{"converged", FitStatus::kConverged},
+                                             {"iteration limit", FitStatus::kIterationLimit},
+                                             {"failed", FitStatus::kFailed}};
+  return names;
+}
+
+const char* ToString(FitStatus s) { return EnumToString(FitStatusNames(), s); }
+
 namespace {
 
 using Eigen::MatrixXd;
@@ -754,9 +763,9 @@ bool FitModel(const Dataset& data, const SubspaceData& sub, const FitOptions& op
   out->init_method = st.name;
   out->final_cost = summary.final_cost;
   out->converged = summary.termination_type == ceres::CONVERGENCE;
-  out->status = out->converged                                      ? "converged"
-                : summary.termination_type == ceres::NO_CONVERGENCE ? "iteration limit"
-                                                                    : "failed";
+  out->status = out->converged                                      ? FitStatus::kConverged
+                : summary.termination_type == ceres::NO_CONVERGENCE ? FitStatus::kIterationLimit
+                                                                    : FitStatus::kFailed;
   out->termination = summary.message;
   out->ceres_brief = summary.BriefReport();
   out->ceres_full = summary.FullReport();

@@ -28,6 +28,7 @@
 #include <string>
 #include <vector>
 
+#include "safeqp/core/enum_names.h"
 #include "safeqp/ident/dataset.h"
 #include "safeqp/ident/modal_model.h"
 
@@ -73,6 +74,16 @@ struct FitOptions {
   int start_iterations = 0;
 };
 
+/// How a fit ended (from Ceres' termination type).
+enum class FitStatus {
+  kConverged,       ///< Ceres CONVERGENCE.
+  kIterationLimit,  ///< Ceres NO_CONVERGENCE (iteration or time limit).
+  kFailed,          ///< Any other termination.
+};
+/// "converged", "iteration limit", "failed" (the reports' words).
+const EnumNames<FitStatus>& FitStatusNames();
+const char* ToString(FitStatus s);
+
 /// Result of one order.
 struct FitResult {
   ModalStructure structure;
@@ -84,8 +95,7 @@ struct FitResult {
   double initial_cost = 0.0, final_cost = 0.0;  ///< 1/2 sum of squared residuals.
   int iterations = 0;
   bool converged = false;  ///< Ceres reported CONVERGENCE.
-  /// "converged", "iteration limit" (Ceres NO_CONVERGENCE) or "failed".
-  std::string status;
+  FitStatus status = FitStatus::kConverged;
   int starts = 1;                        ///< Initial points tried.
   std::vector<std::string> start_names;  ///< With several: each start ...
   std::vector<double> start_costs;       ///< ... and its cost after the short run.

@@ -77,11 +77,12 @@ std::string ModelName(const std::string& file, const LinearModelFile& m) {
 
 }  // namespace
 
-int Identify(const IdentConfig& config, IdentifyReport* r, std::vector<LoadMessage>* errors) {
+IdentifyOutcome Identify(const IdentConfig& config, IdentifyReport* r,
+                         std::vector<LoadMessage>* errors) {
   const auto t0 = std::chrono::steady_clock::now();
   *r = IdentifyReport();
   r->config = config;
-  if (!LoadDataset(config, &r->data, errors, &r->warnings)) return 2;
+  if (!LoadDataset(config, &r->data, errors, &r->warnings)) return IdentifyOutcome::kBadInput;
   r->seconds_load = Seconds(t0);
   const Dataset& data = r->data;
   // Comparison models must load and match the data's dimension.
@@ -107,7 +108,7 @@ int Identify(const IdentConfig& config, IdentifyReport* r, std::vector<LoadMessa
     c.C = m.C;
     r->compared.push_back(std::move(c));
   }
-  if (!errors->empty()) return 2;
+  if (!errors->empty()) return IdentifyOutcome::kBadInput;
 
   const ModelConfig& mc = config.model;
   // A delay must leave every segment some samples driven by its own inputs.
@@ -123,7 +124,7 @@ int Identify(const IdentConfig& config, IdentifyReport* r, std::vector<LoadMessa
                              data.file + " lines " + std::to_string(shortest->first_line) + "-" +
                              std::to_string(shortest->last_line) + ") has " +
                              std::to_string(shortest->samples()) + " samples"});
-      return 2;
+      return IdentifyOutcome::kBadInput;
     }
   }
   // Coupled: one MIMO fit per (delay, order). Diagonal: one SISO fit per axis,
@@ -247,7 +248,7 @@ int Identify(const IdentConfig& config, IdentifyReport* r, std::vector<LoadMessa
     }
     if (chosen < 0) {
       errors->push_back({data.file, 0, 0, "", first_why});
-      return 2;
+      return IdentifyOutcome::kBadInput;
     }
     r->chosen.push_back(chosen);
   }
@@ -269,6 +270,7 @@ int Identify(const IdentConfig& config, IdentifyReport* r, std::vector<LoadMessa
     f.C = Eigen::MatrixXd::Zero(data.p, nz);
     f.D = Eigen::MatrixXd::Zero(data.p, data.m);
     f.converged = true;
+    f.status = FitStatus::kConverged;  // Unless an axis did not converge (below).
     int row = 0;
     for (int a = 0; a < axes; ++a) {
       const FitResult& fa = r->orders[r->chosen[a]].fit;
@@ -290,7 +292,6 @@ int Identify(const IdentConfig& config, IdentifyReport* r, std::vector<LoadMessa
       if (!fa.converged) f.termination += data.output_names[a] + ": " + fa.termination + " ";
       if (!fa.converged) f.status = fa.status;
     }
-    if (f.status.empty()) f.status = "converged";
     if (f.termination.empty()) f.termination = "every axis converged";
     m.delay = r->delay[0];
     m.eval = EvaluateModel(mc.name, f.A, f.B, f.C, delayed ? DelayedInputs(data, r->delay) : data,
@@ -323,7 +324,7 @@ int Identify(const IdentConfig& config, IdentifyReport* r, std::vector<LoadMessa
     if (!o.fit.converged) {
       r->warnings.push_back({config.config_file, 0, 0, "model.max_iterations",
                              "the selected fit" + axis + " (order " + std::to_string(o.order) +
-                                 ") did not converge (" + o.fit.status + ", cost " +
+                                 ") did not converge (" + ToString(o.fit.status) + ", cost " +
                                  F(o.fit.final_cost, 6) + "); the model is written and marked so",
                              true});
     }
@@ -335,7 +336,7 @@ int Identify(const IdentConfig& config, IdentifyReport* r, std::vector<LoadMessa
     }
   }
   r->seconds_total = Seconds(t0);
-  return 0;
+  return IdentifyOutcome::kIdentified;
 }
 
 namespace {
@@ -472,7 +473,7 @@ std::string IdentifyText(const IdentifyReport& r) {
         std::find(r.chosen.begin(), r.chosen.end(), static_cast<int>(i)) != r.chosen.end();
     os << "  " << axis << LPad(std::to_string(o.order), 5) << LPad(Fixed(o.est_fit, 3), 12)
        << LPad(Fixed(o.val_fit, 3), 12) << LPad(Fixed(o.bic, 1), 12) << LPad(Fixed(o.aic, 1), 12)
-       << LPad(std::to_string(o.fit.iterations), 12) << "  " << Pad(o.fit.status, 16)
+       << LPad(std::to_string(o.fit.iterations), 12) << "  " << Pad(ToString(o.fit.status), 16)
        << LPad(F(o.fit.final_cost, 8), 12) << LPad(std::to_string(o.fit.starts), 8)
        << LPad(Fixed(o.fit.seconds, 2), 8) << (selected ? "  <- selected" : "") << "\n";
   }
@@ -493,7 +494,7 @@ std::string IdentifyText(const IdentifyReport& r) {
                                           : ", criterion: position error")
                     : "")
      << "\n";
-  os << "ceres: " << b.fit.status << "; " << b.fit.ceres_brief << "\n";
+  os << "ceres: " << ToString(b.fit.status) << "; " << b.fit.ceres_brief << "\n";
   for (size_t i = 0; i < b.fit.start_names.size(); ++i) {
     os << "  start " << i + 1 << ": " << b.fit.start_names[i] << ", cost "
        << (c.model.start_iterations > 0
@@ -564,7 +565,7 @@ std::string IdentifyJson(const IdentifyReport& r) {
          << ",\"validation_fit\":" << JsonNumber(o.val_fit) << ",\"bic\":" << JsonNumber(o.bic)
          << ",\"aic\":" << JsonNumber(o.aic) << ",\"iterations\":" << o.fit.iterations
          << ",\"converged\":" << (o.fit.converged ? "true" : "false")
-         << ",\"status\":" << JsonString(o.fit.status)
+         << ",\"status\":" << JsonString(ToString(o.fit.status))
          << ",\"final_cost\":" << JsonNumber(o.fit.final_cost) << ",\"starts\":" << o.fit.starts
          << ",\"init\":" << JsonString(o.fit.init_method)
          << ",\"seconds\":" << JsonNumber(o.fit.seconds);
@@ -593,7 +594,7 @@ std::string IdentifyJson(const IdentifyReport& r) {
      << ",\"init\":" << JsonString(b.fit.init_method)
      << "},\"ceres\":{\"brief\":" << JsonString(b.fit.ceres_brief)
      << ",\"termination\":" << JsonString(b.fit.termination)
-     << ",\"status\":" << JsonString(b.fit.status)
+     << ",\"status\":" << JsonString(ToString(b.fit.status))
      << ",\"converged\":" << (b.fit.converged ? "true" : "false")
      << ",\"iterations\":" << b.fit.iterations
      << ",\"initial_cost\":" << JsonNumber(b.fit.initial_cost)
@@ -714,7 +715,8 @@ bool WriteIdentifiedModel(const std::string& path, const IdentifyReport& r, std:
     << Fixed(b.val_fit, 2) << "\n";
   c << "Ceres: "
     << (b.fit.converged ? "converged"
-                        : "NOT converged: " + b.fit.status + " (" + b.fit.termination + ")")
+                        : "NOT converged: " + std::string(ToString(b.fit.status)) + " (" +
+                              b.fit.termination + ")")
     << "\n";
   if (!r.verified) {
     c << "not an actuation model for scenarios (" << r.data.p << " outputs, " << r.data.m

@@ -65,11 +65,16 @@ struct IdentifyReport {
   const OrderResult& best() const { return model; }
 };
 
-/// Runs the pipeline. Returns 0 (a model was identified; an unconverged
-/// selected fit or a selected order at the top of the range is a warning in
-/// report->warnings) or 2 (bad input, including too few samples for every
-/// order; `errors` filled).
-int Identify(const IdentConfig& config, IdentifyReport* report, std::vector<LoadMessage>* errors);
+/// Outcome of Identify (the command decides the exit code).
+enum class IdentifyOutcome {
+  kIdentified,  ///< A model was identified (an unconverged selected fit or a selected order
+                ///< at the top of the range is a warning in report->warnings).
+  kBadInput,    ///< Bad input, including too few samples for every order; `errors` filled.
+};
+
+/// Runs the pipeline.
+IdentifyOutcome Identify(const IdentConfig& config, IdentifyReport* report,
+                         std::vector<LoadMessage>* errors);
 
 /// Text report.
 std::string IdentifyText(const IdentifyReport& r);

@@ -247,19 +247,16 @@ int ActuationSpec::StateDim() const {
   return 0;
 }
 
-const char* ToString(ActuationSpec::Type t) {
-  switch (t) {
-    case ActuationSpec::Type::kIdeal:
-      return "ideal";
-    case ActuationSpec::Type::kLinear:
-      return "linear";
-    case ActuationSpec::Type::kFirstOrder:
-      return "first_order";
-    case ActuationSpec::Type::kSaturatedLag:
-      return "saturated_lag";
-  }
-  return "unknown";
+const EnumNames<ActuationSpec::Type>& ActuationTypeNames() {
+  using T = ActuationSpec::Type;
+  static const EnumNames<T> names = {{"ideal", T::kIdeal},
+                                     {"linear", T::kLinear},
+                                     {"first_order", T::kFirstOrder},
+                                     {"saturated_lag", T::kSaturatedLag}};
+  return names;
 }
+
+const char* ToString(ActuationSpec::Type t) { return EnumToString(ActuationTypeNames(), t); }
 
 std::uint64_t MixSeed(std::uint64_t x) {
   x += 0x9e3779b97f4a7c15ULL;

@@ -24,6 +24,7 @@
 #include <string>
 #include <vector>
 
+#include "safeqp/core/enum_names.h"
 #include "safeqp/core/problem.h"
 
 namespace safeqp {
@@ -119,6 +120,8 @@ struct ActuationSpec {
   int StateDim() const;
 };
 
+/// Actuation type names as scenario files spell them ("ideal", "linear", ...).
+const EnumNames<ActuationSpec::Type>& ActuationTypeNames();
 const char* ToString(ActuationSpec::Type t);
 
 /// SplitMix64 step: a well-mixed 64-bit value from x (used to derive seeds).

@@ -5,9 +5,21 @@
 
 namespace safeqp {
 
-const char* ToString(MuFamily f) { return f == MuFamily::kInverse ? "inverse" : "exponential"; }
+const EnumNames<MuFamily>& MuFamilyNames() {
+  static const EnumNames<MuFamily> names = {{"inverse", MuFamily::kInverse},
+                                            {"exponential", MuFamily::kExponential}};
+  return names;
+}
 
-const char* ToString(AlphaFamily f) { return f == AlphaFamily::kLinear ? "linear" : "cubic"; }
+const EnumNames<AlphaFamily>& AlphaFamilyNames() {
+  static const EnumNames<AlphaFamily> names = {{"linear", AlphaFamily::kLinear},
+                                               {"cubic", AlphaFamily::kCubic}};
+  return names;
+}
+
+const char* ToString(MuFamily f) { return EnumToString(MuFamilyNames(), f); }
+
+const char* ToString(AlphaFamily f) { return EnumToString(AlphaFamilyNames(), f); }
 
 namespace {
 bool Finite(double v) { return std::isfinite(v); }

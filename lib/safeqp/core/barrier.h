@@ -17,6 +17,7 @@
 #include <cmath>
 #include <string>
 
+#include "safeqp/core/enum_names.h"
 #include "safeqp/core/problem.h"
 
 namespace safeqp {
@@ -47,6 +48,9 @@ struct BarrierParams {
   Problems Validate() const;
 };
 
+/// Names of the families as scenario files spell them ("inverse", "linear", ...).
+const EnumNames<MuFamily>& MuFamilyNames();
+const EnumNames<AlphaFamily>& AlphaFamilyNames();
 /// Name of a family as used in scenario files.
 const char* ToString(MuFamily f);
 const char* ToString(AlphaFamily f);

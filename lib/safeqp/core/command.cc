@@ -24,29 +24,24 @@ void CheckPositive(double x, const std::string& path, Problems* out) {
 }
 }  // namespace
 
-const char* ToString(CommandSpec::Type t) {
-  switch (t) {
-    case CommandSpec::Type::kConstant:
-      return "constant";
-    case CommandSpec::Type::kTracking:
-      return "tracking";
-    case CommandSpec::Type::kGotoGoal:
-      return "goto_goal";
-  }
-  return "unknown";
+const EnumNames<CommandSpec::Type>& CommandTypeNames() {
+  static const EnumNames<CommandSpec::Type> names = {{"constant", CommandSpec::Type::kConstant},
+                                                     {"tracking", CommandSpec::Type::kTracking},
+                                                     {"goto_goal", CommandSpec::Type::kGotoGoal}};
+  return names;
 }
 
-const char* ToString(CommandSpec::Reference r) {
-  switch (r) {
-    case CommandSpec::Reference::kSinusoid:
-      return "sinusoid";
-    case CommandSpec::Reference::kCircle:
-      return "circle";
-    case CommandSpec::Reference::kWaypoints:
-      return "waypoints";
-  }
-  return "unknown";
+const EnumNames<CommandSpec::Reference>& CommandReferenceNames() {
+  static const EnumNames<CommandSpec::Reference> names = {
+      {"sinusoid", CommandSpec::Reference::kSinusoid},
+      {"circle", CommandSpec::Reference::kCircle},
+      {"waypoints", CommandSpec::Reference::kWaypoints}};
+  return names;
 }
+
+const char* ToString(CommandSpec::Type t) { return EnumToString(CommandTypeNames(), t); }
+
+const char* ToString(CommandSpec::Reference r) { return EnumToString(CommandReferenceNames(), r); }
 
 Problems CommandSpec::Validate(int dim) const {
   Problems out;
@@ -180,17 +175,15 @@ bool CommandSpec::AtGoal(const double* p) const {
   return std::sqrt(d2) <= tolerance;
 }
 
-const char* ToString(DeadlockBreaking::Rule r) {
-  switch (r) {
-    case DeadlockBreaking::Rule::kNone:
-      return "none";
-    case DeadlockBreaking::Rule::kRightHand:
-      return "right_hand";
-    case DeadlockBreaking::Rule::kPerturb:
-      return "perturb";
-  }
-  return "unknown";
+const EnumNames<DeadlockBreaking::Rule>& DeadlockRuleNames() {
+  static const EnumNames<DeadlockBreaking::Rule> names = {
+      {"none", DeadlockBreaking::Rule::kNone},
+      {"right_hand", DeadlockBreaking::Rule::kRightHand},
+      {"perturb", DeadlockBreaking::Rule::kPerturb}};
+  return names;
 }
+
+const char* ToString(DeadlockBreaking::Rule r) { return EnumToString(DeadlockRuleNames(), r); }
 
 Problems DeadlockBreaking::Validate() const {
   Problems out;

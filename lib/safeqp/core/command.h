@@ -32,6 +32,7 @@
 #include <string>
 #include <vector>
 
+#include "safeqp/core/enum_names.h"
 #include "safeqp/core/problem.h"
 
 namespace safeqp {
@@ -81,6 +82,8 @@ struct DeadlockBreaking {
   /// Paths "rule", "angle", ... relative to deadlock_breaking.
   Problems Validate() const;
 };
+/// Rule names as scenario files spell them ("none", "right_hand", "perturb").
+const EnumNames<DeadlockBreaking::Rule>& DeadlockRuleNames();
 const char* ToString(DeadlockBreaking::Rule r);
 
 /// Per-agent state of deadlock breaking (carried between control updates).
@@ -98,6 +101,9 @@ void ApplyDeadlockBreaking(const DeadlockBreaking& b, int dim, double dt_control
                            std::uint64_t seed, int agent, const double* v_star_prev,
                            BreakingState* state, double* v);
 
+/// Command type and reference names as scenario files spell them.
+const EnumNames<CommandSpec::Type>& CommandTypeNames();
+const EnumNames<CommandSpec::Reference>& CommandReferenceNames();
 const char* ToString(CommandSpec::Type t);
 const char* ToString(CommandSpec::Reference r);
 

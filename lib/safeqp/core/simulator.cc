@@ -46,7 +46,7 @@ int SimulationConfig::ControlStride() const {
 }
 
 void VisitMetrics(const RunSummary& s, MetricVisitor* v) {
-  v->Text("status", s.status);
+  v->Text("status", ToString(s.status));
   v->Text("message", s.message);
   v->Scalar("end_time", s.end_time);
   v->Integer("steps", s.steps);
@@ -71,11 +71,10 @@ void VisitMetrics(const RunSummary& s, MetricVisitor* v) {
   v->Integer("qp_evaluations", s.qp_evaluations);
   v->Scalar("qp_mean_iterations", s.qp_mean_iterations);
   v->Integer("qp_max_iterations", s.qp_max_iterations);
-  v->Integer("qp_status_ok", s.status_counts[0]);
-  v->Integer("qp_status_infeasible", s.status_counts[1]);
-  v->Integer("qp_status_braking", s.status_counts[2]);
-  v->Integer("qp_status_singular", s.status_counts[3]);
-  v->Integer("qp_status_solver_failure", s.status_counts[4]);
+  for (int k = 0; k < kNumFilterStatuses; ++k) {
+    const std::string name = std::string("qp_status_") + ToString(static_cast<FilterStatus>(k));
+    v->Integer(name.c_str(), s.status_counts[k]);
+  }
   v->Integer("culling_fallbacks", s.culling_fallbacks);
   v->Integer("culling_full_fallbacks", s.culling_full_fallbacks);
   v->Scalar("culling_mean_rows", s.culling_mean_rows);
@@ -383,18 +382,18 @@ RunSummary Simulate(const SimWorld& world, const SafetyFilter& filter,
     sum.end_time = t;
     sum.steps = k;
     if (recorded && !sink->Record(engine.Frame(t, step_min))) {
-      sum.status = "sink_error";
+      sum.status = RunStatus::kSinkError;
       sum.message = "the trace could not be written at t = " + std::to_string(t) + " s";
       break;
     }
     if (k == N) break;
     if (cancel && cancel->load(std::memory_order_relaxed)) {
-      sum.status = "interrupted";
+      sum.status = RunStatus::kInterrupted;
       sum.message = "interrupted at t = " + std::to_string(t) + " s";
       break;
     }
     if (!engine.Integrate()) {
-      sum.status = "non_finite";
+      sum.status = RunStatus::kNonFinite;
       sum.message = "state of agent " + world.agents[engine.first_non_finite()].name +
                     " became non-finite at t = " + std::to_string((k + 1) * dt) + " s";
       sum.steps = k + 1;

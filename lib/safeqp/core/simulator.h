@@ -34,6 +34,7 @@
 #define SAFEQP_CORE_SIMULATOR_H_
 
 #include <Eigen/Core>
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <memory>
@@ -44,6 +45,7 @@
 #include "safeqp/core/command.h"
 #include "safeqp/core/neighbor_culling.h"
 #include "safeqp/core/problem.h"
+#include "safeqp/core/run_status.h"
 #include "safeqp/core/safety_filter.h"
 
 namespace safeqp {
@@ -113,13 +115,16 @@ struct TraceFrame {
   double min_distance = 0;               ///< Smallest pair distance at t, m.
 };
 
+/// Number of FilterStatus values (kSolverFailure is the last).
+constexpr int kNumFilterStatuses = static_cast<int>(FilterStatus::kSolverFailure) + 1;
+
 /// Metrics of one run (SPEC section 6) and how it ended.
 struct RunSummary {
   std::string run_name;
-  std::string status = "completed";  ///< completed | non_finite | interrupted | sink_error
-  std::string message;               ///< Detail for a status other than completed.
-  double end_time = 0;               ///< Last simulated time, s.
-  long steps = 0;                    ///< Integration steps taken.
+  RunStatus status = RunStatus::kCompleted;  ///< Never kBadInput here.
+  std::string message;                       ///< Detail for a status other than completed.
+  double end_time = 0;                       ///< Last simulated time, s.
+  long steps = 0;                            ///< Integration steps taken.
   double dt = 0, dt_control = 0;
   double min_distance = 0;  ///< m, over every step and pair.
   double min_distance_time = 0;
@@ -149,7 +154,8 @@ struct RunSummary {
   long qp_evaluations = 0;
   double qp_mean_iterations = 0;
   int qp_max_iterations = 0;
-  long status_counts[5] = {0, 0, 0, 0, 0};  ///< Per FilterStatus over all evaluations.
+  /// Per FilterStatus over all evaluations, indexed by its value.
+  std::array<long, kNumFilterStatuses> status_counts{};
   /// Exact culling (core/neighbor_culling.h): evaluations that needed more than
   /// the near set's test, that fell back to every neighbour, and the mean
   /// number of neighbour rows an evaluation was given.

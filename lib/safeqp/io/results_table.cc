@@ -38,7 +38,7 @@ class RecordVisitor final : public MetricVisitor {
   void Text(const char* name, const std::string& value) override {
     const std::string n = name;
     if (n == "status") {
-      r_->status = value;
+      StringToEnum(RunStatusNames(), value, &r_->status);
     } else if (n == "message") {
       r_->message = value;
     } else {
@@ -86,8 +86,8 @@ std::string RecordLine(const RunRecord& r) {
   std::string s = "{\"run\":" + std::to_string(r.run) + ",\"point\":" + std::to_string(r.point) +
                   ",\"filter\":" + std::to_string(r.filter) +
                   ",\"seed\":" + std::to_string(r.seed) + ",\"params\":" + StringList(r.params) +
-                  ",\"status\":" + JsonString(r.status) + ",\"message\":" + JsonString(r.message) +
-                  ",\"numbers\":{";
+                  ",\"status\":" + JsonString(ToString(r.status)) +
+                  ",\"message\":" + JsonString(r.message) + ",\"numbers\":{";
   for (size_t i = 0; i < r.numbers.size(); ++i) {
     s += (i ? "," : "") + JsonString(r.numbers[i].first) + ":" + JsonNumber(r.numbers[i].second);
   }
@@ -141,7 +141,8 @@ bool ParseJournal(const std::string& text, SweepHeader* h, std::vector<RunRecord
         r.filter = n["filter"].as<int>();
         r.seed = n["seed"].as<std::uint64_t>();
         r.params = n["params"].as<std::vector<std::string>>();
-        r.status = n["status"].as<std::string>();
+        // A status this version does not know ends the parse like a damaged line.
+        if (!StringToEnum(RunStatusNames(), n["status"].as<std::string>(), &r.status)) break;
         r.message = n["message"].as<std::string>();
         // Named nodes: iterators and range-for over a temporary node (n["..."],
         // it->second) would outlive it.
@@ -236,7 +237,7 @@ bool WriteResults(const std::string& path, const SweepHeader& h,
     point[i] = static_cast<std::int32_t>(records[i].point);
     filter[i] = records[i].filter;
     seed[i] = static_cast<double>(records[i].seed);
-    status[i] = records[i].status;
+    status[i] = ToString(records[i].status);
     message[i] = records[i].message;
   }
   f.Write("/results/run", {R}, run.data());
@@ -367,7 +368,7 @@ bool WriteCsv(const std::string& path, const SweepHeader& h, const std::vector<R
     for (std::size_t k = 0; k < h.parameters.size(); ++k) {
       out << "," << quote(k < r.params.size() ? r.params[k] : "");
     }
-    out << "," << r.status << "," << quote(r.message);
+    out << "," << ToString(r.status) << "," << quote(r.message);
     for (const std::string& n : c.numbers) {
       const double* v = Lookup(r.numbers, n);
       out << "," << (v ? JsonNumber(*v) : "");

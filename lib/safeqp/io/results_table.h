@@ -50,7 +50,7 @@ struct RunRecord {
   int filter = 0;
   std::uint64_t seed = 0;
   std::vector<std::string> params;  ///< Values as given to --set, ParameterPaths order.
-  std::string status;               ///< completed | non_finite | bad_input | ...
+  RunStatus status = RunStatus::kCompleted;
   std::string message;
   std::vector<std::pair<std::string, double>> numbers;
   std::vector<std::pair<std::string, std::string>> texts;

@@ -310,10 +310,7 @@ struct Value {
 };
 
 template <typename T>
-struct Choice {
-  const char* name;
-  T value;
-};
+using Choice = EnumName<T>;
 
 /// One pass over a document: schema checks while filling a Scenario, then
 /// Scenario::Validate with each problem mapped back to a location.
@@ -796,8 +793,7 @@ void Loader::ReadSafety(const Value& v, BarrierParams* b) {
 }
 
 void Loader::ReadMu(const Value& v, BarrierParams* b) {
-  const std::vector<Choice<MuFamily>> families = {{"inverse", MuFamily::kInverse},
-                                                  {"exponential", MuFamily::kExponential}};
+  const EnumNames<MuFamily>& families = MuFamilyNames();
   if (v.node.IsScalar()) {
     ReadEnum(v, "mu family", families, &b->mu);
     return;
@@ -825,8 +821,7 @@ void Loader::ReadMu(const Value& v, BarrierParams* b) {
 }
 
 void Loader::ReadAlpha(const Value& v, BarrierParams* b) {
-  const std::vector<Choice<AlphaFamily>> families = {{"linear", AlphaFamily::kLinear},
-                                                     {"cubic", AlphaFamily::kCubic}};
+  const EnumNames<AlphaFamily>& families = AlphaFamilyNames();
   double unused;
   if (v.node.IsScalar() && MayBeNumber(v.node) &&
       ParseNumber(v.node.Scalar(), &unused) != NumberKind::kNotNumber) {
@@ -885,10 +880,7 @@ void Loader::ReadAgent(const Value& v, std::size_t index, AgentSpec* a) {
 }
 
 void Loader::ReadCommand(const Value& v, CommandSpec* c) {
-  const std::vector<Choice<CommandSpec::Type>> types = {
-      {"constant", CommandSpec::Type::kConstant},
-      {"tracking", CommandSpec::Type::kTracking},
-      {"goto_goal", CommandSpec::Type::kGotoGoal}};
+  const EnumNames<CommandSpec::Type>& types = CommandTypeNames();
   // The keys allowed depend on the type, so read the type first.
   const std::vector<std::string> all = {"type", "velocity", "gain",     "reference",
                                         "goal", "vmax",     "tolerance"};
@@ -940,8 +932,7 @@ void Loader::ReadCommand(const Value& v, CommandSpec* c) {
 
 void Loader::ReadReference(const Value& v, CommandSpec* c) {
   using R = CommandSpec::Reference;
-  const std::vector<Choice<R>> types = {
-      {"sinusoid", R::kSinusoid}, {"circle", R::kCircle}, {"waypoints", R::kWaypoints}};
+  const EnumNames<R>& types = CommandReferenceNames();
   const std::vector<std::string> all = {"type",   "center", "amplitude", "phase",
                                         "period", "radius", "points"};
   Fields fields;
@@ -1018,10 +1009,7 @@ bool Loader::ReadBool(const Value& v, bool* out) {
 
 void Loader::ReadActuation(const Value& v, ActuationSpec* a) {
   using T = ActuationSpec::Type;
-  const std::vector<Choice<T>> types = {{"ideal", T::kIdeal},
-                                        {"linear", T::kLinear},
-                                        {"first_order", T::kFirstOrder},
-                                        {"saturated_lag", T::kSaturatedLag}};
+  const EnumNames<T>& types = ActuationTypeNames();
   const std::vector<std::string> all = {"type",
                                         "model",
                                         "A",
@@ -1179,8 +1167,8 @@ void Loader::ReadSimulation(const Value& v, SimulationConfig* c) {
   OptionalNumber(fields, "duration", &c->duration);
   if (const Value* x = Find(fields, "culling")) {
     // culling: exact | none, or {mode: exact | none, near_radius: R}.
-    const std::vector<Choice<CullingConfig::Mode>> modes = {{"exact", CullingConfig::Mode::kExact},
-                                                            {"none", CullingConfig::Mode::kNone}};
+    const EnumNames<CullingConfig::Mode> modes =
+        NamesFrom({CullingConfig::Mode::kExact, CullingConfig::Mode::kNone}, ToString);
     if (x->node.IsScalar()) {
       ReadEnum(*x, "culling mode", modes, &c->culling.mode);
     } else {
@@ -1196,10 +1184,7 @@ void Loader::ReadSimulation(const Value& v, SimulationConfig* c) {
   }
   if (const Value* x = Find(fields, "deadlock_breaking")) {
     // deadlock_breaking: {rule: none | right_hand | perturb, angle, after, hold, fraction}.
-    const std::vector<Choice<DeadlockBreaking::Rule>> rules = {
-        {"none", DeadlockBreaking::Rule::kNone},
-        {"right_hand", DeadlockBreaking::Rule::kRightHand},
-        {"perturb", DeadlockBreaking::Rule::kPerturb}};
+    const EnumNames<DeadlockBreaking::Rule>& rules = DeadlockRuleNames();
     Fields bf;
     if (ReadMapping(*x, {"rule", "angle", "after", "hold", "fraction"}, &bf)) {
       DeadlockBreaking& b = c->deadlock_breaking;
@@ -1351,9 +1336,8 @@ bool Loader::ApplyOverrides(YAML::Node root) {
 
 void Loader::ReadFilter(const Value& v, FilterParams* f) {
   const std::vector<std::string> keys = {"name", "type", "delta", "basis", "c_K", "c_P", "braking"};
-  const std::vector<Choice<FilterType>> types = {{"conventional", FilterType::kConventional},
-                                                 {"rp", FilterType::kRp},
-                                                 {"rprf", FilterType::kRprf}};
+  const EnumNames<FilterType> types =
+      NamesFrom({FilterType::kConventional, FilterType::kRp, FilterType::kRprf}, ToString);
   Fields fields;
   if (!ReadMapping(v, keys, &fields)) {
     suppressed_.push_back(v.path);
@@ -1385,8 +1369,8 @@ void Loader::ReadFilter(const Value& v, FilterParams* f) {
 }
 
 void Loader::ReadBraking(const Value& v, BrakingPolicy* b) {
-  const std::vector<Choice<BrakingRelease>> releases = {
-      {"latch", BrakingRelease::kLatch}, {"when_feasible", BrakingRelease::kWhenFeasible}};
+  const EnumNames<BrakingRelease> releases =
+      NamesFrom({BrakingRelease::kLatch, BrakingRelease::kWhenFeasible}, ToString);
   Fields fields;
   if (!ReadMapping(v, {"release", "ramp", "margin"}, &fields)) {
     suppressed_.push_back(v.path);
@@ -1400,9 +1384,8 @@ void Loader::ReadBraking(const Value& v, BrakingPolicy* b) {
 }
 
 void Loader::ReadBasis(const Value& v, FilterParams* f) {
-  const std::vector<Choice<BasisType>> types = {{"polygon", BasisType::kPolygon},
-                                                {"fibonacci", BasisType::kFibonacci},
-                                                {"explicit", BasisType::kExplicit}};
+  const EnumNames<BasisType> types =
+      NamesFrom({BasisType::kPolygon, BasisType::kFibonacci, BasisType::kExplicit}, ToString);
   Fields fields;
   if (!ReadMapping(v, {"type", "n_p", "rows", "c_A"}, &fields)) {
     suppressed_.push_back(v.path);
