@@ -37,6 +37,11 @@
 //                      one-thread CPU / two-thread wall time (what the second core bought
 //                      now), wall speed-up = the ratio of wall times, and two-thread
 //                      process CPU / one-thread CPU (overhead) process CPU ns/agent-step
+//   scale_circle1000_moving  N = 1000, one thread, every agent starting at full speed
+//                      (initial_velocity: 1 m/s toward its goal, the actuation at its
+//                      steady state): the 10 steps are then the swap in flight, where
+//                      agents move 1 mm per step and culling certificates expire as
+//                      they do mid-run (from rest they hardly age)  CPU ns/agent-step
 //   scale_circle1000_none  N = 1000 with simulation.culling: none (every neighbour);
 //                      each round also times exact culling: the ratio of their CPU
 //                      times is the same-round baseline          CPU ns/agent-step
@@ -144,7 +149,7 @@ FilterParams Sec6bParams(FilterType type) {
 
 /// The scenario of tools/make_circle_scenario.py N --spacing 1 --obstacles 0
 /// --flow (same numbers, same rounding), with the Crazyflie model file `model`.
-std::string CircleScene(int n, const std::string& model) {
+std::string CircleScene(int n, const std::string& model, bool moving = false) {
   const double kPi = 3.14159265358979323846;
   const double radius = 1.0 / (2 * std::sin(kPi / n));
   std::ostringstream os;
@@ -159,7 +164,12 @@ std::string CircleScene(int n, const std::string& model) {
                   "[%.6f, %.6f], gain: 1.0, vmax: 1.0, tolerance: 0.05}, actuation: {type: "
                   "linear, model: ",
                   k + 1, x, y, -x, -y);
-    os << buf << JsonString(model) << "}}\n";
+    os << buf << JsonString(model) << "}";
+    if (moving) {  // 1 m/s (vmax) toward the goal
+      std::snprintf(buf, sizeof buf, ", initial_velocity: [%.6f, %.6f]", -std::cos(t), -std::sin(t));
+      os << buf;
+    }
+    os << "}\n";
   }
   os << "filters:\n  - {name: rp, type: rp, delta: 100}\n"
      << "  - {name: rprf, type: rprf, delta: 100, basis: {type: polygon, n_p: 11},"
@@ -215,15 +225,34 @@ std::shared_ptr<Scenario> LoadFile(const std::string& path, const std::vector<st
 
 int RunsFor(int n) { return std::max(1, 4096 / n); }
 
+/// A scale case on one thread: a round is RunsFor(N) runs of the scene.
+PreparedCase OneThreadScaleCase(std::shared_ptr<ScaleScene> sc) {
+  PreparedCase p;
+  p.extra = {{"agents", sc->agents}};
+  p.round = [sc] {
+    const int runs = RunsFor(sc->agents);
+    RunSummary summary;
+    BenchRound r = Round(false, runs * sc->steps * sc->agents, [&] {
+      for (int k = 0; k < runs; ++k) summary = sc->Run(1);
+    });
+    const double fallbacks = static_cast<double>(summary.culling_fallbacks) /
+                             static_cast<double>(std::max(summary.qp_evaluations, 1L));
+    r.extra = {{"culling_mean_rows", summary.culling_mean_rows},
+               {"culling_fallbacks_per_evaluation", fallbacks}};
+    return r;
+  };
+  return p;
+}
+
 }  // namespace
 
 std::vector<BenchCase> BenchSuite(const std::string& scenarios) {
   std::vector<BenchCase> suite;
   const std::string model = scenarios + "/models/crazyflie.yaml";
-  auto circle = [model](int n, const char* culling, std::string* error) {
+  auto circle = [model](int n, const char* culling, std::string* error, bool moving = false) {
     std::vector<std::string> sets = {"simulation.duration=0.01"};
     if (culling != nullptr) sets.push_back(std::string("simulation.culling=") + culling);
-    return MakeScaleScene(LoadScenarioString(CircleScene(n, model),
+    return MakeScaleScene(LoadScenarioString(CircleScene(n, model, moving),
                                              "circle" + std::to_string(n) + " (generated)", sets),
                           error);
   };
@@ -411,24 +440,16 @@ std::vector<BenchCase> BenchSuite(const std::string& scenarios) {
                      [circle, n](std::string* error) -> std::optional<PreparedCase> {
                        std::shared_ptr<ScaleScene> sc = circle(n, nullptr, error);
                        if (!sc) return std::nullopt;
-                       PreparedCase p;
-                       p.extra = {{"agents", n}};
-                       p.round = [sc, n] {
-                         const int runs = RunsFor(n);
-                         RunSummary summary;
-                         BenchRound r = Round(false, runs * sc->steps * n, [&] {
-                           for (int k = 0; k < runs; ++k) summary = sc->Run(1);
-                         });
-                         const double fallbacks =
-                             static_cast<double>(summary.culling_fallbacks) /
-                             static_cast<double>(std::max(summary.qp_evaluations, 1L));
-                         r.extra = {{"culling_mean_rows", summary.culling_mean_rows},
-                                    {"culling_fallbacks_per_evaluation", fallbacks}};
-                         return r;
-                       };
-                       return p;
+                       return OneThreadScaleCase(sc);
                      }});
   }
+
+  suite.push_back({"scale_circle1000_moving", "CPU ns/agent-step", 1e9, false, 1, 6,
+                   [circle](std::string* error) -> std::optional<PreparedCase> {
+                     std::shared_ptr<ScaleScene> sc = circle(1000, nullptr, error, true);
+                     if (!sc) return std::nullopt;
+                     return OneThreadScaleCase(sc);
+                   }});
 
   suite.push_back({"scale_circle1000_t2", "proc CPU ns/agent-step", 1e9, true, 2, 6,
                    [circle](std::string* error) -> std::optional<PreparedCase> {
