@@ -5,7 +5,11 @@
 //       xs = max(1, |q|_inf, |x|_inf) (residuals in long double, so rows of
 //       any size are judged without overflow; 1% margin for the rounding of
 //       the check itself); the active rows distinct, in range, at most n,
-//       and their multipliers >= -1e-10 (1 + max |lambda|);
+//       and their multipliers of the normalised rows >= 0 within rounding:
+//       lambda_k |g_k| >= -1e-10 (xs + max_j lambda_j |g_j|) (scale
+//       invariant: x carries rounding errors of order eps xs, which move
+//       lambda_k by about eps xs / |g_k|, so a row of |g_k| << xs / |q| has a
+//       multiplier known only to that accuracy);
 //   - kInfeasible: the conflict rows in range with weights >= 0, not all 0,
 //       and sum_k w_k h_k < 0 beyond 1e-12 sum_k w_k |h_k| (the sign the
 //       Farkas certificate needs);
@@ -66,16 +70,29 @@ inline std::string CheckQpPromises(int n, int m, const double* G, const double* 
       }
     }
     if (r.active.size < 0 || r.active.size > n) return "active set larger than n";
-    double lam_max = 0.0;
-    for (int c = 0; c < r.active.size; ++c)
-      lam_max = std::fmax(lam_max, std::fabs(r.multiplier[c]));
+    // |g_k| of an active row (long double: no overflow or underflow).
+    auto row_norm = [&](int k) {
+      long double gg = 0.0L;
+      for (int i = 0; i < n; ++i) gg += static_cast<long double>(G[k * n + i]) * G[k * n + i];
+      return std::sqrt(gg);
+    };
+    long double lam_max = 0.0L;
     for (int c = 0; c < r.active.size; ++c) {
       const int k = r.active.index[c];
       if (k < 0 || k >= m) return "active index out of range";
+      if (std::isfinite(r.multiplier[c])) {  // +inf (beyond the double range) sets no scale
+        lam_max =
+            std::fmax(lam_max, std::fabs(static_cast<long double>(r.multiplier[c])) * row_norm(k));
+      }
+    }
+    for (int c = 0; c < r.active.size; ++c) {
+      const int k = r.active.index[c];
       for (int d = 0; d < c; ++d) {
         if (r.active.index[d] == k) return "active index repeated";
       }
-      if (!(r.multiplier[c] >= -1e-10 * (1.0 + lam_max))) {
+      const long double lam_n = static_cast<long double>(r.multiplier[c]) * row_norm(k);
+      if (!(r.multiplier[c] >= 0.0 ||
+            (std::isfinite(r.multiplier[c]) && lam_n >= -1e-10L * (xs + lam_max)))) {
         err << "negative multiplier " << r.multiplier[c] << " of row " << k;
         return err.str();
       }

@@ -1183,3 +1183,67 @@ TEST_CASE("SolveQp solves a QP scaled by 2^332 .. 2^664 (|g.x| up to 1e200) to t
   CHECK(failures == 0);
   CHECK(compared > 1000);
 }
+
+TEST_CASE(
+    "SolveQp scales rows of any exponent exactly: multipliers in closed form, +inf beyond range",
+    "[qp]") {
+  // Rows m 2^e x1 <= 0 (e from -1074, subnormal, to 1023) and x2 <= Q1/4 with
+  // q = (Q1, Q1), Q1 = 1, 2^500, 2^1020: x = (0, Q1/4), multipliers
+  // Q1 / (m 2^e) (long double, then rounded; +inf where that is beyond the
+  // double range) and 3 Q1/4. A step of a size beyond the double range must
+  // give neither a NaN multiplier nor a wrong one for the other row, and
+  // |g^T q| beyond the double range must not hide a violated row.
+  long failures = 0, cases = 0;
+  for (int e = -1074; e <= 1023; ++e) {
+    for (const double mant : {1.0, 1.5}) {
+      if (e == -1074 && mant != 1.0) continue;  // not representable
+      for (const int qe : {0, 500, 1020}) {
+        const double g1 = std::ldexp(mant, e);
+        const double Q1 = std::ldexp(1.0, qe);
+        const double G[4] = {g1, 0.0, 0.0, 1.0};
+        const double h[2] = {0.0, 0.25 * Q1};
+        const double q[2] = {Q1, Q1};
+        const long double lam_ld = static_cast<long double>(Q1) / static_cast<long double>(g1);
+        const double lam_tiny =
+            lam_ld > static_cast<long double>(std::numeric_limits<double>::max())
+                ? std::numeric_limits<double>::infinity()
+                : static_cast<double>(lam_ld);
+        ActiveSet warm;
+        warm.size = 2;
+        warm.index[0] = 0;
+        warm.index[1] = 1;
+        const ActiveSet* starts[2] = {nullptr, &warm};
+        for (const ActiveSet* w : starts) {
+          ++cases;
+          QpResult r;
+          SolveQp(2, 2, G, h, q, w, &r);
+          std::ostringstream e_os;
+          if (r.status != QpStatus::kOptimal || r.active.size != 2) {
+            e_os << "status " << safeqp::ToString(r.status) << " active " << r.active.size;
+          } else if (r.x[0] != 0.0 || r.x[1] != 0.25 * Q1) {
+            e_os << "x = (" << r.x[0] << ", " << r.x[1] << ")";
+          } else {
+            for (int c = 0; c < 2; ++c) {
+              const double want = r.active.index[c] == 0 ? lam_tiny : 0.75 * Q1;
+              const double got = r.multiplier[c];
+              const bool ok =
+                  std::isinf(want)
+                      ? got == want
+                      : std::fabs(got - want) <=
+                            1e-15 * want + 4.0 * std::numeric_limits<double>::denorm_min();
+              if (!ok)
+                e_os << "multiplier of row " << r.active.index[c] << " " << got << ", want "
+                     << want;
+            }
+          }
+          if (!e_os.str().empty() && ++failures <= 3) {
+            FAIL_CHECK((w ? "warm" : "cold")
+                       << " e " << e << " m " << mant << " Q1 2^" << qe << ": " << e_os.str());
+          }
+        }
+      }
+    }
+  }
+  CHECK(failures == 0);
+  CHECK(cases > 20000);
+}

@@ -41,7 +41,7 @@ inline bool AllFinite(const double* v, long n) {
 }
 
 // True when some non-zero |v[k]| lies outside [2^-100, 2^101): then a row
-// may be out of RowScale's range and the scan judges every row scaled.
+// may be out of RowExp's range and the scan judges every row scaled.
 // Integer operations on the exponent bits, vectorised like AllFinite.
 inline bool AnyOutOfRange(const double* v, long n) {
   constexpr std::uint64_t kAbs = 0x7fffffffffffffffULL;
@@ -70,28 +70,39 @@ inline double Dot(const double* a, const double* b) {
 // violation test never overflow or underflow.
 constexpr int kRowExp = 100;
 
-// Power of two s with max_i |s g_i| in [1, 2), or 1 when max_i |g_i| is in
+// Objectives with |q|_inf >= 2^kObjExp are scaled (see SolveImpl).
+constexpr int kObjExp = 512;
+
+// Exponent e with max_i |2^e g_i| in [1, 2), or 0 when max_i |g_i| is in
 // [2^-kRowExp, 2^(kRowExp+1)) or the row is zero. The common case reads the
-// exponent bits only.
+// exponent bits only. e ranges over [-1023, 1074]: 2^e itself may not be a
+// double (a subnormal row needs 2^1074), so rows are scaled entry by entry
+// with std::ldexp (ScaleExp), which is exact whenever the result is normal.
 template <int N>
-inline double RowScale(const double* g) {
+inline int RowExp(const double* g) {
   double mx = 0.0;
   for (int i = 0; i < N; ++i) mx = std::fmax(mx, std::fabs(g[i]));
   std::uint64_t b;
   std::memcpy(&b, &mx, sizeof b);
   const int biased = static_cast<int>(b >> 52);  // sign bit is 0
-  if (mx == 0.0 || (biased >= 1023 - kRowExp && biased <= 1023 + kRowExp)) return 1.0;
+  if (mx == 0.0 || (biased >= 1023 - kRowExp && biased <= 1023 + kRowExp)) return 0;
   int e = 0;
   std::frexp(mx, &e);  // mx = f 2^e, f in [0.5, 1)
-  // |1 - e| <= 1000 keeps s finite and normal for subnormal and huge rows.
-  return std::ldexp(1.0, std::min(1000, std::max(-1000, 1 - e)));
+  return 1 - e;
 }
 
-// h s for a row scaled by s = RowScale: +inf (a row every point in range
-// meets) becomes the largest double; -inf (one no point in range meets)
-// stays, and the solve answers kInvalidInput.
-inline double ScaledRhs(double hk, double s) {
-  const double r = hk * s;
+// v 2^e: exact for a normal result; overflows to inf and underflows to a
+// subnormal or 0 as the product would.
+inline double ScaleExp(double v, int e) { return e == 0 ? v : std::ldexp(v, e); }
+
+// h 2^e for a row scaled by 2^e (e = RowExp, plus the objective's exponent):
+// +inf (a row every point in range meets) becomes the largest double; -inf
+// (one no point in range meets) stays, and the solve answers kInvalidInput; a
+// non-zero h that underflows keeps its sign as the smallest subnormal (for a
+// zero row the sign of h is what decides feasibility).
+inline double ScaledRhs(double hk, int e) {
+  const double r = ScaleExp(hk, e);
+  if (r == 0.0 && hk != 0.0) return std::copysign(std::numeric_limits<double>::denorm_min(), hk);
   return r == std::numeric_limits<double>::infinity() ? std::numeric_limits<double>::max() : r;
 }
 
@@ -153,34 +164,52 @@ struct ActiveFactor {
 };
 
 template <int N>
-void SolveImpl(int m, const double* G, const double* h, const double* q, const ActiveSet* warm,
+void SolveImpl(int m, const double* G, const double* h, const double* q_in, const ActiveSet* warm,
                QpResult* res, int max_iterations) {
   constexpr double kInf = std::numeric_limits<double>::infinity();
   res->iterations = 0;
   res->active.size = 0;
   res->conflict.size = 0;
 
-  // Scale and finiteness test.
+  if (!AllFinite(q_in, N) || !AllFinite(h, m) || !AllFinite(G, static_cast<long>(m) * N)) {
+    res->status = QpStatus::kInvalidInput;
+    return;
+  }
+  // Objective scale: with |q|_inf >= 2^kObjExp the problem is solved for
+  // (q, h) 2^eo, eo < 0 putting |q|_inf into [2^(kObjExp-1), 2^kObjExp), and
+  // x and the multipliers are scaled back by 2^-eo. Powers of two keep the
+  // scaling exact (an h_k that underflows is below every tolerance of the
+  // scaled problem), and residuals g^T x of rows in [2^-100, 2^101) then stay
+  // far from overflow. Smaller q are used as given (eo = 0).
+  int eo = 0;
+  double q[N];
+  {
+    double qmax = 0.0;
+    for (int i = 0; i < N; ++i) qmax = std::fmax(qmax, std::fabs(q_in[i]));
+    int e = 0;
+    std::frexp(qmax, &e);  // qmax = f 2^e, f in [0.5, 1)
+    if (e > kObjExp) eo = kObjExp - e;
+    for (int i = 0; i < N; ++i) q[i] = ScaleExp(q_in[i], eo);
+  }
+  // h_k of the scaled problem.
+  auto rhs = [&](int k) { return ScaledRhs(h[k], eo); };
+
   double xscale = 1.0;
   for (int i = 0; i < N; ++i) {
     const double a = std::fabs(q[i]);
     xscale = a > xscale ? a : xscale;
-  }
-  if (!AllFinite(q, N) || !AllFinite(h, m) || !AllFinite(G, static_cast<long>(m) * N)) {
-    res->status = QpStatus::kInvalidInput;
-    return;
   }
   // Row k is violated when g_k^T x - h_k > kFeasibilityTol (|g_k| xs + |h_k|),
   // xs = max(1, |q|_inf, |x|_inf): the rounding error of the residual grows
   // with |g_k|, |x| and |h_k|, and a test blind to them reads it as a
   // violation of rows through x (a feasible QP then looks infeasible, or a
   // duplicate of an active row is swapped in and out forever).
-  // Rows of any size are exact only when each is judged scaled (RowScale).
+  // Rows of any size are exact only when each is judged scaled (RowExp).
   const bool careful = AnyOutOfRange(G, static_cast<long>(m) * N);
   double xs = xscale;
   double x[N];
   for (int i = 0; i < N; ++i) x[i] = q[i];
-  // v - tol |h_k| > tol xs |g_k| for a row g in range (RowScale 1) with
+  // v - tol |h_k| > tol xs |g_k| for a row g in range (RowExp 0) with
   // residual v and right-hand side hk, compared in squares (no sqrt) while
   // the squares neither overflow nor underflow.
   auto violated_scaled = [&](const double* g, double v, double hk) {
@@ -189,18 +218,25 @@ void SolveImpl(int m, const double* G, const double* h, const double* q, const A
     const double b = kFeasibilityTol * xs;
     const double gg = Dot<N>(g, g);
     const double lhs = a * a;
-    const double rhs = b * b * gg;
-    if (lhs < 1e300 && rhs < 1e300 && lhs > 1e-300) return lhs > rhs;
-    return a > b * std::sqrt(gg);
+    const double rr = b * b * gg;
+    if (lhs < 1e300 && rr < 1e300 && lhs > 1e-300) return lhs > rr;
+    if (a < kInf) return a > b * std::sqrt(gg);
+    // The residual overflowed (|x| near the double range): the same test in
+    // units of xs.
+    const double ix = 1.0 / xs;
+    double xu[N];
+    for (int i = 0; i < N; ++i) xu[i] = x[i] * ix;
+    const double au = Dot<N>(g, xu) - hk * ix - kFeasibilityTol * std::fabs(hk) * ix;
+    return au > kFeasibilityTol * std::sqrt(gg);
   };
-  // The same for a row of G: v = g^T x - hk as computed, recomputed from the
-  // scaled row when the row is out of range (v may then be inf or NaN).
-  auto violated = [&](const double* g, double v, double hk) {
-    const double sc = RowScale<N>(g);
-    if (sc == 1.0) return violated_scaled(g, v, hk);
+  // The same for row k of G: v = g^T x - rhs(k) as computed, recomputed from
+  // the scaled row when the row is out of range (v may then be inf or NaN).
+  auto violated = [&](const double* g, double v, int k) {
+    const int ec = RowExp<N>(g);
+    if (ec == 0) return violated_scaled(g, v, rhs(k));
     double gs[N];
-    for (int i = 0; i < N; ++i) gs[i] = g[i] * sc;
-    const double hs = ScaledRhs(hk, sc);
+    for (int i = 0; i < N; ++i) gs[i] = ScaleExp(g[i], ec);
+    const double hs = ScaledRhs(h[k], ec + eo);
     if (hs == -kInf) return true;  // no point in range meets it: taken, then rejected
     return violated_scaled(gs, Dot<N>(gs, x) - hs, hs);
   };
@@ -208,7 +244,7 @@ void SolveImpl(int m, const double* G, const double* h, const double* q, const A
 
   int act[N] = {};
   double lam[N] = {};  // multipliers of the scaled active rows
-  double sa[N] = {};   // RowScale of each active row
+  int ea[N] = {};      // RowExp of each active row
   double ga[N][N];     // the scaled active rows
   double ha[N] = {};   // their scaled right-hand sides
   int na = 0;
@@ -238,12 +274,17 @@ void SolveImpl(int m, const double* G, const double* h, const double* q, const A
       // The minimiser is beyond the floating-point range.
       status = QpStatus::kInvalidInput;
     }
+    for (int i = 0; i < N; ++i) res->x[i] = ScaleExp(x[i], -eo);
+    if (status == QpStatus::kOptimal && !AllFinite(res->x.data(), N)) {
+      status = QpStatus::kInvalidInput;  // x 2^-eo is beyond the double range
+    }
     res->status = status;
-    for (int i = 0; i < N; ++i) res->x[i] = x[i];
     res->active.size = na;
     for (int c = 0; c < na; ++c) {
       res->active.index[c] = act[c];
-      res->multiplier[c] = lam[c] * sa[c];
+      // The multiplier of the unscaled row and objective (+inf when beyond
+      // the double range).
+      res->multiplier[c] = ScaleExp(lam[c], ea[c] - eo);
     }
     res->iterations = it;
   };
@@ -263,8 +304,9 @@ void SolveImpl(int m, const double* G, const double* h, const double* q, const A
         const int k = warm->index[warm_pos++];
         if (k < 0 || k >= m || is_active(k)) continue;
         const double* gk = G + static_cast<long>(k) * N;
-        const double v = Dot<N>(gk, x) - h[k];
-        if (violated(gk, v, h[k])) {
+        const double hk = rhs(k);
+        const double v = Dot<N>(gk, x) - hk;
+        if (violated(gk, v, k)) {
           p = k;
           viol = v;
           break;
@@ -274,18 +316,19 @@ void SolveImpl(int m, const double* G, const double* h, const double* q, const A
     if (p < 0) {
       const double* g = G;
       for (int k = 0; k < m; ++k, g += N) {
-        double v = Dot<N>(g, x) - h[k];
+        const double hk = rhs(k);
+        double v = Dot<N>(g, x) - hk;
         if (careful) {
           // The residual of a tiny row may underflow to 0: judge it scaled.
-          const double sc = RowScale<N>(g);
-          if (sc != 1.0) {
+          const int ec = RowExp<N>(g);
+          if (ec != 0) {
             double gs[N];
-            for (int i = 0; i < N; ++i) gs[i] = g[i] * sc;
-            v = Dot<N>(gs, x) - ScaledRhs(h[k], sc);
+            for (int i = 0; i < N; ++i) gs[i] = ScaleExp(g[i], ec);
+            v = Dot<N>(gs, x) - ScaledRhs(h[k], ec + eo);
           }
         }
         // !(v <= viol) also lets a NaN residual (an out-of-range row) through.
-        if (!(v <= viol) && !is_active(k) && violated(g, v, h[k])) {
+        if (!(v <= viol) && !is_active(k) && violated(g, v, k)) {
           p = k;
           viol = v == v ? v : kInf;
         }
@@ -296,18 +339,18 @@ void SolveImpl(int m, const double* G, const double* h, const double* q, const A
       return;
     }
 
-    // Row p scaled into range: g = sp g_p, hp = sp h_p, viol = g^T x - hp.
+    // Row p scaled into range: g = 2^ep g_p, hp = 2^ep h_p, viol = g^T x - hp.
     const double* gp = G + static_cast<long>(p) * N;
-    const double sp = RowScale<N>(gp);
+    const int ep = RowExp<N>(gp);
     double g[N];
-    for (int i = 0; i < N; ++i) g[i] = gp[i] * sp;
-    const double hp = ScaledRhs(h[p], sp);
+    for (int i = 0; i < N; ++i) g[i] = ScaleExp(gp[i], ep);
+    const double hp = ScaledRhs(h[p], ep + eo);
     if (hp == -kInf) {
       // g^T x <= -inf: no point of the double range meets row p.
       finish(QpStatus::kInvalidInput);
       return;
     }
-    if (sp != 1.0 || !(viol < kInf)) viol = Dot<N>(g, x) - hp;
+    if (ep != 0 || !(viol < kInf)) viol = Dot<N>(g, x) - hp;
     const double gg = Dot<N>(g, g);
     double lam_p = 0.0;
     for (;;) {
@@ -402,31 +445,30 @@ void SolveImpl(int m, const double* G, const double* h, const double* q, const A
           for (int c = 0; c < na; ++c) lam[c] = std::fmax(0.0, lam[c] + lam_p * r[c]);
           break;
         }
-        // Weights of the unscaled rows: r_c s_c (row p: s_p). With rows of
-        // different scales (RowScale) they are shifted by one power of two
+        // Weights of the unscaled rows: r_c 2^e_c (row p: 2^ep). With rows of
+        // different scales (RowExp) they are shifted by one power of two
         // so the largest and smallest straddle 1 and stay representable.
         ConflictSet& cs = res->conflict;
         cs.size = 0;
         cs.index[cs.size] = p;
         cs.weight[cs.size++] = 1.0;
-        bool scaled = sp != 1.0;
+        bool scaled = ep != 0;
         for (int c = 0; c < na; ++c) {
           if (r[c] < 0.0) {
             cs.index[cs.size] = act[c];
             cs.weight[cs.size++] = -r[c];
-            scaled = scaled || sa[c] != 1.0;
+            scaled = scaled || ea[c] != 0;
           }
         }
         if (scaled) {
           int e[kMaxQpVars + 1];
           int emax = std::numeric_limits<int>::min(), emin = std::numeric_limits<int>::max();
           for (int k = 0, c = 0; k < cs.size; ++k) {
-            double s_k = sp;
+            e[k] = ep;
             if (k > 0) {
               while (!(r[c] < 0.0)) ++c;
-              s_k = sa[c++];
+              e[k] = ea[c++];
             }
-            e[k] = std::ilogb(s_k);
             const int mag = e[k] + std::ilogb(cs.weight[k]);
             emax = std::max(emax, mag);
             emin = std::min(emin, mag);
@@ -443,14 +485,17 @@ void SolveImpl(int m, const double* G, const double* h, const double* q, const A
         viol -= t * zz;
         n_exempt = 0;
       }
-      for (int c = 0; c < na; ++c) lam[c] -= t * r[c];
+      // r_c = 0 leaves lam_c as it is (also for a step t beyond the double range).
+      for (int c = 0; c < na; ++c) {
+        if (r[c] != 0.0) lam[c] -= t * r[c];
+      }
       lam_p += t;
       if (t2 <= t1) {
         if (na >= N) break;  // Unreachable: t2 is finite only when na < N.
         f.Append(na, w, z, std::sqrt(zz));
         act[na] = p;
         lam[na] = lam_p;
-        sa[na] = sp;
+        ea[na] = ep;
         for (int i = 0; i < N; ++i) ga[na][i] = g[i];
         ha[na] = hp;
         ++na;
@@ -466,7 +511,7 @@ void SolveImpl(int m, const double* G, const double* h, const double* q, const A
       for (int c = l; c + 1 < na; ++c) {
         act[c] = act[c + 1];
         lam[c] = lam[c + 1];
-        sa[c] = sa[c + 1];
+        ea[c] = ea[c + 1];
         for (int i = 0; i < N; ++i) ga[c][i] = ga[c + 1][i];
         ha[c] = ha[c + 1];
       }
