@@ -48,10 +48,15 @@
 //
 // Scale: every test above is invariant under scaling a row and its h_k by
 // c > 0. Rows whose largest entry is outside [2^-100, 2^101) are scaled by a
-// power of two into [1, 2) where they are used (exactly: the bits are those
-// of the scaled row), and the violation test falls back from squares to a
-// square root where the squares would overflow or underflow, so a row of any
-// finite size counts (|g_k^T x| up to ~1e308).
+// power of two into [1, 2) where they are used (entry by entry with
+// std::ldexp, so subnormal rows too: the bits are those of the scaled row),
+// and the violation test falls back from squares to a square root, and to
+// units of xs, where the squares or the residual would overflow or
+// underflow, so a row of any finite size counts. An objective with
+// |q|_inf >= 2^512 is solved as (q, h) 2^-k, a power of two putting |q|_inf
+// into [2^511, 2^512), and x and the multipliers are scaled back (a non-zero
+// h_k that underflows keeps its sign). Multipliers beyond the double range
+// are returned as +inf.
 //
 // Thread safety: Solve is a pure function of its arguments; no state, no
 // allocation.
@@ -113,7 +118,8 @@ struct QpResult {
   std::array<double, kMaxQpVars> x{};
   /// Active rows at the solution, linearly independent.
   ActiveSet active;
-  /// Lagrange multipliers of the active rows (same order), all >= 0 at optimum.
+  /// Lagrange multipliers of the active rows (same order), all >= 0 at optimum
+  /// (+inf where the multiplier is beyond the double range).
   std::array<double, kMaxQpVars> multiplier{};
   /// Rows proving infeasibility (only for kInfeasible).
   ConflictSet conflict;
