@@ -14,7 +14,8 @@
 //       and sum_k w_k h_k < 0 beyond 1e-12 sum_k w_k |h_k| (the sign the
 //       Farkas certificate needs);
 //   - kInvalidInput exactly when n is out of range, m < 0 or an entry is
-//       not finite, or for a finite input whose minimiser overflows.
+//       not finite, or for a finite input whose minimiser or dual step
+//       overflows (not checked here: no independent oracle for that).
 // Returns "" when every promise holds, else what failed.
 #ifndef SAFEQP_TESTS_QP_CHECK_H_
 #define SAFEQP_TESTS_QP_CHECK_H_

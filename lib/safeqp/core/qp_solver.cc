@@ -397,7 +397,10 @@ void SolveImpl(int m, const double* G, const double* h, const double* q_in, cons
           }
         }
       }
-      const double t2 = dependent ? kInf : viol / zz;
+      // A violation beyond the double range (|g_p| |x| overflowed; viol inf or
+      // NaN) is a full step of unbounded size: the row is added and x
+      // recomputed by the projection (kInvalidInput if that overflows too).
+      const double t2 = dependent ? kInf : (viol < kInf ? viol / zz : kInf);
       if (l < 0 && dependent) {
         // g_p = sum_c r_c g_c with every r_c <= 0: rows p and {c : r_c < 0}
         // have a non-negative combination 0 whose right-hand side
@@ -480,6 +483,17 @@ void SolveImpl(int m, const double* G, const double* h, const double* q_in, cons
         return;
       }
       const double t = t1 < t2 ? t1 : t2;
+      if (!(t < kInf)) {
+        // A step beyond the double range is taken only by a multiplier it
+        // leaves unchanged (r_c = 0: the new row's own, lam_p = inf);
+        // otherwise the dual values of this QP are beyond the double range.
+        for (int c = 0; c < na; ++c) {
+          if (r[c] != 0.0) {
+            finish(QpStatus::kInvalidInput);
+            return;
+          }
+        }
+      }
       if (!dependent) {
         for (int i = 0; i < N; ++i) x[i] -= t * z[i];
         viol -= t * zz;

@@ -83,7 +83,9 @@ enum class QpStatus : std::int8_t {
   kMaxIterations = 2,  ///< Iteration limit hit (cycling on a degenerate instance).
   kInvalidInput = 3,   ///< n out of [1, kMaxQpVars], m < 0, a non-finite entry, or a
                        ///< finite input whose minimiser overflows the double range
-                       ///< (or with a row no point of the double range meets).
+                       ///< (or with a row no point of the double range meets,
+                       ///< or whose multipliers the solve cannot keep in the
+                       ///< double range: a dual step of size beyond it).
 };
 
 /// Human-readable name of a status ("optimal", "infeasible", ...).
