@@ -127,7 +127,8 @@ TEST_CASE("verify: malformed model files are located errors", "[ident]") {
       {"non_numeric_model.yaml",
        "non_numeric_model.yaml:3:6: B[0][0]: expected a number, got 'one'"},
       {"shape_model.yaml", "shape_model.yaml:3:4: B: must be 1x1"},
-      {"does_not_exist.yaml", "does_not_exist.yaml: cannot open file"},
+      {"does_not_exist.yaml",
+       "does_not_exist.yaml: cannot open YAML file: No such file or directory"},
   };
   for (const Case& c : cases) {
     INFO(c.file);

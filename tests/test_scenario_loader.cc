@@ -460,7 +460,7 @@ TEST_CASE("A missing file is an error naming the path and the OS reason", "[scen
   CHECK(e.line == 0);
   CHECK(e.ToString() == path + ": cannot open scenario file: No such file or directory");
   const LoadMessage dir = OnlyError(LoadScenarioFile(FixturePath("bad")));
-  CHECK_THAT(dir.message, Contains("Is a directory"));
+  CHECK_THAT(dir.message, Contains("is a directory, not a scenario file"));
 }
 
 // --- Inline edge cases ----------------------------------------------------

@@ -1,22 +1,15 @@
 #include "safeqp/ident/yaml_reader.h"
 
-#include <sys/stat.h>
-
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
-#include <cstring>
-#include <fstream>
-#include <sstream>
 
 #include "safeqp/io/yaml_guard.h"
 
 namespace safeqp::ident {
 
 namespace {
-
-constexpr std::size_t kMaxFileBytes = std::size_t{16} << 20;
 
 std::string Describe(const YAML::Node& n) {
   switch (n.Type()) {
@@ -55,21 +48,11 @@ YamlValue Child(const YAML::Node& n, const std::string& path, const YamlValue& f
 }  // namespace
 
 bool YamlReader::LoadFile(const std::string& path, YamlValue* root) {
-  struct stat st;
-  if (::stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode)) {
-    Error(0, 0, "", "is a directory, not a YAML file");
-    return false;
-  }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    Error(0, 0, "", "cannot open file (" + std::string(std::strerror(errno)) + ")");
-    return false;
-  }
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  const std::string text = ss.str();
-  if (text.size() > kMaxFileBytes) {
-    Error(0, 0, "", "file is larger than 16 MB; not a YAML file of this kind");
+  // The reader every input file goes through (io/yaml_guard.h): directories,
+  // unreadable files and the size limit.
+  std::string text, why;
+  if (!ReadInputText(path, "YAML file", &text, &why)) {
+    Error(0, 0, "", why);
     return false;
   }
   int line = 1, col = 1;

@@ -11,7 +11,6 @@
 #include <limits>
 #include <map>
 #include <sstream>
-#include <system_error>
 #include <utility>
 
 #include "safeqp/io/yaml_guard.h"
@@ -32,8 +31,9 @@ std::string LoadMessage::ToString() const {
 
 namespace {
 
-/// Larger inputs are refused before parsing (a scenario is a few kB).
-constexpr std::size_t kMaxFileBytes = std::size_t{16} << 20;
+/// Larger inputs are refused before parsing (a scenario is a few kB): the
+/// limit of every input reader (io/yaml_guard.h).
+constexpr std::size_t kMaxFileBytes = kMaxInputTextBytes;
 /// Errors beyond this many are summarised in one last message.
 constexpr std::size_t kMaxErrors = 100;
 /// Bounds that keep CheckPositiveBasis fast (O(n_p^2) in 2-D, O(n_p^3) in 3-D).
@@ -260,37 +260,6 @@ std::string NotText(char byte) {
 
 std::string TooLarge() {
   return "larger than " + std::to_string(kMaxFileBytes >> 20) + " MiB; not a scenario file";
-}
-
-/// Reads a whole text file; on failure sets *why to "cannot open <what>: <OS reason>"
-/// (or read, or too large).
-bool ReadTextFile(const std::string& path, const std::string& what, std::string* text,
-                  std::string* why) {
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (f == nullptr) {
-    *why = "cannot open " + what + ": " + std::generic_category().message(errno);
-    return false;
-  }
-  text->clear();
-  char buffer[65536];
-  std::size_t got;
-  errno = 0;
-  while ((got = std::fread(buffer, 1, sizeof(buffer), f)) > 0) {
-    text->append(buffer, got);
-    if (text->size() > kMaxFileBytes) {
-      std::fclose(f);
-      *why = TooLarge();
-      return false;
-    }
-  }
-  const int read_errno = errno;
-  const bool read_error = std::ferror(f) != 0;
-  std::fclose(f);
-  if (read_error) {
-    *why = "cannot read " + what + ": " + std::generic_category().message(read_errno);
-    return false;
-  }
-  return true;
 }
 
 /// Records where each YAML document of a stream starts, without building it.
@@ -1114,7 +1083,7 @@ void Loader::ReadModelFile(const Value& v, ActuationSpec* a) {
   if (cached == model_files_.end()) {
     ModelFile f;
     std::string text;
-    f.readable = ReadTextFile(path, "model file " + path, &text, &f.why);
+    f.readable = ReadInputText(path, "model file " + path, &text, &f.why);
     if (f.readable) {
       // Errors inside the model file name the model file and its own lines.
       Loader sub(path, "");
@@ -1658,7 +1627,7 @@ LoadResult Load(const std::string& text, const std::string& file, const std::str
 
 LoadResult LoadScenarioFile(const std::string& path, const std::vector<std::string>& sets) {
   std::string text, why;
-  if (!ReadTextFile(path, "scenario file", &text, &why)) {
+  if (!ReadInputText(path, "scenario file", &text, &why)) {
     LoadResult result;
     result.scenario.source_path = path;
     result.errors.push_back({path, 0, 0, "", why, false});
