@@ -10,12 +10,14 @@
 # Cases that only repeat sanitized code at a larger size are left out
 # (SAFEQP_SANITIZE_EXCLUDE, a ctest -E regex): the figure tools (Python
 # driving the same binary), reproduce and the 1e5-instance solver sweeps,
-# which the QP fuzz harness (tools/fuzz.sh) covers.
+# which the QP fuzz harness (tools/fuzz.sh) covers, and the three slowest
+# identification fits (20-40 s each unsanitized: the real log, irregular
+# sampling, velocities), whose fitting code the kept identify cases run.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build="${SAFEQP_ASAN_BUILD_DIR:-build-asan}"
 jobs="$(nproc)"
-exclude="${SAFEQP_SANITIZE_EXCLUDE:-^figures$|reproduce|1e5 random|1e6 random|15 to 24 rows}"
+exclude="${SAFEQP_SANITIZE_EXCLUDE:-^figures$|reproduce|1e5 random|1e6 random|15 to 24 rows|real log: the identified model beats|irregularly sampled positions|noiseless synthetic velocities}"
 flags="-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer"
 start=$(date +%s)
 # -O1: the sanitizers' checks need no more, and it compiles in about half the
