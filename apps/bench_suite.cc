@@ -166,7 +166,8 @@ std::string CircleScene(int n, const std::string& model, bool moving = false) {
                   k + 1, x, y, -x, -y);
     os << buf << JsonString(model) << "}";
     if (moving) {  // 1 m/s (vmax) toward the goal
-      std::snprintf(buf, sizeof buf, ", initial_velocity: [%.6f, %.6f]", -std::cos(t), -std::sin(t));
+      std::snprintf(buf, sizeof buf, ", initial_velocity: [%.6f, %.6f]", -std::cos(t),
+                    -std::sin(t));
       os << buf;
     }
     os << "}\n";
