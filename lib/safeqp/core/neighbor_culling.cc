@@ -422,18 +422,27 @@ struct RprfCertifier {
       }
       return count;
     }
-    // Rounding of the corner directions is relative to |p - c| + extent over
-    // the distance; K is widened by a generous multiple of it.
-    const double ext = std::max(nd.ohi[0] - nd.olo[0], nd.ohi[1] - nd.olo[1]);
-    const double widen = 1e-14 * (1.0 + (std::fabs(qx) + std::fabs(qy) + ext) / r_lo);
     double cu[4][2];  // unit vectors from p to the corners, box frame
+    double closest = kInf;
     for (int c = 0; c < 4; ++c) {
       const double x = (c & 1 ? nd.ohi[0] : nd.olo[0]) - qx;
       const double y = (c & 2 ? nd.ohi[1] : nd.olo[1]) - qy;
-      const double inv = 1.0 / std::sqrt(x * x + y * y);
+      const double d = std::sqrt(x * x + y * y);
+      closest = std::min(closest, d);
+      const double inv = 1.0 / d;
       cu[c][0] = x * inv;
       cu[c][1] = y * inv;
     }
+    if (!(closest > 0.0 && closest < kInf)) {  // a corner at p (or underflow): no exclusion
+      for (int q = 0; q < n_open; ++q) {
+        if (Open(open[q], -1.0, 1.0, g)) still_open[count++] = open[q];
+      }
+      return count;
+    }
+    // The rounding of a corner's direction is relative to |p - c| + extent
+    // over that corner's distance; K is widened by a generous multiple of it.
+    const double ext = std::max(nd.ohi[0] - nd.olo[0], nd.ohi[1] - nd.olo[1]);
+    const double widen = 1e-14 * (1.0 + (std::fabs(qx) + std::fabs(qy) + ext) / closest);
     for (int q = 0; q < n_open; ++q) {
       const int k = open[q];
       const double* ak = rows + k * 2;
