@@ -722,7 +722,7 @@ void CompareSnapshot(Rig* rig, const World& w, std::vector<FilterState>* states,
       }
     }
     CullingCertificate* cert = certs != nullptr ? &(*certs)[i] : nullptr;
-    if (cert != nullptr && cert->valid && 2.0 * (clock - cert->clock) <= rig->exact.rho()) {
+    if (cert != nullptr && cert->valid && 2.0 * (clock - cert->clock) <= cert->rho) {
       ++t->live_certificates;
     }
     rig->exact.Evaluate(i, tree, w.pts.data(), vc, &s_ex, mem, &rig->ws, &rig->scratch, &r_ex,
@@ -1487,6 +1487,8 @@ TEST_CASE("PhiLipschitz bounds the change of phi_kj with the neighbour's offset"
       // Certificates stay away from the margin: R - 2 rho > D_s.
       CHECK(culler.rho() > 0.0);
       CHECK(culler.near_radius() - 2.0 * culler.rho() > D_s);
+      CHECK(culler.max_rho() >= culler.rho());
+      CHECK(culler.near_radius() - 2.0 * culler.max_rho() > D_s);
       auto phi = [&](const double* e, int k) {
         double r2 = 0.0;
         for (int a = 0; a < n; ++a) r2 += e[a] * e[a];
@@ -1704,7 +1706,9 @@ void CheckCertificate(const SafetyFilter& f, const NeighborCuller& culler, const
                       long* pairs) {
   const int n = w.dim;
   const int n_p = static_cast<int>(f.basis().rows.rows());
-  const double R = culler.near_radius(), rho = culler.rho();
+  const double R = culler.near_radius(), rho = cert.rho;
+  REQUIRE(rho >= culler.rho());
+  REQUIRE(rho <= culler.max_rho());
   const double cp = f.params().c_P / f.params().delta;
   for (int j = 0; j < w.num(); ++j) {
     if (j == i) continue;
@@ -1817,13 +1821,14 @@ TEST_CASE("RPRF certificates: no neighbour left out can overtake a row bound wit
   CHECK(pairs > 0);
 }
 
-TEST_CASE("RPRF certificate lifetime follows the displacement clock (2 x advance <= rho)",
-          "[culling]") {
+TEST_CASE(
+    "RPRF certificate lifetime follows the displacement clock (2 x advance <= rho), rho its rate",
+    "[culling]") {
   // Same positions throughout: a certificate just issued certifies every row
   // it covers while the clock has advanced by <= rho / 2 (no search: no
   // fallback counted) and must be renewed (a search: one fallback) beyond.
   std::mt19937_64 rng(9393);
-  long probed = 0;
+  long probed = 0, grown_probed = 0;
   for (const int dim : {2, 3}) {
     const BarrierParams& b = kBarriers[0].b;
     auto f = Make(RprfParams(b, dim == 2 ? kShapes2d[0] : kShapes3d[0], dim), dim);
@@ -1862,7 +1867,21 @@ TEST_CASE("RPRF certificate lifetime follows the displacement clock (2 x advance
       CHECK(cert.clock == c0);
       CHECK(evaluate(c0 + 0.51 * rho) == 1);  // stale: renewed
       CHECK(cert.clock == c0 + 0.51 * rho);
+      // Issued after a small step: the smallest lifetime.
+      CHECK(cert.rho == rho);
+      // The clock's rate sets the next certificate's lifetime: after a step of
+      // rho (stale, renewed) it lives 2 kCertificateLife rho, capped at max_rho.
+      const double c1 = c0 + 1.51 * rho;
+      CHECK(evaluate(c1) == 1);
+      if (!cert.valid) continue;  // this one was not issued (too many kept)
+      const double grown = rig.exact.CertificateRho(rho);
+      CHECK(grown == std::min(rig.exact.max_rho(), 2.0 * safeqp::kCertificateLife * rho));
+      CHECK(cert.rho == grown);
+      CHECK(evaluate(c1 + 0.49 * grown) == 0);  // live for longer
+      CHECK(evaluate(c1 + 0.51 * grown) == 1);  // and no longer
+      ++grown_probed;
     }
   }
   CHECK(probed > 10);
+  CHECK(grown_probed > 10);
 }

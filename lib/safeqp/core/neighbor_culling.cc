@@ -104,6 +104,7 @@ NeighborCuller::NeighborCuller(const SafetyFilter& filter, const CullingConfig& 
     // The factor was tuned by instruction counts on a 1000-agent ring and crossing:
     // a longer life keeps more neighbours in S than it saves searches.
     rho_ = 0.0025 * (radius_ - b.D_s);
+    rho_max_ = 0.01 * (radius_ - b.D_s);
     // |d phi / d K| <= |a| (1 + c_K) + c_K c_P / delta with |a| < |alpha_V(-mu_0)| / delta.
     phi_dk_ = std::fabs(b.Alpha(-mu0)) / delta * (1.0 + c_K_) + c_K_ * cp_;
     alpha_slope_ =
@@ -673,6 +674,12 @@ void NeighborCuller::EvaluateRprf(int i, const KdTree& tree, const double* all, 
                                   FilterResult* out, CullingStats* stats) const {
   const int n = dim_;
   const double* p = all + i * n;
+  // Clock advance since this agent's previous evaluation (certificate rho).
+  double step = 0.0;
+  if (cert != nullptr) {
+    step = cert->seen >= 0.0 ? std::max(clock - cert->seen, 0.0) : 0.0;
+    cert->seen = clock;
+  }
   if (state->braked) {  // latched: the filter answers without neighbours
     filter_.Evaluate(p, nullptr, 0, v_c, state, ws, out);
     return;
@@ -737,7 +744,7 @@ void NeighborCuller::EvaluateRprf(int i, const KdTree& tree, const double* all, 
   }
   if (!singular && (m0 < na_ - 1 + no_ || some_rows)) {
     // Rows certified by the global bound or by a live certificate.
-    const bool live = cert != nullptr && cert->valid && 2.0 * (clock - cert->clock) <= rho_;
+    const bool live = cert != nullptr && cert->valid && 2.0 * (clock - cert->clock) <= cert->rho;
     bool all_ok = true;
     s->open.clear();
     for (int k = 0; k < n_p; ++k) {
@@ -753,6 +760,7 @@ void NeighborCuller::EvaluateRprf(int i, const KdTree& tree, const double* all, 
       // a certificate, over r > R - rho and with each bound widened by how far
       // phi can drift while every agent moves by at most rho / 2.
       const bool certify = cert != nullptr;
+      const double rho = certify ? CertificateRho(step) : 0.0;
       for (int k : s->open) {
         double sigma = 0.0;
         if (certify) {
@@ -763,7 +771,7 @@ void NeighborCuller::EvaluateRprf(int i, const KdTree& tree, const double* all, 
             for (int a = 0; a < n; ++a) d2 += (p[a] - x[a]) * (p[a] - x[a]);
             r_arg = std::max(std::sqrt(d2), radius_);
           }
-          sigma = rho_ * PhiLipschitz(r_arg - rho_);
+          sigma = rho * PhiLipschitz(r_arg - rho);
         }
         s->sigma[k] = sigma;
         s->target[k] = s->best[k] - sigma;
@@ -773,7 +781,7 @@ void NeighborCuller::EvaluateRprf(int i, const KdTree& tree, const double* all, 
         cert->keep_rows.clear();
         cert->valid = false;
       }
-      const double region = certify ? radius_ - rho_ : radius_;
+      const double region = certify ? radius_ - rho : radius_;
       RprfCertifier search{tree,
                            *this,
                            b,
@@ -785,7 +793,7 @@ void NeighborCuller::EvaluateRprf(int i, const KdTree& tree, const double* all, 
                            p,
                            region,
                            region * region,
-                           certify ? rho_ : 0.0,
+                           rho,
                            certify ? cert : nullptr,
                            s,
                            n};
@@ -806,6 +814,7 @@ void NeighborCuller::EvaluateRprf(int i, const KdTree& tree, const double* all, 
         for (int k = 0; k < n_p; ++k) cert->bound[k] = kInf;
         for (int k : s->open) cert->bound[k] = s->target[k];
         cert->clock = clock;
+        cert->rho = rho;
         cert->valid = !search.overflow;
       }
     }

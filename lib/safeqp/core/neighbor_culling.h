@@ -88,8 +88,15 @@
 // motion by twice its advance. A later evaluation whose S holds the kept
 // neighbours and whose row maxima satisfy U_k + margin <= a^r_k over S needs
 // no search (a culled neighbour now was in the region then: r changed by at
-// most rho). rho = 0.0025 (R - D_s); a certificate that would keep more than
-// kMaxKeep neighbours is not issued (the evaluation is still exact).
+// most rho). Each certificate has its own rho, chosen when it is issued from
+// how far the clock advanced since the agent's previous evaluation (step):
+// rho = min(rho_max, max(rho_min, 2 kCertificateLife step)), so that it lives
+// about kCertificateLife evaluations whatever the agents' speed (a fixed rho
+// died after every step once agents moved rho / 2 per step), with
+// rho_min = 0.0025 (R - D_s) (at rest: a longer life keeps more neighbours in S
+// than it saves searches) and rho_max = 0.01 (R - D_s) (R - 2 rho > D_s). Any
+// rho is exact; only the cost depends on it. A certificate that would keep more
+// than kMaxKeep neighbours is not issued (the evaluation is still exact).
 //
 // Rows per neighbour (RPRF with a certificate, n_p <= 64). Only the near set
 // (r <= R) is evaluated on every row; a remembered maximiser of row k on row k
@@ -114,6 +121,7 @@
 #ifndef SAFEQP_CORE_NEIGHBOR_CULLING_H_
 #define SAFEQP_CORE_NEIGHBOR_CULLING_H_
 
+#include <algorithm>
 #include <cstdint>
 #include <utility>
 #include <vector>
@@ -179,6 +187,8 @@ struct CullingScratch {
 
 /// Most neighbours a certificate keeps (beyond: no certificate this time).
 constexpr int kMaxKeep = 64;
+/// Evaluations a certificate is meant to live at the agents' current speed.
+constexpr int kCertificateLife = 3;
 
 /// Per-agent RPRF certificate kept between evaluations (file comment,
 /// "Certificates"). Capacity reserved once; never reallocates.
@@ -188,7 +198,8 @@ struct CullingCertificate {
     keep_rows.reserve(kMaxKeep);
   }
   // Copies keep the reserved capacity (a vector copy would not).
-  CullingCertificate(const CullingCertificate& o) : bound(o.bound), clock(o.clock), valid(o.valid) {
+  CullingCertificate(const CullingCertificate& o)
+      : bound(o.bound), clock(o.clock), rho(o.rho), seen(o.seen), valid(o.valid) {
     keep.reserve(kMaxKeep);
     keep_rows.reserve(kMaxKeep);
     keep = o.keep;
@@ -201,6 +212,8 @@ struct CullingCertificate {
     keep_rows = o.keep_rows;
     bound = o.bound;
     clock = o.clock;
+    rho = o.rho;
+    seen = o.seen;
     valid = o.valid;
     return *this;
   }
@@ -209,6 +222,8 @@ struct CullingCertificate {
   std::vector<std::uint64_t> keep_rows;
   std::vector<double> bound;  ///< U_k per row; +inf: row not covered.
   double clock = 0.0;         ///< Displacement clock when issued, m.
+  double rho = 0.0;           ///< Lifetime radius: live while 2 (clock - this clock) <= rho, m.
+  double seen = -1.0;         ///< Clock at the agent's previous evaluation (-1: none), m.
   bool valid = false;
 };
 
@@ -270,8 +285,15 @@ class NeighborCuller {
   double PhiPeak(double a) const;
   /// Lipschitz constant of (x_j - p_i) -> phi_kj over |x_j - p_i| >= r > D_s.
   double PhiLipschitz(double r) const;
-  /// Certificate lifetime: valid while 2 x (clock advance) <= rho (m).
+  /// Smallest certificate lifetime radius rho_min (m; see "Certificates").
   double rho() const { return rho_; }
+  /// Largest certificate lifetime radius rho_max (m).
+  double max_rho() const { return rho_max_; }
+  /// The rho a certificate issued now gets when the clock advanced by `step`
+  /// since the agent's previous evaluation.
+  double CertificateRho(double step) const {
+    return std::min(rho_max_, std::max(rho_, 2.0 * kCertificateLife * step));
+  }
   double PhiUpperBoundNegative(double K_lo, double K_hi, double a_lo, double a_hi, double peak_lo,
                                double peak_hi) const;
 
@@ -294,7 +316,7 @@ class NeighborCuller {
   double radius_ = 0.0, radius2_ = 0.0;
   double phi_bar_ = 0.0;
   double c_A_ = 0.0, c_K_ = 1.0, cp_ = 0.0;
-  double rho_ = 0.0, phi_dk_ = 0.0, alpha_slope_ = 0.0;
+  double rho_ = 0.0, rho_max_ = 0.0, phi_dk_ = 0.0, alpha_slope_ = 0.0;
   int memory_size_ = kMaxQpVars;
 };
 
