@@ -275,6 +275,7 @@ void Engine::Filter(double t) {
 // Outputs v = g(z, v*) at t and each agent's nearest point within `threshold`:
 // from the filter's near set of this snapshot when it holds every point within
 // the threshold (CullingScratch::near_nearest), else from a query.
+// (z_.data() + offset: z_ is empty, data() may be null, when no model has a state.)
 void Engine::Observe(double threshold) {
   const int n = n_;
   const double bound2 = threshold * threshold;
@@ -282,7 +283,7 @@ void Engine::Observe(double threshold) {
   const bool from_near = near_fresh_ && bound2 <= R * R;
   pool_.ParallelFor(na_, [&](int begin, int end, int) {
     for (int i = begin; i < end; ++i) {
-      world_.agents[i].model->Output(&z_[zoff_[i]], &v_star_[i * n], &v_[i * n]);
+      world_.agents[i].model->Output(z_.data() + zoff_[i], &v_star_[i * n], &v_[i * n]);
       if (from_near && near_known_[i]) {
         const bool hit = near_id_[i] >= 0 && near_d2_[i] < bound2;
         nearest_[i] = hit ? near_id_[i] : -1;
@@ -312,7 +313,7 @@ bool Engine::Integrate() {
     for (int i = begin; i < end; ++i) {
       double before[kMaxDim];
       for (int a = 0; a < n; ++a) before[a] = pts_[i * n + a];
-      steppers_[i]->Step(&pts_[i * n], &z_[zoff_[i]], &v_star_[i * n]);
+      steppers_[i]->Step(&pts_[i * n], z_.data() + zoff_[i], &v_star_[i * n]);
       double d2 = 0.0;
       for (int a = 0; a < n; ++a)
         d2 += (pts_[i * n + a] - before[a]) * (pts_[i * n + a] - before[a]);
