@@ -916,6 +916,55 @@ TEST_CASE("PhiUpperBound is a tight supremum of phi over rectangles", "[culling]
   }
 }
 
+TEST_CASE("PhiLowerBound is a tight infimum of phi over rectangles", "[culling]") {
+  // Dense sampling (K grid of 2001 points, interior a too) is the reference:
+  // the bound is at or below every sample, and within the grid's resolution
+  // of the smallest one (phi is Lipschitz in K with constant <= |a| (1 + c_K)
+  // + c_K c_P / delta).
+  std::mt19937_64 rng(5151);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  long samples = 0;
+  for (const PhiCase& pc : kPhiCases) {
+    const BarrierParams b = kBarriers[0].b;
+    auto f = Make(RprfParams(b, pc.shape, pc.dim, pc.delta), pc.dim);
+    const NeighborCuller culler(*f, CullingConfig{}, 10, 0);
+    const double c_A = f->basis().c_A, c_K = f->params().c_K, cp = f->params().c_P / pc.delta;
+    INFO(pc.name << " (" << Label(*f) << ")");
+    for (int t = 0; t < 120; ++t) {
+      double K_lo = -1.0 + 2.0 * u(rng), K_hi = -1.0 + 2.0 * u(rng);
+      if (t % 4 == 0) K_hi = K_lo + 0.01 * u(rng);  // narrow, as around a point
+      K_hi = std::min(K_hi, 1.0);
+      if (K_lo > K_hi) std::swap(K_lo, K_hi);
+      auto random_a = [&]() {
+        const double mag = std::pow(10.0, -3.0 + 2.0 * u(rng));
+        return u(rng) < 0.5 ? -mag : mag;
+      };
+      double a_lo = random_a(), a_hi = random_a();
+      if (t % 5 == 0) a_hi = a_lo;
+      if (a_lo > a_hi) std::swap(a_lo, a_hi);
+      const double lower = culler.PhiLowerBound(K_lo, K_hi, a_lo, a_hi);
+      INFO(std::setprecision(17) << "K in [" << K_lo << ", " << K_hi << "], a in [" << a_lo << ", "
+                                 << a_hi << "]: bound " << lower);
+      const double scale = std::max(std::fabs(a_lo), std::fabs(a_hi)) + cp + std::fabs(lower);
+      double smallest = kInf;
+      const int nK = 2001, na = 5;
+      for (int g = 0; g < nK; ++g) {
+        const double K = g + 1 == nK ? K_hi : K_lo + (K_hi - K_lo) * g / (nK - 1);
+        for (int h = 0; h < na; ++h) {
+          const double a = h + 1 == na ? a_hi : a_lo + (a_hi - a_lo) * h / (na - 1);
+          const double phi = safeqp::ReshapingTerm(K, a, c_A, c_K, cp);
+          ++samples;
+          smallest = std::min(smallest, phi);
+          if (!(lower <= phi + 1e-15 * scale)) FAIL("phi(" << K << ", " << a << ") = " << phi);
+        }
+      }
+      const double L = std::max(std::fabs(a_lo), std::fabs(a_hi)) * (1.0 + c_K) + c_K * cp;
+      CHECK(lower >= smallest - L * (K_hi - K_lo) / (nK - 1) - 1e-15 * scale);
+    }
+  }
+  CHECK(samples > 1000000);
+}
+
 TEST_CASE("global_phi_bound covers phi of every culled neighbour", "[culling]") {
   for (const PhiCase& pc : kPhiCases) {
     for (const BarrierCase& bc : kBarriers) {

@@ -132,6 +132,24 @@ double NeighborCuller::PhiUpperBound(double K_lo, double K_hi, double a_lo, doub
   return best;
 }
 
+double NeighborCuller::PhiLowerBound(double K_lo, double K_hi, double a_lo, double a_hi) const {
+  const double k1 = c_A_ - 1.0 / c_K_;  // below: sat = 1
+  double best = kInf;
+  for (const double a : {a_lo, a_hi}) {
+    auto eval = [&](double K) { best = std::min(best, ReshapingTerm(K, a, c_A_, c_K_, cp_)); };
+    eval(K_lo);
+    eval(K_hi);
+    if (c_A_ > K_lo && c_A_ < K_hi) eval(c_A_);
+    if (k1 > K_lo && k1 < K_hi) eval(k1);
+    if (a > 0.0) {
+      // Vertex of the convex quadratic piece on (max(K_lo, k1), min(K_hi, c_A)).
+      const double kv = -(a - c_K_ * c_A_ * a + c_K_ * cp_) / (2.0 * c_K_ * a);
+      if (kv > std::max(K_lo, k1) && kv < std::min(K_hi, c_A_)) eval(kv);
+    }
+  }
+  return best;
+}
+
 double NeighborCuller::PhiLipschitz(double r) const {
   const BarrierParams& b = filter_.params().barrier;
   // |grad K| <= 1 / r; |d a / d r| = alpha_V' |mu'(r - D_s)| / delta, both
@@ -324,27 +342,33 @@ struct RprfCertifier {
   // The a range of a node's points (r in [r_lo, r_hi]) and what the row
   // bounds need of it.
   struct Ranges {
-    double a_lo, a_hi, peak_lo, peak_hi, drift;
+    double a_lo, a_hi, peak_lo, peak_hi, dK;
     bool negative;
   };
+  // With a certificate (rho > 0) the ranges cover the points' values over the
+  // lifetime: a relative move of at most rho keeps r in [r_lo - rho, r_hi + rho]
+  // and changes K by at most rho / (r_lo - rho) (|grad K| <= 1 / r).
   Ranges MakeRanges(double r_lo, double r_hi) const {
     Ranges g;
-    g.a_hi = barrier.Offset(r_lo) * inv_scale;
-    g.a_lo = barrier.Offset(r_hi) * inv_scale;
-    // r > R > D_s: every culled a is negative (the fast bound's premise).
+    g.a_hi = barrier.Offset(r_lo - rho) * inv_scale;
+    g.a_lo = barrier.Offset(r_hi + rho) * inv_scale;
+    // r - rho > R - 2 rho > D_s: every culled a is negative (the fast bound's premise).
     g.negative = g.a_hi < 0.0;
     g.peak_hi = g.negative ? culler.PhiPeak(g.a_hi) : 0.0;
     g.peak_lo = g.negative ? culler.PhiPeak(g.a_lo) : 0.0;
-    g.drift = rho > 0.0 ? culler.PhiLipschitz(r_lo - rho) * rho : 0.0;
+    g.dK = rho > 0.0 ? rho / (r_lo - rho) : 0.0;
     return g;
   }
-  // Whether row k may still reach its target over K in [K_lo, K_hi].
+  // Whether row k may still reach its target over K in [K_lo, K_hi] (widened
+  // by the lifetime's dK).
   bool Open(int k, double K_lo, double K_hi, const Ranges& g) const {
     const double target = s->target[k];
+    K_lo = std::max(-1.0, K_lo - g.dK);
+    K_hi = std::min(1.0, K_hi + g.dK);
     const double bound =
         g.negative ? culler.PhiUpperBoundNegative(K_lo, K_hi, g.a_lo, g.a_hi, g.peak_lo, g.peak_hi)
                    : culler.PhiUpperBound(K_lo, K_hi, g.a_lo, g.a_hi);
-    return bound + g.drift + kPhiMargin * (std::fabs(target) + cp) > target;
+    return bound + kPhiMargin * (std::fabs(target) + cp) > target;
   }
 
   // Any dimension: the axis-aligned box lo/hi.
@@ -473,9 +497,10 @@ struct RprfCertifier {
     }
     return count;
   }
-  // A row pruned at an ancestor box has phi_kj + drift below its target for
-  // every point of the box (targets only rise): it cannot raise the row's
-  // maximum nor need the point kept, so only the leaf's open rows are tested.
+  // A row pruned at an ancestor box has phi_kj below its target over the
+  // lifetime for every point of the box (targets only rise): it cannot raise
+  // the row's maximum nor need the point kept, so only the leaf's open rows
+  // are tested.
   void Point(int slot, const int* open, int n_open) {
     const int id = tree.Id(slot);
     if (cert == nullptr && s->stamp[id] == s->epoch) return;
@@ -486,17 +511,39 @@ struct RprfCertifier {
     const double dist = std::sqrt(d2);
     Unit(pt, dist, n, ph);
     const double as = barrier.Offset(dist) * inv_scale;
-    const double drift = rho > 0.0 ? culler.PhiLipschitz(dist - rho) * rho : 0.0;
+    // The point's values over the lifetime: the ranges of a node of r_lo =
+    // r_hi = dist, made only when needed. Their supremum is at most phi +
+    // Lambda(dist - rho) rho (PhiLipschitz): a point below its target by that
+    // much is not kept without them.
+    const double lip = rho > 0.0 ? culler.PhiLipschitz(dist - rho) * rho : 0.0;
+    Ranges g{};
+    bool ranged = false;
+    auto ranges = [&]() -> const Ranges& {
+      if (!ranged) g = MakeRanges(dist, dist);
+      ranged = true;
+      return g;
+    };
     std::uint64_t keep = 0;  // rows the point is kept for (all rows when n_p > 64)
     for (int q = 0; q < n_open; ++q) {
       const int k = open[q];
-      const double phi = ReshapingTerm(RowK(rows + k * n, ph, n), as, c_A, c_K, cp);
+      const double K = RowK(rows + k * n, ph, n);
+      const double phi = ReshapingTerm(K, as, c_A, c_K, cp);
       if (phi > s->best[k]) {
         s->best[k] = phi;
         s->argmax[k] = id;
-        s->target[k] = phi - s->sigma[k];
+        // The target: this maximiser's own infimum over the lifetime (phi
+        // itself without a certificate), never lowered (a node pruned against
+        // an earlier target stays pruned).
+        double low = phi;
+        if (rho > 0.0) {
+          const Ranges& r = ranges();
+          low = culler.PhiLowerBound(std::max(-1.0, K - r.dK), std::min(1.0, K + r.dK), r.a_lo,
+                                     r.a_hi);
+        }
+        s->target[k] = std::max(s->target[k], low);
       }
-      if (phi + drift + kPhiMargin * (std::fabs(phi) + cp) > s->target[k]) {
+      if (rho > 0.0 && phi + lip + kPhiMargin * (std::fabs(phi) + cp) > s->target[k] &&
+          Open(k, K, K, ranges())) {
         keep |= k < 64 ? std::uint64_t{1} << k : kAllRows;
       }
     }
@@ -762,16 +809,24 @@ void NeighborCuller::EvaluateRprf(int i, const KdTree& tree, const double* all, 
       const bool certify = cert != nullptr;
       const double rho = certify ? CertificateRho(step) : 0.0;
       for (int k : s->open) {
+        // sigma_k: how far the maximiser's phi may fall over the lifetime (its
+        // infimum over the same ranges as the search's bounds), so that it
+        // still exceeds the bound later. Only the cost depends on sigma.
         double sigma = 0.0;
-        if (certify) {
-          double r_arg = radius_;
-          if (s->argmax[k] >= 0) {
-            const double* x = all + s->argmax[k] * n;
-            double d2 = 0.0;
-            for (int a = 0; a < n; ++a) d2 += (p[a] - x[a]) * (p[a] - x[a]);
-            r_arg = std::max(std::sqrt(d2), radius_);
+        if (certify && s->argmax[k] >= 0) {
+          const double* x = all + s->argmax[k] * n;
+          double pt[kMaxDim], ph[kMaxDim];
+          const double r = std::sqrt(Relative(p, x, n, pt));
+          if (r - rho > b.D_s) {
+            Unit(pt, r, n, ph);
+            const double K = RowK(rows + k * n, ph, n), dK = rho / (r - rho);
+            sigma = s->best[k] - PhiLowerBound(std::max(-1.0, K - dK), std::min(1.0, K + dK),
+                                               b.Offset(r + rho) * inv_scale,
+                                               b.Offset(r - rho) * inv_scale);
+            sigma = std::max(sigma, 0.0);
+          } else {
+            sigma = rho * PhiLipschitz(std::max(r, radius_) - rho);
           }
-          sigma = rho * PhiLipschitz(r_arg - rho);
         }
         s->sigma[k] = sigma;
         s->target[k] = s->best[k] - sigma;
@@ -803,6 +858,17 @@ void NeighborCuller::EvaluateRprf(int i, const KdTree& tree, const double* all, 
       }
       std::copy(s->open.begin(), s->open.end(), s->row_pool.begin());
       tree.SearchOpen(p, search, s->row_pool.data(), n_open);
+      if (certify && search.overflow) {
+        // The neighbours met before a row's maximiser were kept against a
+        // lower target. The maxima are now exact and the targets final: a
+        // second pass keeps only what they require.
+        for (int id : cert->keep) s->kept[id] = 0u;
+        cert->keep.clear();
+        cert->keep_rows.clear();
+        search.overflow = false;
+        std::copy(s->open.begin(), s->open.end(), s->row_pool.begin());
+        tree.SearchOpen(p, search, s->row_pool.data(), n_open);
+      }
       for (int k : s->open) {
         const int id = s->argmax[k];
         if (id >= 0 && s->stamp[id] != s->epoch) {

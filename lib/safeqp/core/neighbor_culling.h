@@ -75,14 +75,21 @@
 //
 // Certificates (RPRF, optional, per agent). Between control updates agents
 // move little, so a search can be made to hold for a while: it runs over the
-// region r > R - rho and widens every bound by Lambda(r - rho) rho, where
-// Lambda(r) = (|alpha_V(-mu_0)| (1 + c_K) / delta + c_K c_P / delta) / r
-//           + max alpha_V' |mu'(r - D_s)| / delta
-// bounds |grad phi_kj| with respect to x_j - p_i over |x_j - p_i| >= r (|grad K|
-// <= 1 / r, |d phi / d K| <= |a| (1 + c_K) + c_K c_P / delta, |d phi / d a| <= 1,
-// mu' and alpha_V' monotone). Every neighbour whose widened value reaches
-// T_k = a^r_k - sigma_k (sigma_k = rho Lambda at the row's maximiser) is kept;
-// U_k = T_k then bounds phi_kj of every other neighbour of the region as long as
+// region r > R - rho and bounds every value a neighbour of the region can take
+// while its position relative to p moves by at most rho. Such a move keeps r
+// in [r - rho, r + rho] and changes K by at most rho / (r - rho) (|grad K| =
+// sqrt(1 - K^2) / r <= 1 / r), so the node and point bounds above are taken
+// over K widened by rho / (r_lo - rho) and a in [O(r_hi + rho), O(r_lo - rho)]
+// / delta: the same rigorous supremum over a larger rectangle. (This is
+// tighter than a Lipschitz bound: near the peak of phi in K, where the far
+// field's near-ties are, phi hardly moves with K.) Every neighbour whose bound
+// reaches the row's target T_k is kept, T_k being the largest infimum over its
+// own rectangle (PhiLowerBound) of the row maximisers met so far, so that the
+// maximiser itself is likely to stay above it (only the cost depends on T_k;
+// it only rises, so a node pruned earlier stays pruned). Neighbours met before
+// a row's maximiser were kept against a lower target: when they exceed
+// kMaxKeep the search runs a second time with the final targets. U_k =
+// T_k then bounds phi_kj of every other neighbour of the region as long as
 // each relative position moves by at most rho. The run's displacement clock
 // (sum over steps of the largest displacement of any agent) bounds that
 // motion by twice its advance. A later evaluation whose S holds the kept
@@ -93,10 +100,10 @@
 // rho = min(rho_max, max(rho_min, 2 kCertificateLife step)), so that it lives
 // about kCertificateLife evaluations whatever the agents' speed (a fixed rho
 // died after every step once agents moved rho / 2 per step), with
-// rho_min = 0.0025 (R - D_s) (at rest: a longer life keeps more neighbours in S
-// than it saves searches) and rho_max = 0.01 (R - D_s) (R - 2 rho > D_s). Any
-// rho is exact; only the cost depends on it. A certificate that would keep more
-// than kMaxKeep neighbours is not issued (the evaluation is still exact).
+// rho_min = 0.0025 (R - D_s) (at rest) and rho_max = 0.01 (R - D_s)
+// (R - 2 rho > D_s). Any rho is exact; only the cost depends on it. A
+// certificate that would keep more than kMaxKeep neighbours is not issued (the
+// evaluation is still exact).
 //
 // Rows per neighbour (RPRF with a certificate, n_p <= 64). Only the near set
 // (r <= R) is evaluated on every row; a remembered maximiser of row k on row k
@@ -283,6 +290,10 @@ class NeighborCuller {
   ///     phi(clamp(PhiPeak(a_lo), K_lo, min(K_hi, 0)), a_lo)): two evaluations
   /// (the fast path of the branch-and-bound; equal to PhiUpperBound there).
   double PhiPeak(double a) const;
+  /// Infimum of phi over [K_lo, K_hi] x [a_lo, a_hi] (RPRF; the same
+  /// candidates as PhiUpperBound, and the vertex when the quadratic piece is
+  /// convex, a > 0).
+  double PhiLowerBound(double K_lo, double K_hi, double a_lo, double a_hi) const;
   /// Lipschitz constant of (x_j - p_i) -> phi_kj over |x_j - p_i| >= r > D_s.
   double PhiLipschitz(double r) const;
   /// Smallest certificate lifetime radius rho_min (m; see "Certificates").
