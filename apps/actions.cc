@@ -71,43 +71,38 @@ namespace {
 
 class JsonVisitor final : public MetricVisitor {
  public:
-  std::string out;
-  void Scalar(const char* name, double value) override { Add(name, JsonNumber(value)); }
-  void Integer(const char* name, long value) override { Add(name, std::to_string(value)); }
-  void Boolean(const char* name, bool value) override { Add(name, value ? "true" : "false"); }
-  void Text(const char* name, const std::string& value) override { Add(name, JsonString(value)); }
+  explicit JsonVisitor(Json* out) : out_(out) {}
+  void Scalar(const char* name, double value) override { (*out_)[name] = value; }
+  void Integer(const char* name, long value) override { (*out_)[name] = value; }
+  void Boolean(const char* name, bool value) override { (*out_)[name] = value; }
+  void Text(const char* name, const std::string& value) override { (*out_)[name] = value; }
   void PerAgent(const char* name, const std::vector<double>& value) override {
-    std::string s = "[";
-    for (size_t i = 0; i < value.size(); ++i) s += (i ? "," : "") + JsonNumber(value[i]);
-    Add(name, s + "]");
+    (*out_)[name] = value;
   }
 
  private:
-  void Add(const char* name, const std::string& v) {
-    out += (out.empty() ? "" : ",") + JsonString(name) + ":" + v;
-  }
+  Json* out_;
 };
 
 }  // namespace
 
-std::string MetricsJson(const RunSummary& r) {
-  JsonVisitor jv;
+void AddMetricsJson(const RunSummary& r, Json* out) {
+  JsonVisitor jv(out);
   VisitMetrics(r, &jv);
-  return jv.out;
 }
 
-std::string MapJson(const MapSummary& m) {
-  std::string s = "{\"name\":" + JsonString(m.name) + ",\"type\":" + JsonString(ToString(m.type)) +
-                  ",\"lipschitz\":" + JsonNumber(m.lipschitz) + ",\"lipschitz_p\":[" +
-                  JsonNumber(m.lipschitz_p[0]) + "," + JsonNumber(m.lipschitz_p[1]) +
-                  "],\"lipschitz_q\":[" + JsonNumber(m.lipschitz_q[0]) + "," +
-                  JsonNumber(m.lipschitz_q[1]) + "],\"spacing\":" + JsonNumber(m.spacing) +
-                  ",\"braking_outside\":" + std::to_string(m.braking_outside);
-  if (m.has_feasible_set) {
-    s += ",\"feasible_set\":{\"d\":" + JsonNumber(m.feasible_d) +
-         ",\"vertices\":" + std::to_string(m.feasible_vertices) + "}";
-  }
-  return s + "}";
+Json MapJson(const MapSummary& m) {
+  Json j;
+  j["name"] = m.name;
+  j["type"] = ToString(m.type);
+  j["lipschitz"] = m.lipschitz;
+  j["lipschitz_p"] = {m.lipschitz_p[0], m.lipschitz_p[1]};
+  j["lipschitz_q"] = {m.lipschitz_q[0], m.lipschitz_q[1]};
+  j["spacing"] = m.spacing;
+  j["braking_outside"] = m.braking_outside;
+  if (m.has_feasible_set)
+    j["feasible_set"] = {{"d", m.feasible_d}, {"vertices", m.feasible_vertices}};
+  return j;
 }
 
 }  // namespace safeqp::app

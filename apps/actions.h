@@ -10,6 +10,7 @@
 #include "safeqp/core/filter_map.h"
 #include "safeqp/core/scenario.h"
 #include "safeqp/core/simulator.h"
+#include "safeqp/io/json.h"
 #include "safeqp/io/map_writer.h"
 
 namespace safeqp::app {
@@ -28,10 +29,10 @@ bool RunScenario(const Scenario& s, const std::vector<const FilterParams*>& filt
                  const std::string& path, const std::atomic<bool>* cancel,
                  std::vector<RunSummary>* out, std::string* error, int threads = 1);
 
-/// JSON object members (no braces) with every metric of a run.
-std::string MetricsJson(const RunSummary& r);
+/// Adds every metric of a run to the JSON object `out` (VisitMetrics order).
+void AddMetricsJson(const RunSummary& r, Json* out);
 /// JSON object for a map summary.
-std::string MapJson(const MapSummary& m);
+Json MapJson(const MapSummary& m);
 
 }  // namespace safeqp::app
 

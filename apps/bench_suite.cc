@@ -164,8 +164,8 @@ std::string CircleScene(int n, const std::string& model, bool moving = false) {
                   "[%.6f, %.6f], gain: 1.0, vmax: 1.0, tolerance: 0.05}, actuation: {type: "
                   "linear, model: ",
                   k + 1, x, y, -x, -y);
-    os << buf << JsonString(model) << "}";
-    if (moving) {  // 1 m/s (vmax) toward the goal
+    os << buf << DumpJson(Json(model)) << "}";  // A JSON string: a double-quoted YAML scalar.
+    if (moving) {                               // 1 m/s (vmax) toward the goal
       std::snprintf(buf, sizeof buf, ", initial_velocity: [%.6f, %.6f]", -std::cos(t),
                     -std::sin(t));
       os << buf;

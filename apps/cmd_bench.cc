@@ -42,7 +42,6 @@
 #include <sched.h>
 #include <signal.h>
 #include <unistd.h>
-#include <yaml-cpp/yaml.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -64,7 +63,7 @@
 #include "common.h"
 #include "safeqp/core/robust_stats.h"
 #include "safeqp/core/version.h"
-#include "safeqp/io/yaml_guard.h"
+#include "safeqp/io/yaml_guard.h"  // ReadInputText
 #include "safeqp_build_commit.h"
 #include "subprocess.h"
 
@@ -100,72 +99,54 @@ std::string HostName() {
   return buf;
 }
 
-std::string NumberList(const std::vector<double>& v) {
-  std::string s = "[";
-  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + JsonNumber(v[i]);
-  return s + "]";
+Json FiguresJson(const Figures& f) {
+  Json j = Json::object();
+  for (const auto& [name, value] : f) j[name] = value;
+  return j;
 }
 
-std::string FiguresJson(const Figures& f) {
-  std::string s = "{";
-  for (std::size_t i = 0; i < f.size(); ++i) {
-    s += (i ? ", " : "") + JsonString(f[i].first) + ": " + JsonNumber(f[i].second);
-  }
-  return s + "}";
+Json MachineJson(const std::array<double, 3>& before, const std::array<double, 3>& after) {
+  return {{"cpu", CpuModel()},
+          {"cores", std::thread::hardware_concurrency()},
+          {"host", HostName()},
+          {"load_average_before", before},
+          {"load_average_after", after}};
 }
 
-std::string MachineJson(const std::array<double, 3>& before, const std::array<double, 3>& after) {
-  return "{\"cpu\": " + JsonString(CpuModel()) +
-         ", \"cores\": " + std::to_string(std::thread::hardware_concurrency()) +
-         ", \"host\": " + JsonString(HostName()) +
-         ", \"load_average_before\": " + NumberList({before.begin(), before.end()}) +
-         ", \"load_average_after\": " + NumberList({after.begin(), after.end()}) + "}";
-}
-
-std::string BuildJson() {
+Json BuildJson() {
 #ifdef NDEBUG
   const bool assertions = false;
 #else
   const bool assertions = true;
 #endif
-  return "{\"safeqp_version\": " + JsonString(kVersion) +
-         ", \"compiler\": " + JsonString(std::string("GCC ") + __VERSION__) +
-         ", \"build_type\": " + JsonString(SAFEQP_BUILD_TYPE) +
-         ", \"flags\": " + JsonString(SAFEQP_BUILD_FLAGS) +
-         ", \"assertions\": " + (assertions ? "true" : "false") +
-         ", \"commit\": " + JsonString(kBuildCommit) + "}";
+  return {{"safeqp_version", kVersion},      {"compiler", std::string("GCC ") + __VERSION__},
+          {"build_type", SAFEQP_BUILD_TYPE}, {"flags", SAFEQP_BUILD_FLAGS},
+          {"assertions", assertions},        {"commit", kBuildCommit}};
 }
 
-double Num(const YAML::Node& n) {
-  if (!n || n.IsNull()) return kNaN;
-  return n.as<double>();
+/// Member `key` of an object; null when `j` is no object or lacks it.
+const Json& Member(const Json& j, const char* key) {
+  static const Json kNull;
+  if (!j.is_object()) return kNull;
+  const auto it = j.find(key);
+  return it == j.end() ? kNull : *it;
 }
 
-std::string Str(const YAML::Node& n) {
-  if (!n || !n.IsScalar()) return "";
-  return n.as<std::string>();
+/// A number, NaN for anything else (null: how NumberText writes NaN).
+double Num(const Json& n) { return n.is_number() ? n.get<double>() : kNaN; }
+
+/// A scalar as text (a number as NumberText writes it); "" for null, arrays and objects.
+std::string Str(const Json& n) {
+  if (n.is_string()) return n.get<std::string>();
+  if (n.is_number_float()) return NumberText(n.get<double>());
+  if (n.is_number() || n.is_boolean()) return n.dump();
+  return "";
 }
 
-/// A map of scalars as JSON: numbers and true/false as such, the rest as strings.
-std::string FlatJson(const YAML::Node& n) {
-  std::string s = "{";
-  if (n && n.IsMap()) {
-    for (const auto& kv : n) {
-      const std::string v = Str(kv.second);
-      std::istringstream in(v);
-      double x;
-      const bool number = !v.empty() && (in >> x) && in.eof();
-      s += (s.size() > 1 ? ", " : "") + JsonString(kv.first.as<std::string>()) + ": " +
-           (number || v == "true" || v == "false" ? v : JsonString(v));
-    }
-  }
-  return s + "}";
-}
-
-Figures ParseFigures(const YAML::Node& n) {
+Figures ParseFigures(const Json& n) {
   Figures f;
-  if (!n || !n.IsMap()) return f;
-  for (const auto& kv : n) f.emplace_back(kv.first.as<std::string>(), Num(kv.second));
+  if (!n.is_object()) return f;
+  for (const auto& [name, value] : n.items()) f.emplace_back(name, Num(value));
   return f;
 }
 
@@ -212,7 +193,7 @@ class LocalRunner final : public Runner {
 /// The hello line of a worker.
 struct WorkerInfo {
   int suite = 0;
-  std::string build_json;  ///< Its "build" object, as JSON text.
+  Json build;  ///< Its "build" object.
   std::string commit, flags;
   std::vector<std::string> names;
 };
@@ -235,13 +216,15 @@ class RemoteRunner final : public Runner {
       return false;
     }
     try {
-      const YAML::Node h = ParseYaml(line).root;
-      if (!h.IsMap() || !h["safeqp_bench_worker"]) throw std::runtime_error("no hello");
-      info->suite = h["safeqp_bench_worker"].as<int>();
-      info->build_json = FlatJson(h["build"]);
-      info->commit = Str(h["build"]["commit"]);
-      info->flags = Str(h["build"]["flags"]);
-      for (const YAML::Node& b : h["benchmarks"]) info->names.push_back(b.as<std::string>());
+      const std::optional<Json> h = ParseJson(line);
+      if (!h || !Member(*h, "safeqp_bench_worker").is_number_integer()) {
+        throw std::runtime_error("no hello");
+      }
+      info->suite = h->at("safeqp_bench_worker").get<int>();
+      info->build = Member(*h, "build").is_object() ? h->at("build") : Json::object();
+      info->commit = Str(Member(info->build, "commit"));
+      info->flags = Str(Member(info->build, "flags"));
+      for (const Json& b : Member(*h, "benchmarks")) info->names.push_back(b.get<std::string>());
     } catch (const std::exception&) {
       *error = what + " (its first line: \"" + line.substr(0, 120) + "\")";
       return false;
@@ -255,28 +238,32 @@ class RemoteRunner final : public Runner {
     return true;
   }
   std::optional<Figures> Setup(const std::string& name, std::string* error) override {
-    const std::optional<YAML::Node> r = Ask("setup " + name, "setting up " + name, error);
+    const std::optional<Json> r = Ask("setup " + name, "setting up " + name, error);
     if (!r) return std::nullopt;
-    return ParseFigures((*r)["extra"]);
+    return ParseFigures(Member(*r, "extra"));
   }
   bool Pin(int cpu, std::string* error) override {
     return Ask(cpu < 0 ? std::string("unpin") : "pin " + std::to_string(cpu), "pinning", error)
         .has_value();
   }
   std::optional<BenchRound> Round(std::string* error) override {
-    const std::optional<YAML::Node> r = Ask("round", "a round", error);
+    const std::optional<Json> r = Ask("round", "a round", error);
     if (!r) return std::nullopt;
+    if (!Member(*r, "ops").is_number_integer()) {
+      *error = binary_ + ": unreadable answer while a round: no \"ops\" count";
+      return std::nullopt;
+    }
     BenchRound b;
-    b.cpu = Num((*r)["cpu"]);
-    b.wall = Num((*r)["wall"]);
-    b.ops = (*r)["ops"].as<long>();
-    b.extra = ParseFigures((*r)["extra"]);
+    b.cpu = Num(Member(*r, "cpu"));
+    b.wall = Num(Member(*r, "wall"));
+    b.ops = r->at("ops").get<long>();
+    b.extra = ParseFigures(Member(*r, "extra"));
     return b;
   }
 
  private:
-  std::optional<YAML::Node> Ask(const std::string& command, const std::string& doing,
-                                std::string* error) {
+  std::optional<Json> Ask(const std::string& command, const std::string& doing,
+                          std::string* error) {
     std::string line;
     bool timed_out = false;
     if (!process_.Send(command) || !process_.ReadLine(&line, 1800, &timed_out)) {
@@ -285,17 +272,17 @@ class RemoteRunner final : public Runner {
       if (timed_out) process_.EndStatus();
       return std::nullopt;
     }
-    try {
-      YAML::Node n = ParseYaml(line).root;
-      if (n["error"]) {
-        *error = binary_ + ": " + n["error"].as<std::string>();
-        return std::nullopt;
-      }
-      return n;
-    } catch (const std::exception&) {
+    std::optional<Json> n = ParseJson(line);
+    if (!n || !n->is_object()) {
       *error = binary_ + ": unreadable answer while " + doing + ": \"" + line.substr(0, 120) + "\"";
       return std::nullopt;
     }
+    if (n->contains("error")) {
+      const Json& e = n->at("error");
+      *error = binary_ + ": " + (e.is_string() ? e.get<std::string>() : DumpJson(e));
+      return std::nullopt;
+    }
+    return n;
   }
   std::string binary_;
   LineProcess process_;
@@ -303,26 +290,28 @@ class RemoteRunner final : public Runner {
 
 int RunWorker(const BenchOptions& opt) {
   LocalRunner runner(BenchSuite(opt.scenarios));
-  std::string names;
-  for (const BenchCase& c : BenchSuite(opt.scenarios))
-    names += (names.empty() ? "" : ", ") + JsonString(c.name);
-  std::cout << "{\"safeqp_bench_worker\": " << kBenchSuiteVersion << ", \"build\": " << BuildJson()
-            << ", \"benchmarks\": [" << names << "]}" << std::endl;
+  // One JSON line per answer.
+  auto answer = [](const Json& j) { std::cout << DumpJson(j, JsonLayout::kSpaced) << std::endl; };
+  Json names = Json::array();
+  for (const BenchCase& c : BenchSuite(opt.scenarios)) names.push_back(c.name);
+  answer(
+      {{"safeqp_bench_worker", kBenchSuiteVersion}, {"build", BuildJson()}, {"benchmarks", names}});
   std::string line;
   while (std::getline(std::cin, line)) {
     std::string error;
     if (line.rfind("setup ", 0) == 0) {
       const std::optional<Figures> f = runner.Setup(line.substr(6), &error);
       if (f) {
-        std::cout << "{\"ok\": true, \"extra\": " << FiguresJson(*f) << "}" << std::endl;
+        answer({{"ok", true}, {"extra", FiguresJson(*f)}});
         continue;
       }
     } else if (line == "round") {
       const std::optional<BenchRound> r = runner.Round(&error);
       if (r) {
-        std::cout << "{\"cpu\": " << JsonNumber(r->cpu) << ", \"wall\": " << JsonNumber(r->wall)
-                  << ", \"ops\": " << r->ops << ", \"extra\": " << FiguresJson(r->extra) << "}"
-                  << std::endl;
+        answer({{"cpu", r->cpu},
+                {"wall", r->wall},
+                {"ops", r->ops},
+                {"extra", FiguresJson(r->extra)}});
         continue;
       }
     } else if (line.rfind("pin ", 0) == 0 || line == "unpin") {
@@ -336,7 +325,7 @@ int RunWorker(const BenchOptions& opt) {
         CPU_SET(std::atoi(line.c_str() + 4) % cores, &set);
       }
       if (::sched_setaffinity(0, sizeof set, &set) == 0) {
-        std::cout << "{\"ok\": true}" << std::endl;
+        answer({{"ok", true}});
         continue;
       }
       error = std::string("sched_setaffinity: ") + std::strerror(errno);
@@ -345,7 +334,7 @@ int RunWorker(const BenchOptions& opt) {
     } else {
       error = "unknown command \"" + line + "\" (setup NAME, round, quit)";
     }
-    std::cout << "{\"error\": " << JsonString(error) << "}" << std::endl;
+    answer({{"error", error}});
   }
   return kExitOk;
 }
@@ -396,27 +385,31 @@ struct Measured {
   }
 };
 
-std::string MeasuredJson(const Measured& m, bool against) {
-  std::ostringstream os;
+Json MeasuredJson(const Measured& m, bool against) {
   const auto [mn, mx] = std::minmax_element(m.samples.begin(), m.samples.end());
-  os << "    {\"name\": " << JsonString(m.c->name) << ", \"unit\": " << JsonString(m.c->unit)
-     << ", \"clock\": " << JsonString(m.c->process_clock ? "process" : "thread")
-     << ", \"threads\": " << m.c->threads << ", \"rounds\": " << m.samples.size()
-     << ", \"ops_per_round\": " << m.ops << ", \"median\": " << JsonNumber(m.median())
-     << ", \"min\": " << JsonNumber(*mn) << ", \"max\": " << JsonNumber(*mx)
-     << ", \"wall_median\": " << JsonNumber(Median(m.wall))
-     << ", \"samples\": " << NumberList(m.samples) << ", \"wall_samples\": " << NumberList(m.wall);
-  for (const auto& [k, v] : m.ExtraMedians()) os << ", " << JsonString(k) << ": " << JsonNumber(v);
+  Json j;
+  j["name"] = m.c->name;
+  j["unit"] = m.c->unit;
+  j["clock"] = m.c->process_clock ? "process" : "thread";
+  j["threads"] = m.c->threads;
+  j["rounds"] = m.samples.size();
+  j["ops_per_round"] = m.ops;
+  j["median"] = m.median();
+  j["min"] = *mn;
+  j["max"] = *mx;
+  j["wall_median"] = Median(m.wall);
+  j["samples"] = m.samples;
+  j["wall_samples"] = m.wall;
+  for (const auto& [k, v] : m.ExtraMedians()) j[k] = v;
   if (m.has_ref) {
-    os << ", \"reference_median\": " << JsonNumber(Median(m.ref));
-    if (against) os << ", \"reference_samples\": " << NumberList(m.ref);
-    os << ", \"ratio\": " << JsonNumber(m.ratio.ratio)
-       << ", \"ratio_interval\": " << NumberList({m.ratio.lo, m.ratio.hi})
-       << ", \"verdict\": " << JsonString(ToString(m.verdict))
-       << ", \"regression\": " << (m.regression ? "true" : "false");
+    j["reference_median"] = Median(m.ref);
+    if (against) j["reference_samples"] = m.ref;
+    j["ratio"] = m.ratio.ratio;
+    j["ratio_interval"] = {m.ratio.lo, m.ratio.hi};
+    j["verdict"] = ToString(m.verdict);
+    j["regression"] = m.regression;
   }
-  os << "}";
-  return os.str();
+  return j;
 }
 
 struct Baseline {
@@ -439,41 +432,37 @@ bool ReadBaseline(const std::string& path, Baseline* b, std::string* error) {
     *error = path + ": " + why;
     return false;
   }
-  const YamlParse parsed = ParseYaml(text);  // Never hangs (io/yaml_guard.h).
-  if (!parsed.ok) {
-    *error = path + ":" + std::to_string(parsed.error_mark.line + 1) +
-             ": not a safeqp bench result (" + parsed.error + ")";
+  const std::optional<Json> parsed = ParseJson(text, &why);
+  if (!parsed) {
+    *error = path + ": not a safeqp bench result (" + why + ")";
     return false;
   }
-  const YAML::Node root = parsed.root;
-  if (!root.IsMap() || !root["benchmarks"]) {
+  const Json& root = *parsed;
+  if (!Member(root, "benchmarks").is_array()) {
     *error = path + ": not a safeqp bench result (no \"benchmarks\")";
     return false;
   }
-  double suite = 1;  // Suite-1 results had no "suite" field.
-  try {
-    if (root["suite"]) suite = Num(root["suite"]);
-  } catch (const std::exception&) {
-    suite = kNaN;
-  }
+  const Json& suite_json = Member(root, "suite");
+  // Suite-1 results had no "suite" field.
+  const double suite = suite_json.is_null() ? 1 : Num(suite_json);
   if (suite != kBenchSuiteVersion) {
     *error = path + ": a result of benchmark suite version " +
-             (root["suite"] ? Str(root["suite"]) : std::string("1 (no \"suite\" field)")) +
+             (suite_json.is_null() ? std::string("1 (no \"suite\" field)") : Str(suite_json)) +
              "; this safeqp runs suite " + std::to_string(kBenchSuiteVersion) +
              " and cannot compare with it: remeasure the baseline (bench -o " + path + ")";
     return false;
   }
   try {
-    for (const YAML::Node& x : root["benchmarks"]) {
+    for (const Json& x : root.at("benchmarks")) {
       std::vector<double> s;
-      for (const YAML::Node& v : x["samples"]) s.push_back(Num(v));
-      b->samples[x["name"].as<std::string>()] = s;
+      for (const Json& v : x.at("samples")) s.push_back(Num(v));
+      b->samples[x.at("name").get<std::string>()] = s;
     }
   } catch (const std::exception& e) {
     *error = path + ": benchmarks: each needs a name and samples (" + e.what() + ")";
     return false;
   }
-  const YAML::Node m = root["machine"], bu = root["build"];
+  const Json &m = Member(root, "machine"), &bu = Member(root, "build");
   auto differ = [&](const char* what, const std::string& theirs, const std::string& ours,
                     const char* kind) {
     if (theirs != ours) {
@@ -481,19 +470,20 @@ bool ReadBaseline(const std::string& path, Baseline* b, std::string* error) {
                          " \"" + theirs + "\" (here \"" + ours + "\")");
     }
   };
-  differ("CPU", Str(m["cpu"]), CpuModel(), "machine");
-  differ("cores", Str(m["cores"]), std::to_string(std::thread::hardware_concurrency()), "machine");
-  differ("host", Str(m["host"]), HostName(), "machine");
-  differ("safeqp version", Str(bu["safeqp_version"]), kVersion, "build");
-  differ("compiler", Str(bu["compiler"]), std::string("GCC ") + __VERSION__, "build");
-  differ("build type", Str(bu["build_type"]), SAFEQP_BUILD_TYPE, "build");
-  differ("flags", Str(bu["flags"]), SAFEQP_BUILD_FLAGS, "build");
-  differ("commit", Str(bu["commit"]), kBuildCommit, "build");
-  try {
-    b->load = 0.5 * (Num(m["load_average_before"][0]) + Num(m["load_average_after"][0]));
-  } catch (const std::exception&) {
-    b->load = kNaN;
-  }
+  differ("CPU", Str(Member(m, "cpu")), CpuModel(), "machine");
+  differ("cores", Str(Member(m, "cores")), std::to_string(std::thread::hardware_concurrency()),
+         "machine");
+  differ("host", Str(Member(m, "host")), HostName(), "machine");
+  differ("safeqp version", Str(Member(bu, "safeqp_version")), kVersion, "build");
+  differ("compiler", Str(Member(bu, "compiler")), std::string("GCC ") + __VERSION__, "build");
+  differ("build type", Str(Member(bu, "build_type")), SAFEQP_BUILD_TYPE, "build");
+  differ("flags", Str(Member(bu, "flags")), SAFEQP_BUILD_FLAGS, "build");
+  differ("commit", Str(Member(bu, "commit")), kBuildCommit, "build");
+  auto first = [](const Json& loads) {
+    return loads.is_array() && !loads.empty() ? Num(loads.front()) : kNaN;
+  };
+  b->load =
+      0.5 * (first(Member(m, "load_average_before")) + first(Member(m, "load_average_after")));
   return true;
 }
 
@@ -752,35 +742,26 @@ int RunBench(const BenchOptions& opt) {
   for (const Measured& m : results) regressed = regressed || m.regression;
   const bool against = ref != nullptr;
   if (!opt.output.empty()) {
-    std::ostringstream os;
-    os << "{\n  \"suite\": " << kBenchSuiteVersion
-       << ",\n  \"safeqp_version\": " << JsonString(kVersion)
-       << ",\n  \"machine\": " << MachineJson(load_before, load_after)
-       << ",\n  \"build\": " << BuildJson()
-       << ",\n  \"statistics\": {\"confidence\": " << JsonNumber(opt.confidence)
-       << ", \"threshold\": " << JsonNumber(opt.threshold)
-       << ", \"resolution\": " << JsonNumber(opt.resolution) << ", \"method\": "
-       << JsonString(against ? "paired rounds: Hodges-Lehmann ratio, Wilcoxon signed-rank interval"
-                             : "Hodges-Lehmann ratio, Mann-Whitney rank-sum interval")
-       << "}";
-    if (against) {
-      os << ",\n  \"against\": {\"binary\": " << JsonString(opt.against)
-         << ", \"build\": " << ref_info.build_json << "}";
-    }
+    Json j;
+    j["suite"] = kBenchSuiteVersion;
+    j["safeqp_version"] = kVersion;
+    j["machine"] = MachineJson(load_before, load_after);
+    j["build"] = BuildJson();
+    j["statistics"] = {
+        {"confidence", opt.confidence},
+        {"threshold", opt.threshold},
+        {"resolution", opt.resolution},
+        {"method", against ? "paired rounds: Hodges-Lehmann ratio, Wilcoxon signed-rank interval"
+                           : "Hodges-Lehmann ratio, Mann-Whitney rank-sum interval"}};
+    if (against) j["against"] = {{"binary", opt.against}, {"build", ref_info.build}};
     if (!opt.compare.empty()) {
-      os << ",\n  \"compare\": {\"baseline\": " << JsonString(opt.compare) << ", \"notes\": [";
-      for (std::size_t i = 0; i < baseline.notes.size(); ++i) {
-        os << (i ? ", " : "") << JsonString(baseline.notes[i]);
-      }
-      os << "]}";
+      j["compare"] = {{"baseline", opt.compare}, {"notes", baseline.notes}};
     }
-    os << ",\n  \"regression\": " << (regressed ? "true" : "false") << ",\n  \"benchmarks\": [\n";
-    for (std::size_t i = 0; i < results.size(); ++i) {
-      os << MeasuredJson(results[i], against) << (i + 1 < results.size() ? "," : "") << "\n";
-    }
-    os << "  ]\n}\n";
+    j["regression"] = regressed;
+    Json& benchmarks = j["benchmarks"] = Json::array();
+    for (const Measured& m : results) benchmarks.push_back(MeasuredJson(m, against));
     std::ofstream f(opt.output);
-    f << os.str();
+    f << DumpJson(j, JsonLayout::kLines) << "\n";
     if (!f) {
       std::cerr << opt.output << ": cannot write\n";
       return kExitRunFailed;

@@ -67,30 +67,34 @@ int RunCompare(const CompareCommandOptions& opt) {
   long differing = 0;
   for (const MetricComparison& m : report.metrics) differing += m.differs();
   if (opt.json) {
-    std::string s = "{\"kind\":" + JsonString(report.kind) +
-                    ",\"scenario\":" + JsonString(report.scenario) + ",\"a\":" + JsonString(opt.a) +
-                    ",\"b\":" + JsonString(opt.b) +
-                    ",\"differs\":" + (report.differs() ? "true" : "false") +
-                    ",\"metrics_compared\":" + std::to_string(report.metrics.size()) +
-                    ",\"metrics_differing\":" + std::to_string(differing) + ",\"notes\":[";
-    for (std::size_t i = 0; i < report.notes.size(); ++i) {
-      s += (i ? "," : "") + JsonString(report.notes[i]);
-    }
-    s += "],\"metrics\":[";
-    bool first = true;
+    Json j;
+    j["kind"] = report.kind;
+    j["scenario"] = report.scenario;
+    j["a"] = opt.a;
+    j["b"] = opt.b;
+    j["differs"] = report.differs();
+    j["metrics_compared"] = report.metrics.size();
+    j["metrics_differing"] = differing;
+    j["notes"] = report.notes;
+    Json& metrics = j["metrics"] = Json::array();
     for (const MetricComparison& m : report.metrics) {
       if (!opt.all && !m.differs()) continue;
-      s += std::string(first ? "" : ",") + "{\"where\":" + JsonString(m.where) +
-           ",\"metric\":" + JsonString(m.metric) + ",\"elements\":" + std::to_string(m.elements) +
-           ",\"beyond\":" + std::to_string(m.beyond) + ",\"max_abs\":" + JsonNumber(m.max_abs) +
-           ",\"max_rel\":" + JsonNumber(m.max_rel) + ",\"a\":" + JsonNumber(m.a) +
-           ",\"b\":" + JsonNumber(m.b) + ",\"worst\":" + std::to_string(m.worst) +
-           ",\"abs_tol\":" + JsonNumber(m.tolerance.abs) +
-           ",\"rel_tol\":" + JsonNumber(m.tolerance.rel) + ",\"note\":" + JsonString(m.note) +
-           ",\"differs\":" + (m.differs() ? "true" : "false") + "}";
-      first = false;
+      Json& mj = metrics.emplace_back();
+      mj["where"] = m.where;
+      mj["metric"] = m.metric;
+      mj["elements"] = m.elements;
+      mj["beyond"] = m.beyond;
+      mj["max_abs"] = m.max_abs;
+      mj["max_rel"] = m.max_rel;
+      mj["a"] = m.a;
+      mj["b"] = m.b;
+      mj["worst"] = m.worst;
+      mj["abs_tol"] = m.tolerance.abs;
+      mj["rel_tol"] = m.tolerance.rel;
+      mj["note"] = m.note;
+      mj["differs"] = m.differs();
     }
-    std::cout << s << "]}\n";
+    std::cout << DumpJson(j) << "\n";
   } else {
     std::printf("%s %s: %s vs %s\n", report.kind.c_str(), report.scenario.c_str(), opt.a.c_str(),
                 opt.b.c_str());

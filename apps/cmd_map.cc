@@ -58,10 +58,12 @@ int RunMap(const MapOptions& opt) {
     return kExitRunFailed;
   }
   if (opt.json) {
-    std::string json = "{\"scenario\":" + JsonString(s.name) +
-                       ",\"output\":" + JsonString(opt.output) + ",\"filters\":[";
-    for (size_t k = 0; k < maps.size(); ++k) json += (k ? "," : "") + MapJson(maps[k]);
-    std::cout << json << "]}\n";
+    Json json;
+    json["scenario"] = s.name;
+    json["output"] = opt.output;
+    Json& filters_json = json["filters"] = Json::array();
+    for (const MapSummary& m : maps) filters_json.push_back(MapJson(m));
+    std::cout << DumpJson(json) << "\n";
     return kExitOk;
   }
   for (const MapSummary& m : maps) {

@@ -26,27 +26,24 @@ std::string Vec(const double* v, int n) {
   return os.str();
 }
 
-std::string JsonVec(const double* v, int n) {
-  std::string s = "[";
-  for (int a = 0; a < n; ++a) s += (a ? "," : "") + JsonNumber(v[a]);
-  return s + "]";
-}
-
 int RunQp(const QpOptions& opt) {
   std::optional<Scenario> loaded = LoadOrReport(opt.scenario, opt.sets);
   if (!loaded) return kExitBadInput;
   const Scenario& s = *loaded;
   const int n = s.dimension;
-  std::ostringstream json;
-  json << "{\"scenario\":" << JsonString(s.name) << ",\"filters\":[";
+  Json json;
+  json["scenario"] = s.name;
+  Json& filters = json["filters"] = Json::array();
   bool any_failure = false;
   for (size_t fi = 0; fi < s.filters.size(); ++fi) {
     const FilterParams& fp = s.filters[fi];
     std::unique_ptr<SafetyFilter> filter = SafetyFilter::Create(fp, n);
     if (!filter) return kExitBadInput;  // Validate() passed, so unreachable.
     if (!opt.json) std::cout << "filter " << fp.name << " (" << ToString(fp.type) << ")\n";
-    json << (fi ? "," : "") << "{\"name\":" << JsonString(fp.name)
-         << ",\"type\":" << JsonString(ToString(fp.type)) << ",\"agents\":[";
+    Json& fj = filters.emplace_back();
+    fj["name"] = fp.name;
+    fj["type"] = ToString(fp.type);
+    Json& agents = fj["agents"] = Json::array();
     for (size_t ai = 0; ai < s.agents.size(); ++ai) {
       const AgentSpec& agent = s.agents[ai];
       const std::vector<double> nb = s.NeighborsOf(static_cast<int>(ai));
@@ -61,22 +58,21 @@ int RunQp(const QpOptions& opt) {
       agent.command.Evaluate(0.0, agent.position.data(), v_c.data());
       filter->Evaluate(agent.position.data(), nb.data(), m, v_c.data(), &state, &ws, &r);
       any_failure = any_failure || r.status == FilterStatus::kSolverFailure;
-      json << (ai ? "," : "") << "{\"agent\":" << JsonString(agent.name)
-           << ",\"status\":" << JsonString(ToString(r.status))
-           << ",\"v_star\":" << JsonVec(r.v_star.data(), n) << ",\"d\":" << JsonNumber(r.d)
-           << ",\"iterations\":" << r.iterations << ",\"active\":[";
+      Json& aj = agents.emplace_back();
+      aj["agent"] = agent.name;
+      aj["status"] = ToString(r.status);
+      aj["v_star"] = std::vector<double>(r.v_star.data(), r.v_star.data() + n);
+      aj["d"] = r.d;
+      aj["iterations"] = r.iterations;
+      Json& active = aj["active"] = Json::array();
       for (int k = 0; k < r.active.size; ++k) {
-        json << (k ? "," : "") << JsonString(RowName(*filter, names, r.active.index[k]));
+        active.push_back(RowName(*filter, names, r.active.index[k]));
       }
-      json << "],\"conflict\":[";
+      Json& conflict = aj["conflict"] = Json::array();
       for (int k = 0; k < r.conflict.size; ++k) {
-        json << (k ? "," : "") << JsonString(RowName(*filter, names, r.conflict.index[k]));
+        conflict.push_back(RowName(*filter, names, r.conflict.index[k]));
       }
-      json << "]";
-      if (r.singular_neighbor >= 0) {
-        json << ",\"singular_with\":" << JsonString(names[r.singular_neighbor]);
-      }
-      json << "}";
+      if (r.singular_neighbor >= 0) aj["singular_with"] = names[r.singular_neighbor];
       if (opt.json) continue;
       std::cout << "  agent " << agent.name << " at " << Vec(agent.position.data(), n)
                 << ", v^c = " << Vec(v_c.data(), n) << "\n";
@@ -108,10 +104,8 @@ int RunQp(const QpOptions& opt) {
       }
       std::cout << "\n";
     }
-    json << "]}";
   }
-  json << "]}";
-  if (opt.json) std::cout << json.str() << "\n";
+  if (opt.json) std::cout << DumpJson(json) << "\n";
   return any_failure ? kExitRunFailed : kExitOk;
 }
 

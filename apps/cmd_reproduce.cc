@@ -135,8 +135,9 @@ bool SweepWithAxis(const std::string& sweep, const std::string& path, const std:
     *why = sweep + ": a sweep with random parameters cannot take another axis here";
     return false;
   }
+  // Texts are written as JSON strings, which YAML reads as double-quoted scalars.
   auto axis = [](const std::string& p, const std::vector<std::string>& values) {
-    std::string a = "{path: " + JsonString(p) + ", values: [";
+    std::string a = "{path: " + DumpJson(Json(p)) + ", values: [";
     for (std::size_t k = 0; k < values.size(); ++k)
       a += (k ? ", " : "") + values[k];  // YAML flow text.
     return a + "]}";
@@ -145,12 +146,12 @@ bool SweepWithAxis(const std::string& sweep, const std::string& path, const std:
   const std::string& base = r.spec.base_path;
   std::ostringstream os;
   os << "# Written by safeqp reproduce: " << sweep << " with " << path << " = " << value << ".\n"
-     << "base: " << JsonString(::realpath(base.c_str(), resolved) ? resolved : base) << "\n"
+     << "base: " << DumpJson(Json(::realpath(base.c_str(), resolved) ? resolved : base)) << "\n"
      << "seed: " << r.spec.seed << "\n";
   if (!r.spec.filters.empty()) {
     os << "filters: [";
     for (std::size_t k = 0; k < r.spec.filters.size(); ++k)
-      os << (k ? ", " : "") << JsonString(r.spec.filters[k]);
+      os << (k ? ", " : "") << DumpJson(Json(r.spec.filters[k]));
     os << "]\n";
   }
   os << "axes:\n";
@@ -240,7 +241,7 @@ bool IdentifyAndFly(const ReproduceOptions& opt, const std::string& config_path,
   const std::string sweep_path = opt.out + "/" + m->stem + "_sec6b_start.sweep.yaml";
   std::string sweep_text;
   if (!SweepWithAxis(opt.scenarios + "/sweeps/sec6b_start_small.yaml", "agents[0].actuation.model",
-                     JsonString(m->model_path), &sweep_text, why)) {
+                     DumpJson(Json(m->model_path)), &sweep_text, why)) {
     return false;
   }
   if (!WriteFile(sweep_path, sweep_text)) {
@@ -483,8 +484,8 @@ int RunReproduce(const ReproduceOptions& opt) {
        << "**; conflicting constraints: " << (conflict.empty() ? "none" : conflict) << ".\n\n";
     WriteFile(opt.out + "/example1.txt", std::string("status: ") + ToString(r.status) +
                                              "\nconflicting constraints: " + conflict + "\n");
-    WriteFile(opt.out + "/example1.json", "{\"status\":" + JsonString(ToString(r.status)) +
-                                              ",\"conflict\":" + JsonString(conflict) + "}\n");
+    WriteFile(opt.out + "/example1.json",
+              DumpJson({{"status", ToString(r.status)}, {"conflict", conflict}}) + "\n");
     claim("Example 1: conventional QP infeasible at p1 = 0",
           std::string("status ") + ToString(r.status),
           r.status == FilterStatus::kInfeasible && r.conflict.size == 2);
@@ -526,9 +527,9 @@ int RunReproduce(const ReproduceOptions& opt) {
         return kExitRunFailed;
       }
       std::remove(path.c_str());  // The figures are in the JSON; the 301 map is kept above.
-      std::string json = "{\"scenario\":" + JsonString(ex) + ",\"filters\":[";
-      for (size_t k = 0; k < m.size(); ++k) json += (k ? "," : "") + MapJson(m[k]);
-      WriteFile(opt.out + "/" + ex + "_grid" + std::to_string(n) + ".json", json + "]}\n");
+      Json json = {{"scenario", ex}, {"filters", Json::array()}};
+      for (const MapSummary& x : m) json["filters"].push_back(MapJson(x));
+      WriteFile(opt.out + "/" + ex + "_grid" + std::to_string(n) + ".json", DumpJson(json) + "\n");
       for (const MapSummary& x : m) {
         md << "| " << ex << " | " << x.name << " | " << Fmt(x.spacing) << " | " << Fmt(x.lipschitz)
            << " | [" << Fmt(x.lipschitz_p[0], 3) << ", " << Fmt(x.lipschitz_p[1], 3) << "]-["
@@ -576,12 +577,13 @@ int RunReproduce(const ReproduceOptions& opt) {
       std::cerr << error << "\n";
       return kExitRunFailed;
     }
-    std::string json = "{\"scenario\":" + JsonString(sec) + ",\"runs\":[";
-    for (size_t k = 0; k < runs.size(); ++k) {
-      json += std::string(k ? "," : "") + "{\"name\":" + JsonString(runs[k].run_name) + "," +
-              MetricsJson(runs[k]) + "}";
+    Json json = {{"scenario", sec}, {"runs", Json::array()}};
+    for (const RunSummary& run : runs) {
+      Json& rj = json["runs"].emplace_back();
+      rj["name"] = run.run_name;
+      AddMetricsJson(run, &rj);
     }
-    WriteFile(opt.out + "/" + sec + ".json", json + "]}\n");
+    WriteFile(opt.out + "/" + sec + ".json", DumpJson(json) + "\n");
     md << "## "
        << (sec == "sec6b" ? "Sec. VI-B: one quadrotor, two obstacles"
                           : "Sec. VI-C: three quadrotors swapping")

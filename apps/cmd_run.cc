@@ -136,21 +136,23 @@ int RunRun(const RunOptions& opt) {
     return kExitRunFailed;
   }
   bool failed = false;
-  std::string json = "{\"scenario\":" + JsonString(s.name) +
-                     ",\"output\":" + JsonString(opt.output) + ",\"agents\":[";
-  for (size_t i = 0; i < s.agents.size(); ++i)
-    json += (i ? "," : "") + JsonString(s.agents[i].name);
-  json += "],\"runs\":[";
+  Json json;
+  json["scenario"] = s.name;
+  json["output"] = opt.output;
+  Json& agents = json["agents"] = Json::array();
+  for (const AgentSpec& a : s.agents) agents.push_back(a.name);
+  Json& runs_json = json["runs"] = Json::array();
   for (size_t k = 0; k < runs.size(); ++k) {
     const RunSummary& r = runs[k];
     failed = failed || r.status != RunStatus::kCompleted;
-    json += std::string(k ? "," : "") + "{\"name\":" + JsonString(r.run_name) +
-            ",\"filter_type\":" + JsonString(ToString(filters[k]->type)) + "," + MetricsJson(r) +
-            "}";
+    Json& rj = runs_json.emplace_back();
+    rj["name"] = r.run_name;
+    rj["filter_type"] = ToString(filters[k]->type);
+    AddMetricsJson(r, &rj);
     if (!opt.json) PrintText(s, r);
     if (r.status != RunStatus::kCompleted) std::cerr << r.run_name << ": " << r.message << "\n";
   }
-  if (opt.json) std::cout << json << "]}\n";
+  if (opt.json) std::cout << DumpJson(json) << "\n";
   return failed ? kExitRunFailed : kExitOk;
 }
 

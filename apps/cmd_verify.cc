@@ -7,6 +7,7 @@
 
 #include "commands.h"
 #include "common.h"
+#include "safeqp/ident/json.h"
 #include "safeqp/ident/model_file.h"
 #include "safeqp/ident/verify.h"
 
@@ -41,8 +42,9 @@ int RunVerify(const VerifyCmdOptions& opt) {
   vo.xi_fraction = opt.xi_fraction;
   const ident::VerifyReport r = ident::VerifyLinearModel(m.A, m.B, m.C, vo);
   if (opt.json) {
-    std::cout << "{\"model\":" << JsonString(opt.model) << ",\"name\":" << JsonString(m.name)
-              << ",\"verification\":" << ident::VerifyJson(r) << "}\n";
+    const Json j = {
+        {"model", opt.model}, {"name", m.name}, {"verification", ident::VerifyReportJson(r)}};
+    std::cout << DumpJson(j) << "\n";
   } else {
     std::cout << opt.model << (m.name.empty() ? "" : " (" + m.name + ")") << "\n"
               << ident::VerifyText(r, "  ");

@@ -1,5 +1,5 @@
 // Shared pieces of the safeqp subcommands: exit codes, scenario loading with
-// error reporting, naming of QP rows, a small JSON writer.
+// error reporting, naming of QP rows; JSON through safeqp/io/json.h.
 #ifndef SAFEQP_APPS_COMMON_H_
 #define SAFEQP_APPS_COMMON_H_
 
@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "safeqp/core/json.h"
 #include "safeqp/core/scenario.h"
+#include "safeqp/io/json.h"
 
 namespace safeqp::app {
 
@@ -43,9 +43,6 @@ std::string RowName(const SafetyFilter& filter, const std::vector<std::string>& 
 /// bin/../share/safeqp (the relative path of the install layout); for the
 /// executable of a build tree, the source tree it was built from.
 std::string DataDir();
-
-using safeqp::JsonNumber;
-using safeqp::JsonString;
 
 }  // namespace safeqp::app
 

@@ -13,7 +13,8 @@ add_library(safeqp::ident ALIAS safeqp_ident)
 set_target_properties(safeqp_ident PROPERTIES EXPORT_NAME ident POSITION_INDEPENDENT_CODE ON)
 install(TARGETS safeqp_ident EXPORT safeqpTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+# ident/json.h is a build-tree header (nlohmann-json stays out of the package).
 install(DIRECTORY safeqp/ident DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/safeqp
-  FILES_MATCHING PATTERN "*.h")
+  FILES_MATCHING PATTERN "*.h" PATTERN "json.h" EXCLUDE)
 install(DIRECTORY data/ DESTINATION ${SAFEQP_INSTALL_DATADIR}/identification/data
   PATTERN bad EXCLUDE)

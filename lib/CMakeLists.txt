@@ -6,7 +6,6 @@ add_library(safeqp_core
   safeqp/core/barrier.cc
   safeqp/core/command.cc
   safeqp/core/filter_map.cc
-  safeqp/core/json.cc
   safeqp/core/neighbor_culling.cc
   safeqp/core/positive_basis.cc
   safeqp/core/qp_solver.cc
@@ -32,6 +31,7 @@ add_library(safeqp_io
   safeqp/io/scenario_loader.cc
   safeqp/io/h5_reader.cc
   safeqp/io/h5_writer.cc
+  safeqp/io/json.cc
   safeqp/io/trace_writer.cc
   safeqp/io/map_writer.cc
   safeqp/io/run_plan.cc
@@ -45,6 +45,10 @@ add_library(safeqp_io
 target_include_directories(safeqp_io PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
   $<BUILD_INTERFACE:${HDF5_INCLUDE_DIRS}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(safeqp_io PUBLIC safeqp_core PRIVATE yaml-cpp ${HDF5_C_LIBRARIES})
+# nlohmann-json (header-only) for io/json.h, the one JSON path: public inside
+# the build tree (ident and apps include io/json.h), absent from the installed
+# package, which does not install io/json.h.
+target_link_libraries(safeqp_io PUBLIC $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
 
 # The installed package (find_package(safeqp)): safeqp::core, safeqp::io and,
 # with the identification module, safeqp::ident; headers under
@@ -58,7 +62,7 @@ set_target_properties(safeqp_io PROPERTIES EXPORT_NAME io POSITION_INDEPENDENT_C
 install(TARGETS safeqp_core safeqp_io EXPORT safeqpTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY safeqp/core safeqp/io DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/safeqp
-  FILES_MATCHING PATTERN "*.h")
+  FILES_MATCHING PATTERN "*.h" PATTERN "json.h" EXCLUDE)
 install(FILES ${CMAKE_BINARY_DIR}/generated/safeqp/core/version.h
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/safeqp/core)
 include(cmake/safeqp_package.cmake)

@@ -4,7 +4,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-packages=(g++ make cmake libeigen3-dev libceres-dev libyaml-cpp-dev libcli11-dev
+packages=(g++ make cmake libeigen3-dev libceres-dev libyaml-cpp-dev nlohmann-json3-dev libcli11-dev
           libhdf5-dev catch2 libbenchmark-dev python3-matplotlib python3-h5py
           python3-numpy python3-scipy python3-pil python3-yaml python3-pytest
           clang-format pybind11-dev python3-dev

@@ -6,13 +6,15 @@
 //   {"version":..,"scenario":..,"filters":[{"name":..,"agents":[{"agent":..,
 //    "status":..,"v_star":[..],"d":..}]}],"verify":{"model":..,"passes":..}}
 // ("verify": the installed Crazyflie model, with the identification module).
-#include <safeqp/core/json.h>
+// The JSON is the consumer's own (nlohmann-json): the package does not export
+// safeqp's JSON writer.
 #include <safeqp/core/safety_filter.h>
 #include <safeqp/core/version.h>
 #include <safeqp/io/scenario_loader.h>
 
 #include <iostream>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 #ifdef CONSUMER_WITH_IDENT
@@ -27,14 +29,17 @@ int main(int argc, char** argv) {
   for (const safeqp::LoadMessage& e : loaded.errors) std::cerr << e.ToString() << "\n";
   if (!loaded.ok()) return 2;
   const safeqp::Scenario& s = loaded.scenario;
-  std::cout << "{\"version\":" << safeqp::JsonString(safeqp::kVersion)
-            << ",\"scenario\":" << safeqp::JsonString(s.name) << ",\"filters\":[";
+  nlohmann::ordered_json out;
+  out["version"] = safeqp::kVersion;
+  out["scenario"] = s.name;
+  nlohmann::ordered_json& filters = out["filters"] = nlohmann::ordered_json::array();
   const int n = s.dimension;
-  for (std::size_t f = 0; f < s.filters.size(); ++f) {
-    const safeqp::FilterParams& fp = s.filters[f];
+  for (const safeqp::FilterParams& fp : s.filters) {
     const std::unique_ptr<safeqp::SafetyFilter> filter = safeqp::SafetyFilter::Create(fp, n);
     if (!filter) return 2;
-    std::cout << (f ? "," : "") << "{\"name\":" << safeqp::JsonString(fp.name) << ",\"agents\":[";
+    nlohmann::ordered_json& fj = filters.emplace_back();
+    fj["name"] = fp.name;
+    nlohmann::ordered_json& agents = fj["agents"] = nlohmann::ordered_json::array();
     for (std::size_t i = 0; i < s.agents.size(); ++i) {
       const safeqp::AgentSpec& agent = s.agents[i];
       const std::vector<double> nb = s.NeighborsOf(static_cast<int>(i));
@@ -45,15 +50,12 @@ int main(int argc, char** argv) {
       Eigen::VectorXd v_c(n);
       agent.command.Evaluate(0.0, agent.position.data(), v_c.data());
       filter->Evaluate(agent.position.data(), nb.data(), m, v_c.data(), &state, &ws, &r);
-      std::cout << (i ? "," : "") << "{\"agent\":" << safeqp::JsonString(agent.name)
-                << ",\"status\":" << safeqp::JsonString(safeqp::ToString(r.status))
-                << ",\"v_star\":[";
-      for (int a = 0; a < n; ++a) std::cout << (a ? "," : "") << safeqp::JsonNumber(r.v_star[a]);
-      std::cout << "],\"d\":" << safeqp::JsonNumber(r.d) << "}";
+      agents.push_back({{"agent", agent.name},
+                        {"status", safeqp::ToString(r.status)},
+                        {"v_star", std::vector<double>(r.v_star.data(), r.v_star.data() + n)},
+                        {"d", r.d}});
     }
-    std::cout << "]}";
   }
-  std::cout << "]";
 #ifdef CONSUMER_WITH_IDENT
   const std::string model = std::string(SAFEQP_DATA) + "/scenarios/models/crazyflie.yaml";
   safeqp::ident::LinearModelFile mf;
@@ -63,9 +65,8 @@ int main(int argc, char** argv) {
     return 2;
   }
   const safeqp::ident::VerifyReport v = safeqp::ident::VerifyLinearModel(mf.A, mf.B, mf.C);
-  std::cout << ",\"verify\":{\"model\":" << safeqp::JsonString(mf.name)
-            << ",\"passes\":" << (v.passes() ? "true" : "false") << "}";
+  out["verify"] = {{"model", mf.name}, {"passes", v.passes()}};
 #endif
-  std::cout << "}\n";
+  std::cout << out.dump() << "\n";
   return 0;
 }

@@ -66,6 +66,26 @@ run(${CMAKE_COMMAND} -S ${SOURCE_DIR}/tests/package -B ${WORK_DIR}/consumer
 run(${CMAKE_COMMAND} --build ${WORK_DIR}/consumer)
 # Installed scenarios (their actuation model files resolved in the installed tree).
 set(compared 0)
+# Compares the value at the JSON path ARGN of ${json} (safeqp qp) and ${consumer}:
+# numbers as doubles (EQUAL), the rest as text.
+macro(compare_field)
+  string(JSON want GET "${json}" ${ARGN})
+  string(JSON got GET "${consumer}" ${ARGN})
+  string(JSON want_type TYPE "${json}" ${ARGN})
+  set(same FALSE)
+  if(want_type STREQUAL "NUMBER")
+    if(want EQUAL got)
+      set(same TRUE)
+    endif()
+  elseif(want STREQUAL got)
+    set(same TRUE)
+  endif()
+  if(NOT same)
+    string(REPLACE ";" "." where "${ARGN}")
+    message(FATAL_ERROR "${scenario}: ${where}: consumer ${got}, safeqp qp ${want}")
+  endif()
+  math(EXPR compared "${compared} + 1")
+endmacro()
 foreach(scenario ${data}/scenarios/paper/sec6b.yaml ${data}/scenarios/more/circle8.yaml)
   run(${WORK_DIR}/consumer/safeqp_consumer ${scenario})
   set(consumer "${run_out}")
@@ -73,7 +93,8 @@ foreach(scenario ${data}/scenarios/paper/sec6b.yaml ${data}/scenarios/more/circl
   set(json "${run_out}")
 
   # The consumer's evaluations are qp's: every field compared after reading both
-  # texts with the same JSON reader (numbers as the same double).
+  # texts with the same JSON reader; numbers as doubles (EQUAL), since the
+  # consumer writes its JSON with nlohmann-json ("0.0" where safeqp writes "0").
   string(JSON nf LENGTH "${json}" filters)
   string(JSON nf_consumer LENGTH "${consumer}" filters)
   if(nf LESS 1 OR NOT nf EQUAL nf_consumer)
@@ -88,13 +109,13 @@ foreach(scenario ${data}/scenarios/paper/sec6b.yaml ${data}/scenarios/more/circl
     endif()
     math(EXPR na_last "${na} - 1")
     foreach(a RANGE ${na_last})
-      foreach(field agent status d v_star)
-        string(JSON want GET "${json}" filters ${f} agents ${a} ${field})
-        string(JSON got GET "${consumer}" filters ${f} agents ${a} ${field})
-        if(NOT want STREQUAL got)
-          message(FATAL_ERROR "${scenario}: filters[${f}].agents[${a}].${field}: consumer ${got}, safeqp qp ${want}")
-        endif()
-        math(EXPR compared "${compared} + 1")
+      foreach(field agent status d)
+        compare_field(filters ${f} agents ${a} ${field})
+      endforeach()
+      string(JSON nv LENGTH "${json}" filters ${f} agents ${a} v_star)
+      math(EXPR nv_last "${nv} - 1")
+      foreach(k RANGE ${nv_last})
+        compare_field(filters ${f} agents ${a} v_star ${k})
       endforeach()
     endforeach()
   endforeach()

@@ -376,34 +376,28 @@ void FitTable(const IdentifyReport& r, bool velocity, std::ostringstream& os) {
   }
 }
 
-std::string GroupJson(const GroupFit& g) {
-  std::ostringstream os;
-  auto chans = [&](const std::vector<ChannelStats>& v) {
+Json GroupJson(const GroupFit& g) {
+  auto chans = [](const std::vector<ChannelStats>& v) {
     std::vector<double> fit, rmse;
     for (const ChannelStats& c : v) fit.push_back(c.Fit()), rmse.push_back(c.Rmse());
-    return "{\"fit_percent\":" + JsonArray(fit) + ",\"rmse\":" + JsonArray(rmse) + "}";
+    return Json{{"fit_percent", fit}, {"rmse", rmse}};
   };
-  os << "{\"samples\":" << g.samples << ",\"output\":" << chans(g.output)
-     << ",\"velocity\":" << chans(g.velocity) << "}";
-  return os.str();
+  return {{"samples", g.samples}, {"output", chans(g.output)}, {"velocity", chans(g.velocity)}};
 }
 
-std::string EvalJson(const Evaluation& e, const Dataset& d) {
-  std::ostringstream os;
-  os << "{\"model\":" << JsonString(e.model_name);
+Json EvalJson(const Evaluation& e, const Dataset& d) {
+  Json j;
+  j["model"] = e.model_name;
   for (int set = 0; set < 2; ++set) {
-    os << ",\"" << (set ? "validation" : "estimation") << "\":{\"all\":" << GroupJson(e.set[set])
-       << ",\"records\":[";
-    bool first = true;
+    Json& sj = j[set ? "validation" : "estimation"];
+    sj["all"] = GroupJson(e.set[set]);
+    Json& records = sj["records"] = Json::array();
     for (const auto& [rec, g] : e.record[set]) {
-      os << (first ? "" : ",") << "{\"record\":" << JsonString(d.RecordName(rec))
-         << ",\"key\":" << JsonNumber(d.record_keys[rec]) << ",\"fit\":" << GroupJson(g) << "}";
-      first = false;
+      records.push_back(
+          {{"record", d.RecordName(rec)}, {"key", d.record_keys[rec]}, {"fit", GroupJson(g)}});
     }
-    os << "]}";
   }
-  os << "}";
-  return os.str();
+  return j;
 }
 
 }  // namespace
@@ -537,80 +531,87 @@ std::string IdentifyText(const IdentifyReport& r) {
 }
 
 std::string IdentifyJson(const IdentifyReport& r) {
-  std::ostringstream os;
   const Dataset& d = r.data;
   const OrderResult& b = r.best();
-  os << "{\"config\":" << JsonString(r.config.config_file)
-     << ",\"data\":{\"file\":" << JsonString(d.file)
-     << ",\"position\":" << (d.position ? "true" : "false")
-     << ",\"records\":" << d.record_keys.size() << ",\"median_step\":" << JsonNumber(d.median_step)
-     << ",\"estimation_segments\":" << d.Segments(false)
-     << ",\"estimation_samples\":" << d.Samples(false)
-     << ",\"validation_segments\":" << d.Segments(true)
-     << ",\"validation_samples\":" << d.Samples(true) << "},\"warnings\":[";
-  for (size_t i = 0; i < r.warnings.size(); ++i)
-    os << (i ? "," : "") << JsonString(r.warnings[i].ToString());
-  os << "],\"subspace\":{\"ok\":" << (r.subspace.ok ? "true" : "false")
-     << ",\"horizon\":" << r.subspace.horizon << ",\"singular_values\":"
-     << JsonArray(std::vector<double>(
-            r.subspace.singular_values.data(),
-            r.subspace.singular_values.data() + r.subspace.singular_values.size()))
-     << "},\"orders\":[";
-  for (size_t i = 0; i < r.orders.size(); ++i) {
-    const OrderResult& o = r.orders[i];
-    os << (i ? "," : "") << "{\"order\":" << o.order << ",\"axis\":" << o.axis
-       << ",\"delay\":" << o.delay << ",\"ok\":" << (o.ok ? "true" : "false");
+  Json j;
+  j["config"] = r.config.config_file;
+  j["data"] = {{"file", d.file},
+               {"position", d.position},
+               {"records", d.record_keys.size()},
+               {"median_step", d.median_step},
+               {"estimation_segments", d.Segments(false)},
+               {"estimation_samples", d.Samples(false)},
+               {"validation_segments", d.Segments(true)},
+               {"validation_samples", d.Samples(true)}};
+  Json& warnings = j["warnings"] = Json::array();
+  for (const LoadMessage& w : r.warnings) warnings.push_back(w.ToString());
+  const Eigen::VectorXd& sv = r.subspace.singular_values;
+  j["subspace"] = {{"ok", r.subspace.ok},
+                   {"horizon", r.subspace.horizon},
+                   {"singular_values", std::vector<double>(sv.data(), sv.data() + sv.size())}};
+  Json& orders = j["orders"] = Json::array();
+  for (const OrderResult& o : r.orders) {
+    Json& oj = orders.emplace_back();
+    oj["order"] = o.order;
+    oj["axis"] = o.axis;
+    oj["delay"] = o.delay;
+    oj["ok"] = o.ok;
     if (o.ok) {
-      os << ",\"estimation_fit\":" << JsonNumber(o.est_fit)
-         << ",\"validation_fit\":" << JsonNumber(o.val_fit) << ",\"bic\":" << JsonNumber(o.bic)
-         << ",\"aic\":" << JsonNumber(o.aic) << ",\"iterations\":" << o.fit.iterations
-         << ",\"converged\":" << (o.fit.converged ? "true" : "false")
-         << ",\"status\":" << JsonString(ToString(o.fit.status))
-         << ",\"final_cost\":" << JsonNumber(o.fit.final_cost) << ",\"starts\":" << o.fit.starts
-         << ",\"init\":" << JsonString(o.fit.init_method)
-         << ",\"seconds\":" << JsonNumber(o.fit.seconds);
+      oj["estimation_fit"] = o.est_fit;
+      oj["validation_fit"] = o.val_fit;
+      oj["bic"] = o.bic;
+      oj["aic"] = o.aic;
+      oj["iterations"] = o.fit.iterations;
+      oj["converged"] = o.fit.converged;
+      oj["status"] = ToString(o.fit.status);
+      oj["final_cost"] = o.fit.final_cost;
+      oj["starts"] = o.fit.starts;
+      oj["init"] = o.fit.init_method;
+      oj["seconds"] = o.fit.seconds;
     } else {
-      os << ",\"why\":" << JsonString(o.why);
+      oj["why"] = o.why;
     }
-    os << "}";
   }
   const bool at_top = r.config.model.order_max > r.config.model.order_min &&
                       std::any_of(r.chosen.begin(), r.chosen.end(), [&](int i) {
                         return r.orders[i].order == r.config.model.order_max;
                       });
-  os << "],\"selected_order\":" << b.order
-     << ",\"selected_largest_offered\":" << (at_top ? "true" : "false") << ",\"structure\":"
-     << JsonString(r.config.model.structure == ModelConfig::Structure::kDiagonal ? "diagonal"
-                                                                                 : "coupled")
-     << ",\"selection\":" << JsonString(SelectionName(r.config.model.selection))
-     << ",\"model\":{\"name\":" << JsonString(r.config.model.name)
-     << ",\"A\":" << JsonMatrix(r.A_out) << ",\"B\":" << JsonMatrix(r.B_out)
-     << ",\"C\":" << JsonMatrix(r.C_out)
-     << ",\"delay_samples\":" << JsonArray(std::vector<double>(r.delay.begin(), r.delay.end()))
-     << ",\"delay_seconds\":" << JsonArray(r.delay_seconds)
-     << ",\"delay_states\":" << r.A_out.rows() - b.fit.A.rows()
-     << (r.D_out.size() > 0 ? ",\"D\":" + JsonMatrix(r.D_out) : std::string())
-     << ",\"unit_dc_gain\":" << (r.config.model.unit_dc_gain ? "true" : "false")
-     << ",\"init\":" << JsonString(b.fit.init_method)
-     << "},\"ceres\":{\"brief\":" << JsonString(b.fit.ceres_brief)
-     << ",\"termination\":" << JsonString(b.fit.termination)
-     << ",\"status\":" << JsonString(ToString(b.fit.status))
-     << ",\"converged\":" << (b.fit.converged ? "true" : "false")
-     << ",\"iterations\":" << b.fit.iterations
-     << ",\"initial_cost\":" << JsonNumber(b.fit.initial_cost)
-     << ",\"final_cost\":" << JsonNumber(b.fit.final_cost) << ",\"residuals\":" << b.fit.residuals
-     << ",\"free_parameters\":" << b.fit.free_parameters << "},\"fit\":[" << EvalJson(b.eval, d);
-  for (const Comparison& c : r.compared) os << "," << EvalJson(c.eval, d);
-  os << "],\"verification\":" << (r.verified ? VerifyJson(r.verify) : std::string("null"))
-     << ",\"compared\":[";
-  for (size_t i = 0; i < r.compared.size(); ++i) {
-    os << (i ? "," : "") << "{\"name\":" << JsonString(r.compared[i].name)
-       << ",\"file\":" << JsonString(r.compared[i].file)
-       << ",\"verification\":" << VerifyJson(r.compared[i].verify) << "}";
+  j["selected_order"] = b.order;
+  j["selected_largest_offered"] = at_top;
+  j["structure"] =
+      r.config.model.structure == ModelConfig::Structure::kDiagonal ? "diagonal" : "coupled";
+  j["selection"] = SelectionName(r.config.model.selection);
+  Json& model = j["model"];
+  model["name"] = r.config.model.name;
+  model["A"] = JsonMatrix(r.A_out);
+  model["B"] = JsonMatrix(r.B_out);
+  model["C"] = JsonMatrix(r.C_out);
+  model["delay_samples"] = r.delay;
+  model["delay_seconds"] = r.delay_seconds;
+  model["delay_states"] = r.A_out.rows() - b.fit.A.rows();
+  if (r.D_out.size() > 0) model["D"] = JsonMatrix(r.D_out);
+  model["unit_dc_gain"] = r.config.model.unit_dc_gain;
+  model["init"] = b.fit.init_method;
+  j["ceres"] = {{"brief", b.fit.ceres_brief},
+                {"termination", b.fit.termination},
+                {"status", ToString(b.fit.status)},
+                {"converged", b.fit.converged},
+                {"iterations", b.fit.iterations},
+                {"initial_cost", b.fit.initial_cost},
+                {"final_cost", b.fit.final_cost},
+                {"residuals", b.fit.residuals},
+                {"free_parameters", b.fit.free_parameters}};
+  Json& fit = j["fit"] = Json::array({EvalJson(b.eval, d)});
+  for (const Comparison& c : r.compared) fit.push_back(EvalJson(c.eval, d));
+  j["verification"] = r.verified ? VerifyReportJson(r.verify) : Json(nullptr);
+  Json& compared = j["compared"] = Json::array();
+  for (const Comparison& c : r.compared) {
+    compared.push_back(
+        {{"name", c.name}, {"file", c.file}, {"verification", VerifyReportJson(c.verify)}});
   }
-  os << "],\"seconds\":" << JsonNumber(r.seconds_total)
-     << ",\"seconds_load\":" << JsonNumber(r.seconds_load) << "}";
-  return os.str();
+  j["seconds"] = r.seconds_total;
+  j["seconds_load"] = r.seconds_load;
+  return DumpJson(j);
 }
 
 bool WriteIdentifyH5(const std::string& path, const IdentifyReport& r, std::string* error) {

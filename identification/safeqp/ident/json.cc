@@ -2,20 +2,13 @@
 
 namespace safeqp::ident {
 
-std::string JsonArray(const std::vector<double>& v) {
-  std::string s = "[";
-  for (size_t i = 0; i < v.size(); ++i) s += (i ? "," : "") + JsonNumber(v[i]);
-  return s + "]";
-}
-
-std::string JsonMatrix(const Eigen::MatrixXd& m) {
-  std::string s = "[";
-  for (int r = 0; r < m.rows(); ++r) {
-    s += r ? ",[" : "[";
-    for (int c = 0; c < m.cols(); ++c) s += (c ? "," : "") + JsonNumber(m(r, c));
-    s += "]";
+Json JsonMatrix(const Eigen::MatrixXd& m) {
+  Json rows = Json::array();
+  for (Eigen::Index r = 0; r < m.rows(); ++r) {
+    Json& row = rows.emplace_back(Json::array());
+    for (Eigen::Index c = 0; c < m.cols(); ++c) row.push_back(m(r, c));
   }
-  return s + "]";
+  return rows;
 }
 
 }  // namespace safeqp::ident

@@ -1,20 +1,21 @@
-// JSON helpers of the identification module: arrays and matrices on top of
-// the project's number and string formatting (core/json.h). Thread-safe.
+// JSON values of the identification module's reports, on the project's one
+// JSON path (io/json.h). Build-tree header, not installed: the public headers
+// give the reports as JSON text (VerifyJson, IdentifyJson, ReplayJson).
 #ifndef SAFEQP_IDENT_JSON_H_
 #define SAFEQP_IDENT_JSON_H_
 
 #include <Eigen/Core>
-#include <string>
-#include <vector>
 
-#include "safeqp/core/json.h"
+#include "safeqp/io/json.h"
 
 namespace safeqp::ident {
 
-/// [a, b, ...] with safeqp::JsonNumber elements.
-std::string JsonArray(const std::vector<double>& v);
-/// Matrix as a list of rows.
-std::string JsonMatrix(const Eigen::MatrixXd& m);
+struct VerifyReport;
+
+/// A matrix as a list of rows.
+Json JsonMatrix(const Eigen::MatrixXd& m);
+/// The object VerifyJson writes.
+Json VerifyReportJson(const VerifyReport& r);
 
 }  // namespace safeqp::ident
 

@@ -698,17 +698,22 @@ std::string PeakList(const PhaseLog& log, const std::vector<Peak>& v) {
   return o.str();
 }
 
-std::string JsonPeaks(const std::vector<Peak>& v) {
-  std::string s = "[";
-  for (size_t i = 0; i < v.size(); ++i) {
-    s += (i ? "," : "") + std::string("{\"value\":") + JsonNumber(v[i].value) +
-         ",\"time\":" + JsonNumber(v[i].time) + "}";
-  }
-  return s + "]";
+Json PeakJson(const Peak& p) { return {{"value", p.value}, {"time", p.time}}; }
+
+Json PeaksJson(const std::vector<Peak>& v) {
+  Json j = Json::array();
+  for (const Peak& p : v) j.push_back(PeakJson(p));
+  return j;
 }
 
-std::string JsonPeak(const Peak& p) {
-  return "{\"value\":" + JsonNumber(p.value) + ",\"time\":" + JsonNumber(p.time) + "}";
+Json ClosedLoopJson(const ClosedLoop& c) {
+  return {{"rms", c.rms},
+          {"max", c.max},
+          {"agent_rms", c.agent_rms},
+          {"agent_max", c.agent_max},
+          {"min_distance", PeakJson(c.min_distance)},
+          {"braking_samples", c.braking_samples},
+          {"vstar_jump", PeaksJson(c.vstar_jump)}};
 }
 
 const char* RateName(ReplayConfig::Rate r) {
@@ -815,71 +820,68 @@ std::string ReplayText(const ReplayConfig& c, const std::vector<PhaseReplay>& ph
 }
 
 std::string ReplayJson(const ReplayConfig& c, const std::vector<PhaseReplay>& phases) {
-  std::ostringstream o;
-  o << "{\"log\":" << JsonString(c.log_file) << ",\"agents\":" << c.agents
-    << ",\"gain\":" << JsonNumber(c.gain)
-    << ",\"reference_rate\":" << JsonString(RateName(c.reference_rate))
-    << ",\"error_limit\":" << JsonNumber(c.error_limit) << ",\"phases\":[";
-  for (size_t q = 0; q < phases.size(); ++q) {
-    const PhaseReplay& ph = phases[q];
+  Json j;
+  j["log"] = c.log_file;
+  j["agents"] = c.agents;
+  j["gain"] = c.gain;
+  j["reference_rate"] = RateName(c.reference_rate);
+  j["error_limit"] = c.error_limit;
+  Json& phases_json = j["phases"] = Json::array();
+  for (const PhaseReplay& ph : phases) {
     const PhaseLog& log = *ph.log;
     const FilterCheck& f = ph.check;
-    o << (q ? "," : "") << "{\"name\":" << JsonString(log.spec.name)
-      << ",\"value\":" << JsonNumber(log.spec.value)
-      << ",\"filter\":" << JsonString(ToString(log.spec.filter)) << ",\"D\":" << JsonNumber(c.D)
-      << ",\"D_s\":" << JsonNumber(log.D_s) << ",\"alpha_V\":" << JsonNumber(log.alpha_V)
-      << ",\"samples\":" << log.samples() << ",\"segments\":" << log.segments()
-      << ",\"t_start\":" << JsonNumber(log.t.front()) << ",\"t_end\":" << JsonNumber(log.t.back())
-      << ",\"min_distance_measured\":" << JsonPeak(ph.min_distance_measured)
-      << ",\"vstar_jump_logged\":" << JsonPeaks(ph.vstar_jump_logged)
-      << ",\"command_check\":{\"rms\":" << JsonNumber(ph.command_rms)
-      << ",\"max\":" << JsonNumber(ph.command_max)
-      << "},\"filter_check\":{\"rms\":" << JsonNumber(f.rms) << ",\"max\":" << JsonNumber(f.max)
-      << ",\"max_time\":" << JsonNumber(f.max_time) << ",\"max_agent\":" << f.max_agent
-      << ",\"agree_fraction\":" << JsonNumber(f.agree_fraction)
-      << ",\"tolerance\":" << JsonNumber(c.agree_tolerance)
-      << ",\"logged_rms\":" << JsonNumber(f.logged_rms) << ",\"active_logged\":" << f.active_logged
-      << ",\"active_recomputed\":" << f.active_recomputed << ",\"active_both\":" << f.active_both
-      << ",\"count\":" << f.count << ",\"vstar_jump\":" << JsonPeaks(f.vstar_jump) << "}";
+    Json& pj = phases_json.emplace_back();
+    pj["name"] = log.spec.name;
+    pj["value"] = log.spec.value;
+    pj["filter"] = ToString(log.spec.filter);
+    pj["D"] = c.D;
+    pj["D_s"] = log.D_s;
+    pj["alpha_V"] = log.alpha_V;
+    pj["samples"] = log.samples();
+    pj["segments"] = log.segments();
+    pj["t_start"] = log.t.front();
+    pj["t_end"] = log.t.back();
+    pj["min_distance_measured"] = PeakJson(ph.min_distance_measured);
+    pj["vstar_jump_logged"] = PeaksJson(ph.vstar_jump_logged);
+    pj["command_check"] = {{"rms", ph.command_rms}, {"max", ph.command_max}};
+    pj["filter_check"] = {{"rms", f.rms},
+                          {"max", f.max},
+                          {"max_time", f.max_time},
+                          {"max_agent", f.max_agent},
+                          {"agree_fraction", f.agree_fraction},
+                          {"tolerance", c.agree_tolerance},
+                          {"logged_rms", f.logged_rms},
+                          {"active_logged", f.active_logged},
+                          {"active_recomputed", f.active_recomputed},
+                          {"active_both", f.active_both},
+                          {"count", f.count},
+                          {"vstar_jump", PeaksJson(f.vstar_jump)}};
     if (!ph.search.rms.empty()) {
-      o << ",\"search\":{\"D_s\":" << JsonArray(ph.search.D_s)
-        << ",\"alpha_V\":" << JsonArray(ph.search.alpha_V)
-        << ",\"rms\":" << JsonArray(ph.search.rms)
-        << ",\"best_D_s\":" << JsonNumber(ph.search.best_D_s)
-        << ",\"best_alpha_V\":" << JsonNumber(ph.search.best_alpha_V)
-        << ",\"best_rms\":" << JsonNumber(ph.search.best_rms)
-        << ",\"best_agree_fraction\":" << JsonNumber(ph.search.best_agree_fraction) << "}";
+      pj["search"] = {{"D_s", ph.search.D_s},
+                      {"alpha_V", ph.search.alpha_V},
+                      {"rms", ph.search.rms},
+                      {"best_D_s", ph.search.best_D_s},
+                      {"best_alpha_V", ph.search.best_alpha_V},
+                      {"best_rms", ph.search.best_rms},
+                      {"best_agree_fraction", ph.search.best_agree_fraction}};
     }
-    o << ",\"models\":[";
-    for (size_t m = 0; m < ph.models.size(); ++m) {
-      const ModelReplay& mr = ph.models[m];
-      o << (m ? "," : "") << "{\"name\":" << JsonString(mr.name)
-        << ",\"source\":" << JsonString(mr.source)
-        << ",\"closed_loop\":{\"rms\":" << JsonNumber(mr.closed.rms)
-        << ",\"max\":" << JsonNumber(mr.closed.max)
-        << ",\"agent_rms\":" << JsonArray(mr.closed.agent_rms)
-        << ",\"agent_max\":" << JsonArray(mr.closed.agent_max)
-        << ",\"min_distance\":" << JsonPeak(mr.closed.min_distance)
-        << ",\"braking_samples\":" << mr.closed.braking_samples
-        << ",\"vstar_jump\":" << JsonPeaks(mr.closed.vstar_jump) << "}";
+    Json& models = pj["models"] = Json::array();
+    for (const ModelReplay& mr : ph.models) {
+      Json& mj = models.emplace_back();
+      mj["name"] = mr.name;
+      mj["source"] = mr.source;
+      mj["closed_loop"] = ClosedLoopJson(mr.closed);
       if (mr.has_matched) {
-        o << ",\"closed_loop_matched\":{\"D_s\":" << JsonNumber(ph.search.best_D_s)
-          << ",\"alpha_V\":" << JsonNumber(ph.search.best_alpha_V)
-          << ",\"rms\":" << JsonNumber(mr.matched.rms) << ",\"max\":" << JsonNumber(mr.matched.max)
-          << ",\"agent_rms\":" << JsonArray(mr.matched.agent_rms)
-          << ",\"agent_max\":" << JsonArray(mr.matched.agent_max)
-          << ",\"min_distance\":" << JsonPeak(mr.matched.min_distance)
-          << ",\"braking_samples\":" << mr.matched.braking_samples
-          << ",\"vstar_jump\":" << JsonPeaks(mr.matched.vstar_jump) << "}";
+        Json matched = {{"D_s", ph.search.best_D_s}, {"alpha_V", ph.search.best_alpha_V}};
+        matched.update(ClosedLoopJson(mr.matched));
+        mj["closed_loop_matched"] = matched;
       }
-      o << ",\"open_loop\":{\"fit\":" << JsonArray(mr.open.fit)
-        << ",\"agent_fit\":" << JsonArray(mr.open.agent_fit)
-        << ",\"position_rms\":" << JsonNumber(mr.open.position_rms) << "}}";
+      mj["open_loop"] = {{"fit", mr.open.fit},
+                         {"agent_fit", mr.open.agent_fit},
+                         {"position_rms", mr.open.position_rms}};
     }
-    o << "]}";
   }
-  o << "]}";
-  return o.str();
+  return DumpJson(j);
 }
 
 bool WriteReplayH5(const std::string& path, const ReplayConfig& c,

@@ -120,22 +120,25 @@ std::string Fmt(double v, int prec = 4) {
   return buf;
 }
 
-std::string BoundJson(const LyapunovBound& b) {
-  std::ostringstream os;
-  os << "{\"method\":" << JsonString(b.method) << ",\"valid\":" << (b.valid ? "true" : "false");
-  if (!b.valid) os << ",\"why_invalid\":" << JsonString(b.why_invalid);
-  os << ",\"lambda_min_Q\":" << JsonNumber(b.lambda_min_Q)
-     << ",\"lambda_min_P\":" << JsonNumber(b.lambda_min_P)
-     << ",\"lambda_max_P\":" << JsonNumber(b.lambda_max_P)
-     << ",\"norm_BtP\":" << JsonNumber(b.norm_BtP) << ",\"norm_Cz\":" << JsonNumber(b.norm_Cz);
+Json BoundJson(const LyapunovBound& b) {
+  Json j;
+  j["method"] = b.method;
+  j["valid"] = b.valid;
+  if (!b.valid) j["why_invalid"] = b.why_invalid;
+  j["lambda_min_Q"] = b.lambda_min_Q;
+  j["lambda_min_P"] = b.lambda_min_P;
+  j["lambda_max_P"] = b.lambda_max_P;
+  j["norm_BtP"] = b.norm_BtP;
+  j["norm_Cz"] = b.norm_Cz;
   if (b.valid) {
-    os << ",\"xi\":" << JsonNumber(b.xi) << ",\"gain\":" << JsonNumber(b.gain)
-       << ",\"gain_xi0\":" << JsonNumber(b.gain_xi0)
-       << ",\"transient_c\":" << JsonNumber(b.transient_c)
-       << ",\"transient_rate\":" << JsonNumber(b.transient_rate);
+    j["xi"] = b.xi;
+    j["gain"] = b.gain;
+    j["gain_xi0"] = b.gain_xi0;
+    j["transient_c"] = b.transient_c;
+    j["transient_rate"] = b.transient_rate;
   }
-  os << ",\"P\":" << JsonMatrix(b.P) << "}";
-  return os.str();
+  j["P"] = JsonMatrix(b.P);
+  return j;
 }
 
 void BoundText(const LyapunovBound& b, const std::string& ind, std::ostringstream& os) {
@@ -506,36 +509,39 @@ std::string VerifyText(const VerifyReport& r, const std::string& ind) {
   return os.str();
 }
 
-std::string VerifyJson(const VerifyReport& r) {
-  std::ostringstream os;
-  os << "{\"states\":" << r.states << ",\"inputs\":" << r.inputs << ",\"outputs\":" << r.outputs
-     << ",\"hurwitz\":" << (r.hurwitz ? "true" : "false")
-     << ",\"stability_margin\":" << JsonNumber(r.stability_margin) << ",\"poles\":[";
-  for (size_t i = 0; i < r.poles.size(); ++i) {
-    const Pole& p = r.poles[i];
-    os << (i ? "," : "") << "{\"re\":" << JsonNumber(p.re) << ",\"im\":" << JsonNumber(p.im)
-       << ",\"natural_frequency\":" << JsonNumber(p.natural_frequency)
-       << ",\"damping\":" << JsonNumber(p.damping) << "}";
+Json VerifyReportJson(const VerifyReport& r) {
+  Json j;
+  j["states"] = r.states;
+  j["inputs"] = r.inputs;
+  j["outputs"] = r.outputs;
+  j["hurwitz"] = r.hurwitz;
+  j["stability_margin"] = r.stability_margin;
+  Json& poles = j["poles"] = Json::array();
+  for (const Pole& p : r.poles) {
+    poles.push_back({{"re", p.re},
+                     {"im", p.im},
+                     {"natural_frequency", p.natural_frequency},
+                     {"damping", p.damping}});
   }
-  os << "],\"dc_residual\":" << JsonNumber(r.dc_residual)
-     << ",\"dc_tolerance\":" << JsonNumber(r.dc_tolerance)
-     << ",\"dc_ok\":" << (r.dc_ok ? "true" : "false")
-     << ",\"assumption1\":" << (r.passes() ? "true" : "false");
+  j["dc_residual"] = r.dc_residual;
+  j["dc_tolerance"] = r.dc_tolerance;
+  j["dc_ok"] = r.dc_ok;
+  j["assumption1"] = r.passes();
   if (r.hurwitz) {
-    os << ",\"ios_bound\":" << BoundJson(r.headline())
-       << ",\"ios_bound_paper\":" << BoundJson(r.paper)
-       << ",\"ios_bound_lyapunov\":" << BoundJson(r.lyapunov)
-       << ",\"peak_to_peak\":{\"value\":" << JsonNumber(r.peak_to_peak.value)
-       << ",\"error_estimate\":" << JsonNumber(r.peak_to_peak.error_estimate)
-       << ",\"horizon\":" << JsonNumber(r.peak_to_peak.horizon)
-       << ",\"evaluations\":" << r.peak_to_peak.evaluations
-       << ",\"converged\":" << (r.peak_to_peak.converged ? "true" : "false") << "}"
-       << ",\"hinf\":{\"value\":" << JsonNumber(r.hinf.value)
-       << ",\"frequency\":" << JsonNumber(r.hinf.frequency)
-       << ",\"certified\":" << (r.hinf.certified ? "true" : "false") << "}";
+    j["ios_bound"] = BoundJson(r.headline());
+    j["ios_bound_paper"] = BoundJson(r.paper);
+    j["ios_bound_lyapunov"] = BoundJson(r.lyapunov);
+    j["peak_to_peak"] = {{"value", r.peak_to_peak.value},
+                         {"error_estimate", r.peak_to_peak.error_estimate},
+                         {"horizon", r.peak_to_peak.horizon},
+                         {"evaluations", r.peak_to_peak.evaluations},
+                         {"converged", r.peak_to_peak.converged}};
+    j["hinf"] = {
+        {"value", r.hinf.value}, {"frequency", r.hinf.frequency}, {"certified", r.hinf.certified}};
   }
-  os << "}";
-  return os.str();
+  return j;
 }
+
+std::string VerifyJson(const VerifyReport& r) { return DumpJson(VerifyReportJson(r)); }
 
 }  // namespace safeqp::ident

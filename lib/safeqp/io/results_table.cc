@@ -11,11 +11,12 @@
 #include <fstream>
 #include <limits>
 #include <map>
+#include <optional>
 #include <sstream>
 
-#include "safeqp/core/json.h"
 #include "safeqp/core/version.h"
 #include "safeqp/io/h5_writer.h"
+#include "safeqp/io/json.h"
 #include "safeqp/io/units.h"
 #include "safeqp/io/yaml_guard.h"
 
@@ -53,19 +54,6 @@ class RecordVisitor final : public MetricVisitor {
   RunRecord* r_;
 };
 
-std::string StringList(const std::vector<std::string>& v) {
-  std::string s = "[";
-  for (size_t i = 0; i < v.size(); ++i) s += (i ? "," : "") + JsonString(v[i]);
-  return s + "]";
-}
-
-double ToDouble(const YAML::Node& n) {
-  if (!n || n.IsNull() || !n.IsScalar()) return kNaN;
-  const std::string& s = n.Scalar();
-  if (s == "null") return kNaN;
-  return std::strtod(s.c_str(), nullptr);
-}
-
 }  // namespace
 
 void FillMetrics(const RunSummary& s, RunRecord* r) {
@@ -74,37 +62,35 @@ void FillMetrics(const RunSummary& s, RunRecord* r) {
 }
 
 std::string HeaderLine(const SweepHeader& h) {
-  return "{\"safeqp_sweep\":1,\"fingerprint\":" + JsonString(h.fingerprint) +
-         ",\"shard\":" + JsonString(std::to_string(h.shard_k) + "/" + std::to_string(h.shard_n)) +
-         ",\"runs\":" + std::to_string(h.runs_total) + ",\"filters\":" + StringList(h.filters) +
-         ",\"parameters\":" + StringList(h.parameters) +
-         ",\"sweep_text\":" + JsonString(h.sweep_text) +
-         ",\"base_text\":" + JsonString(h.base_text) + ",\"base_sets\":" + StringList(h.base_sets) +
-         "}";
+  Json j;
+  j["safeqp_sweep"] = 1;
+  j["fingerprint"] = h.fingerprint;
+  j["shard"] = std::to_string(h.shard_k) + "/" + std::to_string(h.shard_n);
+  j["runs"] = h.runs_total;
+  j["filters"] = h.filters;
+  j["parameters"] = h.parameters;
+  j["sweep_text"] = h.sweep_text;
+  j["base_text"] = h.base_text;
+  j["base_sets"] = h.base_sets;
+  return DumpJson(j);
 }
 
 std::string RecordLine(const RunRecord& r) {
-  std::string s = "{\"run\":" + std::to_string(r.run) + ",\"point\":" + std::to_string(r.point) +
-                  ",\"filter\":" + std::to_string(r.filter) +
-                  ",\"seed\":" + std::to_string(r.seed) + ",\"params\":" + StringList(r.params) +
-                  ",\"status\":" + JsonString(ToString(r.status)) +
-                  ",\"message\":" + JsonString(r.message) + ",\"numbers\":{";
-  for (size_t i = 0; i < r.numbers.size(); ++i) {
-    s += (i ? "," : "") + JsonString(r.numbers[i].first) + ":" + JsonNumber(r.numbers[i].second);
-  }
-  s += "},\"texts\":{";
-  for (size_t i = 0; i < r.texts.size(); ++i) {
-    s += (i ? "," : "") + JsonString(r.texts[i].first) + ":" + JsonString(r.texts[i].second);
-  }
-  s += "},\"arrays\":{";
-  for (size_t i = 0; i < r.arrays.size(); ++i) {
-    s += (i ? "," : "") + JsonString(r.arrays[i].first) + ":[";
-    for (size_t k = 0; k < r.arrays[i].second.size(); ++k) {
-      s += (k ? "," : "") + JsonNumber(r.arrays[i].second[k]);
-    }
-    s += "]";
-  }
-  return s + "}}";
+  Json j;
+  j["run"] = r.run;
+  j["point"] = r.point;
+  j["filter"] = r.filter;
+  j["seed"] = r.seed;
+  j["params"] = r.params;
+  j["status"] = ToString(r.status);
+  j["message"] = r.message;
+  Json& numbers = j["numbers"] = Json::object();
+  for (const auto& [name, value] : r.numbers) numbers[name] = value;
+  Json& texts = j["texts"] = Json::object();
+  for (const auto& [name, value] : r.texts) texts[name] = value;
+  Json& arrays = j["arrays"] = Json::object();
+  for (const auto& [name, value] : r.arrays) arrays[name] = value;
+  return DumpJson(j);
 }
 
 bool ParseJournal(const std::string& text, SweepHeader* h, std::vector<RunRecord>* records,
@@ -116,56 +102,56 @@ bool ParseJournal(const std::string& text, SweepHeader* h, std::vector<RunRecord
   while (pos < text.size()) {
     const std::size_t nl = text.find('\n', pos);
     if (nl == std::string::npos) break;  // A torn last line (no newline yet).
-    const std::string line = text.substr(pos, nl - pos);
-    // Through the guard: a damaged line must end the parse, never hang it.
-    const YAML::Node n = ParseYaml(line).root;
-    if (!n.IsMap()) break;
+    // A line that is no JSON object, or lacks a field, ends the parse.
+    const std::optional<Json> line = ParseJson(text.substr(pos, nl - pos));
+    if (!line || !line->is_object()) break;
+    const Json& n = *line;
     try {
       if (!have_header) {
-        if (!n["safeqp_sweep"]) {
+        if (!n.contains("safeqp_sweep")) {
           *error = "not a safeqp sweep journal (no header line)";
           return false;
         }
-        h->fingerprint = n["fingerprint"].as<std::string>();
-        const std::string shard = n["shard"].as<std::string>();
+        h->fingerprint = n.at("fingerprint").get<std::string>();
+        const std::string shard = n.at("shard").get<std::string>();
         std::sscanf(shard.c_str(), "%d/%d", &h->shard_k, &h->shard_n);
-        h->runs_total = n["runs"].as<long>();
-        h->filters = n["filters"].as<std::vector<std::string>>();
-        h->parameters = n["parameters"].as<std::vector<std::string>>();
-        h->sweep_text = n["sweep_text"].as<std::string>();
-        h->base_text = n["base_text"].as<std::string>();
-        if (n["base_sets"]) h->base_sets = n["base_sets"].as<std::vector<std::string>>();
+        h->runs_total = n.at("runs").get<long>();
+        h->filters = n.at("filters").get<std::vector<std::string>>();
+        h->parameters = n.at("parameters").get<std::vector<std::string>>();
+        h->sweep_text = n.at("sweep_text").get<std::string>();
+        h->base_text = n.at("base_text").get<std::string>();
+        if (n.contains("base_sets")) {
+          h->base_sets = n.at("base_sets").get<std::vector<std::string>>();
+        }
         have_header = true;
       } else {
         RunRecord r;
-        r.run = n["run"].as<long>();
-        r.point = n["point"].as<long>();
-        r.filter = n["filter"].as<int>();
-        r.seed = n["seed"].as<std::uint64_t>();
-        r.params = n["params"].as<std::vector<std::string>>();
+        r.run = n.at("run").get<long>();
+        r.point = n.at("point").get<long>();
+        r.filter = n.at("filter").get<int>();
+        r.seed = n.at("seed").get<std::uint64_t>();
+        r.params = n.at("params").get<std::vector<std::string>>();
         // A status this version does not know ends the parse like a damaged line.
-        if (!StringToEnum(RunStatusNames(), n["status"].as<std::string>(), &r.status)) break;
-        r.message = n["message"].as<std::string>();
-        // Named nodes: iterators and range-for over a temporary node (n["..."],
-        // it->second) would outlive it.
-        const YAML::Node numbers = n["numbers"], texts = n["texts"], arrays = n["arrays"];
-        for (auto it = numbers.begin(); it != numbers.end(); ++it) {
-          const YAML::Node key = it->first, value = it->second;
-          r.numbers.emplace_back(key.as<std::string>(), ToDouble(value));
+        if (!StringToEnum(RunStatusNames(), n.at("status").get<std::string>(), &r.status)) break;
+        r.message = n.at("message").get<std::string>();
+        // Absent maps are empty (as the YAML-based reader of earlier versions took them).
+        const Json none = Json::object();
+        const Json& numbers = n.contains("numbers") ? n.at("numbers") : none;
+        const Json& texts = n.contains("texts") ? n.at("texts") : none;
+        const Json& arrays = n.contains("arrays") ? n.at("arrays") : none;
+        for (const auto& [key, value] : numbers.items())
+          r.numbers.emplace_back(key, JsonDouble(value));
+        for (const auto& [key, value] : texts.items()) {
+          r.texts.emplace_back(key, value.get<std::string>());
         }
-        for (auto it = texts.begin(); it != texts.end(); ++it) {
-          const YAML::Node key = it->first, value = it->second;
-          r.texts.emplace_back(key.as<std::string>(), value.as<std::string>());
-        }
-        for (auto it = arrays.begin(); it != arrays.end(); ++it) {
-          const YAML::Node key = it->first, values = it->second;
+        for (const auto& [key, values] : arrays.items()) {
           std::vector<double> v;
-          for (std::size_t k = 0; k < values.size(); ++k) v.push_back(ToDouble(values[k]));
-          r.arrays.emplace_back(key.as<std::string>(), v);
+          for (const Json& x : values) v.push_back(JsonDouble(x));
+          r.arrays.emplace_back(key, v);
         }
         records->push_back(std::move(r));
       }
-    } catch (const YAML::Exception&) {
+    } catch (const std::exception&) {  // Json::exception, or JsonDouble's.
       break;
     }
     pos = nl + 1;
@@ -510,7 +496,7 @@ bool WriteCsv(const std::string& path, const SweepHeader& h, const std::vector<R
     out << "," << ToString(r.status) << "," << quote(r.message);
     for (const std::string& n : c.numbers) {
       const double* v = Lookup(r.numbers, n);
-      out << "," << (v ? JsonNumber(*v) : "");
+      out << "," << (v ? NumberText(*v) : "");
     }
     for (const std::string& n : c.texts) {
       const std::string* v = Lookup(r.texts, n);
@@ -519,7 +505,7 @@ bool WriteCsv(const std::string& path, const SweepHeader& h, const std::vector<R
     for (const std::string& n : c.arrays) {
       const std::vector<double>* v = Lookup(r.arrays, n);
       for (std::size_t k = 0; k < c.array_width.at(n); ++k) {
-        out << "," << (v && k < v->size() ? JsonNumber((*v)[k]) : "");
+        out << "," << (v && k < v->size() ? NumberText((*v)[k]) : "");
       }
     }
     out << "\n";
