@@ -1,6 +1,7 @@
 """Files that describe themselves (run from ctest: `self_describing_files`).
 
-Traces (`run`), maps (`map`) and sweep tables (`sweep`) written by the built safeqp
+Traces (`run`), maps (`map`), sweep tables (`sweep`) and, with the identification
+module, identification and replay reports (`identify --report`, `replay`) written by the built safeqp
 (binary from $SAFEQP_BINARY, sources from $SAFEQP_SOURCE_DIR): every dataset carries a
 `units` attribute, the scenario, sweep and journal texts are variable-length UTF-8 strings
 equal to the files they come from (h5dump prints them as text), and crowds whose scenario
@@ -68,11 +69,18 @@ def work(tmp_path_factory):
 
 @pytest.fixture(scope="session")
 def files(work):
-    """{kind: path} of a trace, a map and a sweep table of the tiny scene."""
+    """{kind: path} of a trace, a map and a sweep table of the tiny scene and, with the
+    identification module, the reports of identify and replay on shipped data."""
     out = {"trace": work / "trace.h5", "map": work / "map.h5", "sweep": work / "sweep.h5"}
     safeqp("run", str(work / "tiny.yaml"), "-o", str(out["trace"]))
     safeqp("map", str(work / "tiny.yaml"), "-o", str(out["map"]))
     safeqp("sweep", str(work / "sweep.yaml"), "-o", str(out["sweep"]))
+    if "identify" in safeqp("--help").stdout:
+        out["identify"], out["replay"] = work / "identify.h5", work / "replay.h5"
+        safeqp("identify", os.path.join(SRC, "identification/data/synthetic_clean.yaml"),
+               "-o", str(work / "model.yaml"), "--report", str(out["identify"]))
+        safeqp("replay", os.path.join(SRC, "scenarios/replay/sec6c_flight.yaml"),
+               "-o", str(out["replay"]))
     return out
 
 
@@ -92,8 +100,10 @@ def is_text(dtype):
     return h5py.check_string_dtype(dtype) is not None
 
 
-@pytest.mark.parametrize("kind", ["trace", "map", "sweep"])
+@pytest.mark.parametrize("kind", ["trace", "map", "sweep", "identify", "replay"])
 def test_every_dataset_carries_units(files, kind):
+    if kind not in files:
+        pytest.skip("built without the identification module")
     sets = datasets(files[kind])
     assert len(sets) >= 5
     for name, (dtype, attrs) in sets.items():
@@ -126,6 +136,21 @@ def test_units_name_the_si_unit_of_each_quantity(files):
         assert g["min_distance"].attrs["units"] == "m"
         assert g["max_vstar_rate"].attrs["units"] == "m/s^2"
         assert g["status"].attrs["units"] == ""
+    if "identify" not in files:
+        return
+    # synthetic_clean: inputs v* (m/s), position outputs (m), v = C z (m/s), time in s.
+    with h5py.File(files["identify"], "r") as f:
+        assert f["model/A"].attrs["units"] == "1/s" and f["model/C"].attrs["units"] == "m/s"
+        assert f["model/B"].attrs["units"] == "1/(s m/s)"
+        seg = f["segments/0"]
+        assert seg["t"].attrs["units"] == "s" and seg["u"].attrs["units"] == "m/s"
+        assert seg["y"].attrs["units"] == seg["y_hat"].attrs["units"] == "m"
+        assert f["orders/estimation_fit"].attrs["units"] == "%"
+    with h5py.File(files["replay"], "r") as f:
+        rp = f["rp"]
+        assert rp["t"].attrs["units"] == "s" and rp["p"].attrs["units"] == "m"
+        assert rp["v_star"].attrs["units"] == rp["filter_check/v_star"].attrs["units"] == "m/s"
+        assert rp["filter_check/status"].attrs["units"] == "1"
 
 
 def vlen_utf8(obj_attrs, name):

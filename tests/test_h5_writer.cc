@@ -51,6 +51,8 @@ bool WriteSample(const std::string& path) {
   const std::vector<std::uint8_t> u8 = {0, 1, 254, 255};
   w.Write("/u8", {2, 2}, u8.data());
   w.Write("/names", std::vector<std::string>{"rp", "rprf", "conventional"});
+  const std::vector<std::uint8_t> flags = {1, 0, 0, 1, 1, 0};
+  w.WriteBool("/flags", {3, 2}, flags.data());
   w.Attr("/", "number", 0.1);
   w.Attr("/", "count", static_cast<std::int64_t>(-9007199254740991LL));
   w.Attr("/g", "text", std::string("D = 0.6 m"));
@@ -95,6 +97,10 @@ TEST_CASE("H5Writer round trip: every dataset, attribute and stream reads back",
   CHECK(Dataset(r, "/g/sub/i8", &dims) == std::vector<double>{-128, 0, 127});
   CHECK(Dataset(r, "/u8", &dims) == std::vector<double>{0, 1, 254, 255});
   CHECK(dims == std::vector<std::uint64_t>{2, 2});
+  // Booleans (an HDF5 enum) read as 0 and 1.
+  CHECK(Dataset(r, "/flags", &dims) == std::vector<double>{1, 0, 0, 1, 1, 0});
+  CHECK(dims == std::vector<std::uint64_t>{3, 2});
+  CHECK_FALSE(r.DatasetIsString("/flags"));
   std::vector<std::string> names;
   CHECK(r.DatasetIsString("/names"));
   CHECK(r.ReadDataset("/names", &names));
@@ -135,6 +141,8 @@ TEST_CASE("H5Writer round trip: every dataset, attribute and stream reads back",
   CHECK((cls == H5T_INTEGER && size == 1 && sign == H5T_SGN_2));
   StoredType(path, "/u8", &cls, &size, &sign);
   CHECK((cls == H5T_INTEGER && size == 1 && sign == H5T_SGN_NONE));
+  StoredType(path, "/flags", &cls, &size, &sign);
+  CHECK((cls == H5T_ENUM && size == 1));
   StoredType(path, "/g/stream8", &cls, &size, &sign);
   CHECK((cls == H5T_INTEGER && size == 1 && sign == H5T_SGN_2));
 }

@@ -1,8 +1,8 @@
 // CompareResultFiles (io/result_compare.h) on small files written here with
 // known differences: the count of elements beyond tolerance equals the count
 // the definition |a - b| <= abs + rel max(|a|, |b|) gives, per-metric
-// tolerances override the default, NaN equals NaN, and a missing metric is
-// bad input.
+// tolerances override the default, NaN equals NaN, a missing metric is bad
+// input, and the boolean columns of sweep tables are compared.
 #include <unistd.h>
 
 #include <catch2/catch.hpp>
@@ -15,6 +15,7 @@
 
 #include "safeqp/io/h5_writer.h"
 #include "safeqp/io/result_compare.h"
+#include "safeqp/io/results_table.h"
 
 namespace {
 
@@ -127,4 +128,40 @@ TEST_CASE("compare reports a missing metric, another scenario and another shape"
   CHECK(r.differs());
   CHECK_THAT(Find(r, "/r", "x")->note, Catch::Matchers::Contains("shape (3) vs (4)"));
   for (const std::string& p : {pa, pb, pc, pd}) fs::remove(p);
+}
+
+TEST_CASE("compare sees a changed boolean column of a sweep table", "[compare]") {
+  safeqp::SweepHeader h;
+  h.fingerprint = "0123456789abcdef";
+  h.filters = {"rp"};
+  h.base_text = "name: s\n";
+  h.runs_total = 3;
+  std::vector<safeqp::RunRecord> ra(3);
+  for (long k = 0; k < 3; ++k) {
+    ra[k].run = ra[k].point = k;
+    ra[k].numbers = {{"collision", 0.0}, {"min_distance", 1.0 + k}};
+  }
+  std::vector<safeqp::RunRecord> rb = ra;
+  rb[2].numbers[0].second = 1.0;  // A collision in the last run only.
+  const std::string a = TempPath("bool_a"), b = TempPath("bool_b");
+  std::string error;
+  REQUIRE(safeqp::WriteResults(a, h, ra, true, &error));
+  REQUIRE(safeqp::WriteResults(b, h, rb, true, &error));
+  CompareReport report;
+  REQUIRE(safeqp::CompareResultFiles(a, b, CompareOptions(), &report, &error));
+  const MetricComparison* m = Find(report, "/results", "collision");
+  REQUIRE(m != nullptr);
+  CHECK(m->elements == 3);
+  CHECK(m->beyond == 1);
+  CHECK(m->worst == 2);
+  CHECK(m->a == 0);
+  CHECK(m->b == 1);
+  const MetricComparison* d = Find(report, "/results", "min_distance");
+  REQUIRE(d != nullptr);
+  CHECK(d->beyond == 0);
+  CompareReport same;
+  REQUIRE(safeqp::CompareResultFiles(a, a, CompareOptions(), &same, &error));
+  CHECK_FALSE(same.differs());
+  fs::remove(a);
+  fs::remove(b);
 }

@@ -618,13 +618,25 @@ bool WriteIdentifyH5(const std::string& path, const IdentifyReport& r, std::stri
   H5Writer w(path);
   const Dataset& d = r.data;
   const OrderResult& b = r.best();
-  auto mat = [&](const std::string& name, const Eigen::MatrixXd& m) {
+  // Units as configured (data.units); the quadrotor's m/s and m by default.
+  // The model's states are taken as dimensionless (as z in traces): A in 1/s,
+  // B in 1/(s u), C in the unit of v = C z (the outputs', or their rate for
+  // position outputs).
+  const DataConfig& dc = r.config.data;
+  const std::string in_unit = dc.input_unit.empty() ? "m/s" : dc.input_unit;
+  const std::string out_unit =
+      !dc.output_unit.empty() ? dc.output_unit : (d.position ? "m" : "m/s");
+  const std::string v_unit = !d.position              ? out_unit
+                             : dc.output_unit.empty() ? "m/s"
+                                                      : out_unit + "/" + dc.time_unit;
+  auto mat = [&](const std::string& name, const Eigen::MatrixXd& m, const std::string& units) {
     std::vector<double> v(m.size());
     for (int i = 0; i < m.rows(); ++i) {
       for (int j = 0; j < m.cols(); ++j) v[i * m.cols() + j] = m(i, j);
     }
     w.Write(name, {static_cast<std::uint64_t>(m.rows()), static_cast<std::uint64_t>(m.cols())},
             v.data());
+    w.Units(name, units);
   };
   w.Attr("/", "config", r.config.config_file);
   w.Attr("/", "data", d.file);
@@ -644,11 +656,12 @@ bool WriteIdentifyH5(const std::string& path, const IdentifyReport& r, std::stri
   for (const Comparison& c : r.compared) models.push_back(dataset_name(c.name));
   w.Attr("/", "models", models);
   w.Group("/model");
-  mat("/model/A", r.A_out);
-  mat("/model/B", r.B_out);
-  mat("/model/C", r.C_out);
+  mat("/model/A", r.A_out, "1/" + dc.time_unit);
+  mat("/model/B", r.B_out, "1/(" + dc.time_unit + " " + in_unit + ")");
+  mat("/model/C", r.C_out, v_unit);
   w.Write("/model/delay_samples", {r.delay.size()},
           std::vector<double>(r.delay.begin(), r.delay.end()).data());
+  w.Units("/model/delay_samples", "1");
   w.Group("/segments");
   for (size_t i = 0; i < d.segments.size(); ++i) {
     const Segment& s = d.segments[i];
@@ -659,11 +672,12 @@ bool WriteIdentifyH5(const std::string& path, const IdentifyReport& r, std::stri
     w.Attr(g, "record_key", d.record_keys[s.record]);
     w.Attr(g, "first_line", static_cast<std::int64_t>(s.first_line));
     w.Write(g + "/t", {static_cast<std::uint64_t>(s.samples())}, s.t.data());
-    mat(g + "/u", s.u);
-    mat(g + "/y", s.y);
-    mat(g + "/y_hat", b.eval.y_hat[i]);
+    w.Units(g + "/t", dc.time_unit);
+    mat(g + "/u", s.u, in_unit);
+    mat(g + "/y", s.y, out_unit);
+    mat(g + "/y_hat", b.eval.y_hat[i], out_unit);
     for (size_t c = 0; c < r.compared.size(); ++c)
-      mat(g + "/y_" + models[c + 1], r.compared[c].eval.y_hat[i]);
+      mat(g + "/y_" + models[c + 1], r.compared[c].eval.y_hat[i], out_unit);
   }
   w.Group("/orders");
   std::vector<double> ord, bic, est, val;
@@ -678,6 +692,10 @@ bool WriteIdentifyH5(const std::string& path, const IdentifyReport& r, std::stri
   w.Write("/orders/bic", {n}, bic.data());
   w.Write("/orders/estimation_fit", {n}, est.data());
   w.Write("/orders/validation_fit", {n}, val.data());
+  w.Units("/orders/order", "1");
+  w.Units("/orders/bic", "1");
+  w.Units("/orders/estimation_fit", "%");
+  w.Units("/orders/validation_fit", "%");
   w.Attr("/", "report_json", IdentifyJson(r));
   if (!w.Commit()) {
     *error = w.error();

@@ -80,7 +80,9 @@ IdentifyOutcome Identify(const IdentConfig& config, IdentifyReport* report,
 std::string IdentifyText(const IdentifyReport& r);
 /// JSON report (one object).
 std::string IdentifyJson(const IdentifyReport& r);
-/// HDF5 report: measured and simulated signals per segment, model, fit tables.
+/// HDF5 report: measured and simulated signals per segment, model, fit tables;
+/// every dataset has a `units` attribute (data.units, the quadrotor's m/s and
+/// m by default; the model's states dimensionless: A in 1/s, B in 1/(s u)).
 bool WriteIdentifyH5(const std::string& path, const IdentifyReport& r, std::string* error);
 /// The identified model as a model file (with the fit summary as comment).
 bool WriteIdentifiedModel(const std::string& path, const IdentifyReport& r, std::string* error);

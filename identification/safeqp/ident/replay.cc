@@ -11,6 +11,7 @@
 #include "safeqp/ident/json.h"
 #include "safeqp/ident/model_file.h"
 #include "safeqp/io/h5_writer.h"
+#include "safeqp/io/units.h"
 
 namespace safeqp::ident {
 
@@ -914,19 +915,25 @@ bool WriteReplayH5(const std::string& path, const ReplayConfig& c,
     for (const Peak& p : ph.vstar_jump_logged) jv.push_back(p.value), jt.push_back(p.time);
     w.Attr(g, "vstar_jump_logged", jv);
     w.Attr(g, "vstar_jump_logged_time", jt);
-    w.Write(g + "/t", {T}, log.t.data());
+    // Every dataset with its units (SI, "1" when dimensionless), as in traces.
+    auto write = [&w](const std::string& name, const std::vector<std::uint64_t>& dims,
+                      const auto* data, const std::string& units) {
+      w.Write(name, dims, data);
+      w.Units(name, units);
+    };
+    write(g + "/t", {T}, log.t.data(), "s");
     std::vector<std::int32_t> seg(log.segment_start.begin(), log.segment_start.end());
-    w.Write(g + "/segment_start", {seg.size()}, seg.data());
-    w.Write(g + "/p", {T, N, n}, log.p.data());
-    w.Write(g + "/p_ref", {T, N, n}, log.p_ref.data());
-    w.Write(g + "/v_c", {T, N, n}, log.v_c.data());
-    w.Write(g + "/v_star", {T, N, n}, log.v_star.data());
+    write(g + "/segment_start", {seg.size()}, seg.data(), "1");
+    write(g + "/p", {T, N, n}, log.p.data(), "m");
+    write(g + "/p_ref", {T, N, n}, log.p_ref.data(), "m");
+    write(g + "/v_c", {T, N, n}, log.v_c.data(), "m/s");
+    write(g + "/v_star", {T, N, n}, log.v_star.data(), "m/s");
     const std::string fc = g + "/filter_check";
     w.Group(fc);
     const FilterCheck& f = ph.check;
-    w.Write(fc + "/v_star", {T, N, n}, f.v_star.data());
-    w.Write(fc + "/d", {T, N}, f.d.data());
-    w.Write(fc + "/status", {T, N}, f.status.data());
+    write(fc + "/v_star", {T, N, n}, f.v_star.data(), "m/s");
+    write(fc + "/d", {T, N}, f.d.data(), "1");
+    write(fc + "/status", {T, N}, f.status.data(), "1");
     w.Attr(fc, "rms", f.rms);
     w.Attr(fc, "max", f.max);
     w.Attr(fc, "max_time", f.max_time);
@@ -935,9 +942,11 @@ bool WriteReplayH5(const std::string& path, const ReplayConfig& c,
     if (!ph.search.rms.empty()) {
       const std::string s = g + "/search";
       w.Group(s);
-      w.Write(s + "/D_s", {ph.search.D_s.size()}, ph.search.D_s.data());
-      w.Write(s + "/alpha_V", {ph.search.alpha_V.size()}, ph.search.alpha_V.data());
-      w.Write(s + "/rms", {ph.search.D_s.size(), ph.search.alpha_V.size()}, ph.search.rms.data());
+      write(s + "/D_s", {ph.search.D_s.size()}, ph.search.D_s.data(), FieldUnit("safety.D_s"));
+      write(s + "/alpha_V", {ph.search.alpha_V.size()}, ph.search.alpha_V.data(),
+            FieldUnit("safety.alpha_V"));
+      write(s + "/rms", {ph.search.D_s.size(), ph.search.alpha_V.size()}, ph.search.rms.data(),
+            "m/s");
       w.Attr(s, "best_D_s", ph.search.best_D_s);
       w.Attr(s, "best_alpha_V", ph.search.best_alpha_V);
       w.Attr(s, "best_rms", ph.search.best_rms);
@@ -952,12 +961,12 @@ bool WriteReplayH5(const std::string& path, const ReplayConfig& c,
       w.Attr(mg, "source", m.source);
       auto closed = [&](const std::string& cl, const ClosedLoop& x) {
         w.Group(cl);
-        w.Write(cl + "/p", {T, N, n}, x.p.data());
-        w.Write(cl + "/v_c", {T, N, n}, x.v_c.data());
-        w.Write(cl + "/v_star", {T, N, n}, x.v_star.data());
-        w.Write(cl + "/d", {T, N}, x.d.data());
-        w.Write(cl + "/status", {T, N}, x.status.data());
-        w.Write(cl + "/error", {T, N}, x.error.data());
+        write(cl + "/p", {T, N, n}, x.p.data(), "m");
+        write(cl + "/v_c", {T, N, n}, x.v_c.data(), "m/s");
+        write(cl + "/v_star", {T, N, n}, x.v_star.data(), "m/s");
+        write(cl + "/d", {T, N}, x.d.data(), "1");
+        write(cl + "/status", {T, N}, x.status.data(), "1");
+        write(cl + "/error", {T, N}, x.error.data(), "m");
         w.Attr(cl, "rms", x.rms);
         w.Attr(cl, "max", x.max);
         w.Attr(cl, "agent_rms", x.agent_rms);
@@ -977,7 +986,7 @@ bool WriteReplayH5(const std::string& path, const ReplayConfig& c,
       }
       const std::string ol = mg + "/open_loop";
       w.Group(ol);
-      w.Write(ol + "/p", {T, N, n}, m.open.p.data());
+      write(ol + "/p", {T, N, n}, m.open.p.data(), "m");
       w.Attr(ol, "fit", m.open.fit);
       w.Attr(ol, "agent_fit", m.open.agent_fit);
       w.Attr(ol, "position_rms", m.open.position_rms);

@@ -219,7 +219,8 @@ struct PhaseReplay {
 PhaseReplay ReplayPhase(const ReplayConfig& config, const PhaseLog& log,
                         const std::vector<ReplayModel>& models);
 
-/// Text summary, JSON object, HDF5 file (temporary name, renamed when complete).
+/// Text summary, JSON object, HDF5 file (temporary name, renamed when complete;
+/// every dataset has a `units` attribute).
 std::string ReplayText(const ReplayConfig& config, const std::vector<PhaseReplay>& phases);
 std::string ReplayJson(const ReplayConfig& config, const std::vector<PhaseReplay>& phases);
 bool WriteReplayH5(const std::string& path, const ReplayConfig& config,

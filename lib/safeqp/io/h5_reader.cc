@@ -39,7 +39,9 @@ bool ReadVlen(hid_t set, hid_t attr, std::size_t n, std::vector<std::string>* ou
   return good;
 }
 
-bool IsNumericClass(H5T_class_t c) { return c == H5T_INTEGER || c == H5T_FLOAT; }
+// Enums read as their integer values (HDF5 converts them): the booleans of
+// h5_writer.h (h5py's numpy bool, FALSE = 0, TRUE = 1) read as 0 and 1.
+bool IsNumericClass(H5T_class_t c) { return c == H5T_INTEGER || c == H5T_FLOAT || c == H5T_ENUM; }
 
 herr_t CollectName(hid_t, const char* name, const H5L_info_t*, void* data) {
   static_cast<std::vector<std::string>*>(data)->push_back(name);

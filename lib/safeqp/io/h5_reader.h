@@ -1,5 +1,6 @@
 // Minimal read-only HDF5 access for safeqp's own files (traces, maps, sweep
-// tables): group members, attributes and datasets as doubles or strings.
+// tables): group members, attributes and datasets as doubles (booleans as 0
+// and 1) or strings.
 // Errors are reported as strings (HDF5's error stack is silenced), never
 // thrown. Not thread-safe (HDF5 on Debian is built without thread safety).
 #ifndef SAFEQP_IO_H5_READER_H_
@@ -32,14 +33,15 @@ class H5Reader {
   /// True when the attribute is a (fixed- or variable-length) string or strings.
   bool AttrIsString(const std::string& path, const std::string& name) const;
 
-  /// A numeric attribute (any integer or float type), flattened; false when
-  /// absent or not numeric.
+  /// A numeric attribute (any integer, float or enum type: a boolean reads as
+  /// 0 or 1), flattened; false when absent or not numeric.
   bool ReadAttr(const std::string& path, const std::string& name, std::vector<double>* out) const;
   /// A string attribute (one string or a list, fixed- or variable-length); false when absent
   /// or not text.
   bool ReadAttr(const std::string& path, const std::string& name,
                 std::vector<std::string>* out) const;
-  /// A numeric dataset, flattened row-major, with its shape.
+  /// A numeric dataset (any integer, float or enum type: a boolean reads as 0
+  /// or 1), flattened row-major, with its shape.
   bool ReadDataset(const std::string& path, std::vector<double>* out,
                    std::vector<std::uint64_t>* dims) const;
   /// A dataset of strings (1-D, or one variable-length string: a scalar).

@@ -267,7 +267,7 @@ std::vector<std::string> AgentNames(const std::string& scenario_text) {
   const YAML::Node root = ParseYaml(scenario_text).root;
   if (!root.IsMap()) return names;
   const YAML::Node agents = root["agents"];
-  if (!agents.IsSequence()) return names;
+  if (!agents || !agents.IsSequence()) return names;  // No key: an invalid node, which throws.
   for (std::size_t k = 0; k < agents.size(); ++k) {
     const YAML::Node a = agents[k];
     const YAML::Node name = a.IsMap() ? a["name"] : YAML::Node();
