@@ -11,6 +11,7 @@
 #include "safeqp/ident/json.h"
 #include "safeqp/ident/model_file.h"
 #include "safeqp/io/h5_writer.h"
+#include "safeqp/io/units.h"
 
 namespace safeqp::ident {
 
@@ -698,17 +699,22 @@ std::string PeakList(const PhaseLog& log, const std::vector<Peak>& v) {
   return o.str();
 }
 
-std::string JsonPeaks(const std::vector<Peak>& v) {
-  std::string s = "[";
-  for (size_t i = 0; i < v.size(); ++i) {
-    s += (i ? "," : "") + std::string("{\"value\":") + JsonNumber(v[i].value) +
-         ",\"time\":" + JsonNumber(v[i].time) + "}";
-  }
-  return s + "]";
+Json PeakJson(const Peak& p) { return {{"value", p.value}, {"time", p.time}}; }
+
+Json PeaksJson(const std::vector<Peak>& v) {
+  Json j = Json::array();
+  for (const Peak& p : v) j.push_back(PeakJson(p));
+  return j;
 }
 
-std::string JsonPeak(const Peak& p) {
-  return "{\"value\":" + JsonNumber(p.value) + ",\"time\":" + JsonNumber(p.time) + "}";
+Json ClosedLoopJson(const ClosedLoop& c) {
+  return {{"rms", c.rms},
+          {"max", c.max},
+          {"agent_rms", c.agent_rms},
+          {"agent_max", c.agent_max},
+          {"min_distance", PeakJson(c.min_distance)},
+          {"braking_samples", c.braking_samples},
+          {"vstar_jump", PeaksJson(c.vstar_jump)}};
 }
 
 const char* RateName(ReplayConfig::Rate r) {
@@ -815,71 +821,68 @@ std::string ReplayText(const ReplayConfig& c, const std::vector<PhaseReplay>& ph
 }
 
 std::string ReplayJson(const ReplayConfig& c, const std::vector<PhaseReplay>& phases) {
-  std::ostringstream o;
-  o << "{\"log\":" << JsonString(c.log_file) << ",\"agents\":" << c.agents
-    << ",\"gain\":" << JsonNumber(c.gain)
-    << ",\"reference_rate\":" << JsonString(RateName(c.reference_rate))
-    << ",\"error_limit\":" << JsonNumber(c.error_limit) << ",\"phases\":[";
-  for (size_t q = 0; q < phases.size(); ++q) {
-    const PhaseReplay& ph = phases[q];
+  Json j;
+  j["log"] = c.log_file;
+  j["agents"] = c.agents;
+  j["gain"] = c.gain;
+  j["reference_rate"] = RateName(c.reference_rate);
+  j["error_limit"] = c.error_limit;
+  Json& phases_json = j["phases"] = Json::array();
+  for (const PhaseReplay& ph : phases) {
     const PhaseLog& log = *ph.log;
     const FilterCheck& f = ph.check;
-    o << (q ? "," : "") << "{\"name\":" << JsonString(log.spec.name)
-      << ",\"value\":" << JsonNumber(log.spec.value)
-      << ",\"filter\":" << JsonString(ToString(log.spec.filter)) << ",\"D\":" << JsonNumber(c.D)
-      << ",\"D_s\":" << JsonNumber(log.D_s) << ",\"alpha_V\":" << JsonNumber(log.alpha_V)
-      << ",\"samples\":" << log.samples() << ",\"segments\":" << log.segments()
-      << ",\"t_start\":" << JsonNumber(log.t.front()) << ",\"t_end\":" << JsonNumber(log.t.back())
-      << ",\"min_distance_measured\":" << JsonPeak(ph.min_distance_measured)
-      << ",\"vstar_jump_logged\":" << JsonPeaks(ph.vstar_jump_logged)
-      << ",\"command_check\":{\"rms\":" << JsonNumber(ph.command_rms)
-      << ",\"max\":" << JsonNumber(ph.command_max)
-      << "},\"filter_check\":{\"rms\":" << JsonNumber(f.rms) << ",\"max\":" << JsonNumber(f.max)
-      << ",\"max_time\":" << JsonNumber(f.max_time) << ",\"max_agent\":" << f.max_agent
-      << ",\"agree_fraction\":" << JsonNumber(f.agree_fraction)
-      << ",\"tolerance\":" << JsonNumber(c.agree_tolerance)
-      << ",\"logged_rms\":" << JsonNumber(f.logged_rms) << ",\"active_logged\":" << f.active_logged
-      << ",\"active_recomputed\":" << f.active_recomputed << ",\"active_both\":" << f.active_both
-      << ",\"count\":" << f.count << ",\"vstar_jump\":" << JsonPeaks(f.vstar_jump) << "}";
+    Json& pj = phases_json.emplace_back();
+    pj["name"] = log.spec.name;
+    pj["value"] = log.spec.value;
+    pj["filter"] = ToString(log.spec.filter);
+    pj["D"] = c.D;
+    pj["D_s"] = log.D_s;
+    pj["alpha_V"] = log.alpha_V;
+    pj["samples"] = log.samples();
+    pj["segments"] = log.segments();
+    pj["t_start"] = log.t.front();
+    pj["t_end"] = log.t.back();
+    pj["min_distance_measured"] = PeakJson(ph.min_distance_measured);
+    pj["vstar_jump_logged"] = PeaksJson(ph.vstar_jump_logged);
+    pj["command_check"] = {{"rms", ph.command_rms}, {"max", ph.command_max}};
+    pj["filter_check"] = {{"rms", f.rms},
+                          {"max", f.max},
+                          {"max_time", f.max_time},
+                          {"max_agent", f.max_agent},
+                          {"agree_fraction", f.agree_fraction},
+                          {"tolerance", c.agree_tolerance},
+                          {"logged_rms", f.logged_rms},
+                          {"active_logged", f.active_logged},
+                          {"active_recomputed", f.active_recomputed},
+                          {"active_both", f.active_both},
+                          {"count", f.count},
+                          {"vstar_jump", PeaksJson(f.vstar_jump)}};
     if (!ph.search.rms.empty()) {
-      o << ",\"search\":{\"D_s\":" << JsonArray(ph.search.D_s)
-        << ",\"alpha_V\":" << JsonArray(ph.search.alpha_V)
-        << ",\"rms\":" << JsonArray(ph.search.rms)
-        << ",\"best_D_s\":" << JsonNumber(ph.search.best_D_s)
-        << ",\"best_alpha_V\":" << JsonNumber(ph.search.best_alpha_V)
-        << ",\"best_rms\":" << JsonNumber(ph.search.best_rms)
-        << ",\"best_agree_fraction\":" << JsonNumber(ph.search.best_agree_fraction) << "}";
+      pj["search"] = {{"D_s", ph.search.D_s},
+                      {"alpha_V", ph.search.alpha_V},
+                      {"rms", ph.search.rms},
+                      {"best_D_s", ph.search.best_D_s},
+                      {"best_alpha_V", ph.search.best_alpha_V},
+                      {"best_rms", ph.search.best_rms},
+                      {"best_agree_fraction", ph.search.best_agree_fraction}};
     }
-    o << ",\"models\":[";
-    for (size_t m = 0; m < ph.models.size(); ++m) {
-      const ModelReplay& mr = ph.models[m];
-      o << (m ? "," : "") << "{\"name\":" << JsonString(mr.name)
-        << ",\"source\":" << JsonString(mr.source)
-        << ",\"closed_loop\":{\"rms\":" << JsonNumber(mr.closed.rms)
-        << ",\"max\":" << JsonNumber(mr.closed.max)
-        << ",\"agent_rms\":" << JsonArray(mr.closed.agent_rms)
-        << ",\"agent_max\":" << JsonArray(mr.closed.agent_max)
-        << ",\"min_distance\":" << JsonPeak(mr.closed.min_distance)
-        << ",\"braking_samples\":" << mr.closed.braking_samples
-        << ",\"vstar_jump\":" << JsonPeaks(mr.closed.vstar_jump) << "}";
+    Json& models = pj["models"] = Json::array();
+    for (const ModelReplay& mr : ph.models) {
+      Json& mj = models.emplace_back();
+      mj["name"] = mr.name;
+      mj["source"] = mr.source;
+      mj["closed_loop"] = ClosedLoopJson(mr.closed);
       if (mr.has_matched) {
-        o << ",\"closed_loop_matched\":{\"D_s\":" << JsonNumber(ph.search.best_D_s)
-          << ",\"alpha_V\":" << JsonNumber(ph.search.best_alpha_V)
-          << ",\"rms\":" << JsonNumber(mr.matched.rms) << ",\"max\":" << JsonNumber(mr.matched.max)
-          << ",\"agent_rms\":" << JsonArray(mr.matched.agent_rms)
-          << ",\"agent_max\":" << JsonArray(mr.matched.agent_max)
-          << ",\"min_distance\":" << JsonPeak(mr.matched.min_distance)
-          << ",\"braking_samples\":" << mr.matched.braking_samples
-          << ",\"vstar_jump\":" << JsonPeaks(mr.matched.vstar_jump) << "}";
+        Json matched = {{"D_s", ph.search.best_D_s}, {"alpha_V", ph.search.best_alpha_V}};
+        matched.update(ClosedLoopJson(mr.matched));
+        mj["closed_loop_matched"] = matched;
       }
-      o << ",\"open_loop\":{\"fit\":" << JsonArray(mr.open.fit)
-        << ",\"agent_fit\":" << JsonArray(mr.open.agent_fit)
-        << ",\"position_rms\":" << JsonNumber(mr.open.position_rms) << "}}";
+      mj["open_loop"] = {{"fit", mr.open.fit},
+                         {"agent_fit", mr.open.agent_fit},
+                         {"position_rms", mr.open.position_rms}};
     }
-    o << "]}";
   }
-  o << "]}";
-  return o.str();
+  return DumpJson(j);
 }
 
 bool WriteReplayH5(const std::string& path, const ReplayConfig& c,
@@ -912,19 +915,25 @@ bool WriteReplayH5(const std::string& path, const ReplayConfig& c,
     for (const Peak& p : ph.vstar_jump_logged) jv.push_back(p.value), jt.push_back(p.time);
     w.Attr(g, "vstar_jump_logged", jv);
     w.Attr(g, "vstar_jump_logged_time", jt);
-    w.Write(g + "/t", {T}, log.t.data());
+    // Every dataset with its units (SI, "1" when dimensionless), as in traces.
+    auto write = [&w](const std::string& name, const std::vector<std::uint64_t>& dims,
+                      const auto* data, const std::string& units) {
+      w.Write(name, dims, data);
+      w.Units(name, units);
+    };
+    write(g + "/t", {T}, log.t.data(), "s");
     std::vector<std::int32_t> seg(log.segment_start.begin(), log.segment_start.end());
-    w.Write(g + "/segment_start", {seg.size()}, seg.data());
-    w.Write(g + "/p", {T, N, n}, log.p.data());
-    w.Write(g + "/p_ref", {T, N, n}, log.p_ref.data());
-    w.Write(g + "/v_c", {T, N, n}, log.v_c.data());
-    w.Write(g + "/v_star", {T, N, n}, log.v_star.data());
+    write(g + "/segment_start", {seg.size()}, seg.data(), "1");
+    write(g + "/p", {T, N, n}, log.p.data(), "m");
+    write(g + "/p_ref", {T, N, n}, log.p_ref.data(), "m");
+    write(g + "/v_c", {T, N, n}, log.v_c.data(), "m/s");
+    write(g + "/v_star", {T, N, n}, log.v_star.data(), "m/s");
     const std::string fc = g + "/filter_check";
     w.Group(fc);
     const FilterCheck& f = ph.check;
-    w.Write(fc + "/v_star", {T, N, n}, f.v_star.data());
-    w.Write(fc + "/d", {T, N}, f.d.data());
-    w.Write(fc + "/status", {T, N}, f.status.data());
+    write(fc + "/v_star", {T, N, n}, f.v_star.data(), "m/s");
+    write(fc + "/d", {T, N}, f.d.data(), "1");
+    write(fc + "/status", {T, N}, f.status.data(), "1");
     w.Attr(fc, "rms", f.rms);
     w.Attr(fc, "max", f.max);
     w.Attr(fc, "max_time", f.max_time);
@@ -933,9 +942,11 @@ bool WriteReplayH5(const std::string& path, const ReplayConfig& c,
     if (!ph.search.rms.empty()) {
       const std::string s = g + "/search";
       w.Group(s);
-      w.Write(s + "/D_s", {ph.search.D_s.size()}, ph.search.D_s.data());
-      w.Write(s + "/alpha_V", {ph.search.alpha_V.size()}, ph.search.alpha_V.data());
-      w.Write(s + "/rms", {ph.search.D_s.size(), ph.search.alpha_V.size()}, ph.search.rms.data());
+      write(s + "/D_s", {ph.search.D_s.size()}, ph.search.D_s.data(), FieldUnit("safety.D_s"));
+      write(s + "/alpha_V", {ph.search.alpha_V.size()}, ph.search.alpha_V.data(),
+            FieldUnit("safety.alpha_V"));
+      write(s + "/rms", {ph.search.D_s.size(), ph.search.alpha_V.size()}, ph.search.rms.data(),
+            "m/s");
       w.Attr(s, "best_D_s", ph.search.best_D_s);
       w.Attr(s, "best_alpha_V", ph.search.best_alpha_V);
       w.Attr(s, "best_rms", ph.search.best_rms);
@@ -950,12 +961,12 @@ bool WriteReplayH5(const std::string& path, const ReplayConfig& c,
       w.Attr(mg, "source", m.source);
       auto closed = [&](const std::string& cl, const ClosedLoop& x) {
         w.Group(cl);
-        w.Write(cl + "/p", {T, N, n}, x.p.data());
-        w.Write(cl + "/v_c", {T, N, n}, x.v_c.data());
-        w.Write(cl + "/v_star", {T, N, n}, x.v_star.data());
-        w.Write(cl + "/d", {T, N}, x.d.data());
-        w.Write(cl + "/status", {T, N}, x.status.data());
-        w.Write(cl + "/error", {T, N}, x.error.data());
+        write(cl + "/p", {T, N, n}, x.p.data(), "m");
+        write(cl + "/v_c", {T, N, n}, x.v_c.data(), "m/s");
+        write(cl + "/v_star", {T, N, n}, x.v_star.data(), "m/s");
+        write(cl + "/d", {T, N}, x.d.data(), "1");
+        write(cl + "/status", {T, N}, x.status.data(), "1");
+        write(cl + "/error", {T, N}, x.error.data(), "m");
         w.Attr(cl, "rms", x.rms);
         w.Attr(cl, "max", x.max);
         w.Attr(cl, "agent_rms", x.agent_rms);
@@ -975,7 +986,7 @@ bool WriteReplayH5(const std::string& path, const ReplayConfig& c,
       }
       const std::string ol = mg + "/open_loop";
       w.Group(ol);
-      w.Write(ol + "/p", {T, N, n}, m.open.p.data());
+      write(ol + "/p", {T, N, n}, m.open.p.data(), "m");
       w.Attr(ol, "fit", m.open.fit);
       w.Attr(ol, "agent_fit", m.open.agent_fit);
       w.Attr(ol, "position_rms", m.open.position_rms);
