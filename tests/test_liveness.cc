@@ -503,3 +503,123 @@ TEST_CASE("Braking release and deadlock breaking: culled and unculled engines ag
   CHECK(exact.p == none.p);
   CHECK(se.reached_goal == sn.reached_goal);
 }
+
+// ---------------------------------------------------------------------------
+// keep_right (command.h): the right-hand bias before any jam.
+
+TEST_CASE("keep_right: the bias is -angle min(1, W) with W from the neighbours ahead in range",
+          "[liveness][command]") {
+  safeqp::DeadlockBreaking b;
+  b.rule = safeqp::DeadlockBreaking::Rule::kKeepRight;
+  b.angle = 0.8;
+  b.range = 2.0;
+  struct Case {
+    std::vector<double> others;  // x, y of each neighbour; the agent is at the origin
+    double W;                    // by hand: sum of cos^2 (1 - d / range)^2 over those ahead
+  };
+  const double c45 = std::sqrt(0.5);
+  const std::vector<Case> cases = {
+      {{1.0, 0.0}, 0.25},                        // straight ahead at range / 2
+      {{-1.0, 0.0}, 0.0},                        // behind
+      {{0.0, 1.0}, 0.0},                         // abeam: cos = 0
+      {{2.5, 0.0}, 0.0},                         // beyond range
+      {{c45, c45}, 0.5 * 0.25},                  // 45 degrees left, at 1 m
+      {{c45, -c45}, 0.5 * 0.25},                 // 45 degrees right: the same weight
+      {{0.5, 0.0, 0.5, 0.0}, 2 * 0.5625},        // two ahead at 0.5 m: W > 1, capped
+      {{1.0, 0.0, -0.5, 0.0, 0.0, -1.0}, 0.25},  // only the one ahead counts
+  };
+  for (const Case& c : cases) {
+    std::vector<double> pts = {0.0, 0.0};
+    pts.insert(pts.end(), c.others.begin(), c.others.end());
+    std::vector<int> ids;
+    for (size_t j = 1; j < pts.size() / 2; ++j) ids.push_back(static_cast<int>(j));
+    double v[2] = {2.0, 0.0};
+    const double phi = safeqp::ApplyKeepRightBias(b, 2, 0, pts.data(), ids.data(),
+                                                  static_cast<int>(ids.size()), v);
+    const double expect = -0.8 * std::min(1.0, c.W);
+    INFO("W = " << c.W);
+    CHECK(phi == Approx(expect).margin(1e-15));
+    CHECK(std::hypot(v[0], v[1]) == Approx(2.0));
+    CHECK(std::atan2(v[1], v[0]) == Approx(expect).margin(1e-15));  // clockwise
+  }
+  // The bias turns with the command: heading +y, a neighbour at +y.
+  const double pts[4] = {0.0, 0.0, 0.0, 1.0};
+  const int id = 1;
+  double v[2] = {0.0, 1.0};
+  safeqp::ApplyKeepRightBias(b, 2, 0, pts, &id, 1, v);
+  CHECK(std::atan2(v[1], v[0]) == Approx(M_PI / 2 - 0.2));
+  // No command, or another rule: nothing.
+  double z[2] = {0.0, 0.0};
+  CHECK(safeqp::ApplyKeepRightBias(b, 2, 0, pts, &id, 1, z) == 0.0);
+  b.rule = safeqp::DeadlockBreaking::Rule::kRightHand;
+  double w[2] = {0.0, 1.0};
+  CHECK(safeqp::ApplyKeepRightBias(b, 2, 0, pts, &id, 1, w) == 0.0);
+  CHECK(w[0] == 0.0);
+}
+
+TEST_CASE("keep_right: v^c in a trace is the command turned by the bias over every point in range",
+          "[liveness][command]") {
+  // Every frame a control update (record_every 10 = dt_control / dt); `after`
+  // longer than the run, so no stuck episode adds its rotation.
+  Scenario s = [] {
+    const LoadResult r = safeqp::LoadScenarioFile(
+        std::string(SAFEQP_SOURCE_DIR) + "/scenarios/more/circle8_liveness.yaml",
+        {"simulation.duration=6", "simulation.record_every=10",
+         "simulation.deadlock_breaking={rule: keep_right, angle: 1.0, range: 1.5, after: 100}"});
+    REQUIRE(r.ok());
+    return r.scenario;
+  }();
+  Traced run;
+  const auto filter = safeqp::SafetyFilter::Create(s.filters[1], 2);
+  run.sum = safeqp::Simulate(s.BuildWorld(), *filter, s.simulation, &run.sink);
+  const MemorySink& tr = run.sink;
+  const int na = tr.info.num_agents;
+  const size_t frames = tr.t.size() - 1;
+  long biased = 0;
+  for (size_t f = 0; f < frames; ++f) {
+    const double* p = &tr.p[f * 2 * na];
+    for (int i = 0; i < na; ++i) {
+      double vc[2];
+      s.agents[i].command.Evaluate(tr.t[f], &p[2 * i], vc);
+      const double speed = std::hypot(vc[0], vc[1]);
+      double W = 0.0;
+      auto add = [&](double x, double y) {
+        const double rx = x - p[2 * i], ry = y - p[2 * i + 1], d = std::hypot(rx, ry);
+        const double c = (vc[0] * rx + vc[1] * ry) / (speed * d);
+        if (d < 1.5 && c > 0) W += c * c * (1 - d / 1.5) * (1 - d / 1.5);
+      };
+      for (int j = 0; j < na; ++j) {
+        if (j != i) add(p[2 * j], p[2 * j + 1]);
+      }
+      for (const auto& o : s.obstacles) add(o.position[0], o.position[1]);
+      const double phi = -1.0 * std::min(1.0, W);
+      const double ex = std::cos(phi) * vc[0] - std::sin(phi) * vc[1];
+      const double ey = std::sin(phi) * vc[0] + std::cos(phi) * vc[1];
+      INFO("t = " << tr.t[f] << ", agent " << i << ", W = " << W);
+      REQUIRE(tr.v_c[(f * na + i) * 2] == Approx(ex).margin(1e-12));
+      REQUIRE(tr.v_c[(f * na + i) * 2 + 1] == Approx(ey).margin(1e-12));
+      if (W > 0.05) ++biased;
+    }
+  }
+  CHECK(biased > 100);  // the case exercises the bias
+}
+
+TEST_CASE("keep_right: culled and unculled engines agree bit for bit",
+          "[liveness][braking][culling]") {
+  const LoadResult r = safeqp::LoadScenarioFile(
+      std::string(SAFEQP_SOURCE_DIR) + "/scenarios/more/circle32_liveness.yaml",
+      {"simulation.duration=12", "simulation.deadlock_breaking={rule: keep_right}"});
+  REQUIRE(r.ok());
+  Scenario s = r.scenario;
+  const auto filter = safeqp::SafetyFilter::Create(s.filters[2], 2);
+  const SimWorld w = s.BuildWorld();
+  MemorySink exact, none;
+  s.simulation.culling.mode = safeqp::CullingConfig::Mode::kExact;
+  safeqp::Simulate(w, *filter, s.simulation, &exact);
+  s.simulation.culling.mode = safeqp::CullingConfig::Mode::kNone;
+  safeqp::Simulate(w, *filter, s.simulation, &none);
+  CHECK(exact.v_star == none.v_star);
+  CHECK(exact.v_c == none.v_c);
+  CHECK(exact.status == none.status);
+  CHECK(exact.p == none.p);
+}

@@ -241,6 +241,20 @@ TEST_CASE("A negative seed is an error", "[loader]") {
   CheckOnlyError("negative_seed", "simulation.seed", 17, 9, {">= 0", "got -3"});
 }
 
+TEST_CASE("keep_right: a range <= 0 is an error", "[loader][liveness]") {
+  CheckOnlyError("keep_right_range_zero", "simulation.deadlock_breaking.range", 17, 0,
+                 {"> 0", "got 0"});
+}
+
+TEST_CASE("keep_right: a range under another rule is an error", "[loader][liveness]") {
+  CheckOnlyError("keep_right_range_other_rule", "simulation.deadlock_breaking.range", 17, 48,
+                 {"keep_right only"});
+}
+
+TEST_CASE("keep_right: an angle of pi is an error", "[loader][liveness]") {
+  CheckOnlyError("keep_right_angle_pi", "simulation.deadlock_breaking.angle", 17, 0, {"(0, pi)"});
+}
+
 TEST_CASE("record_every = 0 is an error", "[loader]") {
   CheckOnlyError("record_every_zero", "simulation.record_every", 17, 17, {"integer >= 1"});
 }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <string>
 
 #include "safeqp/core/actuation.h"
@@ -179,7 +180,8 @@ const EnumNames<DeadlockBreaking::Rule>& DeadlockRuleNames() {
   static const EnumNames<DeadlockBreaking::Rule> names = {
       {"none", DeadlockBreaking::Rule::kNone},
       {"right_hand", DeadlockBreaking::Rule::kRightHand},
-      {"perturb", DeadlockBreaking::Rule::kPerturb}};
+      {"perturb", DeadlockBreaking::Rule::kPerturb},
+      {"keep_right", DeadlockBreaking::Rule::kKeepRight}};
   return names;
 }
 
@@ -192,6 +194,9 @@ Problems DeadlockBreaking::Validate() const {
   }
   CheckPositive(after, "after", &out);
   CheckPositive(hold, "hold", &out);
+  if (rule == Rule::kKeepRight && !(std::isfinite(range) && range > 0.0)) {
+    out.push_back({"range", "must be a finite number > 0 (m; got " + std::to_string(range) + ")"});
+  }
   if (!(fraction > 0.0 && fraction < 1.0)) {
     out.push_back({"fraction", "must be in (0, 1) (got " + std::to_string(fraction) + ")"});
   }
@@ -217,7 +222,7 @@ void ApplyDeadlockBreaking(const DeadlockBreaking& b, int dim, double dt_control
     st->stuck = 0;
     st->length = std::max(1L, std::lround(b.hold / dt_control));
     st->left = st->length;
-    if (b.rule == DeadlockBreaking::Rule::kRightHand) {
+    if (b.rule != DeadlockBreaking::Rule::kPerturb) {  // right_hand, keep_right
       st->theta = -b.angle;
     } else {
       const std::uint64_t x = MixSeed(MixSeed(seed + static_cast<std::uint64_t>(agent)) +
@@ -235,6 +240,38 @@ void ApplyDeadlockBreaking(const DeadlockBreaking& b, int dim, double dt_control
   const double x = v[0], y = v[1];
   v[0] = c * x - s * y;
   v[1] = s * x + c * y;
+}
+
+double ApplyKeepRightBias(const DeadlockBreaking& b, int dim, int i, const double* points,
+                          const int* ids, int count, double* v) {
+  if (b.rule != DeadlockBreaking::Rule::kKeepRight) return 0.0;
+  double vn2 = 0.0;
+  for (int a = 0; a < dim; ++a) vn2 += v[a] * v[a];
+  if (!(vn2 > 0.0)) return 0.0;
+  const double inv_vn = 1.0 / std::sqrt(vn2);
+  const double* pi = points + static_cast<std::size_t>(i) * dim;
+  double W = 0.0;
+  for (int q = 0; q < count; ++q) {
+    const double* pj = points + static_cast<std::size_t>(ids[q]) * dim;
+    double r2 = 0.0, ur = 0.0;
+    for (int a = 0; a < dim; ++a) {
+      const double r = pj[a] - pi[a];
+      r2 += r * r;
+      ur += v[a] * r;
+    }
+    const double dist = std::sqrt(r2);
+    if (!(dist > 0.0) || dist >= b.range || ur <= 0.0) continue;
+    const double c = ur * inv_vn / dist;
+    const double s = 1.0 - dist / b.range;
+    W += c * c * s * s;
+  }
+  const double phi = -b.angle * std::min(1.0, W);
+  if (phi == 0.0) return 0.0;
+  const double c = std::cos(phi), s = std::sin(phi);
+  const double x = v[0], y = v[1];
+  v[0] = c * x - s * y;
+  v[1] = s * x + c * y;
+  return phi;
 }
 
 }  // namespace safeqp

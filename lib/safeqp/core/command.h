@@ -23,7 +23,23 @@
 //   right_hand  theta = -angle (clockwise: every agent veers to its right)
 //   perturb     theta uniform in [-angle, angle], drawn per episode from
 //               MixSeed(MixSeed(seed + agent index) + episode number)
-// Both are reproducible from the simulation seed; |v^c| is unchanged.
+//   keep_right  the right_hand episodes, and before any jam a right-hand bias:
+//               with u = v^c / |v^c| and every neighbour (agent or obstacle)
+//               j at r_j = p_j - p_i with |r_j| < range,
+//                 W = sum_j max(0, u.r_j / |r_j|)^2 (1 - |r_j| / range)^2,
+//               v^c is rotated by -angle min(1, W) (clockwise, as right_hand;
+//               in 3-D about the z axis), then by the episode's rotation.
+//               Agents that see one another ahead veer right early, as
+//               pedestrians and reciprocal-velocity methods break the
+//               symmetry of head-on encounters, so the crowd turns into a
+//               roundabout instead of a jam. Only neighbours within `range`
+//               are sensed (no coordination); W is Lipschitz in the positions
+//               (each term is C^1 in r_j away from r_j = 0) and the rotation
+//               is bounded by angle, so v^c stays bounded and, with bounded
+//               agent speeds, Lipschitz in time: the paper's Assumption on the
+//               primary command (bounded |v^c|, |dv^c/dt|) is the only thing the
+//               rule has to keep, and the filter is untouched.
+// All are reproducible from the simulation seed; |v^c| is unchanged.
 #ifndef SAFEQP_CORE_COMMAND_H_
 #define SAFEQP_CORE_COMMAND_H_
 
@@ -73,16 +89,18 @@ struct CommandSpec {
 /// The deadlock-breaking rule applied to every agent's command (file comment).
 /// Plain value type; rule none (the default) leaves v^c as the command gives it.
 struct DeadlockBreaking {
-  enum class Rule { kNone, kRightHand, kPerturb };
+  enum class Rule { kNone, kRightHand, kPerturb, kKeepRight };
   Rule rule = Rule::kNone;
   double angle = 0.7853981633974483;  ///< rad; in (0, pi).
   double after = 0.5;                 ///< s of stuck updates before an episode; > 0.
   double hold = 1.0;                  ///< s an episode lasts; > 0.
   double fraction = 0.05;             ///< |v*| < fraction |v^c| is stuck; in (0, 1).
+  double range = 2.5;                 ///< m; keep_right only: sensing range of the bias; > 0.
   /// Paths "rule", "angle", ... relative to deadlock_breaking.
   Problems Validate() const;
 };
-/// Rule names as scenario files spell them ("none", "right_hand", "perturb").
+/// Rule names as scenario files spell them ("none", "right_hand", "perturb",
+/// "keep_right").
 const EnumNames<DeadlockBreaking::Rule>& DeadlockRuleNames();
 const char* ToString(DeadlockBreaking::Rule r);
 
@@ -100,6 +118,14 @@ struct BreakingState {
 void ApplyDeadlockBreaking(const DeadlockBreaking& b, int dim, double dt_control,
                            std::uint64_t seed, int agent, const double* v_star_prev,
                            BreakingState* state, double* v);
+
+/// keep_right's bias (file comment) on agent `i`'s command v (dim entries, in
+/// place): `points` holds every agent and obstacle position (dim entries each),
+/// `ids` the `count` ids of those within `b.range` of points[i] other than i
+/// (in increasing id order: the sum's order). Returns the rotation applied, rad
+/// (<= 0). Other rules: returns 0 and leaves v. No allocation.
+double ApplyKeepRightBias(const DeadlockBreaking& b, int dim, int i, const double* points,
+                          const int* ids, int count, double* v);
 
 /// Command type and reference names as scenario files spell them.
 const EnumNames<CommandSpec::Type>& CommandTypeNames();

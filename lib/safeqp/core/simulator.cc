@@ -160,6 +160,8 @@ class Engine {
   std::vector<CullingScratch> scratch_;
   std::vector<FilterResult> res_;
   std::vector<CullingStats> stats_;
+  std::vector<std::vector<int>> sensed_;  // per thread: neighbours within keep_right's range
+  bool keep_right_ = false;
   int bad_ = -1;
 };
 
@@ -218,6 +220,9 @@ Engine::Engine(const SimWorld& world, const SafetyFilter& filter, const Simulati
   }
   res_.resize(T);
   stats_.resize(T);
+  keep_right_ = config.deadlock_breaking.rule == DeadlockBreaking::Rule::kKeepRight;
+  sensed_.resize(keep_right_ ? T : 0);
+  for (std::vector<int>& ids : sensed_) ids.reserve(static_cast<size_t>(na_ + no_));
 }
 
 TraceInfo Engine::Info() const {
@@ -251,6 +256,14 @@ void Engine::Filter(double t) {
     FilterResult& res = res_[b];
     for (int i = begin; i < end; ++i) {
       world_.agents[i].command.Evaluate(t, &pts_[i * n], &v_c_[i * n]);
+      if (keep_right_) {
+        std::vector<int>& ids = sensed_[b];
+        ids.clear();
+        const double range = config_.deadlock_breaking.range;
+        tree_.RadiusQuery(&pts_[i * n], range * range, i, &ids);
+        ApplyKeepRightBias(config_.deadlock_breaking, n, i, pts_.data(), ids.data(),
+                           static_cast<int>(ids.size()), &v_c_[i * n]);
+      }
       ApplyDeadlockBreaking(config_.deadlock_breaking, n, config_.ControlStride() * config_.dt,
                             config_.seed, i, &v_star_[i * n], &breaking_[i], &v_c_[i * n]);
       culler_.Evaluate(i, tree_, pts_.data(), &v_c_[i * n], &fstate_[i],

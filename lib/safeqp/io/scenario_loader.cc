@@ -1152,10 +1152,11 @@ void Loader::ReadSimulation(const Value& v, SimulationConfig* c) {
     }
   }
   if (const Value* x = Find(fields, "deadlock_breaking")) {
-    // deadlock_breaking: {rule: none | right_hand | perturb, angle, after, hold, fraction}.
+    // deadlock_breaking: {rule: none | right_hand | perturb | keep_right, angle, after, hold,
+    // fraction, range}.
     const EnumNames<DeadlockBreaking::Rule>& rules = DeadlockRuleNames();
     Fields bf;
-    if (ReadMapping(*x, {"rule", "angle", "after", "hold", "fraction"}, &bf)) {
+    if (ReadMapping(*x, {"rule", "angle", "after", "hold", "fraction", "range"}, &bf)) {
       DeadlockBreaking& b = c->deadlock_breaking;
       if (const Value* r = Required(bf, *x, "rule")) {
         if (!ReadEnum(*r, "deadlock-breaking rule", rules, &b.rule)) suppressed_.push_back(x->path);
@@ -1164,6 +1165,13 @@ void Loader::ReadSimulation(const Value& v, SimulationConfig* c) {
       OptionalNumber(bf, "after", &b.after);
       OptionalNumber(bf, "hold", &b.hold);
       OptionalNumber(bf, "fraction", &b.fraction);
+      OptionalNumber(bf, "range", &b.range);
+      if (const Value* rg = Find(bf, "range")) {
+        if (b.rule != DeadlockBreaking::Rule::kKeepRight) {
+          Error(rg->loc, rg->path,
+                "is for rule keep_right only (the sensing range of its right-hand bias)");
+        }
+      }
     } else {
       suppressed_.push_back(x->path);
     }

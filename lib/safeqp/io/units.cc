@@ -47,6 +47,7 @@ constexpr Entry kFields[] = {
     {"simulation.deadlock_breaking.angle", "rad"},
     {"simulation.deadlock_breaking.after", "s"},
     {"simulation.deadlock_breaking.hold", "s"},
+    {"simulation.deadlock_breaking.range", "m"},
     {"braking.ramp", "s"},
     {"braking.margin", "m/s"},
     {"map.x", "m"},
