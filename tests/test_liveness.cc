@@ -623,3 +623,15 @@ TEST_CASE("keep_right: culled and unculled engines agree bit for bit",
   CHECK(exact.status == none.status);
   CHECK(exact.p == none.p);
 }
+
+TEST_CASE("keep_right: run exits with code 2 on a range <= 0", "[liveness][bad_input][cli]") {
+  Sandbox box;
+  const std::string fixture =
+      std::string(SAFEQP_SOURCE_DIR) + "/tests/fixtures/bad_sim/keep_right_range_zero.yaml";
+  const Result r = box.Run({"run", fixture, "-o", "out.h5"});
+  INFO(r.err);
+  CHECK(r.code == 2);
+  CHECK_THAT(r.err, Catch::Matchers::Contains("keep_right_range_zero.yaml:17:"));
+  CHECK_THAT(r.err, Catch::Matchers::Contains("simulation.deadlock_breaking.range"));
+  CHECK_FALSE(fs::exists(box.work() / "out.h5"));
+}

@@ -13,7 +13,7 @@ block-style form of circle8.yaml and circle32.yaml.
 
 --release RAMP adds a third filter, rprf_release: RPRF whose braking is released
 when the reshaped set is non-empty again (braking: {release: when_feasible, ramp:
-RAMP}). --deadlock-breaking RULE (right_hand, perturb) sets
+RAMP}). --deadlock-breaking RULE (right_hand, perturb, keep_right) sets
 simulation.deadlock_breaking for every agent. --dt-control sets the control period
 (default: dt = 1 ms).
 """
@@ -63,7 +63,7 @@ def main():
     ap.add_argument("--name", help="scenario name (default circleN)")
     ap.add_argument("--release", type=float, metavar="RAMP",
                     help="add the filter rprf_release (braking released, ramp RAMP s)")
-    ap.add_argument("--deadlock-breaking", choices=["right_hand", "perturb"])
+    ap.add_argument("--deadlock-breaking", choices=["right_hand", "perturb", "keep_right"])
     ap.add_argument("--dt-control", type=float, default=0.001)
     a = ap.parse_args()
     if (a.radius is None) == (a.spacing is None):
