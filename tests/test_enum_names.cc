@@ -60,7 +60,7 @@ TEST_CASE("Scenario enums have one name table each, the scenario file's words", 
   CHECK(CheckTable(safeqp::AlphaFamilyNames()) == "linear,cubic");
   CHECK(CheckTable(safeqp::CommandTypeNames()) == "constant,tracking,goto_goal");
   CHECK(CheckTable(safeqp::CommandReferenceNames()) == "sinusoid,circle,waypoints");
-  CHECK(CheckTable(safeqp::DeadlockRuleNames()) == "none,right_hand,perturb");
+  CHECK(CheckTable(safeqp::DeadlockRuleNames()) == "none,right_hand,perturb,keep_right");
   CHECK(CheckTable(safeqp::ActuationTypeNames()) == "ideal,linear,first_order,saturated_lag");
 }
 

@@ -33,12 +33,19 @@
 //               pedestrians and reciprocal-velocity methods break the
 //               symmetry of head-on encounters, so the crowd turns into a
 //               roundabout instead of a jam. Only neighbours within `range`
-//               are sensed (no coordination); W is Lipschitz in the positions
-//               (each term is C^1 in r_j away from r_j = 0) and the rotation
-//               is bounded by angle, so v^c stays bounded and, with bounded
-//               agent speeds, Lipschitz in time: the paper's Assumption on the
-//               primary command (bounded |v^c|, |dv^c/dt|) is the only thing the
-//               rule has to keep, and the filter is untouched.
+//               are sensed (no coordination, no priorities: an ordering of
+//               the agents would need a central arbiter the decentralised
+//               setting does not have). W is Lipschitz in the positions: per
+//               neighbour |dW/dr_j| <= 2 / |r_j| + 2 / range (finite while the
+//               filter keeps |r_j| >= D), and the rotation is bounded by
+//               angle, so v^c stays bounded and, with bounded agent speeds,
+//               Lipschitz in time (the bias adds at most |v^c| angle
+//               sum_j |dW/dr_j| |dr_j/dt| to |dv^c/dt|): the paper's assumption
+//               on the primary command (bounded |v^c| and |dv^c/dt|) is the
+//               only thing the rule has to keep, and the filter is untouched.
+//               Why before the jam: a braked RPRF agent's reshaped set at
+//               d_i = 0 is {A^r v <= 0} = {0} (A^r is a positive basis), so
+//               once agents brake no command reaches them.
 // All are reproducible from the simulation seed; |v^c| is unchanged.
 #ifndef SAFEQP_CORE_COMMAND_H_
 #define SAFEQP_CORE_COMMAND_H_
