@@ -23,7 +23,30 @@
 //   right_hand  theta = -angle (clockwise: every agent veers to its right)
 //   perturb     theta uniform in [-angle, angle], drawn per episode from
 //               MixSeed(MixSeed(seed + agent index) + episode number)
-// Both are reproducible from the simulation seed; |v^c| is unchanged.
+//   keep_right  the right_hand episodes, and before any jam a right-hand bias:
+//               with u = v^c / |v^c| and every neighbour (agent or obstacle)
+//               j at r_j = p_j - p_i with |r_j| < range,
+//                 W = sum_j max(0, u.r_j / |r_j|)^2 (1 - |r_j| / range)^2,
+//               v^c is rotated by -angle min(1, W) (clockwise, as right_hand;
+//               in 3-D about the z axis), then by the episode's rotation.
+//               Agents that see one another ahead veer right early, as
+//               pedestrians and reciprocal-velocity methods break the
+//               symmetry of head-on encounters, so the crowd turns into a
+//               roundabout instead of a jam. Only neighbours within `range`
+//               are sensed (no coordination, no priorities: an ordering of
+//               the agents would need a central arbiter the decentralised
+//               setting does not have). W is Lipschitz in the positions: per
+//               neighbour |dW/dr_j| <= 2 / |r_j| + 2 / range (finite while the
+//               filter keeps |r_j| >= D), and the rotation is bounded by
+//               angle, so v^c stays bounded and, with bounded agent speeds,
+//               Lipschitz in time (the bias adds at most |v^c| angle
+//               sum_j |dW/dr_j| |dr_j/dt| to |dv^c/dt|): the paper's assumption
+//               on the primary command (bounded |v^c| and |dv^c/dt|) is the
+//               only thing the rule has to keep, and the filter is untouched.
+//               Why before the jam: a braked RPRF agent's reshaped set at
+//               d_i = 0 is {A^r v <= 0} = {0} (A^r is a positive basis), so
+//               once agents brake no command reaches them.
+// All are reproducible from the simulation seed; |v^c| is unchanged.
 #ifndef SAFEQP_CORE_COMMAND_H_
 #define SAFEQP_CORE_COMMAND_H_
 
@@ -73,16 +96,18 @@ struct CommandSpec {
 /// The deadlock-breaking rule applied to every agent's command (file comment).
 /// Plain value type; rule none (the default) leaves v^c as the command gives it.
 struct DeadlockBreaking {
-  enum class Rule { kNone, kRightHand, kPerturb };
+  enum class Rule { kNone, kRightHand, kPerturb, kKeepRight };
   Rule rule = Rule::kNone;
   double angle = 0.7853981633974483;  ///< rad; in (0, pi).
   double after = 0.5;                 ///< s of stuck updates before an episode; > 0.
   double hold = 1.0;                  ///< s an episode lasts; > 0.
   double fraction = 0.05;             ///< |v*| < fraction |v^c| is stuck; in (0, 1).
+  double range = 2.5;                 ///< m; keep_right only: sensing range of the bias; > 0.
   /// Paths "rule", "angle", ... relative to deadlock_breaking.
   Problems Validate() const;
 };
-/// Rule names as scenario files spell them ("none", "right_hand", "perturb").
+/// Rule names as scenario files spell them ("none", "right_hand", "perturb",
+/// "keep_right").
 const EnumNames<DeadlockBreaking::Rule>& DeadlockRuleNames();
 const char* ToString(DeadlockBreaking::Rule r);
 
@@ -100,6 +125,14 @@ struct BreakingState {
 void ApplyDeadlockBreaking(const DeadlockBreaking& b, int dim, double dt_control,
                            std::uint64_t seed, int agent, const double* v_star_prev,
                            BreakingState* state, double* v);
+
+/// keep_right's bias (file comment) on agent `i`'s command v (dim entries, in
+/// place): `points` holds every agent and obstacle position (dim entries each),
+/// `ids` the `count` ids of those within `b.range` of points[i] other than i
+/// (in increasing id order: the sum's order). Returns the rotation applied, rad
+/// (<= 0). Other rules: returns 0 and leaves v. No allocation.
+double ApplyKeepRightBias(const DeadlockBreaking& b, int dim, int i, const double* points,
+                          const int* ids, int count, double* v);
 
 /// Command type and reference names as scenario files spell them.
 const EnumNames<CommandSpec::Type>& CommandTypeNames();
