@@ -214,15 +214,17 @@ void SolveImpl(int m, const double* G, const double* h, const double* q_in, cons
   // the squares neither overflow nor underflow.
   auto violated_scaled = [&](const double* g, double v, double hk) {
     const double a = v - kFeasibilityTol * std::fabs(hk);
-    if (!(a > 0.0)) return false;
+    if (a <= 0.0) return false;
     const double b = kFeasibilityTol * xs;
     const double gg = Dot<N>(g, g);
-    const double lhs = a * a;
-    const double rr = b * b * gg;
-    if (lhs < 1e300 && rr < 1e300 && lhs > 1e-300) return lhs > rr;
-    if (a < kInf) return a > b * std::sqrt(gg);
-    // The residual overflowed (|x| near the double range): the same test in
-    // units of xs.
+    if (a < kInf) {
+      const double lhs = a * a;
+      const double rr = b * b * gg;
+      if (lhs < 1e300 && rr < 1e300 && lhs > 1e-300) return lhs > rr;
+      return a > b * std::sqrt(gg);
+    }
+    // The residual overflowed (|x| near the double range): inf, or NaN when
+    // products of both signs overflowed. The same test in units of xs.
     const double ix = 1.0 / xs;
     double xu[N];
     for (int i = 0; i < N; ++i) xu[i] = x[i] * ix;
@@ -440,6 +442,51 @@ void SolveImpl(int m, const double* G, const double* h, const double* q_in, cons
           // or from rounding. With g_p replaced by its projection onto that
           // span, row p is satisfied at x: exempt it until x moves, and give
           // its multiplier back to the rows it depends on.
+          //
+          // That holds when the active rows hold with equality at x: then
+          // viol = -wh + z^T x <= |z| xs (wh >= 0 here). They hold only to
+          // rounding, and that rounding reaches row p multiplied by r_c,
+          // which nearly dependent active rows make large (they fix x only
+          // to about eps xs over their angle). A violation beyond the bound
+          // of a returned optimum, kDependenceTol |g_p| xs + kFeasibilityTol
+          // (|g_p| xs + |h_p|), is such rounding: x moves by the least-norm
+          // dx with g_c^T dx = delta_c = s tol_c sign(-r_c), tol_c the
+          // feasibility tolerance of active row c and s = viol / sum_c |r_c|
+          // tol_c, so that g_p^T dx = -viol and every active row stays within
+          // half its tolerance. When that takes s > 1/2, or row p is still
+          // beyond the bound after the move, x is no optimum within the
+          // documented tolerance: kMaxIterations.
+          const double bound = (kDependenceTol + kFeasibilityTol) * std::sqrt(gg) * xs +
+                               kFeasibilityTol * std::fabs(hp);
+          double v = Dot<N>(g, x) - hp;
+          if (!(v <= bound)) {
+            double tol[N];
+            double den = 0.0;
+            for (int c = 0; c < na; ++c) {
+              tol[c] = kFeasibilityTol * (std::sqrt(Dot<N>(ga[c], ga[c])) * xs + std::fabs(ha[c]));
+              den += std::fabs(r[c]) * tol[c];
+            }
+            const double s = v / den;
+            if (!(s <= 0.5)) {
+              finish(QpStatus::kMaxIterations);
+              return;
+            }
+            double u[N];
+            for (int c = 0; c < na; ++c) {
+              double d = r[c] < 0.0 ? s * tol[c] : (r[c] > 0.0 ? -s * tol[c] : 0.0);
+              for (int j = 0; j < c; ++j) d -= f.R[j][c] * u[j];
+              u[c] = d / f.R[c][c];
+            }
+            for (int c = 0; c < na; ++c) {
+              for (int i = 0; i < N; ++i) x[i] += u[c] * f.Q[c][i];
+            }
+            n_exempt = 0;
+            v = Dot<N>(g, x) - hp;
+            if (!(v <= bound)) {
+              finish(QpStatus::kMaxIterations);
+              return;
+            }
+          }
           if (n_exempt == kMaxExempt) {
             finish(QpStatus::kMaxIterations);
             return;
@@ -476,7 +523,12 @@ void SolveImpl(int m, const double* G, const double* h, const double* q_in, cons
             emax = std::max(emax, mag);
             emin = std::min(emin, mag);
           }
-          const int shift = std::min(-(emax + emin) / 2, 1000 - emax);
+          // Centred on 1, the largest below 2^1001; then the smallest raised
+          // to a normal number, or at least kept above 0 (a weight that
+          // underflows drops its row from the certificate), while the largest
+          // stays finite.
+          int shift = std::min(-(emax + emin) / 2, 1000 - emax);
+          shift = std::min(std::max(shift, -1022 - emin), 1023 - emax);
           for (int k = 0; k < cs.size; ++k) cs.weight[k] = std::ldexp(cs.weight[k], e[k] + shift);
         }
         finish(QpStatus::kInfeasible);
@@ -500,8 +552,16 @@ void SolveImpl(int m, const double* G, const double* h, const double* q_in, cons
         n_exempt = 0;
       }
       // r_c = 0 leaves lam_c as it is (also for a step t beyond the double range).
+      // t <= lam_c / r_c for r_c > 0, so lam_c stays >= 0 but for rounding
+      // (t near lam_c / r_c, as in a tie t1 = t2), which would turn into a
+      // negative multiplier of any size once scaled back by 2^(e_c - eo):
+      // clamped at 0.
       for (int c = 0; c < na; ++c) {
-        if (r[c] != 0.0) lam[c] -= t * r[c];
+        if (r[c] > 0.0) {
+          lam[c] = std::fmax(0.0, lam[c] - t * r[c]);
+        } else if (r[c] < 0.0) {
+          lam[c] -= t * r[c];
+        }
       }
       lam_p += t;
       if (t2 <= t1) {

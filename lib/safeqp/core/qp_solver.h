@@ -39,10 +39,16 @@
 // the active rows' span, where it holds, and is accepted. The certificate
 // is also taken when its right-hand side is negative and the violation
 // exceeds what the part z of g_p outside the span can cause (|z| xs plus the
-// violation tolerance), whatever |x| is; so an accepted row's residual is at
-// most |z| xs + kFeasibilityTol (|g_k| xs + |h_k|) <= kDependenceTol |g_k| xs
-// + kFeasibilityTol (|g_k| xs + |h_k|), the bound every row of a returned
-// optimum meets.
+// violation tolerance), whatever |x| is; so, were the active rows met
+// exactly at x, an accepted row's residual would be at most |z| xs +
+// kFeasibilityTol (|g_k| xs + |h_k|) <= kDependenceTol |g_k| xs +
+// kFeasibilityTol (|g_k| xs + |h_k|), the bound every row of a returned
+// optimum meets. The active rows hold at x only to rounding, and a dependent
+// row sees that rounding times its coefficients in them, which nearly
+// parallel active rows make large: an accepted row beyond the bound is
+// brought within it by the least-norm move of x that changes each active
+// row's residual by at most half its violation tolerance; when no such move
+// does it, the solve answers kMaxIterations, never an optimum outside the bound.
 // After each added row x is recomputed as the projection of q onto the
 // active rows' intersection, so rounding errors do not accumulate over steps.
 //
@@ -80,7 +86,8 @@ constexpr double kDependenceTol = 1e-11;
 enum class QpStatus : std::int8_t {
   kOptimal = 0,        ///< x is the unique minimiser.
   kInfeasible = 1,     ///< {G x <= h} is empty; `conflict` names the rows.
-  kMaxIterations = 2,  ///< Iteration limit hit (cycling on a degenerate instance).
+  kMaxIterations = 2,  ///< Iteration limit hit (cycling on a degenerate instance), or
+                       ///< no point within the tolerance found (see file comment).
   kInvalidInput = 3,   ///< n out of [1, kMaxQpVars], m < 0, a non-finite entry, or a
                        ///< finite input whose minimiser overflows the double range
                        ///< (or with a row no point of the double range meets,
