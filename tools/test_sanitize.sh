@@ -21,13 +21,15 @@ exclude="${SAFEQP_SANITIZE_EXCLUDE:-^figures$|reproduce|1e5 random|1e6 random|15
 flags="-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer"
 start=$(date +%s)
 # -O1: the sanitizers' checks need no more, and it compiles in about half the
-# time of -O3; only the targets the fast suite runs (the executable and the
-# test binary) are built.
+# time of -O3; only the targets the fast suite runs (the executable, the
+# test binary and, with help2man, the man page cli_conventions reads) are built.
 cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DSAFEQP_BUILD_BENCH=OFF -DSAFEQP_BUILD_PYTHON=OFF \
   -DCMAKE_CXX_FLAGS_RELEASE="-O1 -DNDEBUG" -DCMAKE_C_FLAGS_RELEASE="-O1 -DNDEBUG" \
   -DCMAKE_CXX_FLAGS="$flags" -DCMAKE_C_FLAGS="$flags" \
   -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" >/dev/null
-cmake --build "$build" -j "$jobs" --target safeqp safeqp_tests
+targets=(safeqp safeqp_tests)
+command -v help2man >/dev/null && targets+=(safeqp_man)
+cmake --build "$build" -j "$jobs" --target "${targets[@]}"
 built=$(date +%s)
 export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
