@@ -175,8 +175,13 @@ TEST_CASE("ThreadPool::ParallelForDynamic covers every index once in its chunks"
           CHECK(hits[i] == 3);
           CHECK(thread[i] >= 0);
           CHECK(thread[i] < pool.threads());
-          // Chunks start at multiples of the chunk size.
-          CHECK(first[i] == i / chunk * chunk);
+          // Chunks tile each thread's block [n b / T, n (b + 1) / T) from its
+          // start (one thread, or n <= chunk: [0, n) on the calling thread).
+          const long T = n <= chunk ? 1 : pool.threads();
+          int b = 0;
+          while (static_cast<long>(n) * (b + 1) / T <= i) ++b;
+          const int lo = static_cast<int>(static_cast<long>(n) * b / T);
+          CHECK(first[i] == lo + (i - lo) / chunk * chunk);
         }
       }
     }

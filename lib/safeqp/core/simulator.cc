@@ -106,7 +106,20 @@ bool MemorySink::Record(const TraceFrame& f) {
 
 namespace {
 
-constexpr int kFilterChunk = 32;  // agents per chunk of the filter phase
+constexpr int kFilterChunk = 8;  // agents per chunk of the filter phase
+
+// One thread's state in the filter phase, on cache lines of its own: the
+// threads write theirs on every evaluation (counters, set sizes, results),
+// and neighbouring objects of a plain vector would share lines between them.
+struct alignas(64) ThreadState {
+  ThreadState(int rows, int basis_rows, int points, int dim)
+      : ws(rows, basis_rows), scratch(points, dim, basis_rows) {}
+  FilterWorkspace ws;
+  CullingScratch scratch;
+  FilterResult res;
+  CullingStats stats;
+  std::vector<int> sensed;  // neighbours within keep_right's range
+};
 
 // One run: the state it mutates, allocated once, and the phases of a step.
 class Engine {
@@ -155,12 +168,7 @@ class Engine {
   std::vector<BreakingState> breaking_;
   // Per agent; agents sharing a model object share its discretisation.
   std::vector<std::shared_ptr<const ActuationStepper>> steppers_;
-  // Per thread.
-  std::vector<FilterWorkspace> ws_;
-  std::vector<CullingScratch> scratch_;
-  std::vector<FilterResult> res_;
-  std::vector<CullingStats> stats_;
-  std::vector<std::vector<int>> sensed_;  // per thread: neighbours within keep_right's range
+  std::vector<ThreadState> threads_;  // per thread
   bool keep_right_ = false;
   int bad_ = -1;
 };
@@ -214,15 +222,12 @@ Engine::Engine(const SimWorld& world, const SafetyFilter& filter, const Simulati
   }
   std::copy(world.obstacles.begin(), world.obstacles.end(), pts_.begin() + na_ * n);
   const int T = pool_.threads();
-  for (int b = 0; b < T; ++b) {
-    ws_.emplace_back(std::max(m, 0), n_p);
-    scratch_.emplace_back(na_ + no_, n, n_p);
-  }
-  res_.resize(T);
-  stats_.resize(T);
   keep_right_ = config.deadlock_breaking.rule == DeadlockBreaking::Rule::kKeepRight;
-  sensed_.resize(keep_right_ ? T : 0);
-  for (std::vector<int>& ids : sensed_) ids.reserve(static_cast<size_t>(na_ + no_));
+  threads_.reserve(T);
+  for (int b = 0; b < T; ++b) {
+    threads_.emplace_back(std::max(m, 0), n_p, na_ + no_, n);
+    if (keep_right_) threads_.back().sensed.reserve(static_cast<size_t>(na_ + no_));
+  }
 }
 
 TraceInfo Engine::Info() const {
@@ -253,11 +258,12 @@ void Engine::Filter(double t) {
   // Chunks of agents to whichever thread is free: an evaluation's cost varies
   // (a certification search or none), fixed blocks would leave a thread idle.
   pool_.ParallelForDynamic(na_, kFilterChunk, [&](int begin, int end, int b) {
-    FilterResult& res = res_[b];
+    ThreadState& ts = threads_[b];
+    FilterResult& res = ts.res;
     for (int i = begin; i < end; ++i) {
       world_.agents[i].command.Evaluate(t, &pts_[i * n], &v_c_[i * n]);
       if (keep_right_) {
-        std::vector<int>& ids = sensed_[b];
+        std::vector<int>& ids = ts.sensed;
         ids.clear();
         const double range = config_.deadlock_breaking.range;
         tree_.RadiusQuery(&pts_[i * n], range * range, i, &ids);
@@ -267,10 +273,9 @@ void Engine::Filter(double t) {
       ApplyDeadlockBreaking(config_.deadlock_breaking, n, config_.ControlStride() * config_.dt,
                             config_.seed, i, &v_star_[i * n], &breaking_[i], &v_c_[i * n]);
       culler_.Evaluate(i, tree_, pts_.data(), &v_c_[i * n], &fstate_[i],
-                       &memory_[static_cast<size_t>(i) * culler_.memory_size()], &ws_[b],
-                       &scratch_[b], &res, &stats_[b], certs_.empty() ? nullptr : &certs_[i],
-                       clock_);
-      const CullingScratch& cs = scratch_[b];
+                       &memory_[static_cast<size_t>(i) * culler_.memory_size()], &ts.ws,
+                       &ts.scratch, &res, &ts.stats, certs_.empty() ? nullptr : &certs_[i], clock_);
+      const CullingScratch& cs = ts.scratch;
       near_known_[i] = cs.near_known;
       near_id_[i] = cs.near_nearest;
       near_d2_[i] = cs.near_nearest_d2;
@@ -364,7 +369,7 @@ TraceFrame Engine::Frame(double t, double step_min) const {
 
 void Engine::FinishCulling() {
   CullingStats total;
-  for (const CullingStats& s : stats_) total.Add(s);
+  for (const ThreadState& ts : threads_) total.Add(ts.stats);
   sum_->culling_fallbacks = total.fallbacks;
   sum_->culling_full_fallbacks = total.full_fallbacks;
   sum_->culling_mean_rows =

@@ -8,7 +8,8 @@ namespace {
 constexpr int kSpins = 20000;  // ~10-50 us of polling before sleeping
 }  // namespace
 
-ThreadPool::ThreadPool(int threads) : threads_(std::clamp(threads, 1, kMaxThreads)) {
+ThreadPool::ThreadPool(int threads)
+    : threads_(std::clamp(threads, 1, kMaxThreads)), cursors_(new Cursor[threads_]) {
   workers_.reserve(threads_ - 1);
   for (int b = 1; b < threads_; ++b) workers_.emplace_back([this, b] { Worker(b); });
 }
@@ -47,7 +48,10 @@ void ThreadPool::Launch(int n, int chunk, const std::function<void(int, int, int
     fn_ = &fn;
     n_ = n;
     chunk_ = chunk;
-    next_.store(0, std::memory_order_relaxed);
+    for (int b = 0; b < threads_; ++b) {
+      cursors_[b].next.store(static_cast<int>(static_cast<long>(n) * b / threads_),
+                             std::memory_order_relaxed);
+    }
     pending_.store(threads_ - 1);
     generation_.fetch_add(1);
   }
@@ -69,10 +73,15 @@ void ThreadPool::RunShare(int block) {
     fn(static_cast<int>(n * block / T), static_cast<int>(n * (block + 1) / T), block);
     return;
   }
-  for (;;) {
-    const int begin = next_.fetch_add(chunk_, std::memory_order_relaxed);
-    if (begin >= n) return;
-    fn(begin, std::min(n, begin + chunk_), block);
+  const long T = threads_;
+  for (int o = 0; o < threads_; ++o) {  // own block first, then the others' leftovers
+    const int b = (block + o) % threads_;
+    const int end = static_cast<int>(n * (b + 1) / T);
+    for (;;) {
+      const int begin = cursors_[b].next.fetch_add(chunk_, std::memory_order_relaxed);
+      if (begin >= end) break;
+      fn(begin, std::min(end, begin + chunk_), block);
+    }
   }
 }
 

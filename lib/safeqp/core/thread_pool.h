@@ -6,8 +6,11 @@
 // and T, and every caller in safeqp writes per-index results and reduces them
 // afterwards in index order, so results do not depend on the thread count.
 //
-// ParallelForDynamic hands out fixed chunks of indices from a shared counter
-// instead, for phases whose cost per index varies (the filter phase).
+// ParallelForDynamic hands out fixed chunks of indices instead, for phases
+// whose cost per index varies (the filter phase): each thread takes the
+// chunks of its own block first, then those left in the others' (work
+// stealing). An index thus mostly stays on the same thread from call to call,
+// with its per-index data in that core's cache, and the load stays balanced.
 //
 // Workers spin briefly, then sleep on a condition variable, so an idle pool
 // costs no CPU and a step of ~1 ms pays only a few microseconds per phase.
@@ -19,6 +22,7 @@
 #include <atomic>
 #include <condition_variable>
 #include <functional>
+#include <memory>
 #include <mutex>
 #include <thread>
 #include <vector>
@@ -41,9 +45,10 @@ class ThreadPool {
   /// Runs fn(begin, end, block) over the blocks of [0, n) (see file comment).
   /// fn must not throw.
   void ParallelFor(int n, const std::function<void(int, int, int)>& fn);
-  /// Runs fn(begin, end, thread) over the chunks [c, min(c + chunk, n)) of
-  /// [0, n), c = 0, chunk, 2 chunk, ..., each taken by whichever thread is free
-  /// (load balance for phases whose cost varies by index). Which thread runs a
+  /// Runs fn(begin, end, thread) over chunks of at most `chunk` indices of
+  /// the blocks of [0, n), each taken by its block's thread or, once that
+  /// thread is done, by another (load balance for phases whose cost varies by
+  /// index; see the file comment). Which thread runs a
   /// chunk varies between calls: callers use `thread` (0..threads()-1) only to
   /// pick per-thread scratch, so results do not depend on it. fn must not throw.
   void ParallelForDynamic(int n, int chunk, const std::function<void(int, int, int)>& fn);
@@ -61,7 +66,11 @@ class ThreadPool {
   const std::function<void(int, int, int)>* fn_ = nullptr;
   int n_ = 0;
   int chunk_ = 0;  // 0: static blocks (ParallelFor); > 0: ParallelForDynamic
-  std::atomic<int> next_{0};
+  // ParallelForDynamic: per block, the first index not yet taken (own cache line each).
+  struct alignas(64) Cursor {
+    std::atomic<int> next{0};
+  };
+  std::unique_ptr<Cursor[]> cursors_;
   std::atomic<long> generation_{0};
   std::atomic<int> pending_{0};
   bool stop_ = false;
