@@ -40,13 +40,11 @@ std::uint64_t PointSeed(std::uint64_t seed, long point) {
   return MixSeed(MixSeed(seed) ^ static_cast<std::uint64_t>(point)) & 0x7fffffffULL;
 }
 
-namespace {
-std::string Num(double v) {
+std::string SweepValueText(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.17g", v);
   return buf;
 }
-}  // namespace
 
 std::vector<std::string> SweepSpec::Overrides(long point) const {
   std::vector<std::string> out;
@@ -85,7 +83,7 @@ std::vector<std::string> SweepSpec::Overrides(long point) const {
           break;
         }
       }
-      out.push_back(r.path + "=" + Num(v));
+      out.push_back(r.path + "=" + SweepValueText(v));
     }
   }
   return out;

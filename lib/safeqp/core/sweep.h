@@ -63,6 +63,10 @@ struct SweepSpec {
   std::uint64_t Fingerprint() const;
 };
 
+/// The text a sweep gives a numeric value ("%.17g": reads back to the same
+/// double); part of each point's overrides, so of the journal's identity.
+std::string SweepValueText(double v);
+
 /// Seed of point `point` of a sweep with seed `seed`; in [0, 2^31).
 std::uint64_t PointSeed(std::uint64_t seed, long point);
 

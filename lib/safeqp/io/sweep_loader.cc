@@ -16,12 +16,6 @@ namespace safeqp {
 
 namespace {
 
-std::string Num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
-}
-
 /// Most errors reported for one sweep file (the rest are counted).
 constexpr std::size_t kMaxSweepErrors = 100;
 /// Most points of one sweep (10^5; each run keeps about 2 kB of record in
@@ -143,8 +137,8 @@ class SweepReader {
     }
     for (long k = 0; k < count; ++k) {
       const double s = count == 1 ? 0.0 : static_cast<double>(k) / (count - 1);
-      values->push_back(
-          Num(log ? std::exp(std::log(a) + s * (std::log(b) - std::log(a))) : a + s * (b - a)));
+      values->push_back(SweepValueText(log ? std::exp(std::log(a) + s * (std::log(b) - std::log(a)))
+                                           : a + s * (b - a)));
     }
     return true;
   }
