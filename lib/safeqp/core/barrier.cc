@@ -23,32 +23,29 @@ const char* ToString(AlphaFamily f) { return EnumToString(AlphaFamilyNames(), f)
 
 namespace {
 bool Finite(double v) { return std::isfinite(v); }
-std::string Num(double v) {
-  std::ostringstream os;
-  os << v;
-  return os.str();
-}
 }  // namespace
 
 Problems BarrierParams::Validate() const {
   Problems out;
   if (!Finite(D) || D <= 0) {
-    out.push_back({"D", "must be a finite number > 0 (got " + Num(D) + ")"});
+    out.push_back({"D", "must be a finite number > 0 (got " + ProblemNumber(D) + ")"});
   }
   if (!Finite(D_s) || D_s <= 0) {
-    out.push_back({"D_s", "must be a finite number > 0 (got " + Num(D_s) + ")"});
+    out.push_back({"D_s", "must be a finite number > 0 (got " + ProblemNumber(D_s) + ")"});
   } else if (Finite(D) && D > 0 && D_s <= D) {
-    out.push_back(
-        {"D_s", "must be greater than D (got D_s = " + Num(D_s) + ", D = " + Num(D) + ")"});
+    out.push_back({"D_s", "must be greater than D (got D_s = " + ProblemNumber(D_s) +
+                              ", D = " + ProblemNumber(D) + ")"});
   }
   if (mu == MuFamily::kExponential && (!Finite(mu_k) || mu_k <= 0)) {
-    out.push_back({"mu.k", "must be a finite number > 0 (got " + Num(mu_k) + ")"});
+    out.push_back({"mu.k", "must be a finite number > 0 (got " + ProblemNumber(mu_k) + ")"});
   }
   if (!Finite(alpha_c) || alpha_c <= 0) {
-    out.push_back({"alpha_V.c", "must be a finite number > 0 (got " + Num(alpha_c) + ")"});
+    out.push_back(
+        {"alpha_V.c", "must be a finite number > 0 (got " + ProblemNumber(alpha_c) + ")"});
   }
   if (alpha == AlphaFamily::kCubic && (!Finite(alpha_c3) || alpha_c3 < 0)) {
-    out.push_back({"alpha_V.c3", "must be a finite number >= 0 (got " + Num(alpha_c3) + ")"});
+    out.push_back(
+        {"alpha_V.c3", "must be a finite number >= 0 (got " + ProblemNumber(alpha_c3) + ")"});
   }
   return out;
 }

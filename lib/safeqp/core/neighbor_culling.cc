@@ -40,12 +40,6 @@ inline void Append(const double* x, int n, std::vector<double>* v) {
   for (int a = 0; a < n; ++a) v->push_back(x[a]);
 }
 
-std::string Num(double v) {
-  std::ostringstream os;
-  os << v;
-  return os.str();
-}
-
 }  // namespace
 
 const char* ToString(CullingConfig::Mode m) {
@@ -55,8 +49,9 @@ const char* ToString(CullingConfig::Mode m) {
 Problems CullingConfig::Validate(double D_s) const {
   Problems out;
   if (!std::isfinite(near_radius) || near_radius < 0 || (near_radius > 0 && !(near_radius > D_s))) {
-    out.push_back({"near_radius", "must be 0 (automatic) or a number > D_s = " + Num(D_s) +
-                                      " m (got " + Num(near_radius) + ")"});
+    out.push_back(
+        {"near_radius", "must be 0 (automatic) or a number > D_s = " + ProblemNumber(D_s) +
+                            " m (got " + ProblemNumber(near_radius) + ")"});
   }
   return out;
 }

@@ -2,6 +2,7 @@
 #ifndef SAFEQP_CORE_PROBLEM_H_
 #define SAFEQP_CORE_PROBLEM_H_
 
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -18,6 +19,13 @@ struct Problem {
 };
 
 using Problems = std::vector<Problem>;
+
+/// A number as validation messages print it (the stream's default format).
+inline std::string ProblemNumber(double v) {
+  std::ostringstream os;
+  os << v;
+  return os.str();
+}
 
 /// True when `problems` holds at least one error (not only warnings).
 inline bool HasErrors(const Problems& problems) {

@@ -57,13 +57,7 @@ const char* ToString(BrakingRelease r) {
   return "unknown";
 }
 
-namespace {
-std::string Num(double v) {
-  std::ostringstream os;
-  os << v;
-  return os.str();
-}
-}  // namespace
+namespace {}  // namespace
 
 PositiveBasis FilterParams::MakeBasis(int dim) const {
   switch (basis) {
@@ -92,22 +86,22 @@ Problems FilterParams::Validate(int dim) const {
   out.insert(out.end(), b.begin(), b.end());
   if (type == FilterType::kConventional) return out;
   if (!std::isfinite(delta) || delta <= 0) {
-    out.push_back({"delta", "must be a finite number > 0 (got " + Num(delta) + ")"});
+    out.push_back({"delta", "must be a finite number > 0 (got " + ProblemNumber(delta) + ")"});
   }
   if (type != FilterType::kRprf) return out;
   if (!std::isfinite(c_P) || c_P <= 0) {
-    out.push_back({"c_P", "must be a finite number > 0 (got " + Num(c_P) + ")"});
+    out.push_back({"c_P", "must be a finite number > 0 (got " + ProblemNumber(c_P) + ")"});
   }
   if (!std::isfinite(c_K) || c_K <= 0) {
-    out.push_back({"c_K", "must be a finite number > 0 (got " + Num(c_K) + ")"});
+    out.push_back({"c_K", "must be a finite number > 0 (got " + ProblemNumber(c_K) + ")"});
   }
   if (!std::isfinite(braking.ramp) || braking.ramp <= 0) {
-    out.push_back(
-        {"braking.ramp", "must be a finite number > 0 (s; got " + Num(braking.ramp) + ")"});
+    out.push_back({"braking.ramp",
+                   "must be a finite number > 0 (s; got " + ProblemNumber(braking.ramp) + ")"});
   }
   if (!std::isfinite(braking.margin) || braking.margin < 0) {
-    out.push_back(
-        {"braking.margin", "must be a finite number >= 0 (m/s; got " + Num(braking.margin) + ")"});
+    out.push_back({"braking.margin", "must be a finite number >= 0 (m/s; got " +
+                                         ProblemNumber(braking.margin) + ")"});
   }
   if (braking.release != BrakingRelease::kLatch &&
       (!std::isfinite(braking.control_period) || braking.control_period <= 0)) {
@@ -150,7 +144,8 @@ Problems FilterParams::Validate(int dim) const {
   for (const std::string& f : check.failures) out.push_back({"basis", f});
   if (check.ok && std::isfinite(c_K) && c_K > 0 && c_K < 1.0 / pb.c_A) {
     out.push_back({"c_K",
-                   "c_K = " + Num(c_K) + " is below 1/c_A = " + Num(1.0 / pb.c_A) +
+                   "c_K = " + ProblemNumber(c_K) +
+                       " is below 1/c_A = " + ProblemNumber(1.0 / pb.c_A) +
                        ", which the paper's analysis assumes (its own experiments use c_K = 1)",
                    true});
   }
