@@ -255,8 +255,10 @@ void Engine::Sense() { tree_.Build(pts_.data(), na_ + no_, n_); }
 void Engine::Filter(double t) {
   const int n = n_;
   near_fresh_ = true;
-  // Chunks of agents to whichever thread is free: an evaluation's cost varies
-  // (a certification search or none), fixed blocks would leave a thread idle.
+  // Chunks of agents, each thread's own block first and the others' leftovers
+  // after: an evaluation's cost varies (a certification search or none), so
+  // fixed blocks would leave a thread idle, while a shared queue would move
+  // agents (their certificates and memory) between cores from step to step.
   pool_.ParallelForDynamic(na_, kFilterChunk, [&](int begin, int end, int b) {
     ThreadState& ts = threads_[b];
     FilterResult& res = ts.res;
