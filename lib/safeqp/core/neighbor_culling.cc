@@ -107,19 +107,30 @@ NeighborCuller::NeighborCuller(const SafetyFilter& filter, const CullingConfig& 
   }
 }
 
-double NeighborCuller::PhiUpperBound(double K_lo, double K_hi, double a_lo, double a_hi) const {
-  const FilterParams& fp = filter_.params();
-  const double c_A = filter_.basis().c_A, c_K = fp.c_K, cp = fp.c_P / fp.delta;
+namespace {
+
+// Supremum (kUpper) or infimum of phi over [K_lo, K_hi] x [a_lo, a_hi]: phi is
+// affine in a and, for fixed a, continuous and piecewise in K (constant below
+// c_A - 1 / c_K, quadratic up to c_A, linear above), so the extremum is among
+// the interval's ends, the breakpoints inside it and the quadratic's vertex
+// when it bends that way (concave, a < 0, for the supremum; convex, a > 0,
+// for the infimum).
+template <bool kUpper>
+double PhiExtremum(double K_lo, double K_hi, double a_lo, double a_hi, double c_A, double c_K,
+                   double cp) {
   const double k1 = c_A - 1.0 / c_K;  // below: sat = 1
-  double best = -kInf;
+  double best = kUpper ? -kInf : kInf;
   for (const double a : {a_lo, a_hi}) {
-    auto eval = [&](double K) { best = std::max(best, ReshapingTerm(K, a, c_A, c_K, cp)); };
+    auto eval = [&](double K) {
+      const double phi = ReshapingTerm(K, a, c_A, c_K, cp);
+      best = kUpper ? std::max(best, phi) : std::min(best, phi);
+    };
     eval(K_lo);
     eval(K_hi);
     if (c_A > K_lo && c_A < K_hi) eval(c_A);
     if (k1 > K_lo && k1 < K_hi) eval(k1);
-    if (a < 0.0) {
-      // Vertex of the concave quadratic piece on (max(K_lo, k1), min(K_hi, c_A)).
+    if (kUpper ? a < 0.0 : a > 0.0) {
+      // Vertex of the quadratic piece on (max(K_lo, k1), min(K_hi, c_A)).
       const double kv = -(a - c_K * c_A * a + c_K * cp) / (2.0 * c_K * a);
       if (kv > std::max(K_lo, k1) && kv < std::min(K_hi, c_A)) eval(kv);
     }
@@ -127,22 +138,16 @@ double NeighborCuller::PhiUpperBound(double K_lo, double K_hi, double a_lo, doub
   return best;
 }
 
+}  // namespace
+
+double NeighborCuller::PhiUpperBound(double K_lo, double K_hi, double a_lo, double a_hi) const {
+  // The filter's own parameters: the constructor calls this before c_A_, c_K_, cp_ are set.
+  const FilterParams& fp = filter_.params();
+  return PhiExtremum<true>(K_lo, K_hi, a_lo, a_hi, filter_.basis().c_A, fp.c_K, fp.c_P / fp.delta);
+}
+
 double NeighborCuller::PhiLowerBound(double K_lo, double K_hi, double a_lo, double a_hi) const {
-  const double k1 = c_A_ - 1.0 / c_K_;  // below: sat = 1
-  double best = kInf;
-  for (const double a : {a_lo, a_hi}) {
-    auto eval = [&](double K) { best = std::min(best, ReshapingTerm(K, a, c_A_, c_K_, cp_)); };
-    eval(K_lo);
-    eval(K_hi);
-    if (c_A_ > K_lo && c_A_ < K_hi) eval(c_A_);
-    if (k1 > K_lo && k1 < K_hi) eval(k1);
-    if (a > 0.0) {
-      // Vertex of the convex quadratic piece on (max(K_lo, k1), min(K_hi, c_A)).
-      const double kv = -(a - c_K_ * c_A_ * a + c_K_ * cp_) / (2.0 * c_K_ * a);
-      if (kv > std::max(K_lo, k1) && kv < std::min(K_hi, c_A_)) eval(kv);
-    }
-  }
-  return best;
+  return PhiExtremum<false>(K_lo, K_hi, a_lo, a_hi, c_A_, c_K_, cp_);
 }
 
 double NeighborCuller::PhiLipschitz(double r) const {
