@@ -75,6 +75,7 @@ using safeqp::FilterType;
 using safeqp::FilterWorkspace;
 using safeqp::KdTree;
 using safeqp::MuFamily;
+using safeqp::NearCache;
 using safeqp::NeighborCuller;
 using safeqp::SafetyFilter;
 
@@ -698,9 +699,13 @@ struct Rig {
 // Evaluates every agent of `w` with both modes from copies of states[i] and
 // compares; states[i] is then replaced by the kNone state (the next snapshot's
 // warm start). Returns nothing; failures are REQUIREs.
+// The culled evaluation takes as hints the previous agent's memory (garbage
+// with garbage memory) and, when `caches` is given, carries each agent's
+// near-set cache.
 void CompareSnapshot(Rig* rig, const World& w, std::vector<FilterState>* states, Tally* t,
                      const std::string& what, Memory memory = Memory::kCarried, unsigned seed = 1,
-                     std::vector<CullingCertificate>* certs = nullptr, double clock = 0.0) {
+                     std::vector<CullingCertificate>* certs = nullptr, double clock = 0.0,
+                     std::vector<NearCache>* caches = nullptr) {
   const SafetyFilter& f = rig->f;
   std::mt19937_64 garbage(seed);
   std::uniform_int_distribution<int> any_id(-3, w.num() + 3);
@@ -721,12 +726,28 @@ void CompareSnapshot(Rig* rig, const World& w, std::vector<FilterState>* states,
         mem[q] = q == 0 ? i : any_id(garbage);
       }
     }
+    std::vector<int> hint;
+    if (memory == Memory::kGarbage) {
+      for (int q = 0; q < rig->exact.memory_size(); ++q) hint.push_back(any_id(garbage));
+    } else if (i > 0) {
+      hint.assign(rig->Memory(i - 1), rig->Memory(i - 1) + rig->exact.memory_size());
+    }
     CullingCertificate* cert = certs != nullptr ? &(*certs)[i] : nullptr;
     if (cert != nullptr && cert->valid && 2.0 * (clock - cert->clock) <= cert->rho) {
       ++t->live_certificates;
     }
     rig->exact.Evaluate(i, tree, w.pts.data(), vc, &s_ex, mem, &rig->ws, &rig->scratch, &r_ex,
-                        &t->stats, cert, clock);
+                        &t->stats, cert, clock, hint.empty() ? nullptr : hint.data(),
+                        caches != nullptr ? &(*caches)[i] : nullptr);
+    if (caches != nullptr && !latched) {
+      // The near set the culler used is the radius query's, id for id.
+      std::vector<int> query;
+      tree.RadiusQuery(&w.pts[static_cast<size_t>(i) * n],
+                       rig->exact.near_radius() * rig->exact.near_radius(), i, &query);
+      const int near_count = static_cast<int>(query.size());
+      REQUIRE(static_cast<int>(rig->scratch.ids.size()) >= near_count);
+      for (int q = 0; q < near_count; ++q) REQUIRE(rig->scratch.ids[q] == query[q]);
+    }
     if (cert != nullptr) REQUIRE(cert->keep.size() <= static_cast<size_t>(safeqp::kMaxKeep));
     std::vector<double> ar_ex;
     if (rprf) ar_ex = CaptureAr(f, rig->ws);
@@ -1665,6 +1686,59 @@ TEST_CASE("RPRF certificates carried along trajectories keep every answer bitwis
   }
   WARN("RPRF with certificates: " << total.Summary());
   CHECK(total.live_certificates > 0);
+}
+
+TEST_CASE("Near-set caches carried along trajectories keep every answer (RP, RPRF)", "[culling]") {
+  // Steps in units of the skin: the cache serves while the clock advanced by
+  // at most skin / 2 since it was filled and is refilled beyond; every near
+  // set must be the radius query's and every answer the unculled one's.
+  std::mt19937_64 rng(7272);
+  std::normal_distribution<double> g(0.0, 1.0);
+  Tally total;
+  long refills = 0, served = 0;
+  for (const FilterType type : {FilterType::kRp, FilterType::kRprf}) {
+    for (const int dim : {2, 3}) {
+      const BarrierParams& b = kBarriers[0].b;
+      FilterParams fp = Params(type, b);
+      if (type == FilterType::kRprf)
+        fp = RprfParams(b, dim == 2 ? kShapes2d[0] : kShapes3d[0], dim);
+      auto f = Make(fp, dim);
+      Trajectory tr;
+      tr.w = MakeWorld(rng, dim, 60, 3, Layout::kCrowdAndStragglers, b.D_s);
+      tr.dir.resize(static_cast<size_t>(tr.w.na) * dim);
+      for (double& v : tr.dir) v = g(rng) / std::sqrt(static_cast<double>(dim));
+      Rig rig(*f, 0.0, tr.w.na, tr.w.no);
+      const double skin = rig.exact.near_skin();
+      REQUIRE(skin > 0.0);
+      std::vector<NearCache> caches(tr.w.na);
+      std::vector<FilterState> states(tr.w.na);
+      const double steps[] = {0.0, 0.1, 0.3, 0.05, 0.6, 0.2, 0.2, 0.04, 1.5, 0.0, 0.45, 0.1};
+      for (size_t s = 0; s < sizeof(steps) / sizeof(steps[0]); ++s) {
+        for (FilterState& st : states) {
+          if (st.braked) st.Reset();
+        }
+        std::vector<double> filled(tr.w.na);
+        for (int i = 0; i < tr.w.na; ++i) filled[i] = caches[i].valid ? caches[i].clock : -1.0;
+        std::ostringstream what;
+        what << Label(*f) << ", skin " << skin << ", step " << s << ", clock " << tr.clock;
+        Tally t;
+        CompareSnapshot(&rig, tr.w, &states, &t, what.str(), Memory::kCarried, 1, nullptr, tr.clock,
+                        &caches);
+        total.Add(t);
+        for (int i = 0; i < tr.w.na; ++i) {
+          if (states[i].braked) continue;
+          const bool live = filled[i] >= 0.0 && 2.0 * (tr.clock - filled[i]) <= skin;
+          // A live cache is used as it is; a stale one is filled now.
+          CHECK(caches[i].clock == (live ? filled[i] : tr.clock));
+          ++(live ? served : refills);
+        }
+        tr.Advance(steps[s] * skin);
+      }
+    }
+  }
+  WARN("near caches: " << served << " served, " << refills << " filled; " << total.Summary());
+  CHECK(served > 100);
+  CHECK(refills > 100);
 }
 
 namespace {

@@ -86,6 +86,7 @@ NeighborCuller::NeighborCuller(const SafetyFilter& filter, const CullingConfig& 
   const BarrierParams& b = filter.params().barrier;
   radius_ = config.Radius(b);
   radius2_ = radius_ * radius_;
+  skin_ = 0.25 * radius_;
   if (filter.params().type == FilterType::kRprf) {
     const double delta = filter.params().delta;
     const double mu0 = 1.0 / b.D_s;
@@ -184,7 +185,8 @@ double NeighborCuller::PhiUpperBoundNegative(double K_lo, double K_hi, double a_
 void NeighborCuller::Evaluate(int i, const KdTree& tree, const double* all, const double* v_c,
                               FilterState* state, int* memory, FilterWorkspace* ws,
                               CullingScratch* scratch, FilterResult* out, CullingStats* stats,
-                              CullingCertificate* cert, double clock) const {
+                              CullingCertificate* cert, double clock, const int* hint,
+                              NearCache* near_cache) const {
   ++stats->evaluations;
   scratch->near_known = false;
   if (config_.mode == CullingConfig::Mode::kNone) {
@@ -198,9 +200,34 @@ void NeighborCuller::Evaluate(int i, const KdTree& tree, const double* all, cons
     scratch->epoch = 1;
   }
   if (filter_.params().type == FilterType::kRprf) {
-    EvaluateRprf(i, tree, all, v_c, state, memory, cert, clock, ws, scratch, out, stats);
+    EvaluateRprf(i, tree, all, v_c, state, memory, cert, near_cache, clock, hint, ws, scratch, out,
+                 stats);
   } else {
-    EvaluateQp(i, tree, all, v_c, state, memory, ws, scratch, out, stats);
+    EvaluateQp(i, tree, all, v_c, state, memory, near_cache, clock, ws, scratch, out, stats);
+  }
+}
+
+void NeighborCuller::NearSet(int i, const KdTree& tree, const double* all, NearCache* cache,
+                             double clock, CullingScratch* s) const {
+  const int n = dim_;
+  const double* p = all + static_cast<size_t>(i) * n;
+  s->ids.clear();
+  if (cache == nullptr) {
+    tree.RadiusQuery(p, radius2_, i, &s->ids);
+    return;
+  }
+  if (!cache->valid || 2.0 * (clock - cache->clock) > skin_) {
+    cache->ids.clear();
+    const double outer = radius_ + skin_;
+    tree.RadiusQuery(p, outer * outer, i, &cache->ids);
+    cache->clock = clock;
+    cache->valid = true;
+  }
+  for (const int id : cache->ids) {
+    const double* x = all + static_cast<size_t>(id) * n;
+    double d2 = 0.0;  // as the radius query computes it
+    for (int a = 0; a < n; ++a) d2 += (x[a] - p[a]) * (x[a] - p[a]);
+    if (d2 <= radius2_) s->ids.push_back(id);
   }
 }
 
@@ -331,8 +358,10 @@ struct RprfCertifier {
   double rho;    // 0: this evaluation only
   CullingCertificate* cert;
   CullingScratch* s;
+  const double* all;  // every point by id (the tree's source array)
   int n;
   bool overflow = false;
+  bool pruned_full = false;  // a prune of the full keep list freed little
 
   // Writes the rows of `open` the node cannot prune to `still_open`.
   int Visit(const KdTree::Node& nd, const int* open, int n_open, int* still_open) const {
@@ -542,12 +571,17 @@ struct RprfCertifier {
         }
         s->target[k] = std::max(s->target[k], low);
       }
-      if (rho > 0.0 && phi + lip + kPhiMargin * (std::fabs(phi) + cp) > s->target[k] &&
-          Open(k, K, K, ranges())) {
+      if (rho > 0.0 && Reaches(k, K, phi, lip, ranges())) {
         keep |= k < 64 ? std::uint64_t{1} << k : kAllRows;
       }
     }
     if (cert != nullptr && keep != 0 && s->kept[id] != s->epoch) {
+      // A full list is tested again once; when that frees little, the
+      // second pass (EvaluateRprf) does better than pruning at every point.
+      if (static_cast<int>(cert->keep.size()) >= kMaxKeep && !pruned_full) {
+        Prune();
+        pruned_full = static_cast<int>(cert->keep.size()) > kMaxKeep / 2;
+      }
       if (static_cast<int>(cert->keep.size()) < kMaxKeep) {
         cert->keep.push_back(id);
         cert->keep_rows.push_back(keep);
@@ -556,6 +590,51 @@ struct RprfCertifier {
         overflow = true;
       }
     }
+  }
+
+  // The keep test: whether a point at K with phi (lip: its Lipschitz drift
+  // over the lifetime, g: its lifetime ranges) may reach row k's target.
+  bool Reaches(int k, double K, double phi, double lip, const Ranges& g) const {
+    return phi + lip + kPhiMargin * (std::fabs(phi) + cp) > s->target[k] && Open(k, K, K, g);
+  }
+
+  // Tests the kept neighbours again against the current targets and drops
+  // the rows (and the neighbours) that no longer reach them: a neighbour met
+  // before its row's maximiser was kept against a lower target. Exact: a
+  // dropped row fails the same test as every neighbour never kept, so U_k =
+  // T_k bounds it over the lifetime. Computed as Point computes it.
+  void Prune() {
+    size_t w = 0;
+    for (size_t q = 0; q < cert->keep.size(); ++q) {
+      const int id = cert->keep[q];
+      const std::uint64_t had = cert->keep_rows[q];
+      double pt[kMaxDim], ph[kMaxDim];
+      const double dist = std::sqrt(Relative(p, all + static_cast<size_t>(id) * n, n, pt));
+      Unit(pt, dist, n, ph);
+      const double as = barrier.Offset(dist) * inv_scale;
+      const double lip = culler.PhiLipschitz(dist - rho) * rho;
+      Ranges g{};
+      bool ranged = false;
+      std::uint64_t keep = 0;
+      for (const int k : s->open) {
+        if (k < 64 ? (had >> k & 1u) == 0 : had != kAllRows) continue;
+        const double K = RowK(rows + k * n, ph, n);
+        const double phi = ReshapingTerm(K, as, c_A, c_K, cp);
+        if (!(phi + lip + kPhiMargin * (std::fabs(phi) + cp) > s->target[k])) continue;
+        if (!ranged) g = MakeRanges(dist, dist);
+        ranged = true;
+        if (Reaches(k, K, phi, lip, g)) keep |= k < 64 ? std::uint64_t{1} << k : kAllRows;
+      }
+      if (keep != 0) {
+        cert->keep[w] = id;
+        cert->keep_rows[w] = keep;
+        ++w;
+      } else {
+        s->kept[id] = 0u;
+      }
+    }
+    cert->keep.resize(w);
+    cert->keep_rows.resize(w);
   }
 };
 
@@ -600,15 +679,15 @@ void AddMemory(int i, const int* memory, const std::uint64_t* masks, int size, i
 }  // namespace
 
 void NeighborCuller::EvaluateQp(int i, const KdTree& tree, const double* all, const double* v_c,
-                                FilterState* state, int* memory, FilterWorkspace* ws,
-                                CullingScratch* s, FilterResult* out, CullingStats* stats) const {
+                                FilterState* state, int* memory, NearCache* near_cache,
+                                double clock, FilterWorkspace* ws, CullingScratch* s,
+                                FilterResult* out, CullingStats* stats) const {
   const int n = dim_;
   const double* p = all + i * n;
   const FilterParams& fp = filter_.params();
   const bool rp = fp.type == FilterType::kRp;
   const int m_full = na_ - 1 + no_;
-  s->ids.clear();
-  tree.RadiusQuery(p, radius2_, i, &s->ids);
+  NearSet(i, tree, all, near_cache, clock, s);
   StartSet(all, n, s);
   const int near = static_cast<int>(s->ids.size());
   NoteNearest(p, near, n, s);
@@ -717,8 +796,9 @@ void NeighborCuller::EvaluateQp(int i, const KdTree& tree, const double* all, co
 
 void NeighborCuller::EvaluateRprf(int i, const KdTree& tree, const double* all, const double* v_c,
                                   FilterState* state, int* memory, CullingCertificate* cert,
-                                  double clock, FilterWorkspace* ws, CullingScratch* s,
-                                  FilterResult* out, CullingStats* stats) const {
+                                  NearCache* near_cache, double clock, const int* hint,
+                                  FilterWorkspace* ws, CullingScratch* s, FilterResult* out,
+                                  CullingStats* stats) const {
   const int n = dim_;
   const double* p = all + i * n;
   // Clock advance since this agent's previous evaluation (certificate rho).
@@ -737,8 +817,7 @@ void NeighborCuller::EvaluateRprf(int i, const KdTree& tree, const double* all, 
   const double* rows = filter_.rows_major();
   const double c_A = filter_.basis().c_A, c_K = fp.c_K, cp = fp.c_P / fp.delta;
   const double inv_scale = 1.0 / fp.delta;
-  s->ids.clear();
-  tree.RadiusQuery(p, radius2_, i, &s->ids);
+  NearSet(i, tree, all, near_cache, clock, s);
   StartSet(all, n, s);
   const int near = static_cast<int>(s->ids.size());
   NoteNearest(p, near, n, s);
@@ -806,6 +885,26 @@ void NeighborCuller::EvaluateRprf(int i, const KdTree& tree, const double* all, 
       // Branch-and-bound over the rows the global bound does not certify; with
       // a certificate, over r > R - rho and with each bound widened by how far
       // phi can drift while every agent moves by at most rho / 2.
+      // Candidates for the open rows' maxima (another agent's maximisers) raise
+      // the running maxima before the search, so that its first targets are
+      // close to the final ones; the maxima stay exact (phi computed as for S,
+      // the maximisers join S below).
+      if (hint != nullptr) {
+        for (const int k : s->open) {
+          const int id = hint[k];
+          if (id < 0 || id >= na_ + no_ || id == i) continue;
+          double pt[kMaxDim], ph[kMaxDim];
+          const double dist = std::sqrt(Relative(p, all + static_cast<size_t>(id) * n, n, pt));
+          if (!(dist > kSingularDistance)) continue;
+          Unit(pt, dist, n, ph);
+          const double phi =
+              ReshapingTerm(RowK(rows + k * n, ph, n), b.Offset(dist) * inv_scale, c_A, c_K, cp);
+          if (phi > s->best[k]) {
+            s->best[k] = phi;
+            s->argmax[k] = id;
+          }
+        }
+      }
       const bool certify = cert != nullptr;
       const double rho = certify ? CertificateRho(step) : 0.0;
       for (int k : s->open) {
@@ -851,6 +950,7 @@ void NeighborCuller::EvaluateRprf(int i, const KdTree& tree, const double* all, 
                            rho,
                            certify ? cert : nullptr,
                            s,
+                           all,
                            n};
       const int n_open = static_cast<int>(s->open.size());
       if (static_cast<int>(s->row_pool.size()) < tree.PoolSize(n_open)) {
@@ -866,9 +966,11 @@ void NeighborCuller::EvaluateRprf(int i, const KdTree& tree, const double* all, 
         cert->keep.clear();
         cert->keep_rows.clear();
         search.overflow = false;
+        search.pruned_full = false;
         std::copy(s->open.begin(), s->open.end(), s->row_pool.begin());
         tree.SearchOpen(p, search, s->row_pool.data(), n_open);
       }
+      if (certify && !search.overflow) search.Prune();  // against the final targets
       for (int k : s->open) {
         const int id = s->argmax[k];
         if (id >= 0 && s->stamp[id] != s->epoch) {

@@ -8,7 +8,10 @@
 // to O_inf = alpha_V(-mu_0) < 0: a far neighbour's row does not vanish.
 //
 // Near set. N(p) = {j : r_j^2 <= R^2} (R = near_radius > D_s) from one radius
-// query of the step's k-d tree (core/spatial_index.h), in increasing j order.
+// query of the step's k-d tree (core/spatial_index.h), in increasing j order,
+// or from the agent's NearCache (the points within R + skin, skin = R / 4,
+// filtered by the same test; valid while the displacement clock advanced by
+// at most skin / 2, so that one query serves many evaluations).
 // Every j outside N(p) has r > R and so O(r) < O(R).
 //
 // Conventional and RP. The QP with the rows of a subset S of the neighbours
@@ -87,8 +90,13 @@
 // own rectangle (PhiLowerBound) of the row maximisers met so far, so that the
 // maximiser itself is likely to stay above it (only the cost depends on T_k;
 // it only rises, so a node pruned earlier stays pruned). Neighbours met before
-// a row's maximiser were kept against a lower target: when they exceed
-// kMaxKeep the search runs a second time with the final targets. U_k =
+// a row's maximiser were kept against a lower target: after the search the
+// kept list is tested again against the final targets (Prune: the dropped
+// rows fail the test every culled neighbour passes), and when the list fills
+// up and pruning frees too little, the search runs a second time with the
+// final targets. Hints (another agent's maximisers, in the engine the
+// previous agent of the chunk) raise the rows' maxima before the search so
+// that its targets start close to the final ones. U_k =
 // T_k then bounds phi_kj of every other neighbour of the region as long as
 // each relative position moves by at most rho. The run's displacement clock
 // (sum over steps of the largest displacement of any agent) bounds that
@@ -234,6 +242,18 @@ struct CullingCertificate {
   bool valid = false;
 };
 
+/// Per-agent cache of the near set (a Verlet list), kept between evaluations:
+/// the points within R + skin when it was filled. While the displacement
+/// clock advanced by at most skin / 2 since, no relative position moved by
+/// more than skin, so every point now within R is in it, and the near set is
+/// the list filtered by r^2 <= R^2 (the same test, bit for bit, as the radius
+/// query's). Capacity grows to the largest list seen, then stays.
+struct NearCache {
+  std::vector<int> ids;  ///< Increasing.
+  double clock = 0.0;    ///< Displacement clock when filled, m.
+  bool valid = false;
+};
+
 /// Counters of one run (summed over evaluations).
 struct CullingStats {
   long evaluations = 0;
@@ -271,13 +291,22 @@ class NeighborCuller {
   /// carries a certificate between evaluations; `clock` is the run's
   /// displacement clock: the sum over integration steps of the largest
   /// displacement of any agent in that step (m), non-decreasing.
+  /// `hint` (RPRF, may be null: memory_size() entries, -1 for none) names
+  /// candidate maximisers of each a^r_k, e.g. another agent's memory; when a
+  /// search runs they raise its first targets. Any content is correct; only
+  /// the cost depends on it.
+  /// `near_cache` (may be null: a radius query every evaluation) caches agent i's
+  /// near set between evaluations (NearCache; needs `clock`).
   void Evaluate(int i, const KdTree& tree, const double* all, const double* v_c, FilterState* state,
                 int* memory, FilterWorkspace* ws, CullingScratch* scratch, FilterResult* out,
-                CullingStats* stats, CullingCertificate* cert = nullptr, double clock = 0.0) const;
+                CullingStats* stats, CullingCertificate* cert = nullptr, double clock = 0.0,
+                const int* hint = nullptr, NearCache* near_cache = nullptr) const;
   /// Entries of the per-agent memory.
   int memory_size() const { return memory_size_; }
 
   double near_radius() const { return radius_; }
+  /// Skin of the near-set cache (NearCache), m: 0.25 R.
+  double near_skin() const { return skin_; }
   /// Sup of phi over every culled neighbour (RPRF; see file comment).
   double global_phi_bound() const { return phi_bar_; }
   /// Supremum of phi over [K_lo, K_hi] x [a_lo, a_hi] (file comment).
@@ -312,19 +341,24 @@ class NeighborCuller {
   void EvaluateAll(int i, const double* all, const double* v_c, FilterState* state,
                    FilterWorkspace* ws, CullingScratch* s, FilterResult* out) const;
   void EvaluateQp(int i, const KdTree& tree, const double* all, const double* v_c,
-                  FilterState* state, int* memory, FilterWorkspace* ws, CullingScratch* s,
-                  FilterResult* out, CullingStats* stats) const;
+                  FilterState* state, int* memory, NearCache* near_cache, double clock,
+                  FilterWorkspace* ws, CullingScratch* s, FilterResult* out,
+                  CullingStats* stats) const;
   void EvaluateRprf(int i, const KdTree& tree, const double* all, const double* v_c,
-                    FilterState* state, int* memory, CullingCertificate* cert, double clock,
-                    FilterWorkspace* ws, CullingScratch* s, FilterResult* out,
-                    CullingStats* stats) const;
+                    FilterState* state, int* memory, CullingCertificate* cert,
+                    NearCache* near_cache, double clock, const int* hint, FilterWorkspace* ws,
+                    CullingScratch* s, FilterResult* out, CullingStats* stats) const;
+  /// s->ids = agent i's near set in increasing id order (from `near` when
+  /// live, else a radius query, refilling `cache`).
+  void NearSet(int i, const KdTree& tree, const double* all, NearCache* near_cache, double clock,
+               CullingScratch* s) const;
   /// Full row index of neighbour id (agent i's numbering), bound rows after.
   int FullRow(int i, int id) const { return id < i ? id : id - 1; }
 
   const SafetyFilter& filter_;
   CullingConfig config_;
   int na_, no_, dim_;
-  double radius_ = 0.0, radius2_ = 0.0;
+  double radius_ = 0.0, radius2_ = 0.0, skin_ = 0.0;
   double phi_bar_ = 0.0;
   double c_A_ = 0.0, c_K_ = 1.0, cp_ = 0.0;
   double rho_ = 0.0, rho_max_ = 0.0, phi_dk_ = 0.0, alpha_slope_ = 0.0;

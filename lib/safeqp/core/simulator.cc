@@ -154,6 +154,7 @@ class Engine {
   std::vector<int> zoff_, iterations_, nearest_, bad_flag_;
   std::vector<int> memory_;                // per agent: culler_.memory_size() neighbour ids
   std::vector<CullingCertificate> certs_;  // per agent (RPRF)
+  std::vector<NearCache> near_cache_;      // per agent
   std::vector<double> disp2_;              // per agent: squared displacement of the last step
   double clock_ = 0.0;                     // sum over steps of the largest displacement, m
   std::vector<double> nearest_d2_;
@@ -209,6 +210,7 @@ Engine::Engine(const SimWorld& world, const SafetyFilter& filter, const Simulati
   breaking_.assign(na_, BreakingState());
   memory_.assign(static_cast<size_t>(na_) * culler_.memory_size(), -1);
   if (filter.params().type == FilterType::kRprf) certs_.assign(na_, CullingCertificate(n_p));
+  near_cache_.resize(na_);
   disp2_.assign(na_, 0.0);
   steppers_.resize(na_);
   std::unordered_map<const ActuationModel*, std::shared_ptr<const ActuationStepper>> discretised;
@@ -274,9 +276,13 @@ void Engine::Filter(double t) {
       }
       ApplyDeadlockBreaking(config_.deadlock_breaking, n, config_.ControlStride() * config_.dt,
                             config_.seed, i, &v_star_[i * n], &breaking_[i], &v_c_[i * n]);
-      culler_.Evaluate(i, tree_, pts_.data(), &v_c_[i * n], &fstate_[i],
-                       &memory_[static_cast<size_t>(i) * culler_.memory_size()], &ts.ws,
-                       &ts.scratch, &res, &ts.stats, certs_.empty() ? nullptr : &certs_[i], clock_);
+      // The previous agent of the chunk (this thread evaluated it just now)
+      // lends its maximisers as hints: neighbours by index are often
+      // neighbours in space. Cost only; chunks do not depend on the threads.
+      const size_t msize = culler_.memory_size();
+      culler_.Evaluate(i, tree_, pts_.data(), &v_c_[i * n], &fstate_[i], &memory_[i * msize],
+                       &ts.ws, &ts.scratch, &res, &ts.stats, certs_.empty() ? nullptr : &certs_[i],
+                       clock_, i > begin ? &memory_[(i - 1) * msize] : nullptr, &near_cache_[i]);
       const CullingScratch& cs = ts.scratch;
       near_known_[i] = cs.near_known;
       near_id_[i] = cs.near_nearest;
@@ -293,8 +299,10 @@ void Engine::Filter(double t) {
 }
 
 // Outputs v = g(z, v*) at t and each agent's nearest point within `threshold`:
-// from the filter's near set of this snapshot when it holds every point within
-// the threshold (CullingScratch::near_nearest), else from a query.
+// from the filter's near set of this snapshot (CullingScratch::near_nearest)
+// when that holds every point within the threshold, or holds a point at all
+// (every point within R is in it, so its nearest is the nearest of all), else
+// from a query.
 // (z_.data() + offset: z_ is empty, data() may be null, when no model has a state.)
 void Engine::Observe(double threshold) {
   const int n = n_;
@@ -304,7 +312,7 @@ void Engine::Observe(double threshold) {
   pool_.ParallelFor(na_, [&](int begin, int end, int) {
     for (int i = begin; i < end; ++i) {
       world_.agents[i].model->Output(z_.data() + zoff_[i], &v_star_[i * n], &v_[i * n]);
-      if (from_near && near_known_[i]) {
+      if (near_fresh_ && near_known_[i] && (from_near || near_id_[i] >= 0)) {
         const bool hit = near_id_[i] >= 0 && near_d2_[i] < bound2;
         nearest_[i] = hit ? near_id_[i] : -1;
         if (hit) nearest_d2_[i] = near_d2_[i];

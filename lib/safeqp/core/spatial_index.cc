@@ -142,15 +142,6 @@ void KdTree::OrientBox(int begin, int end, Node* nd) const {
   nd->ohi[1] = hi1;
 }
 
-double KdTree::BoxDistance2(const Node& nd, const double* q) const {
-  double d2 = 0.0;
-  for (int a = 0; a < dim_; ++a) {
-    const double e = q[a] < nd.lo[a] ? nd.lo[a] - q[a] : (q[a] > nd.hi[a] ? q[a] - nd.hi[a] : 0.0);
-    d2 += e * e;
-  }
-  return d2;
-}
-
 double KdTree::BoxFarDistance2(const Node& nd, const double* q) const {
   double d2 = 0.0;
   for (int a = 0; a < dim_; ++a) {

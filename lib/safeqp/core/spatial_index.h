@@ -130,8 +130,17 @@ class KdTree {
   /// Levels of the tree (1 for a single leaf).
   int height() const { return height_; }
 
-  /// Squared distance from q to the node's box (0 inside).
-  double BoxDistance2(const Node& nd, const double* q) const;
+  /// Squared distance from q to the node's box (0 inside). Inline: every
+  /// search calls it twice per internal node visited.
+  double BoxDistance2(const Node& nd, const double* q) const {
+    double d2 = 0.0;
+    for (int a = 0; a < dim_; ++a) {
+      const double e =
+          q[a] < nd.lo[a] ? nd.lo[a] - q[a] : (q[a] > nd.hi[a] ? q[a] - nd.hi[a] : 0.0);
+      d2 += e * e;
+    }
+    return d2;
+  }
   /// Squared distance from q to the farthest corner of the node's box.
   double BoxFarDistance2(const Node& nd, const double* q) const;
 
