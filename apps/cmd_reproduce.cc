@@ -25,16 +25,18 @@
 #include <functional>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <sstream>
 
 #include "actions.h"
 #include "commands.h"
 #include "common.h"
+#include "safeqp/core/paper_claims.h"
 #include "safeqp/core/version.h"
 #include "safeqp/io/results_table.h"
 #include "safeqp/io/scenario_loader.h"
+#include "safeqp/io/sweep_engine.h"
 #include "safeqp/io/sweep_loader.h"
-#include "sweep_command.h"
 #ifdef SAFEQP_WITH_IDENT
 #include "safeqp/ident/identify.h"
 #include "safeqp/ident/replay.h"
@@ -52,12 +54,7 @@ struct ReproduceOptions {
   bool plots = true;
 };
 
-std::string Fmt(double v, int prec = 4) {
-  std::ostringstream os;
-  os.precision(prec);
-  os << v;
-  return os.str();
-}
+std::string Fmt(double v, int prec = 4) { return ClaimNumber(v, prec); }
 
 bool WriteFile(const std::string& path, const std::string& text) {
   std::ofstream f(path);
@@ -65,46 +62,47 @@ bool WriteFile(const std::string& path, const std::string& text) {
   return static_cast<bool>(f);
 }
 
-const RunSummary* Find(const std::vector<RunSummary>& runs, const std::string& name) {
-  for (const RunSummary& r : runs) {
-    if (r.run_name == name) return &r;
+/// The run of the first filter of type `type` (runs[k] is filters[k]'s).
+std::optional<RunSummary> RunOfType(const std::vector<const FilterParams*>& filters,
+                                    const std::vector<RunSummary>& runs, FilterType type) {
+  for (std::size_t k = 0; k < filters.size() && k < runs.size(); ++k) {
+    if (filters[k]->type == type) return runs[k];
   }
-  return nullptr;
+  return std::nullopt;
 }
 
-/// Collisions of one filter over a sweep.
-struct SweepCount {
-  std::string filter;
-  long runs = 0, collisions = 0;
-  double worst = INFINITY;  ///< Smallest min distance.
-};
+void PrintLine(const std::string& line) { std::cerr << line << "\n"; }
 
-/// Runs a sweep from scratch into `output` and counts collisions per filter.
+/// Runs a sweep from scratch into `output` and counts collisions per filter
+/// from the engine's records (filter types from the sweep's base scenario).
 bool RunCountingSweep(const std::string& sweep, const std::string& output,
                       std::vector<SweepCount>* counts) {
-  SweepOptions so;
-  so.sweep = sweep;
-  so.output = output;
-  so.quiet = true;
-  std::remove(so.output.c_str());
-  std::remove((so.output + ".journal").c_str());
-  const int code = RunSweep(so);
-  std::string journal, error;
-  bool complete = false;
-  SweepHeader h;
-  std::vector<RunRecord> recs;
-  std::size_t good = 0;
-  if (code != kExitOk || !ReadResultsJournal(so.output, &journal, &complete, &error) ||
-      !ParseJournal(journal, &h, &recs, &good, &error)) {
-    if (!error.empty()) std::cerr << error << "\n";
-    return false;
+  const SweepLoadResult loaded = LoadSweepFile(sweep);
+  for (const LoadMessage& e : loaded.errors) PrintLine(e.ToString());
+  if (!loaded.ok()) return false;
+  std::remove(output.c_str());
+  std::remove((output + ".journal").c_str());
+  SweepRunOptions run;
+  run.output = output;
+  run.report = PrintLine;
+  const SweepResult r = ExecuteSweep(loaded.spec, run);
+  if (r.outcome != SweepOutcome::kComplete) return false;
+  const SweepSpec& spec = loaded.spec;
+  const LoadResult base =
+      LoadScenarioText(spec.base_text, spec.base_path, spec.ScenarioOverrides(0));
+  counts->assign(r.header.filters.size(), SweepCount{});
+  for (std::size_t f = 0; f < r.header.filters.size(); ++f) {
+    SweepCount& c = (*counts)[f];
+    c.filter = r.header.filters[f];
+    c.worst = INFINITY;
+    for (const FilterParams& fp : base.scenario.filters) {
+      if (fp.name == c.filter) c.type = fp.type;
+    }
   }
-  counts->assign(h.filters.size(), SweepCount{});
-  for (std::size_t f = 0; f < h.filters.size(); ++f) (*counts)[f].filter = h.filters[f];
-  for (const RunRecord& r : recs) {
-    SweepCount& c = (*counts)[r.filter];
+  for (const RunRecord& rec : r.records) {
+    SweepCount& c = (*counts)[rec.filter];
     ++c.runs;
-    for (const auto& x : r.numbers) {
+    for (const auto& x : rec.numbers) {
       if (x.first == "collision" && x.second > 0.5) ++c.collisions;
       if (x.first == "min_distance") c.worst = std::min(c.worst, x.second);
     }
@@ -168,8 +166,6 @@ bool SweepWithAxis(const std::string& sweep, const std::string& path, const std:
   *text = os.str();
   return true;
 }
-
-using ClaimFn = std::function<void(const std::string&, const std::string&, bool)>;
 
 #ifdef SAFEQP_WITH_IDENT
 std::string Fixed(double v, int decimals) {
@@ -328,8 +324,8 @@ bool ReproduceReplay(const ReproduceOptions& opt, std::ostream& md,
 // the RP phase, validate on the RPRF phase) with both structures, set them
 // beside the paper's model, and fly Sec. VI-B from 25 start positions with
 // each. Returns false when something could not run.
-bool ReproduceIdentification(const ReproduceOptions& opt, std::ostream& md, const ClaimFn& claim,
-                             std::vector<std::string>* stems) {
+bool ReproduceIdentification(const ReproduceOptions& opt, std::ostream& md,
+                             std::vector<Claim>* claims, std::vector<std::string>* stems) {
   std::vector<IdentifiedModel> models(2);
   models[0].label = "identified, coupled";
   models[0].stem = "crazyflie_identified";
@@ -341,8 +337,9 @@ bool ReproduceIdentification(const ReproduceOptions& opt, std::ostream& md, cons
     const std::string config = opt.identification + "/data/" + configs[k];
     if (!IdentifyAndFly(opt, config, &models[k], &why)) {
       std::cerr << "reproduce: " << why << "\n";
-      claim("Sec. VI-A: identification from the flight log ran (" + std::string(configs[k]) + ")",
-            why, false);
+      claims->push_back(MakeClaim(
+          "Sec. VI-A: identification from the flight log ran (" + std::string(configs[k]) + ")",
+          why, false));
       return false;
     }
     stems->push_back(models[k].stem);
@@ -402,8 +399,8 @@ bool ReproduceIdentification(const ReproduceOptions& opt, std::ostream& md, cons
     std::string rp = "-", rprf = "-", worst = "-";
     for (const SweepCount& c : sweep) {
       const std::string n = std::to_string(c.collisions) + " of " + std::to_string(c.runs);
-      if (c.filter == "rp") rp = n;
-      if (c.filter == "rprf") rprf = n, worst = Fmt(c.worst);
+      if (c.type == FilterType::kRp) rp = n;
+      if (c.type == FilterType::kRprf) rprf = n, worst = Fmt(c.worst);
     }
     md << " " << rp << " | " << rprf << " | " << worst << " |\n";
   };
@@ -421,77 +418,136 @@ bool ReproduceIdentification(const ReproduceOptions& opt, std::ostream& md, cons
         "need not keep RPRF safe: the collision counts above are measurements, not claims of the "
         "paper.\n\n";
   if (paper_model != nullptr) {
-    claim("Sec. VI-A: the paper's model satisfies Assumption 1 (Hurwitz, unit DC gain)",
-          "\\|I + C A^-1 B\\| = " + Fmt(paper_model->verify.dc_residual, 3) + ", margin " +
-              Fmt(paper_model->verify.stability_margin, 3) + " 1/s",
-          paper_model->verify.passes());
+    claims->push_back(
+        MakeClaim("Sec. VI-A: the paper's model satisfies Assumption 1 (Hurwitz, unit DC gain)",
+                  "\\|I + C A^-1 B\\| = " + Fmt(paper_model->verify.dc_residual, 3) + ", margin " +
+                      Fmt(paper_model->verify.stability_margin, 3) + " 1/s",
+                  paper_model->verify.passes()));
   }
   for (const IdentifiedModel& m : models) {
     const ident::Comparison* pm = m.report.compared.empty() ? nullptr : &m.report.compared[0];
     if (pm != nullptr) {
       const double margin = SmallestMargin(m.report.best().eval, pm->eval);
-      claim("Sec. VI-A: the " + m.label +
-                " model beats the paper's on the validation phase, every agent and axis",
-            "all agents x / y: " + FitXY(m.report.best().eval.set[1]) + " vs " +
-                FitXY(pm->eval.set[1]) + " %; smallest margin " + Fmt(margin, 3) + " points",
-            std::isfinite(margin) && margin > 0.0);
+      claims->push_back(MakeClaim(
+          "Sec. VI-A: the " + m.label +
+              " model beats the paper's on the validation phase, every agent and axis",
+          "all agents x / y: " + FitXY(m.report.best().eval.set[1]) + " vs " +
+              FitXY(pm->eval.set[1]) + " %; smallest margin " + Fmt(margin, 3) + " points",
+          std::isfinite(margin) && margin > 0.0, {{"smallest margin", 0.0, "1"}}));
     }
-    claim("Sec. VI-A: the " + m.label + " model satisfies Assumption 1",
-          "\\|I + C A^-1 B\\| = " + Fmt(m.report.verify.dc_residual, 3), m.report.verify.passes());
+    claims->push_back(MakeClaim("Sec. VI-A: the " + m.label + " model satisfies Assumption 1",
+                                "\\|I + C A^-1 B\\| = " + Fmt(m.report.verify.dc_residual, 3),
+                                m.report.verify.passes()));
   }
   return true;
 }
 #endif
 
-int RunReproduce(const ReproduceOptions& opt) {
-  if (::mkdir(opt.out.c_str(), 0777) != 0 && errno != EEXIST) {
-    std::cerr << opt.out << ": cannot create the output directory\n";
-    return kExitRunFailed;
-  }
-  const std::string paper = opt.scenarios + "/paper/";
-  auto load = [&](const std::string& name) -> std::optional<Scenario> {
-    return LoadOrReport(paper + name);
-  };
-  bool ok = true;
-  std::vector<std::string> claims;  // "| claim | evidence | holds |"
-  auto claim = [&](const std::string& what, const std::string& evidence, bool holds) {
-    claims.push_back("| " + what + " | " + evidence + " | " + (holds ? "yes" : "**NO**") + " |");
-    ok = ok && holds;
-  };
-  std::ostringstream md;
-  md << "# safeqp " << kVersion << ": the paper's results\n\n"
-     << "Produced by `safeqp reproduce -o " << opt.out << "` from `" << paper << "`.\n\n";
+/// How a section's computation ended.
+enum class SectionOutcome {
+  kOk,        ///< Figures computed (claims may still fail).
+  kBadInput,  ///< A scenario did not load: reproduce stops (exit 2).
+  kFailed,    ///< A file could not be written: reproduce stops (exit 1).
+};
 
-  // Example 1.
-  std::optional<Scenario> ex1 = load("example1.yaml");
-  if (!ex1) return kExitBadInput;
-  {
-    const Scenario& s = *ex1;
-    std::unique_ptr<SafetyFilter> f = SafetyFilter::Create(s.filters[0], s.dimension);
-    const std::vector<double> nb = s.NeighborsOf(0);
-    const std::vector<std::string> names = NeighborNames(s, 0);
-    FilterWorkspace ws(static_cast<int>(names.size()), 0);
-    FilterState st;
-    FilterResult r;
-    f->Evaluate(s.agents[0].position.data(), nb.data(), static_cast<int>(names.size()),
-                s.agents[0].command.velocity.data(), &st, &ws, &r);
-    std::string conflict;
-    for (int k = 0; k < r.conflict.size; ++k) {
-      conflict += (k ? ", " : "") + RowName(*f, names, r.conflict.index[k]);
+// ---- Example 1: the conventional QP at p1 = 0.
+struct Example1Section {
+  Example1Figures figures;
+  std::string conflict;  ///< Names of the conflicting rows, ", "-separated.
+  std::vector<Claim> claims;
+};
+
+SectionOutcome ComputeExample1(const std::string& paper, Example1Section* out) {
+  std::optional<Scenario> ex1 = LoadOrReport(paper + "example1.yaml");
+  if (!ex1) return SectionOutcome::kBadInput;
+  const Scenario& s = *ex1;
+  std::unique_ptr<SafetyFilter> f = SafetyFilter::Create(s.filters[0], s.dimension);
+  const std::vector<double> nb = s.NeighborsOf(0);
+  const std::vector<std::string> names = NeighborNames(s, 0);
+  FilterWorkspace ws(static_cast<int>(names.size()), 0);
+  FilterState st;
+  FilterResult r;
+  f->Evaluate(s.agents[0].position.data(), nb.data(), static_cast<int>(names.size()),
+              s.agents[0].command.velocity.data(), &st, &ws, &r);
+  for (int k = 0; k < r.conflict.size; ++k) {
+    out->conflict += (k ? ", " : "") + RowName(*f, names, r.conflict.index[k]);
+  }
+  out->figures.ran = true;
+  out->figures.status = r.status;
+  out->figures.conflicting_rows = r.conflict.size;
+  out->claims = Example1Claims(out->figures);
+  return SectionOutcome::kOk;
+}
+
+void WriteExample1(const ReproduceOptions& opt, const Example1Section& e, std::ostream& md) {
+  const char* status = ToString(e.figures.status);
+  md << "## Example 1: conventional QP with the margin extended to D_s = 1\n\n"
+     << "At p1 = 0 the QP is **" << status
+     << "**; conflicting constraints: " << (e.conflict.empty() ? "none" : e.conflict) << ".\n\n";
+  WriteFile(opt.out + "/example1.txt",
+            std::string("status: ") + status + "\nconflicting constraints: " + e.conflict + "\n");
+  WriteFile(opt.out + "/example1.json",
+            DumpJson({{"status", status}, {"conflict", e.conflict}}) + "\n");
+}
+
+// ---- Examples 2 and 3: maps and the Lipschitz figure against grid spacing.
+struct MapsSection {
+  struct Level {
+    std::string scenario;
+    int grid = 0;
+    std::vector<MapSummary> maps;
+  };
+  std::vector<Level> levels;  ///< Per scenario, grids 151, 301, 601.
+  std::vector<Claim> claims;
+};
+
+SectionOutcome ComputeMaps(const ReproduceOptions& opt, const std::string& paper,
+                           MapsSection* out) {
+  std::optional<MapGrowth> rp, rprf;  // RP's of Example 2, RPRF's of Example 3 (the last of each).
+  for (const std::string ex : {"example2", "example3"}) {
+    std::optional<Scenario> s = LoadOrReport(paper + ex + ".yaml");
+    if (!s) return SectionOutcome::kBadInput;
+    std::vector<const FilterParams*> filters;
+    std::string error;
+    SelectFilters(*s, {}, &filters, &error);
+    std::vector<MapSummary> maps;
+    if (!WriteMaps(*s, filters, opt.out + "/" + ex + ".h5", &maps, &error)) {
+      std::cerr << error << "\n";
+      return SectionOutcome::kFailed;
     }
-    md << "## Example 1: conventional QP with the margin extended to D_s = 1\n\n"
-       << "At p1 = 0 the QP is **" << ToString(r.status)
-       << "**; conflicting constraints: " << (conflict.empty() ? "none" : conflict) << ".\n\n";
-    WriteFile(opt.out + "/example1.txt", std::string("status: ") + ToString(r.status) +
-                                             "\nconflicting constraints: " + conflict + "\n");
-    WriteFile(opt.out + "/example1.json",
-              DumpJson({{"status", ToString(r.status)}, {"conflict", conflict}}) + "\n");
-    claim("Example 1: conventional QP infeasible at p1 = 0",
-          std::string("status ") + ToString(r.status),
-          r.status == FilterStatus::kInfeasible && r.conflict.size == 2);
+    const std::size_t first = out->levels.size();
+    for (const int n : {151, 301, 601}) {
+      Scenario g = *s;
+      g.map.grid.nx = g.map.grid.ny = n;
+      g.map.has_feasible_point = false;
+      MapsSection::Level level{ex, n, {}};
+      const std::string path = opt.out + "/" + ex + "_grid" + std::to_string(n) + ".h5";
+      if (!WriteMaps(g, filters, path, &level.maps, &error)) {
+        std::cerr << error << "\n";
+        return SectionOutcome::kFailed;
+      }
+      std::remove(path.c_str());  // The figures are in the JSON; the 301 map is kept above.
+      out->levels.push_back(std::move(level));
+    }
+    const std::vector<MapSummary>& coarse = out->levels[first].maps;
+    const std::vector<MapSummary>& fine = out->levels.back().maps;
+    for (std::size_t k = 0; k < coarse.size() && k < fine.size(); ++k) {
+      const MapGrowth g{ex + " " + coarse[k].name, coarse[k].type,    coarse[k].lipschitz,
+                        fine[k].lipschitz,         coarse[k].spacing, fine[k].spacing};
+      // The claim is about steepness: RP's ridge near p1 = 0 (Example 2)
+      // against RPRF's bound (Example 3; its RP map is Example 2's).
+      if (g.type == FilterType::kRp && ex == "example2") rp = g;
+      if (g.type == FilterType::kRprf) rprf = g;
+    }
   }
+  // (RP's exact singular configuration, where the two active normals become
+  // parallel, lies just inside p2's D-disc, so on the safe set RP's figure
+  // levels off under refinement instead of growing like 1/spacing.)
+  out->claims = MapClaims(rp, rprf);
+  return SectionOutcome::kOk;
+}
 
-  // Examples 2 and 3: maps and the Lipschitz figure against grid spacing.
+void WriteMapsSection(const ReproduceOptions& opt, const MapsSection& m, std::ostream& md) {
   md << "## Examples 2 and 3: map Lipschitz figure max |dv*|/|dp| (1/s)\n\n"
      << "A jump in v*(p) makes the figure grow like 1/spacing; a Lipschitz map keeps it bounded. "
         "RP's steep ridge runs through the gap next to the origin; its exact singular "
@@ -499,235 +555,249 @@ int RunReproduce(const ReproduceOptions& opt) {
         "(parallel active normals) lies just inside an obstacle's D-disc, so over the safe set its "
         "figure levels off (near 100 1/s) under further refinement.\n\n"
      << "| scenario | filter | spacing (m) | max dv*/dp | between |\n|---|---|---|---|---|\n";
-  struct Growth {
-    std::string filter;
-    double coarse = 0, fine = 0;
+  for (const MapsSection::Level& level : m.levels) {
+    Json json = {{"scenario", level.scenario}, {"filters", Json::array()}};
+    for (const MapSummary& x : level.maps) json["filters"].push_back(MapJson(x));
+    WriteFile(opt.out + "/" + level.scenario + "_grid" + std::to_string(level.grid) + ".json",
+              DumpJson(json) + "\n");
+    for (const MapSummary& x : level.maps) {
+      md << "| " << level.scenario << " | " << x.name << " | " << Fmt(x.spacing) << " | "
+         << Fmt(x.lipschitz) << " | [" << Fmt(x.lipschitz_p[0], 3) << ", "
+         << Fmt(x.lipschitz_p[1], 3) << "]-[" << Fmt(x.lipschitz_q[0], 3) << ", "
+         << Fmt(x.lipschitz_q[1], 3) << "] |\n";
+    }
+  }
+  md << "\n\n";
+}
+
+// ---- Sec. VI-B and VI-C: simulations with every filter of the scenario.
+struct SimulationSection {
+  std::string name;  ///< "sec6b" or "sec6c".
+  Scenario scenario;
+  std::vector<RunSummary> runs;
+  SimulationFigures figures;
+  std::vector<Claim> claims;
+  bool completed = true;  ///< Every run completed.
+};
+
+SectionOutcome ComputeSimulation(const ReproduceOptions& opt, const std::string& paper,
+                                 const std::string& sec, SimulationSection* out) {
+  std::optional<Scenario> s = LoadOrReport(paper + sec + ".yaml");
+  if (!s) return SectionOutcome::kBadInput;
+  out->name = sec;
+  out->scenario = *s;
+  std::vector<const FilterParams*> filters;
+  std::string error;
+  SelectFilters(out->scenario, {}, &filters, &error);
+  if (!RunScenario(out->scenario, filters, opt.out + "/" + sec + ".h5", nullptr, &out->runs,
+                   &error)) {
+    std::cerr << error << "\n";
+    return SectionOutcome::kFailed;
+  }
+  for (const RunSummary& r : out->runs) {
+    out->completed = out->completed && r.status == RunStatus::kCompleted;
+  }
+  SimulationFigures& f = out->figures;
+  f.D = s->safety.D;
+  if (!s->obstacles.empty()) {
+    f.gap_centre.assign(s->dimension, 0.0);
+    for (const auto& o : s->obstacles) {
+      for (int k = 0; k < s->dimension; ++k) f.gap_centre[k] += o.position[k] / s->obstacles.size();
+    }
+  }
+  if (!s->agents.empty()) {
+    const auto& v = s->agents[0].command.velocity;
+    f.command.assign(v.data(), v.data() + v.size());
+  }
+  f.rp = RunOfType(filters, out->runs, FilterType::kRp);
+  f.rprf = RunOfType(filters, out->runs, FilterType::kRprf);
+  out->claims = sec == "sec6b" ? Sec6bClaims(f) : Sec6cClaims(f);
+  return SectionOutcome::kOk;
+}
+
+void WriteSimulation(const ReproduceOptions& opt, const SimulationSection& sim, std::ostream& md) {
+  const Scenario& s = sim.scenario;
+  Json json = {{"scenario", sim.name}, {"runs", Json::array()}};
+  for (const RunSummary& run : sim.runs) {
+    Json& rj = json["runs"].emplace_back();
+    rj["name"] = run.run_name;
+    AddMetricsJson(run, &rj);
+  }
+  WriteFile(opt.out + "/" + sim.name + ".json", DumpJson(json) + "\n");
+  md << "## "
+     << (sim.name == "sec6b" ? "Sec. VI-B: one quadrotor, two obstacles"
+                             : "Sec. VI-C: three quadrotors swapping")
+     << " (D = " << s.safety.D << ", dt = " << s.simulation.dt
+     << " s, dt_control = " << s.simulation.dt_control << " s)\n\n"
+     << "| filter | status | min distance (m) | collision | first collision (s) | max dv*/dt "
+        "agent 1 (m/s^2) at t (s) | final position agent 1 |\n"
+     << "|---|---|---|---|---|---|---|\n";
+  for (const RunSummary& r : sim.runs) {
+    const int n = s.dimension;
+    md << "| " << r.run_name << " | " << ToString(r.status) << " | " << Fmt(r.min_distance) << " | "
+       << (r.collision ? "yes" : "no") << " | "
+       << (r.collision ? Fmt(r.first_collision_time) : std::string("-")) << " | "
+       << Fmt(r.agent_max_vstar_rate[0]) << " at " << Fmt(r.vstar_rate_peak_time[0]) << " | ["
+       << Fmt(r.final_position[0], 3) << ", " << Fmt(r.final_position[1 % n], 3) << "] |\n";
+  }
+  md << "\n";
+}
+
+// ---- Sec. VI-B from 25 start positions (5 x 5), RP vs RPRF.
+struct StartSweepSection {
+  bool ran = false;
+  std::vector<SweepCount> counts;
+  std::vector<Claim> claims;
+};
+
+StartSweepSection ComputeStartSweep(const ReproduceOptions& opt) {
+  StartSweepSection out;
+  out.ran = RunCountingSweep(opt.scenarios + "/sweeps/sec6b_start_small.yaml",
+                             opt.out + "/sec6b_start_small.h5", &out.counts);
+  if (!out.ran) out.counts.clear();
+  out.claims = StartSweepClaims(out.counts);
+  return out;
+}
+
+void WriteStartSweep(const StartSweepSection& sweep, std::ostream& md) {
+  if (!sweep.ran) return;
+  md << "## Sec. VI-B from 25 start positions (x in [-3, -1], y in [1, 3])\n\n";
+  WriteCounts(sweep.counts, md);
+}
+
+void WriteClaims(const std::vector<Claim>& claims, std::ostream& md) {
+  md << "## Claims\n\n| claim | evidence | holds |\n|---|---|---|\n";
+  for (const Claim& c : claims) {
+    md << "| " << c.what << " | " << c.evidence << " | "
+       << (c.holds()                             ? "yes"
+           : c.verdict == ClaimVerdict::kMissing ? "**NO** (missing)"
+                                                 : "**NO**")
+       << " |\n";
+  }
+  md << "\n";
+}
+
+/// Draws the figures with the plotting tools; false when one failed.
+bool DrawFigures(const ReproduceOptions& opt, const std::vector<std::string>& identified,
+                 bool replayed, std::ostream& md) {
+  bool ok = true;
+  const std::string py = "/usr/bin/python3";
+  auto quote = [](const std::string& x) {  // Single-quoted for the shell.
+    std::string q = "'";
+    for (const char c : x) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+    return q + "'";
   };
-  std::vector<Growth> growth;
-  for (const std::string ex : {"example2", "example3"}) {
-    std::optional<Scenario> s = load(ex + ".yaml");
-    if (!s) return kExitBadInput;
-    std::vector<const FilterParams*> filters;
-    std::string error;
-    SelectFilters(*s, {}, &filters, &error);
-    std::vector<MapSummary> maps;
-    if (!WriteMaps(*s, filters, opt.out + "/" + ex + ".h5", &maps, &error)) {
-      std::cerr << error << "\n";
-      return kExitRunFailed;
+  auto run = [&](const std::string& script, const std::string& file,
+                 const std::string& extra = "") {
+    const std::string cmd = py + " " + quote(opt.tools + "/" + script) + " " +
+                            quote(opt.out + "/" + file) + extra + " > /dev/null";
+    if (std::system(cmd.c_str()) != 0) {
+      std::cerr << "reproduce: plotting failed: " << cmd << "\n";
+      ok = false;
     }
-    std::vector<std::vector<MapSummary>> levels;
-    for (const int n : {151, 301, 601}) {
-      Scenario g = *s;
-      g.map.grid.nx = g.map.grid.ny = n;
-      g.map.has_feasible_point = false;
-      std::vector<MapSummary> m;
-      const std::string path = opt.out + "/" + ex + "_grid" + std::to_string(n) + ".h5";
-      if (!WriteMaps(g, filters, path, &m, &error)) {
-        std::cerr << error << "\n";
-        return kExitRunFailed;
-      }
-      std::remove(path.c_str());  // The figures are in the JSON; the 301 map is kept above.
-      Json json = {{"scenario", ex}, {"filters", Json::array()}};
-      for (const MapSummary& x : m) json["filters"].push_back(MapJson(x));
-      WriteFile(opt.out + "/" + ex + "_grid" + std::to_string(n) + ".json", DumpJson(json) + "\n");
-      for (const MapSummary& x : m) {
-        md << "| " << ex << " | " << x.name << " | " << Fmt(x.spacing) << " | " << Fmt(x.lipschitz)
-           << " | [" << Fmt(x.lipschitz_p[0], 3) << ", " << Fmt(x.lipschitz_p[1], 3) << "]-["
-           << Fmt(x.lipschitz_q[0], 3) << ", " << Fmt(x.lipschitz_q[1], 3) << "] |\n";
-      }
-      levels.push_back(m);
-    }
-    for (size_t k = 0; k < levels[0].size(); ++k) {
-      if (ex == "example3" && levels[0][k].type == FilterType::kRp) continue;  // Same as Example 2.
-      growth.push_back(
-          {ex + " " + levels[0][k].name, levels[0][k].lipschitz, levels[2][k].lipschitz});
-    }
+  };
+  run("plot_map.py", "example2.h5");
+  run("plot_map.py", "example3.h5");
+  // The numbers each figure draws: STEM_figures.json (the tools' --json).
+  auto json_to = [&](const std::string& stem) {
+    return " --json " + quote(opt.out + "/" + stem + "_figures.json");
+  };
+  run("plot_trace.py", "sec6b.h5", json_to("sec6b"));
+  run("plot_trace.py", "sec6c.h5", json_to("sec6c"));
+  run("plot_sweep.py", "sec6b_start_small.h5", json_to("sec6b_start_small"));
+  if (replayed) run("plot_replay.py", "sec6c_flight_replay.h5");
+  // Animations (small GIFs): Sec. VI-B to t = 6 s (RP collides at 4.3 s), Sec. VI-C whole.
+  run("animate_trace.py", "sec6b.h5",
+      " -o " + quote(opt.out + "/sec6b.gif") + " --tmax 6 --max-frames 90");
+  run("animate_trace.py", "sec6c.h5", " -o " + quote(opt.out + "/sec6c.gif") + " --max-frames 100");
+  for (const std::string& stem : identified) {
+    run("plot_identification.py", stem + ".h5");
+    run("plot_sweep.py", stem + "_sec6b_start.h5", json_to(stem + "_sec6b_start"));
   }
-  md << "\n";
-  // The claim is about steepness: RP's ridge near p1 = 0 against RPRF's bound.
-  // (RP's exact singular configuration, where the two active normals become
-  // parallel, lies just inside p2's D-disc, so on the safe set RP's figure
-  // levels off under refinement instead of growing like 1/spacing.)
-  const Growth* rp_map = nullptr;
-  const Growth* rprf_map = nullptr;
-  for (const Growth& g : growth) {
-    (g.filter.find("rprf") == std::string::npos ? rp_map : rprf_map) = &g;
+  md << "Figures: example2_rp.png (Example 2), example3_rprf.png and example3_feasible_sets.png "
+        "(Example 3), sec6b_trajectories.png, sec6b_vstar.png, sec6b_min_distance.png "
+        "(Sec. VI-B), sec6c_trajectories.png, sec6c_vstar.png, sec6c_min_distance.png (Sec. "
+        "VI-C), "
+        "sec6b_start_small_heatmap_{rp,rprf,rp_minus_rprf}.png (start-position sweep)";
+  for (const std::string& stem : identified) {
+    md << ", " << stem << "_signals.png and " << stem << "_orders.png (Sec. VI-A), " << stem
+       << "_sec6b_start_heatmap_{rp,rprf,rp_minus_rprf}.png";
   }
-  if (rp_map != nullptr && rprf_map != nullptr) {
-    claim("Example 2: RP's map changes suddenly near p1 = 0 (Lipschitz figure far above RPRF's)",
-          "finest grid: RP " + Fmt(rp_map->fine) + " vs RPRF " + Fmt(rprf_map->fine) + " 1/s (x" +
-              Fmt(rp_map->fine / rprf_map->fine, 3) + ")",
-          rp_map->fine > 5.0 * rprf_map->fine);
-    claim("Example 3: RPRF's map is Lipschitz (figure bounded under refinement)",
-          "RPRF " + Fmt(rprf_map->coarse) + " -> " + Fmt(rprf_map->fine) +
-              " 1/s for 4x finer spacing; RP " + Fmt(rp_map->coarse) + " -> " + Fmt(rp_map->fine),
-          rprf_map->fine < 1.5 * rprf_map->coarse);
-  }
-  md << "\n";
+  if (replayed)
+    md << ", sec6c_flight_replay_{rp,rprf}_{trajectories,vstar,error}.png (Sec. VI-C flight "
+          "replayed)";
+  md << "; animations sec6b.gif and sec6c.gif (RP and RPRF side by side). The numbers each "
+        "figure draws are in *_figures.json.\n";
+  return ok;
+}
 
-  // Sec. VI-B and VI-C: simulations.
+int ExitCode(SectionOutcome o) {
+  return o == SectionOutcome::kBadInput ? kExitBadInput : kExitRunFailed;
+}
+
+int RunReproduce(const ReproduceOptions& opt) {
+  if (::mkdir(opt.out.c_str(), 0777) != 0 && errno != EEXIST) {
+    std::cerr << opt.out << ": cannot create the output directory\n";
+    return kExitRunFailed;
+  }
+  const std::string paper = opt.scenarios + "/paper/";
+  std::vector<Claim> claims;
+  auto add = [&claims](const std::vector<Claim>& more) {
+    claims.insert(claims.end(), more.begin(), more.end());
+  };
+  std::ostringstream md;
+  md << "# safeqp " << kVersion << ": the paper's results\n\n"
+     << "Produced by `safeqp reproduce -o " << opt.out << "` from `" << paper << "`.\n\n";
+
+  // Each section computes its figures and claims, then writes its part of the
+  // summary and its JSON files.
+  Example1Section ex1;
+  if (const SectionOutcome o = ComputeExample1(paper, &ex1); o != SectionOutcome::kOk) {
+    return ExitCode(o);
+  }
+  WriteExample1(opt, ex1, md);
+  add(ex1.claims);
+
+  MapsSection maps;
+  if (const SectionOutcome o = ComputeMaps(opt, paper, &maps); o != SectionOutcome::kOk) {
+    return ExitCode(o);
+  }
+  WriteMapsSection(opt, maps, md);
+  add(maps.claims);
+
+  bool ok = true;  // Every run completed and every step ran (claims apart).
   for (const std::string sec : {"sec6b", "sec6c"}) {
-    std::optional<Scenario> s = load(sec + ".yaml");
-    if (!s) return kExitBadInput;
-    std::vector<const FilterParams*> filters;
-    std::string error;
-    SelectFilters(*s, {}, &filters, &error);
-    std::vector<RunSummary> runs;
-    if (!RunScenario(*s, filters, opt.out + "/" + sec + ".h5", nullptr, &runs, &error)) {
-      std::cerr << error << "\n";
-      return kExitRunFailed;
+    SimulationSection sim;
+    if (const SectionOutcome o = ComputeSimulation(opt, paper, sec, &sim);
+        o != SectionOutcome::kOk) {
+      return ExitCode(o);
     }
-    Json json = {{"scenario", sec}, {"runs", Json::array()}};
-    for (const RunSummary& run : runs) {
-      Json& rj = json["runs"].emplace_back();
-      rj["name"] = run.run_name;
-      AddMetricsJson(run, &rj);
-    }
-    WriteFile(opt.out + "/" + sec + ".json", DumpJson(json) + "\n");
-    md << "## "
-       << (sec == "sec6b" ? "Sec. VI-B: one quadrotor, two obstacles"
-                          : "Sec. VI-C: three quadrotors swapping")
-       << " (D = " << s->safety.D << ", dt = " << s->simulation.dt
-       << " s, dt_control = " << s->simulation.dt_control << " s)\n\n"
-       << "| filter | status | min distance (m) | collision | first collision (s) | max dv*/dt "
-          "agent 1 (m/s^2) at t (s) | final position agent 1 |\n"
-       << "|---|---|---|---|---|---|---|\n";
-    for (const RunSummary& r : runs) {
-      const int n = s->dimension;
-      md << "| " << r.run_name << " | " << ToString(r.status) << " | " << Fmt(r.min_distance)
-         << " | " << (r.collision ? "yes" : "no") << " | "
-         << (r.collision ? Fmt(r.first_collision_time) : std::string("-")) << " | "
-         << Fmt(r.agent_max_vstar_rate[0]) << " at " << Fmt(r.vstar_rate_peak_time[0]) << " | ["
-         << Fmt(r.final_position[0], 3) << ", " << Fmt(r.final_position[1 % n], 3) << "] |\n";
-      ok = ok && r.status == RunStatus::kCompleted;
-    }
-    md << "\n";
-    const RunSummary* rp = Find(runs, "rp");
-    const RunSummary* rprf = Find(runs, "rprf");
-    if (rp == nullptr || rprf == nullptr) {
-      claim(sec + ": runs named rp and rprf exist", "missing", false);
-      continue;
-    }
-    if (sec == "sec6b") {
-      claim("Sec. VI-B: RP collides", "min distance " + Fmt(rp->min_distance) + " < D = 0.6",
-            rp->collision);
-      claim("Sec. VI-B: RPRF does not collide",
-            "min distance " + Fmt(rprf->min_distance) + " >= 0.6", !rprf->collision);
-      // Past the gap: the final position lies beyond the obstacles along v^c = [2, -2].
-      const double along = (rprf->final_position[0] - rprf->final_position[1]) / std::sqrt(2.0);
-      claim("Sec. VI-B: RPRF passes between the obstacles",
-            "final position [" + Fmt(rprf->final_position[0], 3) + ", " +
-                Fmt(rprf->final_position[1], 3) + "], " + Fmt(along, 3) + " m past the gap centre",
-            along > 1.0);
-    } else {
-      claim("Sec. VI-C: no collision with RP", "min distance " + Fmt(rp->min_distance) + " >= 0.2",
-            !rp->collision);
-      claim("Sec. VI-C: no collision with RPRF",
-            "min distance " + Fmt(rprf->min_distance) + " >= 0.2", !rprf->collision);
-      const double a = rp->agent_max_vstar_rate[0], b = rprf->agent_max_vstar_rate[0];
-      claim("Sec. VI-C: RP's v*_1 changes suddenly, RPRF's does not",
-            "agent 1 max dv*/dt: RP " + Fmt(a) + " at t = " + Fmt(rp->vstar_rate_peak_time[0]) +
-                " s vs RPRF " + Fmt(b) + " m/s^2 (x" + Fmt(a / b, 3) + ")",
-            a > 2.0 * b);
-    }
+    WriteSimulation(opt, sim, md);
+    add(sim.claims);
+    ok = ok && sim.completed;
   }
 
-  // A small sweep of Sec. VI-B start positions (5 x 5), RP vs RPRF.
-  {
-    std::vector<SweepCount> counts;
-    if (!RunCountingSweep(opt.scenarios + "/sweeps/sec6b_start_small.yaml",
-                          opt.out + "/sec6b_start_small.h5", &counts)) {
-      claim("Sec. VI-B start-position sweep ran", "see the error above", false);
-    } else {
-      md << "## Sec. VI-B from 25 start positions (x in [-3, -1], y in [1, 3])\n\n";
-      WriteCounts(counts, md);
-      for (const SweepCount& c : counts) {
-        if (c.filter == "rprf") {
-          claim("Sec. VI-B sweep: RPRF never collides from 25 start positions",
-                std::to_string(c.collisions) + " of " + std::to_string(c.runs) + " collide",
-                c.collisions == 0);
-        }
-        if (c.filter == "rp") {
-          claim("Sec. VI-B sweep: RP collides from many start positions",
-                std::to_string(c.collisions) + " of " + std::to_string(c.runs) + " collide",
-                c.collisions > 0);
-        }
-      }
-    }
-  }
+  const StartSweepSection sweep = ComputeStartSweep(opt);
+  WriteStartSweep(sweep, md);
+  add(sweep.claims);
 
 #ifdef SAFEQP_WITH_IDENT
   std::vector<std::string> identified;  // Stems of the identified models' files.
-  ReproduceIdentification(opt, md, claim, &identified);
+  ReproduceIdentification(opt, md, &claims, &identified);
   const bool replayed = ReproduceReplay(opt, md, identified);
   if (!replayed) ok = false;
 #else
   const std::vector<std::string> identified;
+  const bool replayed = false;
   md << "## Sec. VI-A: identification\n\nNot run: this safeqp was built without the identification "
         "module (-DSAFEQP_BUILD_IDENT=OFF).\n\n";
 #endif
 
-  md << "## Claims\n\n| claim | evidence | holds |\n|---|---|---|\n";
-  for (const std::string& c : claims) md << c << "\n";
-  md << "\n";
-
-  if (opt.plots) {
-    const std::string py = "/usr/bin/python3";
-    auto quote = [](const std::string& x) {  // Single-quoted for the shell.
-      std::string q = "'";
-      for (const char c : x) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-      return q + "'";
-    };
-    auto run = [&](const std::string& script, const std::string& file,
-                   const std::string& extra = "") {
-      const std::string cmd = py + " " + quote(opt.tools + "/" + script) + " " +
-                              quote(opt.out + "/" + file) + extra + " > /dev/null";
-      if (std::system(cmd.c_str()) != 0) {
-        std::cerr << "reproduce: plotting failed: " << cmd << "\n";
-        ok = false;
-      }
-    };
-    run("plot_map.py", "example2.h5");
-    run("plot_map.py", "example3.h5");
-    // The numbers each figure draws: STEM_figures.json (the tools' --json).
-    auto json_to = [&](const std::string& stem) {
-      return " --json " + quote(opt.out + "/" + stem + "_figures.json");
-    };
-    run("plot_trace.py", "sec6b.h5", json_to("sec6b"));
-    run("plot_trace.py", "sec6c.h5", json_to("sec6c"));
-    run("plot_sweep.py", "sec6b_start_small.h5", json_to("sec6b_start_small"));
-#ifdef SAFEQP_WITH_IDENT
-    if (replayed) run("plot_replay.py", "sec6c_flight_replay.h5");
-#endif
-    // Animations (small GIFs): Sec. VI-B to t = 6 s (RP collides at 4.3 s), Sec. VI-C whole.
-    run("animate_trace.py", "sec6b.h5",
-        " -o " + quote(opt.out + "/sec6b.gif") + " --tmax 6 --max-frames 90");
-    run("animate_trace.py", "sec6c.h5",
-        " -o " + quote(opt.out + "/sec6c.gif") + " --max-frames 100");
-    for (const std::string& stem : identified) {
-      run("plot_identification.py", stem + ".h5");
-      run("plot_sweep.py", stem + "_sec6b_start.h5", json_to(stem + "_sec6b_start"));
-    }
-    md << "Figures: example2_rp.png (Example 2), example3_rprf.png and example3_feasible_sets.png "
-          "(Example 3), sec6b_trajectories.png, sec6b_vstar.png, sec6b_min_distance.png "
-          "(Sec. VI-B), sec6c_trajectories.png, sec6c_vstar.png, sec6c_min_distance.png (Sec. "
-          "VI-C), "
-          "sec6b_start_small_heatmap_{rp,rprf,rp_minus_rprf}.png (start-position sweep)";
-    for (const std::string& stem : identified) {
-      md << ", " << stem << "_signals.png and " << stem << "_orders.png (Sec. VI-A), " << stem
-         << "_sec6b_start_heatmap_{rp,rprf,rp_minus_rprf}.png";
-    }
-#ifdef SAFEQP_WITH_IDENT
-    if (replayed)
-      md << ", sec6c_flight_replay_{rp,rprf}_{trajectories,vstar,error}.png (Sec. VI-C flight "
-            "replayed)";
-#endif
-    md << "; animations sec6b.gif and sec6c.gif (RP and RPRF side by side). The numbers each "
-          "figure draws are in *_figures.json.\n";
-  }
+  WriteClaims(claims, md);
+  if (opt.plots && !DrawFigures(opt, identified, replayed, md)) ok = false;
   WriteFile(opt.out + "/summary.md", md.str());
   std::cout << md.str();
-  return ok ? kExitOk : kExitRunFailed;
+  return ok && AllHold(claims) ? kExitOk : kExitRunFailed;
 }
 
 }  // namespace

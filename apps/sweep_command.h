@@ -1,9 +1,12 @@
-// `safeqp sweep` as a function, for `reproduce` (see cmd_sweep.cc).
+// `safeqp sweep` as a function (the CLI glue around ExecuteSweep of
+// io/sweep_engine.h): for `bench`, which times whole sweeps.
 #ifndef SAFEQP_APPS_SWEEP_COMMAND_H_
 #define SAFEQP_APPS_SWEEP_COMMAND_H_
 
 #include <string>
 #include <vector>
+
+#include "safeqp/io/sweep_engine.h"
 
 namespace safeqp::app {
 
@@ -20,8 +23,10 @@ struct SweepOptions {
   bool quiet = false;
 };
 
-/// Runs (or resumes) a sweep; returns the process exit code.
-int RunSweep(const SweepOptions& opt);
+/// Runs (or resumes) a sweep as `safeqp sweep` does (messages, progress bar,
+/// summary unless quiet, SIGINT stops it); returns the process exit code.
+/// `result` (may be null) receives the engine's result.
+int RunSweep(const SweepOptions& opt, SweepResult* result = nullptr);
 
 }  // namespace safeqp::app
 

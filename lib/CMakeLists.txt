@@ -7,6 +7,7 @@ add_library(safeqp_core
   safeqp/core/command.cc
   safeqp/core/filter_map.cc
   safeqp/core/neighbor_culling.cc
+  safeqp/core/paper_claims.cc
   safeqp/core/positive_basis.cc
   safeqp/core/qp_solver.cc
   safeqp/core/robust_stats.cc
@@ -36,6 +37,7 @@ add_library(safeqp_io
   safeqp/io/map_writer.cc
   safeqp/io/run_plan.cc
   safeqp/io/sweep_loader.cc
+  safeqp/io/sweep_engine.cc
   safeqp/io/results_table.cc
   safeqp/io/units.cc
   safeqp/io/result_compare.cc

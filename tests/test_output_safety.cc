@@ -1,5 +1,5 @@
 // Nothing lost: outputs on a full disk, a second writer, a killed writer, an
-// interrupted run (io/h5_writer.h, io/output_guard.h, apps/cmd_sweep.cc).
+// interrupted run (io/h5_writer.h, io/output_guard.h, io/sweep_engine.h).
 //
 // The full-disk cases mount a small tmpfs (skipped, with a message, where
 // mounting is not allowed), fill it with a file and then free exactly F bytes,

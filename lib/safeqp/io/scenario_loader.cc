@@ -1624,6 +1624,11 @@ LoadResult LoadScenarioFile(const std::string& path, const std::vector<std::stri
     result.errors.push_back({path, 0, 0, "", why, false});
     return result;
   }
+  return LoadScenarioText(text, path, sets);
+}
+
+LoadResult LoadScenarioText(const std::string& text, const std::string& path,
+                            const std::vector<std::string>& sets) {
   const std::size_t slash = path.rfind('/');
   const std::string dir = slash == std::string::npos ? "." : path.substr(0, slash == 0 ? 1 : slash);
   return Load(text, path, path, dir, sets);

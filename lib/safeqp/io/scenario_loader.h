@@ -41,6 +41,13 @@ struct LoadResult {
 /// Model files (actuation.model) are resolved relative to the file's directory.
 LoadResult LoadScenarioFile(const std::string& path, const std::vector<std::string>& sets = {});
 
+/// The same for the text of the file `path`, already read (a sweep's runs
+/// load the base text its identity was computed from): the same scenario,
+/// messages and model-file resolution as LoadScenarioFile(path, sets) on a
+/// file holding `text`.
+LoadResult LoadScenarioText(const std::string& text, const std::string& path,
+                            const std::vector<std::string>& sets = {});
+
 /// Same for text; `name` is used as the file name in messages and model files
 /// are resolved relative to the working directory.
 LoadResult LoadScenarioString(const std::string& text, const std::string& name = "<string>",

@@ -263,6 +263,32 @@ void H5TraceSink::End(const RunSummary& summary) {
   WriteMetricAttrs(file_, group_, summary);
 }
 
+bool WriteMemoryTrace(H5Writer* file, const FilterParams& filter, const TraceWriterOptions& options,
+                      const MemorySink& memory, const RunSummary& summary) {
+  H5TraceSink sink(file, filter, options);
+  sink.Begin(memory.info);
+  const std::size_t na = static_cast<std::size_t>(memory.info.num_agents);
+  const std::size_t n = static_cast<std::size_t>(memory.info.dim);
+  const std::size_t state = static_cast<std::size_t>(memory.info.total_state);
+  bool ok = true;
+  for (std::size_t k = 0; k < memory.t.size(); ++k) {
+    TraceFrame f;
+    f.t = memory.t[k];
+    f.p = &memory.p[k * na * n];
+    f.v = &memory.v[k * na * n];
+    f.v_star = &memory.v_star[k * na * n];
+    f.v_c = &memory.v_c[k * na * n];
+    f.d = &memory.d[k * na];
+    f.status = &memory.status[k * na];
+    f.active = &memory.active[k * na * kMaxQpVars];
+    f.z = memory.z.data() + k * state;
+    f.min_distance = memory.min_distance[k];
+    ok = sink.Record(f) && ok;
+  }
+  sink.End(summary);
+  return ok;
+}
+
 TraceShape RecordedShape(const Scenario& s) {
   TraceShape shape;
   shape.dim = s.dimension;

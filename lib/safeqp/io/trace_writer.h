@@ -153,6 +153,14 @@ class H5TraceSink final : public TraceSink {
   std::array<Column, kNumTraceFields> fields_;
 };
 
+/// Writes a run kept in memory as one run group of `file`, exactly as an
+/// H5TraceSink(file, filter, options) given the run's frames while it ran
+/// (Begin, every frame of `memory`, End(summary)). False when a frame could
+/// not be recorded (H5TraceSink::Record); the file's own failure shows in
+/// its Commit().
+bool WriteMemoryTrace(H5Writer* file, const FilterParams& filter, const TraceWriterOptions& options,
+                      const MemorySink& memory, const RunSummary& summary);
+
 /// The per-frame content of one run's trace, as the size estimates see it.
 struct TraceShape {
   int dim = 2;
