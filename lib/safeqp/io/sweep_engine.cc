@@ -7,6 +7,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <memory>
@@ -47,6 +48,18 @@ LoadResult LoadPoint(const SweepSpec& spec, const std::vector<std::string>& sets
   return LoadScenarioText(spec.base_text, spec.base_path, sets);
 }
 
+/// True for the YAML text of a number or a boolean: a value that never names
+/// a file.
+bool IsNumberOrBool(const std::string& v) {
+  for (const char* b : {"true", "True", "TRUE", "false", "False", "FALSE"}) {
+    if (v == b) return true;
+  }
+  if (v.empty() || v.find_first_not_of("0123456789+-.eE") != std::string::npos) return false;
+  char* end = nullptr;
+  std::strtod(v.c_str(), &end);
+  return end == v.c_str() + v.size();
+}
+
 void Report(const SweepRunOptions& opt, const std::string& line) {
   if (opt.report) opt.report(line);
 }
@@ -76,12 +89,41 @@ long FailedRuns(const std::vector<RunRecord>& records) {
 }  // namespace
 
 std::uint64_t SweepIdentity(const SweepSpec& spec) {
+  // Mixed radix over the axes (last fastest), then the random axis: the
+  // stride of axis a is the product of the sizes after it.
+  const std::size_t axes = spec.axes.size();
+  std::vector<long> stride(axes, 1);
+  long after = spec.random_count > 0 ? spec.random_count : 1;
+  for (std::size_t a = axes; a-- > 0;) {
+    stride[a] = after;
+    after *= static_cast<long>(spec.axes[a].size());
+  }
+  // The axes that may name a file: those with a value that is not a number
+  // or a boolean (random parameters are numbers).
+  std::vector<std::size_t> naming;
+  for (std::size_t a = 0; a < axes; ++a) {
+    bool numeric = true;
+    for (const std::vector<std::string>& values : spec.axes[a].values) {
+      for (const std::string& v : values) numeric = numeric && IsNumberOrBool(v);
+    }
+    if (!numeric) naming.push_back(a);
+  }
   std::set<std::string> files;
-  const long points = spec.NumPoints();
-  for (long p = 0; p < points; ++p) {
-    const LoadResult r = LoadPoint(spec, spec.ScenarioOverrides(p));
-    for (const AgentSpec& a : r.scenario.agents) {
-      if (!a.actuation.model_file.empty()) files.insert(a.actuation.model_file);
+  if (spec.NumPoints() > 0) {
+    // Every combination of the naming axes, the others at their first value.
+    std::vector<long> index(naming.size(), 0);
+    for (;;) {
+      long point = 0;
+      for (std::size_t k = 0; k < naming.size(); ++k) point += index[k] * stride[naming[k]];
+      const LoadResult r = LoadPoint(spec, spec.ScenarioOverrides(point));
+      for (const AgentSpec& a : r.scenario.agents) {
+        if (!a.actuation.model_file.empty()) files.insert(a.actuation.model_file);
+      }
+      std::size_t k = naming.size();
+      while (k > 0 && ++index[k - 1] == static_cast<long>(spec.axes[naming[k - 1]].size())) {
+        index[--k] = 0;
+      }
+      if (k == 0) break;
     }
   }
   std::uint64_t h = spec.Fingerprint();

@@ -29,10 +29,13 @@ namespace safeqp {
 /// The sweep's identity, the one definition of "the same sweep" for results
 /// files and journals: SweepSpec::Fingerprint() (its text, its base
 /// scenario's text and base_sets) and the text of every actuation model file
-/// that some point's scenario reads, in path order, so that a re-identified
-/// model is never mixed into a finished or resumed sweep. Every point's
-/// scenario is built from the base text (no file but the model files is
-/// read); an unreadable model file counts as empty (its runs fail).
+/// its points' scenarios read, in path order, so that a re-identified model
+/// is never mixed into a finished or resumed sweep. File names are texts: an
+/// axis whose values are all numbers or booleans (and the random parameters,
+/// numbers) never names one, so the scenarios read are those of every
+/// combination of the other axes' values, built from the base text (no file
+/// but the model files is read). An unreadable model file counts as empty
+/// (its runs fail).
 std::uint64_t SweepIdentity(const SweepSpec& spec);
 
 /// The filters a sweep runs: those it names, else every filter of its base
