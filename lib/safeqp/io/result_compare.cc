@@ -240,7 +240,7 @@ std::string Attr1(const H5Reader& f, const std::string& path, const std::string&
 }
 
 /// The base scenario's name and the swept parameters of a sweep table.
-bool SweepIdentity(const std::string& path, std::string* name, std::vector<std::string>* params,
+bool SweepTableKey(const std::string& path, std::string* name, std::vector<std::string>* params,
                    std::string* base_text, std::string* error) {
   std::string journal;
   bool complete = false;
@@ -303,7 +303,7 @@ bool CompareResultFiles(const std::string& a, const std::string& b, const Compar
   if (ka == "sweep") {
     std::string na, nb, ta, tb;
     std::vector<std::string> pa, pb;
-    if (!SweepIdentity(a, &na, &pa, &ta, error) || !SweepIdentity(b, &nb, &pb, &tb, error)) {
+    if (!SweepTableKey(a, &na, &pa, &ta, error) || !SweepTableKey(b, &nb, &pb, &tb, error)) {
       return false;
     }
     if (na != nb) {
