@@ -76,10 +76,11 @@ void PrintLine(const std::string& line) { std::cerr << line << "\n"; }
 /// Runs a sweep from scratch into `output` and counts collisions per filter
 /// from the engine's records (filter types from the sweep's base scenario).
 bool RunCountingSweep(const std::string& sweep, const std::string& output,
-                      std::vector<SweepCount>* counts) {
+                      std::vector<SweepCount>* counts, SweepSpec* swept = nullptr) {
   const SweepLoadResult loaded = LoadSweepFile(sweep);
   for (const LoadMessage& e : loaded.errors) PrintLine(e.ToString());
   if (!loaded.ok()) return false;
+  if (swept != nullptr) *swept = loaded.spec;
   std::remove(output.c_str());
   std::remove((output + ".journal").c_str());
   SweepRunOptions run;
@@ -646,6 +647,7 @@ void WriteSimulation(const ReproduceOptions& opt, const SimulationSection& sim, 
 // ---- Sec. VI-B from 25 start positions (5 x 5), RP vs RPRF.
 struct StartSweepSection {
   bool ran = false;
+  SweepSpec spec;
   std::vector<SweepCount> counts;
   std::vector<Claim> claims;
 };
@@ -653,15 +655,38 @@ struct StartSweepSection {
 StartSweepSection ComputeStartSweep(const ReproduceOptions& opt) {
   StartSweepSection out;
   out.ran = RunCountingSweep(opt.scenarios + "/sweeps/sec6b_start_small.yaml",
-                             opt.out + "/sec6b_start_small.h5", &out.counts);
+                             opt.out + "/sec6b_start_small.h5", &out.counts, &out.spec);
   if (!out.ran) out.counts.clear();
   out.claims = StartSweepClaims(out.counts);
   return out;
 }
 
+/// "x in [-3, -1], y in [1, 3]": each axis's first and last value, a
+/// position's coordinates named x, y, z.
+std::string AxesExtent(const SweepSpec& spec) {
+  std::string text;
+  for (const SweepAxis& a : spec.axes) {
+    for (std::size_t p = 0; p < a.paths.size() && a.size() > 0; ++p) {
+      const std::string& path = a.paths[p];
+      std::string name = path;
+      for (const char* c : {"x", "y", "z"}) {
+        const std::string tail = std::string("position[") + std::to_string(c[0] - 'x') + "]";
+        if (path.size() >= tail.size() &&
+            path.compare(path.size() - tail.size(), tail.size(), tail) == 0) {
+          name = c;
+        }
+      }
+      text += (text.empty() ? "" : ", ") + name + " in [" + a.values[p].front() + ", " +
+              a.values[p].back() + "]";
+    }
+  }
+  return text;
+}
+
 void WriteStartSweep(const StartSweepSection& sweep, std::ostream& md) {
   if (!sweep.ran) return;
-  md << "## Sec. VI-B from 25 start positions (x in [-3, -1], y in [1, 3])\n\n";
+  md << "## Sec. VI-B from " << sweep.spec.NumPoints() << " start positions ("
+     << AxesExtent(sweep.spec) << ")\n\n";
   WriteCounts(sweep.counts, md);
 }
 
