@@ -9,11 +9,17 @@
 #include "safeqp/core/barrier.h"
 #include "safeqp/core/command.h"
 #include "safeqp/core/enum_names.h"
+#include "safeqp/core/neighbor_culling.h"
 #include "safeqp/core/run_status.h"
 #include "safeqp/core/safety_filter.h"
+#include "safeqp/core/scenario.h"
 #include "safeqp/core/simulator.h"
+#include "safeqp/core/sweep.h"
 #ifdef SAFEQP_WITH_IDENT
 #include "safeqp/ident/fit.h"
+#include "safeqp/ident/ident_config.h"
+#include "safeqp/ident/log_table.h"
+#include "safeqp/ident/replay.h"
 #endif
 
 namespace {
@@ -64,6 +70,31 @@ TEST_CASE("Scenario enums have one name table each, the scenario file's words", 
   CHECK(CheckTable(safeqp::ActuationTypeNames()) == "ideal,linear,first_order,saturated_lag");
 }
 
+TEST_CASE("Filter, trace, culling and sweep enums have one name table each", "[enum]") {
+  CHECK(CheckTable(safeqp::FilterTypeNames()) == "conventional,rp,rprf");
+  CHECK(CheckTable(safeqp::FilterStatusNames()) == "ok,infeasible,braking,singular,solver_failure");
+  CHECK(CheckTable(safeqp::BasisTypeNames()) == "polygon,fibonacci,explicit");
+  CHECK(CheckTable(safeqp::BrakingReleaseNames()) == "latch,when_feasible");
+  CHECK(CheckTable(safeqp::CullingModeNames()) == "exact,none");
+  CHECK(CheckTable(safeqp::TraceFieldNames()) == "p,v,v_star,v_c,d,status,active,z,min_distance");
+  CHECK(safeqp::TraceFieldNames().size() == static_cast<std::size_t>(safeqp::kNumTraceFields));
+  CHECK(CheckTable(safeqp::RandomKindNames()) == "uniform,normal,log_uniform");
+}
+
+TEST_CASE("A model's kind is the name of its actuation type", "[enum]") {
+  using T = safeqp::ActuationSpec::Type;
+  Eigen::VectorXd tau(2), vmax(2), amax(2);
+  tau << 0.2, 0.3;
+  vmax << 1.0, 1.0;
+  amax << 5.0, 5.0;
+  const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(2, 2);
+  CHECK(std::string(safeqp::MakeIdealModel(2)->kind()) == "ideal");
+  CHECK(std::string(safeqp::MakeLinearModel(-I, I, I)->kind()) == "linear");
+  CHECK(std::string(safeqp::MakeFirstOrderModel(tau)->kind()) == "first_order");
+  CHECK(std::string(safeqp::MakeSaturatedLagModel(tau, vmax, amax)->kind()) == "saturated_lag");
+  CHECK(std::string(ToString(T::kSaturatedLag)) == "saturated_lag");
+}
+
 TEST_CASE("NamesFrom names a table by a ToString switch", "[enum]") {
   using safeqp::FilterType;
   const EnumNames<FilterType> t = safeqp::NamesFrom(
@@ -106,5 +137,19 @@ TEST_CASE("kNumFilterStatuses counts every FilterStatus and the metrics name eac
 #ifdef SAFEQP_WITH_IDENT
 TEST_CASE("Fit statuses have one name each, the identification report's words", "[enum]") {
   CHECK(CheckTable(safeqp::ident::FitStatusNames()) == "converged,iteration limit,failed");
+}
+
+TEST_CASE("Identification and replay config enums have one name table each", "[enum]") {
+  namespace id = safeqp::ident;
+  CHECK(CheckTable(id::DetrendNames()) == "none,mean,linear");
+  CHECK(CheckTable(id::DataFormatNames()) == "text,hdf5");
+  CHECK(CheckTable(id::OutputKindNames()) == "velocity,position");
+  CHECK(CheckTable(id::OnNanNames()) == "drop,error");
+  CHECK(CheckTable(id::SplitByNames()) == "none,filter,record,time");
+  CHECK(CheckTable(id::SelectionNames()) == "bic,aic,validation");
+  CHECK(CheckTable(id::StructureNames()) == "coupled,diagonal");
+  CHECK(CheckTable(id::DelimiterNames()) == "auto,whitespace,comma,semicolon,tab");
+  CHECK(CheckTable(id::RateNames()) == "backward,forward,central");
+  CHECK(CheckTable(id::InitialNames()) == "rest,steady");
 }
 #endif

@@ -8,6 +8,59 @@
 
 namespace safeqp::ident {
 
+const EnumNames<DataConfig::Detrend>& DetrendNames() {
+  using D = DataConfig::Detrend;
+  static const EnumNames<D> names = {
+      {"none", D::kNone}, {"mean", D::kMean}, {"linear", D::kLinear}};
+  return names;
+}
+
+const EnumNames<DataConfig::Format>& DataFormatNames() {
+  using F = DataConfig::Format;
+  static const EnumNames<F> names = {{"text", F::kText}, {"hdf5", F::kHdf5}};
+  return names;
+}
+
+const EnumNames<DataConfig::OutputKind>& OutputKindNames() {
+  using K = DataConfig::OutputKind;
+  static const EnumNames<K> names = {{"velocity", K::kVelocity}, {"position", K::kPosition}};
+  return names;
+}
+
+const EnumNames<DataConfig::OnNan>& OnNanNames() {
+  using N = DataConfig::OnNan;
+  static const EnumNames<N> names = {{"drop", N::kDrop}, {"error", N::kError}};
+  return names;
+}
+
+const EnumNames<SplitConfig::By>& SplitByNames() {
+  using B = SplitConfig::By;
+  static const EnumNames<B> names = {
+      {"none", B::kNone}, {"filter", B::kFilter}, {"record", B::kRecord}, {"time", B::kTime}};
+  return names;
+}
+
+const EnumNames<ModelConfig::Selection>& SelectionNames() {
+  using S = ModelConfig::Selection;
+  static const EnumNames<S> names = {
+      {"bic", S::kBic}, {"aic", S::kAic}, {"validation", S::kValidation}};
+  return names;
+}
+
+const EnumNames<ModelConfig::Structure>& StructureNames() {
+  using S = ModelConfig::Structure;
+  static const EnumNames<S> names = {{"coupled", S::kCoupled}, {"diagonal", S::kDiagonal}};
+  return names;
+}
+
+const char* ToString(DataConfig::Detrend x) { return EnumToString(DetrendNames(), x); }
+const char* ToString(DataConfig::Format x) { return EnumToString(DataFormatNames(), x); }
+const char* ToString(DataConfig::OutputKind x) { return EnumToString(OutputKindNames(), x); }
+const char* ToString(DataConfig::OnNan x) { return EnumToString(OnNanNames(), x); }
+const char* ToString(SplitConfig::By x) { return EnumToString(SplitByNames(), x); }
+const char* ToString(ModelConfig::Selection x) { return EnumToString(SelectionNames(), x); }
+const char* ToString(ModelConfig::Structure x) { return EnumToString(StructureNames(), x); }
+
 std::vector<std::string> RowFilter::Columns() const {
   std::vector<std::string> out;
   for (const auto& conj : any_of) {
@@ -147,12 +200,7 @@ bool ReadIdentConfig(const std::string& path, IdentConfig* out, std::vector<Load
           r.Error(*v, "needs the name of every column of the headerless file");
       }
       if (const YamlValue* v = r.Find(f, "detrend")) {
-        std::string s;
-        if (r.Enum(*v, {"none", "mean", "linear"}, &s)) {
-          d.detrend = s == "mean"     ? DataConfig::Detrend::kMean
-                      : s == "linear" ? DataConfig::Detrend::kLinear
-                                      : DataConfig::Detrend::kNone;
-        }
+        r.EnumOf(*v, DetrendNames(), &d.detrend);
         d.detrend_line = v->line;
         d.detrend_column = v->column;
       }
@@ -165,24 +213,21 @@ bool ReadIdentConfig(const std::string& path, IdentConfig* out, std::vector<Load
         }
       }
       std::string format = "auto";
-      if (const YamlValue* v = r.Find(f, "format")) r.Enum(*v, {"auto", "text", "hdf5"}, &format);
-      if (format == "auto") {
+      if (const YamlValue* v = r.Find(f, "format")) {
+        std::vector<std::string> formats = {format};
+        for (const EnumName<DataConfig::Format>& e : DataFormatNames()) formats.push_back(e.name);
+        r.Enum(*v, formats, &format);
+      }
+      if (!StringToEnum(DataFormatNames(), format, &d.format)) {  // auto
         const std::string& fn = d.file;
         auto ends = [&](const std::string& s) {
           return fn.size() >= s.size() && fn.compare(fn.size() - s.size(), s.size(), s) == 0;
         };
-        format = ends(".h5") || ends(".hdf5") || ends(".he5") ? "hdf5" : "text";
+        d.format = ends(".h5") || ends(".hdf5") || ends(".he5") ? DataConfig::Format::kHdf5
+                                                                : DataConfig::Format::kText;
       }
-      d.format = format == "hdf5" ? DataConfig::Format::kHdf5 : DataConfig::Format::kText;
       if (const YamlValue* v = r.Find(f, "delimiter")) {
-        std::string s;
-        if (r.Enum(*v, {"auto", "whitespace", "comma", "semicolon", "tab"}, &s)) {
-          d.delimiter = s == "whitespace"  ? Delimiter::kWhitespace
-                        : s == "comma"     ? Delimiter::kComma
-                        : s == "semicolon" ? Delimiter::kSemicolon
-                        : s == "tab"       ? Delimiter::kTab
-                                           : Delimiter::kAuto;
-        }
+        r.EnumOf(*v, DelimiterNames(), &d.delimiter);
         if (d.format == DataConfig::Format::kHdf5)
           r.Error(*v, "delimiter applies to text data only");
       }
@@ -209,19 +254,12 @@ bool ReadIdentConfig(const std::string& path, IdentConfig* out, std::vector<Load
       if (const YamlValue* v = r.Required(f, *dv, "inputs")) r.StringList(*v, &d.inputs);
       if (const YamlValue* v = r.Required(f, *dv, "outputs")) r.StringList(*v, &d.outputs);
       if (const YamlValue* v = r.Find(f, "output_kind")) {
-        std::string s;
-        if (r.Enum(*v, {"velocity", "position"}, &s)) {
-          d.output_kind = s == "position" ? DataConfig::OutputKind::kPosition
-                                          : DataConfig::OutputKind::kVelocity;
-        }
+        r.EnumOf(*v, OutputKindNames(), &d.output_kind);
       }
       if (const YamlValue* v = r.Find(f, "record")) r.String(*v, &d.record);
       if (const YamlValue* v = r.Find(f, "filter")) Filter(r, *v, &d.filter);
       if (const YamlValue* v = r.Find(f, "on_nan")) {
-        std::string s;
-        if (r.Enum(*v, {"drop", "error"}, &s)) {
-          d.on_nan = s == "error" ? DataConfig::OnNan::kError : DataConfig::OnNan::kDrop;
-        }
+        r.EnumOf(*v, OnNanNames(), &d.on_nan);
       }
       if (const YamlValue* v = r.Find(f, "max_gap_factor")) {
         if (r.Number(*v, &d.max_gap_factor) && !(d.max_gap_factor > 1)) r.Error(*v, "must be > 1");
@@ -245,25 +283,20 @@ bool ReadIdentConfig(const std::string& path, IdentConfig* out, std::vector<Load
                   {"by", "estimation", "validation", "validation_records", "estimation_fraction"},
                   &f)) {
       SplitConfig& s = out->split;
-      std::string by = "none";
-      if (const YamlValue* v = r.Required(f, *sv, "by"))
-        r.Enum(*v, {"none", "filter", "record", "time"}, &by);
-      s.by = by == "filter"   ? SplitConfig::By::kFilter
-             : by == "record" ? SplitConfig::By::kRecord
-             : by == "time"   ? SplitConfig::By::kTime
-                              : SplitConfig::By::kNone;
-      auto only = [&](const char* key, SplitConfig::By want, const char* for_by) {
+      s.by = SplitConfig::By::kNone;
+      if (const YamlValue* v = r.Required(f, *sv, "by")) r.EnumOf(*v, SplitByNames(), &s.by);
+      auto only = [&](const char* key, SplitConfig::By want) {
         const YamlValue* v = r.Find(f, key);
         if (v && s.by != want)
-          r.Error(*v, std::string(key) + " applies to split.by: " + for_by + " only");
+          r.Error(*v, std::string(key) + " applies to split.by: " + ToString(want) + " only");
         return s.by == want ? v : nullptr;
       };
       if (s.by == SplitConfig::By::kFilter) {
         if (const YamlValue* v = r.Required(f, *sv, "estimation")) Filter(r, *v, &s.estimation);
         if (const YamlValue* v = r.Required(f, *sv, "validation")) Filter(r, *v, &s.validation);
       } else {
-        only("estimation", SplitConfig::By::kFilter, "filter");
-        only("validation", SplitConfig::By::kFilter, "filter");
+        only("estimation", SplitConfig::By::kFilter);
+        only("validation", SplitConfig::By::kFilter);
       }
       if (s.by == SplitConfig::By::kRecord) {
         if (const YamlValue* v = r.Required(f, *sv, "validation_records")) {
@@ -282,9 +315,9 @@ bool ReadIdentConfig(const std::string& path, IdentConfig* out, std::vector<Load
                   "split by record needs data.record (the record column)");
         }
       } else {
-        only("validation_records", SplitConfig::By::kRecord, "record");
+        only("validation_records", SplitConfig::By::kRecord);
       }
-      if (const YamlValue* v = only("estimation_fraction", SplitConfig::By::kTime, "time")) {
+      if (const YamlValue* v = only("estimation_fraction", SplitConfig::By::kTime)) {
         if (r.Number(*v, &s.estimation_fraction) &&
             !(s.estimation_fraction > 0 && s.estimation_fraction < 1)) {
           r.Error(*v, "must be in (0, 1)");
@@ -337,19 +370,10 @@ bool ReadIdentConfig(const std::string& path, IdentConfig* out, std::vector<Load
           sel = old;
       }
       if (const YamlValue* v = sel) {
-        std::string s;
-        if (r.Enum(*v, {"bic", "aic", "validation"}, &s)) {
-          m.selection = s == "aic"          ? ModelConfig::Selection::kAic
-                        : s == "validation" ? ModelConfig::Selection::kValidation
-                                            : ModelConfig::Selection::kBic;
-        }
+        r.EnumOf(*v, SelectionNames(), &m.selection);
       }
       if (const YamlValue* v = r.Find(f, "structure")) {
-        std::string s;
-        if (r.Enum(*v, {"coupled", "diagonal"}, &s)) {
-          m.structure = s == "diagonal" ? ModelConfig::Structure::kDiagonal
-                                        : ModelConfig::Structure::kCoupled;
-        }
+        r.EnumOf(*v, StructureNames(), &m.structure);
       }
       if (const YamlValue* v = r.Find(f, "dc_gain")) {
         std::string s;

@@ -125,6 +125,28 @@ struct ModelConfig {
   int delay_line = 0, delay_column = 0;  ///< Where model.delay is (for data-dependent errors).
 };
 
+/// Names as configs spell them, in enumerator order: "none", "mean", "linear".
+const EnumNames<DataConfig::Detrend>& DetrendNames();
+/// "text", "hdf5" (a config may also say "auto": by the file's extension).
+const EnumNames<DataConfig::Format>& DataFormatNames();
+/// "velocity", "position".
+const EnumNames<DataConfig::OutputKind>& OutputKindNames();
+/// "drop", "error".
+const EnumNames<DataConfig::OnNan>& OnNanNames();
+/// "none", "filter", "record", "time".
+const EnumNames<SplitConfig::By>& SplitByNames();
+/// "bic", "aic", "validation".
+const EnumNames<ModelConfig::Selection>& SelectionNames();
+/// "coupled", "diagonal".
+const EnumNames<ModelConfig::Structure>& StructureNames();
+const char* ToString(DataConfig::Detrend x);
+const char* ToString(DataConfig::Format x);
+const char* ToString(DataConfig::OutputKind x);
+const char* ToString(DataConfig::OnNan x);
+const char* ToString(SplitConfig::By x);
+const char* ToString(ModelConfig::Selection x);
+const char* ToString(ModelConfig::Structure x);
+
 /// Everything of one identification.
 struct IdentConfig {
   std::string config_file;

@@ -57,18 +57,6 @@ std::string LPad(const std::string& s, int w) {
   return s.size() >= static_cast<size_t>(w) ? s : std::string(w - s.size(), ' ') + s;
 }
 
-const char* SelectionName(ModelConfig::Selection s) {
-  switch (s) {
-    case ModelConfig::Selection::kBic:
-      return "bic";
-    case ModelConfig::Selection::kAic:
-      return "aic";
-    case ModelConfig::Selection::kValidation:
-      return "validation";
-  }
-  return "bic";
-}
-
 std::string ModelName(const std::string& file, const LinearModelFile& m) {
   if (!m.name.empty()) return m.name;
   const auto slash = file.rfind('/');
@@ -448,7 +436,7 @@ std::string IdentifyText(const IdentifyReport& r) {
      << (!c.data.output_unit.empty() ? (d.position ? "step-mean rate of the outputs" : "outputs")
          : d.position                ? "step-mean velocity"
                                      : "velocity")
-     << ", mean over outputs; selection by " << SelectionName(c.model.selection) << "):\n";
+     << ", mean over outputs; selection by " << ToString(c.model.selection) << "):\n";
   const bool delays = c.model.delay_max > 0;
   os << "  " << (c.model.structure == ModelConfig::Structure::kDiagonal ? Pad("axis", 10) : "")
      << (delays ? "delay  " : "")
@@ -578,9 +566,8 @@ std::string IdentifyJson(const IdentifyReport& r) {
                       });
   j["selected_order"] = b.order;
   j["selected_largest_offered"] = at_top;
-  j["structure"] =
-      r.config.model.structure == ModelConfig::Structure::kDiagonal ? "diagonal" : "coupled";
-  j["selection"] = SelectionName(r.config.model.selection);
+  j["structure"] = ToString(r.config.model.structure);
+  j["selection"] = ToString(r.config.model.selection);
   Json& model = j["model"];
   model["name"] = r.config.model.name;
   model["A"] = JsonMatrix(r.A_out);

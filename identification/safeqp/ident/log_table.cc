@@ -12,9 +12,26 @@
 #include <map>
 #include <sstream>
 
+#include "safeqp/core/scenario.h"
+
 namespace safeqp::ident {
 
+const EnumNames<Delimiter>& DelimiterNames() {
+  static const EnumNames<Delimiter> names = {{"auto", Delimiter::kAuto},
+                                             {"whitespace", Delimiter::kWhitespace},
+                                             {"comma", Delimiter::kComma},
+                                             {"semicolon", Delimiter::kSemicolon},
+                                             {"tab", Delimiter::kTab}};
+  return names;
+}
+
+const char* ToString(Delimiter d) { return EnumToString(DelimiterNames(), d); }
+
 namespace {
+
+/// The per-agent datasets of a trace that become columns (io/trace_writer.h).
+constexpr TraceField kReadFields[] = {TraceField::kP,  TraceField::kV, TraceField::kVStar,
+                                      TraceField::kVC, TraceField::kD, TraceField::kStatus};
 
 constexpr std::size_t kMaxFields = 10000;
 
@@ -326,7 +343,8 @@ bool ReadTraceTable(const std::string& path, const std::string& run,
   std::map<std::string, Source> datasets;
   hsize_t agents = 0;
   const char* axes[] = {"x", "y", "z"};
-  for (const char* name : {"p", "v", "v_star", "v_c", "d", "status"}) {
+  for (const TraceField f : kReadFields) {
+    const char* name = ToString(f);
     std::vector<hsize_t> dims;
     Source s;
     if (!ReadDataset(file.id, "/" + group + "/" + name, &dims, &s.data)) continue;
@@ -360,7 +378,8 @@ bool ReadTraceTable(const std::string& path, const std::string& run,
     }
   }
   std::vector<std::string> names = {"t", "agent"};
-  for (const char* name : {"p", "v", "v_star", "v_c", "d", "status"}) {
+  for (const TraceField f : kReadFields) {
+    const char* name = ToString(f);
     for (const auto& [col, src] : column_source) {
       if (src.first == name) names.push_back(col);
     }

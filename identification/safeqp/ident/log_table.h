@@ -24,6 +24,7 @@
 #include <string>
 #include <vector>
 
+#include "safeqp/core/enum_names.h"
 #include "safeqp/io/scenario_loader.h"
 
 namespace safeqp::ident {
@@ -47,6 +48,9 @@ struct LogTable {
 
 /// Text format options.
 enum class Delimiter { kAuto, kWhitespace, kComma, kSemicolon, kTab };
+/// "auto", "whitespace", "comma", "semicolon", "tab" (as configs spell them).
+const EnumNames<Delimiter>& DelimiterNames();
+const char* ToString(Delimiter d);
 
 /// Reads the requested columns of a text table. False with errors on failure
 /// (missing columns are listed with the available ones). `columns` non-empty:

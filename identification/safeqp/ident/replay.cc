@@ -717,18 +717,6 @@ Json ClosedLoopJson(const ClosedLoop& c) {
           {"vstar_jump", PeaksJson(c.vstar_jump)}};
 }
 
-const char* RateName(ReplayConfig::Rate r) {
-  switch (r) {
-    case ReplayConfig::Rate::kForward:
-      return "forward";
-    case ReplayConfig::Rate::kCentral:
-      return "central";
-    case ReplayConfig::Rate::kBackward:
-      break;
-  }
-  return "backward";
-}
-
 }  // namespace
 
 std::string ReplayText(const ReplayConfig& c, const std::vector<PhaseReplay>& phases) {
@@ -736,7 +724,7 @@ std::string ReplayText(const ReplayConfig& c, const std::vector<PhaseReplay>& ph
   char buf[512];
   o << "replay of " << c.log_file << " (" << c.agents << " agents; v^c = -" << Num(c.gain)
     << (c.error_limit > 0 ? " sat_" + Num(c.error_limit) + "(p - p^r)" : std::string(" (p - p^r)"))
-    << " + dp^r/dt, " << RateName(c.reference_rate) << " difference)\n";
+    << " + dp^r/dt, " << ToString(c.reference_rate) << " difference)\n";
   for (const PhaseReplay& ph : phases) {
     const PhaseLog& log = *ph.log;
     std::snprintf(buf, sizeof(buf),
@@ -825,7 +813,7 @@ std::string ReplayJson(const ReplayConfig& c, const std::vector<PhaseReplay>& ph
   j["log"] = c.log_file;
   j["agents"] = c.agents;
   j["gain"] = c.gain;
-  j["reference_rate"] = RateName(c.reference_rate);
+  j["reference_rate"] = ToString(c.reference_rate);
   j["error_limit"] = c.error_limit;
   Json& phases_json = j["phases"] = Json::array();
   for (const PhaseReplay& ph : phases) {
@@ -891,7 +879,7 @@ bool WriteReplayH5(const std::string& path, const ReplayConfig& c,
   w.Attr("/", "log", c.log_file);
   w.Attr("/", "config", c.config_file);
   w.Attr("/", "gain", c.gain);
-  w.Attr("/", "reference_rate", std::string(RateName(c.reference_rate)));
+  w.Attr("/", "reference_rate", std::string(ToString(c.reference_rate)));
   w.Attr("/", "error_limit", c.error_limit);
   std::vector<std::string> names;
   for (const PhaseReplay& ph : phases) names.push_back(ph.log->spec.name);

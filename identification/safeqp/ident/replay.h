@@ -107,6 +107,13 @@ struct ReplayConfig {
   int dim() const { return static_cast<int>(position.size()); }
 };
 
+/// "backward", "forward", "central" (as replay configs spell them).
+const EnumNames<ReplayConfig::Rate>& RateNames();
+/// "rest", "steady".
+const EnumNames<ReplayConfig::Initial>& InitialNames();
+const char* ToString(ReplayConfig::Rate r);
+const char* ToString(ReplayConfig::Initial i);
+
 /// Reads a replay config; paths are relative to the config's directory.
 bool ReadReplayConfig(const std::string& path, ReplayConfig* out, std::vector<LoadMessage>* errors);
 

@@ -6,6 +6,23 @@
 
 namespace safeqp::ident {
 
+const EnumNames<ReplayConfig::Rate>& RateNames() {
+  using R = ReplayConfig::Rate;
+  static const EnumNames<R> names = {
+      {"backward", R::kBackward}, {"forward", R::kForward}, {"central", R::kCentral}};
+  return names;
+}
+
+const EnumNames<ReplayConfig::Initial>& InitialNames() {
+  using I = ReplayConfig::Initial;
+  static const EnumNames<I> names = {{"rest", I::kRest}, {"steady", I::kSteady}};
+  return names;
+}
+
+const char* ToString(ReplayConfig::Rate r) { return EnumToString(RateNames(), r); }
+
+const char* ToString(ReplayConfig::Initial i) { return EnumToString(InitialNames(), i); }
+
 namespace {
 
 ConfigPlace Place(const YamlValue& v) { return {v.line, v.column, v.path}; }
@@ -68,14 +85,7 @@ bool ReadReplayConfig(const std::string& path, ReplayConfig* out,
         if (r.String(*v, &out->log_file)) out->log_file = Resolve(dir, out->log_file);
       }
       if (const YamlValue* v = r.Find(f, "delimiter")) {
-        std::string s;
-        if (r.Enum(*v, {"auto", "whitespace", "comma", "semicolon", "tab"}, &s)) {
-          out->delimiter = s == "whitespace"  ? Delimiter::kWhitespace
-                           : s == "comma"     ? Delimiter::kComma
-                           : s == "semicolon" ? Delimiter::kSemicolon
-                           : s == "tab"       ? Delimiter::kTab
-                                              : Delimiter::kAuto;
-        }
+        r.EnumOf(*v, DelimiterNames(), &out->delimiter);
       }
       if (const YamlValue* v = r.Find(f, "time")) r.String(*v, &out->time);
       if (const YamlValue* v = r.Find(f, "agent")) r.String(*v, &out->agent);
@@ -115,12 +125,7 @@ bool ReadReplayConfig(const std::string& path, ReplayConfig* out,
     if (r.Mapping(*cv, {"gain", "reference_rate", "error_limit"}, &f)) {
       if (const YamlValue* v = r.Find(f, "gain")) Positive(r, *v, &out->gain);
       if (const YamlValue* v = r.Find(f, "reference_rate")) {
-        std::string s;
-        if (r.Enum(*v, {"backward", "forward", "central"}, &s)) {
-          out->reference_rate = s == "forward"   ? ReplayConfig::Rate::kForward
-                                : s == "central" ? ReplayConfig::Rate::kCentral
-                                                 : ReplayConfig::Rate::kBackward;
-        }
+        r.EnumOf(*v, RateNames(), &out->reference_rate);
       }
       if (const YamlValue* v = r.Find(f, "error_limit")) {
         if (r.Number(*v, &out->error_limit) &&
@@ -143,11 +148,7 @@ bool ReadReplayConfig(const std::string& path, ReplayConfig* out,
     }
   }
   if (const YamlValue* v = r.Find(top, "initial_state")) {
-    std::string s;
-    if (r.Enum(*v, {"rest", "steady"}, &s)) {
-      out->initial_state =
-          s == "steady" ? ReplayConfig::Initial::kSteady : ReplayConfig::Initial::kRest;
-    }
+    r.EnumOf(*v, InitialNames(), &out->initial_state);
   }
   if (const YamlValue* v = r.Find(top, "max_gap")) Positive(r, *v, &out->max_gap);
   if (const YamlValue* v = r.Find(top, "agree_tolerance")) Positive(r, *v, &out->agree_tolerance);
@@ -163,9 +164,9 @@ bool ReadReplayConfig(const std::string& path, ReplayConfig* out,
         if (const YamlValue* v = r.Required(f, it, "name")) r.String(*v, &p.name);
         if (const YamlValue* v = r.Required(f, it, "value")) r.Number(*v, &p.value);
         if (const YamlValue* v = r.Required(f, it, "filter")) {
-          std::string s;
-          if (r.Enum(*v, {"rp", "rprf"}, &s))
-            p.filter = s == "rprf" ? FilterType::kRprf : FilterType::kRp;
+          static const EnumNames<FilterType> replayed =
+              NamesFrom({FilterType::kRp, FilterType::kRprf}, safeqp::ToString);
+          r.EnumOf(*v, replayed, &p.filter);
         }
         for (const char* key : {"n_p", "c_K", "c_P"}) {
           const YamlValue* v = r.Find(f, key);

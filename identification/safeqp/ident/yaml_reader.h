@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "safeqp/core/enum_names.h"
 #include "safeqp/io/scenario_loader.h"
 
 namespace safeqp::ident {
@@ -51,6 +52,14 @@ class YamlReader {
   bool StringList(const YamlValue& v, std::vector<std::string>* out);
   /// One of `choices`.
   bool Enum(const YamlValue& v, const std::vector<std::string>& choices, std::string* out);
+  /// One of the names of `table` (the same messages as Enum); *out its enumerator.
+  template <typename T>
+  bool EnumOf(const YamlValue& v, const EnumNames<T>& table, T* out) {
+    std::vector<std::string> names;
+    for (const EnumName<T>& e : table) names.push_back(e.name);
+    std::string s;
+    return Enum(v, names, &s) && StringToEnum(table, s, out);
+  }
   /// A sequence of rows of numbers, all rows the same length.
   bool Rows(const YamlValue& v, Eigen::MatrixXd* out);
   /// The items of a sequence.

@@ -17,7 +17,7 @@ using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::R
 class IdealModel final : public ActuationModel {
  public:
   explicit IdealModel(int dim) : dim_(dim) {}
-  const char* kind() const override { return "ideal"; }
+  const char* kind() const override { return ToString(ActuationSpec::Type::kIdeal); }
   int dim() const override { return dim_; }
   int state_dim() const override { return 0; }
   void Output(const double*, const double* v_star, double* v) const override {
@@ -118,7 +118,7 @@ class SaturatedLagModel final : public ActuationModel {
   SaturatedLagModel(const Eigen::VectorXd& tau, const Eigen::VectorXd& vmax,
                     const Eigen::VectorXd& amax)
       : tau_(tau), vmax_(vmax), amax_(amax) {}
-  const char* kind() const override { return "saturated_lag"; }
+  const char* kind() const override { return ToString(ActuationSpec::Type::kSaturatedLag); }
   int dim() const override { return static_cast<int>(tau_.size()); }
   int state_dim() const override { return dim(); }
   void Output(const double* z, const double*, double* v) const override {
@@ -169,7 +169,8 @@ std::unique_ptr<ActuationModel> MakeIdealModel(int dim) {
 
 std::unique_ptr<ActuationModel> MakeLinearModel(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
                                                 const Eigen::MatrixXd& C, const char* kind) {
-  return std::make_unique<LinearModel>(A, B, C, kind);
+  return std::make_unique<LinearModel>(A, B, C,
+                                       kind ? kind : ToString(ActuationSpec::Type::kLinear));
 }
 
 std::unique_ptr<ActuationModel> MakeFirstOrderModel(const Eigen::VectorXd& tau) {
@@ -179,7 +180,8 @@ std::unique_ptr<ActuationModel> MakeFirstOrderModel(const Eigen::VectorXd& tau) 
     A(a, a) = -1.0 / tau[a];
     B(a, a) = 1.0 / tau[a];
   }
-  return std::make_unique<LinearModel>(A, B, Eigen::MatrixXd::Identity(n, n), "first_order");
+  return std::make_unique<LinearModel>(A, B, Eigen::MatrixXd::Identity(n, n),
+                                       ToString(ActuationSpec::Type::kFirstOrder));
 }
 
 std::unique_ptr<ActuationModel> MakeSaturatedLagModel(const Eigen::VectorXd& tau,
@@ -370,7 +372,8 @@ std::unique_ptr<ActuationModel> ActuationSpec::Build(int dim, std::uint64_t seed
         Af(a, a) = -1.0 / (tau[a] * s);
         Bf(a, a) = g / (tau[a] * s);
       }
-      return MakeLinearModel(Af, Bf, Eigen::MatrixXd::Identity(n, n), "first_order");
+      return MakeLinearModel(Af, Bf, Eigen::MatrixXd::Identity(n, n),
+                             ToString(ActuationSpec::Type::kFirstOrder));
     }
     case Type::kSaturatedLag:
       return MakeSaturatedLagModel(tau * s, vmax, amax / s);

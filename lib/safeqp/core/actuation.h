@@ -41,7 +41,8 @@ class ActuationStepper {
 class ActuationModel {
  public:
   virtual ~ActuationModel() = default;
-  /// "ideal", "linear", "first_order", "saturated_lag".
+  /// The ToString of its ActuationSpec::Type: "ideal", "linear", "first_order",
+  /// "saturated_lag".
   virtual const char* kind() const = 0;
   /// Input/output dimension n (the position dimension).
   virtual int dim() const = 0;
@@ -60,9 +61,10 @@ class ActuationModel {
 std::unique_ptr<ActuationModel> MakeIdealModel(int dim);
 
 /// Linear model (A nz x nz, B nz x n, C n x nz, nz <= 64). `ValidateLinear` first.
+/// `kind`: what kind() says (null: "linear"); a string that outlives the model.
 std::unique_ptr<ActuationModel> MakeLinearModel(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
                                                 const Eigen::MatrixXd& C,
-                                                const char* kind = "linear");
+                                                const char* kind = nullptr);
 
 /// First-order lag per axis with time constants tau (n entries, s, > 0).
 std::unique_ptr<ActuationModel> MakeFirstOrderModel(const Eigen::VectorXd& tau);

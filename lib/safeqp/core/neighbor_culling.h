@@ -133,6 +133,7 @@
 #include <utility>
 #include <vector>
 
+#include "safeqp/core/enum_names.h"
 #include "safeqp/core/problem.h"
 #include "safeqp/core/safety_filter.h"
 #include "safeqp/core/spatial_index.h"
@@ -158,7 +159,13 @@ struct CullingConfig {
   /// R for a barrier (the default when near_radius is 0).
   double Radius(const BarrierParams& b) const;
 };
+/// "exact", "none" (the names are ToString's).
 const char* ToString(CullingConfig::Mode m);
+inline const EnumNames<CullingConfig::Mode>& CullingModeNames() {
+  static const EnumNames<CullingConfig::Mode> names =
+      NamesFrom({CullingConfig::Mode::kExact, CullingConfig::Mode::kNone}, ToString);
+  return names;
+}
 
 /// Per-thread scratch of NeighborCuller::Evaluate. Sized for a world once.
 struct CullingScratch {

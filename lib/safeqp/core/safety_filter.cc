@@ -7,55 +7,42 @@
 
 namespace safeqp {
 
-const char* ToString(FilterType t) {
-  switch (t) {
-    case FilterType::kConventional:
-      return "conventional";
-    case FilterType::kRp:
-      return "rp";
-    case FilterType::kRprf:
-      return "rprf";
-  }
-  return "unknown";
+const EnumNames<FilterType>& FilterTypeNames() {
+  static const EnumNames<FilterType> names = {{"conventional", FilterType::kConventional},
+                                              {"rp", FilterType::kRp},
+                                              {"rprf", FilterType::kRprf}};
+  return names;
 }
 
-const char* ToString(FilterStatus s) {
-  switch (s) {
-    case FilterStatus::kOk:
-      return "ok";
-    case FilterStatus::kInfeasible:
-      return "infeasible";
-    case FilterStatus::kBraking:
-      return "braking";
-    case FilterStatus::kSingular:
-      return "singular";
-    case FilterStatus::kSolverFailure:
-      return "solver_failure";
-  }
-  return "unknown";
+const EnumNames<FilterStatus>& FilterStatusNames() {
+  static const EnumNames<FilterStatus> names = {{"ok", FilterStatus::kOk},
+                                                {"infeasible", FilterStatus::kInfeasible},
+                                                {"braking", FilterStatus::kBraking},
+                                                {"singular", FilterStatus::kSingular},
+                                                {"solver_failure", FilterStatus::kSolverFailure}};
+  return names;
 }
 
-const char* ToString(BasisType t) {
-  switch (t) {
-    case BasisType::kPolygon:
-      return "polygon";
-    case BasisType::kFibonacci:
-      return "fibonacci";
-    case BasisType::kExplicit:
-      return "explicit";
-  }
-  return "unknown";
+const EnumNames<BasisType>& BasisTypeNames() {
+  static const EnumNames<BasisType> names = {{"polygon", BasisType::kPolygon},
+                                             {"fibonacci", BasisType::kFibonacci},
+                                             {"explicit", BasisType::kExplicit}};
+  return names;
 }
 
-const char* ToString(BrakingRelease r) {
-  switch (r) {
-    case BrakingRelease::kLatch:
-      return "latch";
-    case BrakingRelease::kWhenFeasible:
-      return "when_feasible";
-  }
-  return "unknown";
+const EnumNames<BrakingRelease>& BrakingReleaseNames() {
+  static const EnumNames<BrakingRelease> names = {{"latch", BrakingRelease::kLatch},
+                                                  {"when_feasible", BrakingRelease::kWhenFeasible}};
+  return names;
 }
+
+const char* ToString(FilterType t) { return EnumToString(FilterTypeNames(), t); }
+
+const char* ToString(FilterStatus s) { return EnumToString(FilterStatusNames(), s); }
+
+const char* ToString(BasisType t) { return EnumToString(BasisTypeNames(), t); }
+
+const char* ToString(BrakingRelease r) { return EnumToString(BrakingReleaseNames(), r); }
 
 namespace {}  // namespace
 

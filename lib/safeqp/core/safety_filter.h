@@ -106,6 +106,7 @@
 #include <vector>
 
 #include "safeqp/core/barrier.h"
+#include "safeqp/core/enum_names.h"
 #include "safeqp/core/positive_basis.h"
 #include "safeqp/core/problem.h"
 #include "safeqp/core/qp_solver.h"
@@ -129,9 +130,11 @@ enum class FilterStatus : std::int8_t {
   kSingular = 3,
   kSolverFailure = 4,
 };
-/// "conventional", "rp", "rprf".
-const char* ToString(FilterType t);
+/// Names as files and outputs spell them: "conventional", "rp", "rprf".
+const EnumNames<FilterType>& FilterTypeNames();
 /// "ok", "infeasible", "braking", "singular", "solver_failure".
+const EnumNames<FilterStatus>& FilterStatusNames();
+const char* ToString(FilterType t);
 const char* ToString(FilterStatus s);
 
 /// phi_kj = K a - sat(c_K (c_A - K)) (K a + cp) of [eq.chi.A_ia_i] with
@@ -146,11 +149,14 @@ inline double ReshapingTerm(double K, double a, double c_A, double c_K, double c
 
 /// How A^r is built.
 enum class BasisType : std::int8_t { kPolygon, kFibonacci, kExplicit };
+/// "polygon", "fibonacci", "explicit".
+const EnumNames<BasisType>& BasisTypeNames();
 const char* ToString(BasisType t);
 
 /// What happens after RPRF brakes (see the file comment).
 enum class BrakingRelease : std::int8_t { kLatch, kWhenFeasible };
 /// "latch", "when_feasible".
+const EnumNames<BrakingRelease>& BrakingReleaseNames();
 const char* ToString(BrakingRelease r);
 
 /// The braking release policy of an RPRF filter. Plain value type; the

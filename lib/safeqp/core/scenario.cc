@@ -86,29 +86,16 @@ std::vector<std::pair<std::size_t, std::size_t>> CandidatePairs(
 
 }  // namespace
 
-const char* ToString(TraceField f) {
-  switch (f) {
-    case TraceField::kP:
-      return "p";
-    case TraceField::kV:
-      return "v";
-    case TraceField::kVStar:
-      return "v_star";
-    case TraceField::kVC:
-      return "v_c";
-    case TraceField::kD:
-      return "d";
-    case TraceField::kStatus:
-      return "status";
-    case TraceField::kActive:
-      return "active";
-    case TraceField::kZ:
-      return "z";
-    case TraceField::kMinDistance:
-      return "min_distance";
-  }
-  return "?";
+const EnumNames<TraceField>& TraceFieldNames() {
+  using F = TraceField;
+  static const EnumNames<F> names = {
+      {"p", F::kP},           {"v", F::kV}, {"v_star", F::kVStar},
+      {"v_c", F::kVC},        {"d", F::kD}, {"status", F::kStatus},
+      {"active", F::kActive}, {"z", F::kZ}, {"min_distance", F::kMinDistance}};
+  return names;
 }
+
+const char* ToString(TraceField f) { return EnumToString(TraceFieldNames(), f); }
 
 Problems Scenario::Validate() const {
   Problems out;

@@ -50,8 +50,9 @@ struct MapConfig {
 /// stamps t are always recorded and have no entry here.
 enum class TraceField { kP, kV, kVStar, kVC, kD, kStatus, kActive, kZ, kMinDistance };
 constexpr int kNumTraceFields = 9;
-/// The dataset name: "p", "v", "v_star", "v_c", "d", "status", "active", "z",
-/// "min_distance" (the names `output.fields` accepts).
+/// The dataset names: "p", "v", "v_star", "v_c", "d", "status", "active", "z",
+/// "min_distance" (the names `output.fields` accepts), in enumerator order.
+const EnumNames<TraceField>& TraceFieldNames();
 const char* ToString(TraceField f);
 
 /// What a trace records (`output:` in a scenario). Default: every field of

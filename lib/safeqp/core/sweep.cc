@@ -10,6 +10,15 @@
 
 namespace safeqp {
 
+const EnumNames<RandomParam::Kind>& RandomKindNames() {
+  using K = RandomParam::Kind;
+  static const EnumNames<K> names = {
+      {"uniform", K::kUniform}, {"normal", K::kNormal}, {"log_uniform", K::kLogUniform}};
+  return names;
+}
+
+const char* ToString(RandomParam::Kind k) { return EnumToString(RandomKindNames(), k); }
+
 std::uint64_t Fnv1a(const std::string& s, std::uint64_t h) {
   for (unsigned char c : s) {
     h ^= c;

@@ -17,6 +17,8 @@
 #include <string>
 #include <vector>
 
+#include "safeqp/core/enum_names.h"
+
 namespace safeqp {
 
 /// Distribution of a random sweep parameter.
@@ -26,6 +28,10 @@ struct RandomParam {
   Kind kind = Kind::kUniform;
   double a = 0, b = 1;  ///< uniform / log_uniform: [a, b]; normal: mean a, std b.
 };
+/// The kinds as sweep files spell them (each a key of a random parameter):
+/// "uniform", "normal", "log_uniform".
+const EnumNames<RandomParam::Kind>& RandomKindNames();
+const char* ToString(RandomParam::Kind k);
 
 /// One axis: `paths` set together to `values[path][k]` at index k (YAML text).
 struct SweepAxis {

@@ -648,7 +648,7 @@ void Loader::ReadOutput(const Value& v, const std::vector<AgentSpec>& agents, Ou
   }
   if (const Value* f = Find(fields, "fields")) {
     std::vector<std::string> names;
-    for (int k = 0; k < kNumTraceFields; ++k) names.push_back(ToString(static_cast<TraceField>(k)));
+    for (const EnumName<TraceField>& e : TraceFieldNames()) names.push_back(e.name);
     const std::string choices = ListNames(names) + " (t is always recorded)";
     std::vector<Value> items;
     if (ReadSequence(*f, "a sequence of trace fields (" + ListNames(names) + ")", &items)) {
@@ -1136,8 +1136,7 @@ void Loader::ReadSimulation(const Value& v, SimulationConfig* c) {
   OptionalNumber(fields, "duration", &c->duration);
   if (const Value* x = Find(fields, "culling")) {
     // culling: exact | none, or {mode: exact | none, near_radius: R}.
-    const EnumNames<CullingConfig::Mode> modes =
-        NamesFrom({CullingConfig::Mode::kExact, CullingConfig::Mode::kNone}, ToString);
+    const EnumNames<CullingConfig::Mode>& modes = CullingModeNames();
     if (x->node.IsScalar()) {
       ReadEnum(*x, "culling mode", modes, &c->culling.mode);
     } else {
@@ -1313,8 +1312,7 @@ bool Loader::ApplyOverrides(YAML::Node root) {
 
 void Loader::ReadFilter(const Value& v, FilterParams* f) {
   const std::vector<std::string> keys = {"name", "type", "delta", "basis", "c_K", "c_P", "braking"};
-  const EnumNames<FilterType> types =
-      NamesFrom({FilterType::kConventional, FilterType::kRp, FilterType::kRprf}, ToString);
+  const EnumNames<FilterType>& types = FilterTypeNames();
   Fields fields;
   if (!ReadMapping(v, keys, &fields)) {
     suppressed_.push_back(v.path);
@@ -1329,15 +1327,19 @@ void Loader::ReadFilter(const Value& v, FilterParams* f) {
   const std::string actual = std::string("this filter is ") + ToString(f->type);
   if (const Value* delta = Find(fields, "delta")) {
     if (type_known && f->type == FilterType::kConventional) {
-      NotFor(*delta, "rp, rprf filters", actual);
+      NotFor(
+          *delta,
+          std::string(ToString(FilterType::kRp)) + ", " + ToString(FilterType::kRprf) + " filters",
+          actual);
     } else {
       ReadNumber(*delta, &f->delta);
     }
   }
   // basis, c_K and c_P: RPRF only.
   const bool rprf_keys_allowed = !type_known || f->type == FilterType::kRprf;
+  const std::string rprf_filters = std::string(ToString(FilterType::kRprf)) + " filters";
   auto rprf_only = [&](const char* key) {
-    return Applicable(fields, key, rprf_keys_allowed, "rprf filters", actual);
+    return Applicable(fields, key, rprf_keys_allowed, rprf_filters.c_str(), actual);
   };
   if (const Value* c_K = rprf_only("c_K")) ReadNumber(*c_K, &f->c_K);
   if (const Value* c_P = rprf_only("c_P")) ReadNumber(*c_P, &f->c_P);
@@ -1346,8 +1348,7 @@ void Loader::ReadFilter(const Value& v, FilterParams* f) {
 }
 
 void Loader::ReadBraking(const Value& v, BrakingPolicy* b) {
-  const EnumNames<BrakingRelease> releases =
-      NamesFrom({BrakingRelease::kLatch, BrakingRelease::kWhenFeasible}, ToString);
+  const EnumNames<BrakingRelease>& releases = BrakingReleaseNames();
   Fields fields;
   if (!ReadMapping(v, {"release", "ramp", "margin"}, &fields)) {
     suppressed_.push_back(v.path);
@@ -1361,8 +1362,7 @@ void Loader::ReadBraking(const Value& v, BrakingPolicy* b) {
 }
 
 void Loader::ReadBasis(const Value& v, FilterParams* f) {
-  const EnumNames<BasisType> types =
-      NamesFrom({BasisType::kPolygon, BasisType::kFibonacci, BasisType::kExplicit}, ToString);
+  const EnumNames<BasisType>& types = BasisTypeNames();
   Fields fields;
   if (!ReadMapping(v, {"type", "n_p", "rows", "c_A"}, &fields)) {
     suppressed_.push_back(v.path);

@@ -306,29 +306,30 @@ SweepLoadResult LoadSweepFile(const std::string& path, const std::vector<std::st
         for (std::size_t k = 0; ps && ps.IsSequence() && k < ps.size(); ++k) {
           const std::string pp = "random.params[" + std::to_string(k) + "]";
           RandomParam rp;
-          if (!rd.Keys(ps[k], pp, {"path", "uniform", "normal", "log_uniform"}) ||
-              !rd.Path(ps[k]["path"], pp + ".path", &rp.path)) {
+          std::vector<std::string> keys = {"path"};
+          for (const EnumName<RandomParam::Kind>& e : RandomKindNames()) keys.push_back(e.name);
+          if (!rd.Keys(ps[k], pp, keys) || !rd.Path(ps[k]["path"], pp + ".path", &rp.path)) {
             continue;
           }
-          const char* kinds[] = {"uniform", "normal", "log_uniform"};
           int given = 0;
-          for (int q = 0; q < 3; ++q) {
-            const YAML::Node d = ps[k][kinds[q]];
+          for (const EnumName<RandomParam::Kind>& e : RandomKindNames()) {
+            const std::string name = e.name;
+            const YAML::Node d = ps[k][name];
             if (!d) continue;
             ++given;
-            rp.kind = static_cast<RandomParam::Kind>(q);
+            rp.kind = e.value;
             if (!d.IsSequence() || d.size() != 2 ||
-                !rd.Number(d[0], pp + "." + kinds[q] + "[0]", &rp.a) ||
-                !rd.Number(d[1], pp + "." + kinds[q] + "[1]", &rp.b)) {
-              rd.Error(d, pp + "." + kinds[q], "expected two numbers");
+                !rd.Number(d[0], pp + "." + name + "[0]", &rp.a) ||
+                !rd.Number(d[1], pp + "." + name + "[1]", &rp.b)) {
+              rd.Error(d, pp + "." + name, "expected two numbers");
               continue;
             }
             if (rp.kind == RandomParam::Kind::kNormal && rp.b < 0) {
-              rd.Error(d, pp + ".normal", "needs [mean, std] with std >= 0");
+              rd.Error(d, pp + "." + name, "needs [mean, std] with std >= 0");
             } else if (rp.kind != RandomParam::Kind::kNormal && !(rp.a < rp.b)) {
-              rd.Error(d, pp + "." + kinds[q], "needs [low, high] with low < high");
+              rd.Error(d, pp + "." + name, "needs [low, high] with low < high");
             } else if (rp.kind == RandomParam::Kind::kLogUniform && rp.a <= 0) {
-              rd.Error(d, pp + ".log_uniform", "needs low > 0");
+              rd.Error(d, pp + "." + name, "needs low > 0");
             }
           }
           if (given != 1) {
