@@ -14,16 +14,10 @@ import h5py
 import numpy as np
 import pytest
 
-SRC = os.environ.get("SAFEQP_SOURCE_DIR", os.path.join(os.path.dirname(__file__), ".."))
-BIN = os.environ.get("SAFEQP_BINARY", os.path.join(SRC, "build", "apps", "safeqp"))
+from cli_common import BIN, SRC, safeqp, tiny_scenario
+
 BUILD = os.environ.get("SAFEQP_BUILD_DIR", "")
 COMPLETION = os.path.join(SRC, "tools", "safeqp-completion.bash")
-
-
-def safeqp(*args, code=0):
-    r = subprocess.run([BIN, *args], capture_output=True, text=True)
-    assert r.returncode == code, f"safeqp {' '.join(args)}: {r.returncode}\n{r.stderr}"
-    return r
 
 
 def complete(*words):
@@ -75,17 +69,7 @@ def test_completion_completes_files_after_output(tmp_path):
     assert complete("run", "x.yaml", "-o", str(tmp_path / "a_")) == {str(tmp_path / "a_trace.h5")}
 
 
-TINY = """name: tiny
-safety: {D: 0.6, D_s: 0.65, alpha_V: 0.75}
-obstacles:
-  - {name: o1, position: [0.5, 0.5]}
-  - {name: o2, position: [-0.5, -0.5]}
-agents:
-  - {name: q1, position: [-2.0, 2.0], command: {type: constant, velocity: [2.0, -2.0]}}
-filters:
-  - {name: rp, type: rp}
-simulation: {dt: 0.001, duration: 0.5}
-"""
+TINY = tiny_scenario("0.5", model=False, rprf=False)
 
 SWEEP = """base: tiny.yaml
 axes:
@@ -125,10 +109,10 @@ def test_sweep_set_refuses_an_axis_path_and_a_bad_path(tmp_path):
     (tmp_path / "tiny.yaml").write_text(TINY)
     (tmp_path / "sweep.yaml").write_text(SWEEP)
     r = safeqp("sweep", str(tmp_path / "sweep.yaml"), "-o", str(tmp_path / "o.h5"),
-               "--set", "safety.D_s=0.7", code=2)
+               "--set", "safety.D_s=0.7", ok=(2,))
     assert "--set safety.D_s=0.7" in r.stderr and "axis" in r.stderr
     r = safeqp("sweep", str(tmp_path / "sweep.yaml"), "-o", str(tmp_path / "o.h5"),
-               "--set", "safety.nope=1", code=2)
+               "--set", "safety.nope=1", ok=(2,))
     assert "safety.nope" in r.stderr
     assert not (tmp_path / "o.h5").exists()
 

@@ -16,16 +16,9 @@ import h5py
 import numpy as np
 import pytest
 
-SRC = os.environ.get("SAFEQP_SOURCE_DIR", os.path.join(os.path.dirname(__file__), ".."))
-BIN = os.environ.get("SAFEQP_BINARY", os.path.join(SRC, "build", "apps", "safeqp"))
-TOOLS = os.path.join(SRC, "tools")
+from cli_common import SRC, TOOLS, require_binary, safeqp, tiny_scenario
+
 PY = sys.executable
-
-
-def safeqp(*args, ok=(0,)):
-    r = subprocess.run([BIN, *args], capture_output=True, text=True)
-    assert r.returncode in ok, f"safeqp {' '.join(args)}: {r.returncode}\n{r.stderr}"
-    return r
 
 
 def tool(script, *args, code=0):
@@ -46,27 +39,14 @@ def is_png(path):
 
 @pytest.fixture(scope="session")
 def work(tmp_path_factory):
-    if not os.access(BIN, os.X_OK):
-        pytest.fail(f"no safeqp binary at {BIN} (set SAFEQP_BINARY)")
+    require_binary()
     return tmp_path_factory.mktemp("figures")
 
 
 # --- files made by the CLI ---------------------------------------------------------------
 
 # Sec. VI-B's scene with the identified Crazyflie model, shortened to 5 s (RP collides at 4.3 s).
-TINY = """name: tiny
-safety: {D: 0.6, D_s: 0.65, alpha_V: 0.75}
-obstacles:
-  - {name: o1, position: [0.5, 0.5]}
-  - {name: o2, position: [-0.5, -0.5]}
-agents:
-  - {name: q1, position: [-2.0, 2.0], command: {type: constant, velocity: [2.0, -2.0]},
-     actuation: {type: linear, model: MODEL}}
-filters:
-  - {name: rp, type: rp}
-  - {name: rprf, type: rprf, basis: {type: polygon, n_p: 11}}
-simulation: {dt: 0.001, duration: 5.0}
-""".replace("MODEL", json.dumps(os.path.abspath(os.path.join(SRC, "scenarios/models/crazyflie.yaml"))))
+TINY = tiny_scenario("5.0")
 
 # Three axes, one of them vector-valued: 3 x 2 x 2 points x 2 filters = 24 runs.
 SWEEP3 = """base: tiny.yaml

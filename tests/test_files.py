@@ -17,30 +17,15 @@ import h5py
 import numpy as np
 import pytest
 
-SRC = os.environ.get("SAFEQP_SOURCE_DIR", os.path.join(os.path.dirname(__file__), ".."))
-BIN = os.environ.get("SAFEQP_BINARY", os.path.join(SRC, "build", "apps", "safeqp"))
-TOOLS = os.path.join(SRC, "tools")
+from cli_common import SRC, TOOLS, require_binary, safeqp, tiny_scenario
 
 # Sec. VI-B's scene with the identified Crazyflie model (so the trace has z), 0.2 s, and a map.
-TINY = """name: tiny
-safety: {D: 0.6, D_s: 0.65, alpha_V: 0.75}
-obstacles:
-  - {name: o1, position: [0.5, 0.5]}
-  - {name: o2, position: [-0.5, -0.5]}
-agents:
-  - {name: q1, position: [-2.0, 2.0], command: {type: constant, velocity: [2.0, -2.0]},
-     actuation: {type: linear, model: MODEL}}
-  - {name: q2, position: [2.0, 2.0], command: {type: constant, velocity: [-1.0, -1.0]}}
-filters:
-  - {name: rp, type: rp}
-  - {name: rprf, type: rprf, basis: {type: polygon, n_p: 11}}
-simulation: {dt: 0.001, duration: 0.2}
-map:
+TINY = tiny_scenario("0.2", second_agent=True, tail="""map:
   agent: 0
   x: [-1.5, 1.5, 11]
   y: [-1.5, 1.5, 9]
   feasible_sets_at: [-0.4, 0.4]
-""".replace("MODEL", os.path.abspath(os.path.join(SRC, "scenarios/models/crazyflie.yaml")))
+""")
 
 # Typed parameter values: a float, an int, a bool, a string and a vector.
 SWEEP = """base: tiny.yaml
@@ -51,16 +36,9 @@ axes:
 """
 
 
-def safeqp(*args, ok=(0,)):
-    r = subprocess.run([BIN, *args], capture_output=True, text=True)
-    assert r.returncode in ok, f"safeqp {' '.join(args)}: {r.returncode}\n{r.stderr}"
-    return r
-
-
 @pytest.fixture(scope="session")
 def work(tmp_path_factory):
-    if not os.access(BIN, os.X_OK):
-        pytest.fail(f"no safeqp binary at {BIN} (set SAFEQP_BINARY)")
+    require_binary()
     d = tmp_path_factory.mktemp("files")
     (d / "tiny.yaml").write_text(TINY)
     (d / "sweep.yaml").write_text(SWEEP)

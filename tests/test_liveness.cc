@@ -30,6 +30,25 @@ using safeqp::SimWorld;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
+// right_hand turning by `angle` after `after` s stuck, for `hold` s.
+safeqp::DeadlockBreaking RightHand(double angle, double after, double hold) {
+  safeqp::DeadlockBreaking b;
+  b.rule = safeqp::DeadlockBreaking::Rule::kRightHand;
+  b.angle = angle;
+  b.after = after;
+  b.hold = hold;
+  return b;
+}
+
+// keep_right biasing by up to `angle` from the neighbours within `range` m.
+safeqp::DeadlockBreaking KeepRight(double angle, double range) {
+  safeqp::DeadlockBreaking b;
+  b.rule = safeqp::DeadlockBreaking::Rule::kKeepRight;
+  b.angle = angle;
+  b.range = range;
+  return b;
+}
+
 SimAgent Agent(const char* name, double x, double y) {
   SimAgent a;
   a.name = name;
@@ -362,11 +381,7 @@ TEST_CASE("Braking release: never into an empty reshaped set, the ramp keeps its
 
 TEST_CASE("Deadlock breaking: right_hand rotates v^c clockwise for `hold` after `after` stuck",
           "[liveness][command]") {
-  safeqp::DeadlockBreaking b;
-  b.rule = safeqp::DeadlockBreaking::Rule::kRightHand;
-  b.angle = 0.6;
-  b.after = 0.1;
-  b.hold = 0.2;
+  const safeqp::DeadlockBreaking b = RightHand(0.6, 0.1, 0.2);
   const double dtc = 0.01;
   safeqp::BreakingState st;
   const double stuck_v[2] = {0.0, 0.0}, moving_v[2] = {1.0, 0.0};
@@ -509,10 +524,7 @@ TEST_CASE("Braking release and deadlock breaking: culled and unculled engines ag
 
 TEST_CASE("keep_right: the bias is -angle min(1, W) with W from the neighbours ahead in range",
           "[liveness][command]") {
-  safeqp::DeadlockBreaking b;
-  b.rule = safeqp::DeadlockBreaking::Rule::kKeepRight;
-  b.angle = 0.8;
-  b.range = 2.0;
+  safeqp::DeadlockBreaking b = KeepRight(0.8, 2.0);
   struct Case {
     std::vector<double> others;  // x, y of each neighbour; the agent is at the origin
     double W;                    // by hand: sum of cos^2 (1 - d / range)^2 over those ahead

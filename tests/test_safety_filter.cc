@@ -252,6 +252,57 @@ Config WithPosition(Config c, double x, double y) {
   return c;
 }
 
+/// Two positions on either side of margin = 0 by a hair (the numerical trap of
+/// SPEC section 3). A random configuration a with margin > 1e-10 and at least
+/// `min_m` neighbours, a random position b within D/2 of it, outside every
+/// neighbour's D disk, with margin < -1e-10; on the segment a-b, bisection
+/// for a margin in [lo, hi] (`empty`) and in [-hi, -lo] (`nonempty`). False
+/// when this draw gives no such pair.
+struct Straddle {
+  Config empty, nonempty;
+  double m_empty = 0.0, m_nonempty = 0.0;
+};
+
+bool DrawStraddle(ConfigGenerator* gen, const PaperSet& ps,
+                  double (*margin)(const PaperSet&, const Config&), int min_m, double lo, double hi,
+                  Straddle* out) {
+  const Config a = gen->Make(ps);
+  if (a.m() < min_m || !(margin(ps, a) > 1e-10)) return false;
+  const double r = gen->U(0.0, 0.5 * ps.D), th = gen->U(0, 2 * kPi);
+  const Config b = WithPosition(a, a.p[0] + r * std::cos(th), a.p[1] + r * std::sin(th));
+  bool outside = true;
+  for (int j = 0; j < b.m(); ++j) {
+    outside = outside && std::hypot(b.p[0] - b.nb[2 * j], b.p[1] - b.nb[2 * j + 1]) > ps.D;
+  }
+  if (!outside || !(margin(ps, b) < -1e-10)) return false;
+  auto at = [&](double t) {
+    return WithPosition(a, a.p[0] + t * (b.p[0] - a.p[0]), a.p[1] + t * (b.p[1] - a.p[1]));
+  };
+  // Bisect on t in [0, 1] for a margin in [w_lo, w_hi]; the margin is above
+  // the window at 0 and below it at 1.
+  auto find = [&](double w_lo, double w_hi, double* m) {
+    double t_lo = 0.0, t_hi = 1.0;
+    for (int it = 0; it < 200; ++it) {
+      const double t = 0.5 * (t_lo + t_hi);
+      *m = margin(ps, at(t));
+      if (*m > w_hi) {
+        t_lo = t;
+      } else if (*m < w_lo) {
+        t_hi = t;
+      } else {
+        return t;
+      }
+    }
+    return -1.0;
+  };
+  const double t_a = find(lo, hi, &out->m_empty);
+  const double t_b = find(-hi, -lo, &out->m_nonempty);
+  if (t_a < 0.0 || t_b < 0.0) return false;
+  out->empty = at(t_a);
+  out->nonempty = at(t_b);
+  return true;
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------------------
@@ -468,42 +519,11 @@ TEST_CASE("Rprf decides braking exactly where P_w is empty by a hair", "[filter]
       int segments = 0, attempts = 0;
       while (segments < 40 && attempts < 200000) {
         ++attempts;
-        // A random configuration and a nearby position with the other sign.
-        const Config a = gen.Make(*ps);
-        if (!(RelativeMargin(*ps, a) > 1e-10)) continue;
-        const double r = gen.U(0.0, 0.5 * ps->D), th = gen.U(0, 2 * kPi);
-        const Config b = WithPosition(a, a.p[0] + r * std::cos(th), a.p[1] + r * std::sin(th));
-        bool outside = true;
-        for (int j = 0; j < b.m(); ++j) {
-          outside = outside && std::hypot(b.p[0] - b.nb[2 * j], b.p[1] - b.nb[2 * j + 1]) > ps->D;
-        }
-        if (!outside || !(RelativeMargin(*ps, b) < -1e-10)) continue;
-        auto at = [&](double t) {
-          return WithPosition(a, a.p[0] + t * (b.p[0] - a.p[0]), a.p[1] + t * (b.p[1] - a.p[1]));
-        };
-        // Bisect on t in [lo, hi] for a margin in [w_lo, w_hi]; the margin is
-        // above the window at lo and below it at hi.
-        auto find = [&](double lo, double hi, double w_lo, double w_hi, double* margin) {
-          for (int it = 0; it < 200; ++it) {
-            const double t = 0.5 * (lo + hi);
-            const double mt = RelativeMargin(*ps, at(t));
-            *margin = mt;
-            if (mt > w_hi) {
-              lo = t;
-            } else if (mt < w_lo) {
-              hi = t;
-            } else {
-              return t;
-            }
-          }
-          return -1.0;
-        };
-        double m_a = 0.0, m_b = 0.0;
-        const double t_a = find(0.0, 1.0, 2e-11, 1e-10, &m_a);
-        const double t_b = find(0.0, 1.0, -1e-10, -2e-11, &m_b);
-        if (t_a < 0.0 || t_b < 0.0) continue;
+        Straddle st;
+        if (!DrawStraddle(&gen, *ps, RelativeMargin, 0, 2e-11, 1e-10, &st)) continue;
         ++segments;
-        const Config ca = at(t_a), cb = at(t_b);
+        const Config &ca = st.empty, &cb = st.nonempty;
+        const double m_a = st.m_empty, m_b = st.m_nonempty;
         const FilterResult ra = EvaluateFresh(*rprf, ca);
         const FilterResult rb = EvaluateFresh(*rprf, cb);
         INFO("empty side (margin " << m_a << "): " << Describe(ca) << "\n  status "
@@ -590,39 +610,11 @@ TEST_CASE("Rp decides the empty set exactly where P_w is empty by a hair", "[fil
       int segments = 0, attempts = 0;
       while (segments < 40 && attempts < 400000) {
         ++attempts;
-        const Config a = gen.Make(*ps);
-        if (a.m() < 3 || !(RpRelativeMargin(*ps, a) > 1e-10)) continue;
-        const double r = gen.U(0.0, 0.5 * ps->D), th = gen.U(0, 2 * kPi);
-        const Config b = WithPosition(a, a.p[0] + r * std::cos(th), a.p[1] + r * std::sin(th));
-        bool outside = true;
-        for (int j = 0; j < b.m(); ++j) {
-          outside = outside && std::hypot(b.p[0] - b.nb[2 * j], b.p[1] - b.nb[2 * j + 1]) > ps->D;
-        }
-        if (!outside || !(RpRelativeMargin(*ps, b) < -1e-10)) continue;
-        auto at = [&](double t) {
-          return WithPosition(a, a.p[0] + t * (b.p[0] - a.p[0]), a.p[1] + t * (b.p[1] - a.p[1]));
-        };
-        auto find = [&](double lo, double hi, double w_lo, double w_hi, double* margin) {
-          for (int it = 0; it < 200; ++it) {
-            const double t = 0.5 * (lo + hi);
-            const double mt = RpRelativeMargin(*ps, at(t));
-            *margin = mt;
-            if (mt > w_hi) {
-              lo = t;
-            } else if (mt < w_lo) {
-              hi = t;
-            } else {
-              return t;
-            }
-          }
-          return -1.0;
-        };
-        double m_a = 0.0, m_b = 0.0;
-        const double t_a = find(0.0, 1.0, 1e-10, 3e-10, &m_a);
-        const double t_b = find(0.0, 1.0, -3e-10, -1e-10, &m_b);
-        if (t_a < 0.0 || t_b < 0.0) continue;
+        Straddle st;
+        if (!DrawStraddle(&gen, *ps, RpRelativeMargin, 3, 1e-10, 3e-10, &st)) continue;
         ++segments;
-        const Config ca = at(t_a), cb = at(t_b);
+        const Config &ca = st.empty, &cb = st.nonempty;
+        const double m_a = st.m_empty, m_b = st.m_nonempty;
         const FilterResult ra = EvaluateFresh(*rp, ca);
         const FilterResult rb = EvaluateFresh(*rp, cb);
         const FilterResult ca_conv = EvaluateFresh(*conv, ca);
