@@ -909,3 +909,105 @@ TEST_CASE("Evaluate and SolveQp perform no heap allocation", "[filter][alloc]") 
   }
   CHECK(qp_count == 0);
 }
+
+// --- One owner per parameter set: the basis built once, the barrier validated once.
+
+using safeqp::BasisType;
+using safeqp::PositiveBasis;
+using safeqp::RegularPolygonBasis;
+
+TEST_CASE("MakeBasis honours the position dimension", "[filter]") {
+  FilterParams p;
+  p.basis = BasisType::kPolygon;
+  p.n_p = 7;
+  const PositiveBasis poly = p.MakeBasis(2);
+  REQUIRE(poly.rows.rows() == 7);
+  REQUIRE(poly.rows.cols() == 2);
+  // The regular heptagon's outward normals, rows k = 1..7 at angles 2 pi k / 7.
+  for (int k = 0; k < 7; ++k) {
+    CHECK(poly.rows(k, 0) == Approx(std::cos(2 * kPi * (k + 1) / 7)).margin(1e-15));
+    CHECK(poly.rows(k, 1) == Approx(std::sin(2 * kPi * (k + 1) / 7)).margin(1e-15));
+  }
+  CHECK(poly.c_A == Approx(std::cos(2 * kPi / 7)));
+  CHECK(p.MakeBasis(3).rows.size() == 0);  // a polygon is 2-D
+  CHECK(p.MakeBasis(3).c_A == 0.0);
+
+  p.basis = BasisType::kFibonacci;
+  p.n_p = 13;
+  CHECK(p.MakeBasis(3).rows.rows() == 13);
+  CHECK(p.MakeBasis(3).rows.cols() == 3);
+  CHECK(p.MakeBasis(2).rows.size() == 0);  // a sphere lattice is 3-D
+
+  p.basis = BasisType::kExplicit;
+  p.basis_rows = Eigen::MatrixXd(3, 2);
+  p.basis_rows << 1, 0, -0.5, 0.8660254037844386, -0.5, -0.8660254037844386;
+  p.c_A = 0.4;
+  CHECK(p.MakeBasis(2).rows == p.basis_rows);
+  CHECK(p.MakeBasis(2).c_A == 0.4);
+  CHECK(p.MakeBasis(3).rows.size() == 0);  // rows of 2 entries
+}
+
+TEST_CASE("A basis is built and checked once per configuration, shared by its filters",
+          "[filter]") {
+  FilterParams p;
+  p.basis = BasisType::kPolygon;
+  p.n_p = 13;
+  const std::shared_ptr<const safeqp::CheckedBasis> a = p.CheckedBasisFor(2);
+  REQUIRE(a != nullptr);
+  CHECK(p.CheckedBasisFor(2) == a);
+  // Its check is CheckPositiveBasis of the rows MakeBasis builds (run here on its own).
+  const PositiveBasis built = p.MakeBasis(2);
+  const safeqp::BasisCheck direct = safeqp::CheckPositiveBasis(built.rows, built.c_A);
+  CHECK(a->basis.rows == built.rows);
+  CHECK(a->basis.c_A == built.c_A);
+  CHECK(a->check.ok == direct.ok);
+  CHECK(a->check.failures == direct.failures);
+  // Another n_p, or another explicit entry, is another configuration.
+  FilterParams q = p;
+  q.n_p = 15;
+  CHECK(q.CheckedBasisFor(2) != a);
+  CHECK(q.CheckedBasisFor(2)->basis.rows.rows() == 15);
+  FilterParams e;
+  e.basis = BasisType::kExplicit;
+  e.basis_rows = RegularPolygonBasis(9).rows;
+  e.c_A = 0.5;
+  FilterParams e2 = e;
+  e2.basis_rows(3, 1) = std::nextafter(e2.basis_rows(3, 1), 2.0);
+  CHECK(e.CheckedBasisFor(2) == e.CheckedBasisFor(2));
+  CHECK(e2.CheckedBasisFor(2) != e.CheckedBasisFor(2));
+  CHECK(e2.CheckedBasisFor(2)->basis.rows == e2.basis_rows);
+  // Filters of one configuration use that one object (built once).
+  auto f1 = safeqp::SafetyFilter::Create(p, 2);
+  auto f2 = safeqp::SafetyFilter::Create(p, 2);
+  REQUIRE(f1 != nullptr);
+  REQUIRE(f2 != nullptr);
+  CHECK(&f1->basis() == &a->basis);
+  CHECK(&f2->basis() == &a->basis);
+  // Other filters have no basis.
+  p.type = FilterType::kRp;
+  CHECK(safeqp::SafetyFilter::Create(p, 2)->basis().rows.size() == 0);
+}
+
+TEST_CASE("ValidateOwn is Validate without the barrier's problems", "[filter]") {
+  FilterParams p;
+  p.barrier.D = -1.0;
+  p.barrier.alpha_c = 0.0;
+  p.delta = 0.0;
+  p.c_P = -1.0;
+  p.c_K = 2.0;  // above 1/c_A of the default 11-gon: no warning
+  const safeqp::Problems all = p.Validate(2), own = p.ValidateOwn(2);
+  const safeqp::Problems barrier = p.barrier.Validate();
+  REQUIRE(barrier.size() == 2);  // D and alpha_V.c
+  REQUIRE(own.size() == 2);      // delta and c_P
+  REQUIRE(all.size() == 4);
+  CHECK(all[0].path == "D");
+  CHECK(all[1].path == "alpha_V.c");
+  CHECK(own[0].path == "delta");
+  CHECK(own[1].path == "c_P");
+  CHECK(all[2].path == own[0].path);
+  CHECK(all[3].path == own[1].path);
+  // A bad dimension is the one problem of both.
+  REQUIRE(p.Validate(4).size() == 1);
+  CHECK(p.Validate(4)[0].path.empty());
+  CHECK(p.ValidateOwn(4).size() == 1);
+}

@@ -598,3 +598,10 @@ TEST_CASE("The stored scenario text records the overrides", "[loader]") {
 }
 
 }  // namespace
+
+TEST_CASE("A barrier problem is one error under safety, not one more per filter", "[loader]") {
+  // sec6b has two filters, each with a copy of safety.
+  const LoadMessage e = OnlySetError(SourcePath(kSec6b), {"safety.D_s=0.5"});
+  CHECK(e.path == "safety.D_s");
+  CHECK_THAT(e.message, Contains("greater than D"));
+}

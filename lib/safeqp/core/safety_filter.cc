@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <mutex>
 #include <sstream>
+#include <utility>
 
 namespace safeqp {
 
@@ -44,33 +46,92 @@ const char* ToString(BasisType t) { return EnumToString(BasisTypeNames(), t); }
 
 const char* ToString(BrakingRelease r) { return EnumToString(BrakingReleaseNames(), r); }
 
-namespace {}  // namespace
-
 PositiveBasis FilterParams::MakeBasis(int dim) const {
   switch (basis) {
     case BasisType::kPolygon:
-      return RegularPolygonBasis(n_p);
+      if (dim == 2) return RegularPolygonBasis(n_p);
+      break;
     case BasisType::kFibonacci:
-      return FibonacciSphereBasis(n_p);
-    case BasisType::kExplicit: {
-      PositiveBasis b;
-      b.rows = basis_rows;
-      b.c_A = c_A;
-      (void)dim;
-      return b;
-    }
+      if (dim == 3) return FibonacciSphereBasis(n_p);
+      break;
+    case BasisType::kExplicit:
+      if (basis_rows.cols() == dim) {
+        PositiveBasis b;
+        b.rows = basis_rows;
+        b.c_A = c_A;
+        return b;
+      }
+      break;
   }
   return {};
 }
 
+namespace {
+
+/// What a built A^r depends on (FilterParams::MakeBasis).
+struct BasisKey {
+  BasisType type;
+  int dim;
+  int n_p;               // polygon, fibonacci
+  Eigen::MatrixXd rows;  // explicit
+  double c_A;            // explicit
+  BasisKey(const FilterParams& p, int d)
+      : type(p.basis),
+        dim(d),
+        n_p(p.basis == BasisType::kExplicit ? 0 : p.n_p),
+        rows(p.basis == BasisType::kExplicit ? p.basis_rows : Eigen::MatrixXd()),
+        c_A(p.basis == BasisType::kExplicit ? p.c_A : 0.0) {}
+  // Exact comparison (a NaN entry never matches: such a basis is rebuilt).
+  bool operator==(const BasisKey& o) const {
+    return type == o.type && dim == o.dim && n_p == o.n_p && c_A == o.c_A &&
+           rows.rows() == o.rows.rows() && rows.cols() == o.rows.cols() && rows == o.rows;
+  }
+};
+
+/// The latest bases built, newest last; at most kBasisCacheSize of them.
+constexpr std::size_t kBasisCacheSize = 16;
+std::mutex basis_cache_mutex;
+std::vector<std::pair<BasisKey, std::shared_ptr<const CheckedBasis>>>& BasisCache() {
+  static std::vector<std::pair<BasisKey, std::shared_ptr<const CheckedBasis>>> cache;
+  return cache;
+}
+
+}  // namespace
+
+std::shared_ptr<const CheckedBasis> FilterParams::CheckedBasisFor(int dim) const {
+  BasisKey key(*this, dim);
+  {
+    std::lock_guard<std::mutex> lock(basis_cache_mutex);
+    for (const auto& [k, b] : BasisCache()) {
+      if (k == key) return b;
+    }
+  }
+  // Built outside the lock (CheckPositiveBasis may take a while); two threads
+  // racing on one configuration build the same bits twice, harmlessly.
+  auto built = std::make_shared<CheckedBasis>();
+  built->basis = MakeBasis(dim);
+  built->check = CheckPositiveBasis(built->basis.rows, built->basis.c_A);
+  std::lock_guard<std::mutex> lock(basis_cache_mutex);
+  auto& cache = BasisCache();
+  if (cache.size() >= kBasisCacheSize) cache.erase(cache.begin());
+  cache.emplace_back(std::move(key), built);
+  return built;
+}
+
 Problems FilterParams::Validate(int dim) const {
+  if (dim != 2 && dim != 3) return ValidateOwn(dim);  // the dimension problem alone
+  Problems out = barrier.Validate();
+  const Problems own = ValidateOwn(dim);
+  out.insert(out.end(), own.begin(), own.end());
+  return out;
+}
+
+Problems FilterParams::ValidateOwn(int dim) const {
   Problems out;
   if (dim != 2 && dim != 3) {
     out.push_back({"", "position dimension must be 2 or 3 (got " + std::to_string(dim) + ")"});
     return out;
   }
-  Problems b = barrier.Validate();
-  out.insert(out.end(), b.begin(), b.end());
   if (type == FilterType::kConventional) return out;
   if (!std::isfinite(delta) || delta <= 0) {
     out.push_back({"delta", "must be a finite number > 0 (got " + ProblemNumber(delta) + ")"});
@@ -126,13 +187,14 @@ Problems FilterParams::Validate(int dim) const {
       break;
   }
   if (!basis_ok) return out;
-  const PositiveBasis pb = MakeBasis(dim);
-  const BasisCheck check = CheckPositiveBasis(pb.rows, pb.c_A);
+  const std::shared_ptr<const CheckedBasis> built = CheckedBasisFor(dim);
+  const BasisCheck& check = built->check;
+  const double built_c_A = built->basis.c_A;
   for (const std::string& f : check.failures) out.push_back({"basis", f});
-  if (check.ok && std::isfinite(c_K) && c_K > 0 && c_K < 1.0 / pb.c_A) {
+  if (check.ok && std::isfinite(c_K) && c_K > 0 && c_K < 1.0 / built_c_A) {
     out.push_back({"c_K",
                    "c_K = " + ProblemNumber(c_K) +
-                       " is below 1/c_A = " + ProblemNumber(1.0 / pb.c_A) +
+                       " is below 1/c_A = " + ProblemNumber(1.0 / built_c_A) +
                        ", which the paper's analysis assumes (its own experiments use c_K = 1)",
                    true});
   }
@@ -150,14 +212,16 @@ FilterWorkspace::FilterWorkspace(int max_neighbors, int max_basis_rows)
   pw_h.assign(std::max(max_neighbors_, max_basis_rows_), 0.0);
 }
 
-SafetyFilter::SafetyFilter(const FilterParams& params, int dim) : params_(params), dim_(dim) {
-  if (params.type == FilterType::kRprf) {
-    basis_ = params.MakeBasis(dim);
-    const int n_p = static_cast<int>(basis_.rows.rows());
-    rows_.resize(static_cast<size_t>(n_p) * dim);
-    for (int k = 0; k < n_p; ++k) {
-      for (int a = 0; a < dim; ++a) rows_[k * dim + a] = basis_.rows(k, a);
-    }
+SafetyFilter::SafetyFilter(const FilterParams& params, int dim,
+                           std::shared_ptr<const CheckedBasis> basis)
+    : params_(params), dim_(dim), basis_(std::move(basis)) {
+  static const PositiveBasis kNoBasis;
+  basis_view_ = basis_ ? &basis_->basis : &kNoBasis;
+  const Eigen::MatrixXd& A = basis_view_->rows;
+  const int n_p = static_cast<int>(A.rows());
+  rows_.resize(static_cast<size_t>(n_p) * dim);
+  for (int k = 0; k < n_p; ++k) {
+    for (int a = 0; a < dim; ++a) rows_[k * dim + a] = A(k, a);
   }
 }
 
@@ -218,7 +282,7 @@ void AppendBounds(int n, double delta, int row, FilterWorkspace* ws) {
 
 class ConventionalFilter final : public SafetyFilter {
  public:
-  ConventionalFilter(const FilterParams& p, int dim) : SafetyFilter(p, dim) {}
+  ConventionalFilter(const FilterParams& p, int dim) : SafetyFilter(p, dim, nullptr) {}
 
   void Evaluate(const double* p_i, const double* neighbors, int m, const double* v_c,
                 FilterState* state, FilterWorkspace* ws, FilterResult* out) const override {
@@ -254,7 +318,7 @@ class ConventionalFilter final : public SafetyFilter {
 
 class RpFilter final : public SafetyFilter {
  public:
-  RpFilter(const FilterParams& p, int dim) : SafetyFilter(p, dim) {}
+  RpFilter(const FilterParams& p, int dim) : SafetyFilter(p, dim, nullptr) {}
 
   void Evaluate(const double* p_i, const double* neighbors, int m, const double* v_c,
                 FilterState* state, FilterWorkspace* ws, FilterResult* out) const override {
@@ -387,9 +451,10 @@ double BuildReshapedRows(int n_p, int m, const double* rows, double c_A, double 
 
 class RprfFilter final : public SafetyFilter {
  public:
-  RprfFilter(const FilterParams& p, int dim) : SafetyFilter(p, dim) {
-    c_A_ = basis_.c_A;
-    n_p_ = static_cast<int>(basis_.rows.rows());
+  RprfFilter(const FilterParams& p, int dim, std::shared_ptr<const CheckedBasis> basis)
+      : SafetyFilter(p, dim, std::move(basis)) {
+    c_A_ = this->basis().c_A;
+    n_p_ = static_cast<int>(this->basis().rows.rows());
   }
 
   void Evaluate(const double* p_i, const double* neighbors, int m, const double* v_c,
@@ -568,7 +633,8 @@ std::unique_ptr<SafetyFilter> SafetyFilter::Create(const FilterParams& params, i
     case FilterType::kRp:
       return std::make_unique<RpFilter>(params, dim);
     case FilterType::kRprf:
-      return std::make_unique<RprfFilter>(params, dim);
+      // The basis Validate checked (the same shared object).
+      return std::make_unique<RprfFilter>(params, dim, params.CheckedBasisFor(dim));
   }
   return nullptr;
 }

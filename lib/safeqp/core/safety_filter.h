@@ -170,10 +170,20 @@ struct BrakingPolicy {
   double control_period = 0.0;
 };
 
+/// A^r as built for one basis configuration, with its CheckPositiveBasis
+/// result. Immutable; shared by every filter and validation of that
+/// configuration (FilterParams::CheckedBasisFor).
+struct CheckedBasis {
+  PositiveBasis basis;
+  BasisCheck check;
+};
+
 /// Parameters of one filter. Plain value type with the paper's Sec. VI-B defaults.
 struct FilterParams {
   std::string name = "filter";  ///< Label in outputs.
   FilterType type = FilterType::kRprf;
+  /// In a scenario: a copy of its `safety` (the one owner, validated once by
+  /// Scenario::Validate), made by the loader.
   BarrierParams barrier;
   double delta = 100.0;  ///< Upper bound of d_i (RP, RPRF); > 0.
   // RPRF only.
@@ -185,12 +195,23 @@ struct FilterParams {
   double c_P = 2.0 * 1.4142135623730951;  ///< > 0.
   BrakingPolicy braking;                  ///< RPRF only; "braking.*" paths.
 
-  /// Every problem with the parameters for positions of dimension `dim`
-  /// (paths relative to the filter: "delta", "basis.n_p", ...). For RPRF this
-  /// builds A^r and runs CheckPositiveBasis; c_K < 1/c_A is a warning.
+  /// Every problem with the parameters for positions of dimension `dim`:
+  /// barrier.Validate() (paths "D", "mu.k", ...), then ValidateOwn(dim).
   Problems Validate(int dim) const;
-  /// A^r and c_A as configured (RPRF); valid only after Validate passed.
+  /// Every problem with the filter's own parameters, `barrier` left out (paths
+  /// relative to the filter: "delta", "basis.n_p", ...). For RPRF this checks
+  /// A^r (CheckedBasisFor); c_K < 1/c_A is a warning.
+  Problems ValidateOwn(int dim) const;
+  /// A^r and c_A as configured for positions of dimension `dim`: empty (no
+  /// rows, c_A = 0) when the basis type does not fit `dim` (polygon: 2,
+  /// fibonacci: 3, explicit: rows of dim entries). Builds it each call.
   PositiveBasis MakeBasis(int dim) const;
+  /// MakeBasis(dim) with its CheckPositiveBasis result, built once per
+  /// configuration (basis, n_p, basis_rows, c_A, dim) and shared: a small
+  /// process-wide cache (thread-safe) keeps the latest ones, so validating
+  /// and creating the filters of a scenario, or of every run of a sweep,
+  /// builds and checks each A^r once.
+  std::shared_ptr<const CheckedBasis> CheckedBasisFor(int dim) const;
 };
 
 /// Per-agent mutable state carried between control updates.
@@ -262,12 +283,13 @@ class SafetyFilter {
   /// Number of QP decision variables (dim or dim + 1).
   int num_vars() const { return params_.type == FilterType::kConventional ? dim_ : dim_ + 1; }
   /// A^r (RPRF; empty otherwise).
-  const PositiveBasis& basis() const { return basis_; }
+  const PositiveBasis& basis() const { return *basis_view_; }
   /// A^r as a row-major n_p x dim array (RPRF; null otherwise).
   const double* rows_major() const { return rows_.empty() ? nullptr : rows_.data(); }
 
  protected:
-  SafetyFilter(const FilterParams& params, int dim);
+  /// `basis`: A^r as CheckedBasisFor(dim) gives it (RPRF; null otherwise).
+  SafetyFilter(const FilterParams& params, int dim, std::shared_ptr<const CheckedBasis> basis);
   /// Fills ws->phat and ws->a_s (scaled by 1/scale); returns the index of a
   /// coincident neighbour or -1.
   int Geometry(const double* p_i, const double* neighbors, int m, double scale,
@@ -275,8 +297,9 @@ class SafetyFilter {
 
   FilterParams params_;
   int dim_;
-  PositiveBasis basis_;
-  std::vector<double> rows_;  ///< basis_.rows, row-major.
+  std::shared_ptr<const CheckedBasis> basis_;  ///< Null unless RPRF.
+  const PositiveBasis* basis_view_;            ///< &basis_->basis, or an empty basis.
+  std::vector<double> rows_;                   ///< basis().rows, row-major.
 };
 
 }  // namespace safeqp

@@ -193,16 +193,8 @@ Problems Scenario::Validate() const {
   }
   if (filters.empty()) out.push_back({"filters", "needs at least one filter"});
   for (size_t i = 0; i < filters.size(); ++i) {
-    Problems fp = filters[i].Validate(dimension);
-    // Barrier problems are reported once, under safety.
-    Problems own;
-    for (Problem& p : fp) {
-      if (p.path == "D" || p.path == "D_s" || p.path.rfind("mu", 0) == 0 ||
-          p.path.rfind("alpha_V", 0) == 0) {
-        continue;
-      }
-      own.push_back(p);
-    }
+    // The barrier is the scenario's safety, checked once above.
+    Problems own = filters[i].ValidateOwn(dimension);
     PrefixPaths("filters[" + std::to_string(i) + "]", &own);
     out.insert(out.end(), own.begin(), own.end());
     for (size_t j = 0; j < i; ++j) {

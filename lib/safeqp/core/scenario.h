@@ -84,7 +84,7 @@ struct Scenario {
   std::string source_path;  ///< File it was read from ("" for strings).
   std::string text;         ///< The scenario text as read.
   int dimension = 2;        ///< 2 or 3.
-  BarrierParams safety;     ///< Shared by every filter (copied into FilterParams::barrier).
+  BarrierParams safety;     ///< The one owner; the loader copies it into each filter.
   std::vector<ObstacleSpec> obstacles;
   std::vector<AgentSpec> agents;
   std::vector<FilterParams> filters;
