@@ -46,12 +46,7 @@ bool Passes(const RowFilter& f, const LogTable& t, int row) {
   return false;
 }
 
-std::string Num(double v) {
-  std::ostringstream os;
-  os.precision(10);
-  os << v;
-  return os.str();
-}
+std::string Num(double v) { return FormatNumber(v, 10); }
 
 void Append(std::vector<std::string>* v, const std::vector<std::string>& more) {
   for (const std::string& s : more) {

@@ -35,12 +35,7 @@ void Score(OrderResult* o) {
   o->val_fit = o->eval.set[1].MeanFit(true);
 }
 
-std::string F(double v, int prec = 4) {
-  if (std::isnan(v)) return "-";
-  char buf[48];
-  std::snprintf(buf, sizeof buf, "%.*g", prec, v);
-  return buf;
-}
+std::string F(double v, int prec = 4) { return std::isnan(v) ? "-" : FormatNumber(v, prec); }
 
 std::string Fixed(double v, int decimals) {
   if (std::isnan(v)) return "-";

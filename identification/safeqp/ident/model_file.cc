@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "safeqp/core/actuation.h"
+#include "safeqp/core/problem.h"
 #include "safeqp/ident/yaml_reader.h"
 
 namespace safeqp::ident {
@@ -69,9 +70,8 @@ bool WriteModelFile(const std::string& path, const LinearModelFile& model,
     for (int i = 0; i < m.rows(); ++i) {
       os << "  - [";
       for (int j = 0; j < m.cols(); ++j) {
-        char buf[40];
-        std::snprintf(buf, sizeof buf, "%.17g", m(i, j) == 0.0 ? 0.0 : m(i, j));
-        os << (j ? ", " : "") << buf;
+        // -0 as 0; 17 digits read back to the same double.
+        os << (j ? ", " : "") << FormatNumber(m(i, j) == 0.0 ? 0.0 : m(i, j), 17);
       }
       os << "]\n";
     }

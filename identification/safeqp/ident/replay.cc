@@ -8,6 +8,7 @@
 #include <sstream>
 #include <tuple>
 
+#include "safeqp/core/problem.h"
 #include "safeqp/ident/json.h"
 #include "safeqp/ident/model_file.h"
 #include "safeqp/io/h5_writer.h"
@@ -31,11 +32,7 @@ LoadMessage At(const std::string& file, const ConfigPlace& p, const std::string&
   return m;
 }
 
-std::string Num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof(buf), "%.6g", v);
-  return buf;
-}
+std::string Num(double v) { return FormatNumber(v, 6); }
 
 std::string PhaseLabel(const ReplayConfig& c, const ReplayPhaseSpec& p) {
   return "phase '" + p.name + "' (" + c.phase + " == " + Num(p.value) + ")";

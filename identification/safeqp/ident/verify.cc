@@ -10,6 +10,7 @@
 #include <sstream>
 #include <unsupported/Eigen/MatrixFunctions>
 
+#include "safeqp/core/problem.h"
 #include "safeqp/ident/json.h"
 
 namespace safeqp::ident {
@@ -112,13 +113,7 @@ LyapunovBound MakeBound(const std::string& method, const MatrixXd& P, const Matr
   return b;
 }
 
-std::string Fmt(double v, int prec = 4) {
-  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-  if (std::isnan(v)) return "nan";
-  char buf[48];
-  std::snprintf(buf, sizeof buf, "%.*g", prec, v);
-  return buf;
-}
+std::string Fmt(double v, int prec = 4) { return FormatNumber(v, prec); }
 
 Json BoundJson(const LyapunovBound& b) {
   Json j;

@@ -2,6 +2,8 @@
 #ifndef SAFEQP_CORE_PROBLEM_H_
 #define SAFEQP_CORE_PROBLEM_H_
 
+#include <cmath>
+#include <cstdio>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -20,12 +22,22 @@ struct Problem {
 
 using Problems = std::vector<Problem>;
 
-/// A number as validation messages print it (the stream's default format).
-inline std::string ProblemNumber(double v) {
-  std::ostringstream os;
-  os << v;
-  return os.str();
+/// The one number text of messages and reports: `v` as "%.*g" with
+/// `significant` digits (clamped to 1..17), and one text for the non-finite
+/// values: "nan" (whatever its sign bit), "inf", "-inf". (JSON numbers are
+/// NumberText's, io/json.h: shortest round trip, null when not finite.)
+inline std::string FormatNumber(double v, int significant) {
+  if (std::isnan(v)) return "nan";
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  const int digits = significant < 1 ? 1 : significant > 17 ? 17 : significant;
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.*g", digits, v);
+  return buf;
 }
+
+/// A number as validation messages print it: 6 significant digits (the
+/// stream's default format).
+inline std::string ProblemNumber(double v) { return FormatNumber(v, 6); }
 
 /// True when `problems` holds at least one error (not only warnings).
 inline bool HasErrors(const Problems& problems) {

@@ -7,6 +7,7 @@
 #include <random>
 
 #include "safeqp/core/actuation.h"
+#include "safeqp/core/problem.h"
 
 namespace safeqp {
 
@@ -49,11 +50,7 @@ std::uint64_t PointSeed(std::uint64_t seed, long point) {
   return MixSeed(MixSeed(seed) ^ static_cast<std::uint64_t>(point)) & 0x7fffffffULL;
 }
 
-std::string SweepValueText(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
-}
+std::string SweepValueText(double v) { return FormatNumber(v, 17); }
 
 std::vector<std::string> SweepSpec::Overrides(long point) const {
   std::vector<std::string> out;
