@@ -53,8 +53,23 @@ void WriteMetricAttrs(H5Writer* file, const std::string& group, const RunSummary
 
 std::string TraceFieldUnits(const std::string& name) {
   if (name == "t") return "s";
-  if (name == "p" || name == "min_distance") return "m";
-  if (name == "v" || name == "v_star" || name == "v_c") return "m/s";
+  TraceField f{};
+  if (StringToEnum(TraceFieldNames(), name, &f)) {
+    switch (f) {
+      case TraceField::kP:
+      case TraceField::kMinDistance:
+        return "m";
+      case TraceField::kV:
+      case TraceField::kVStar:
+      case TraceField::kVC:
+        return "m/s";
+      case TraceField::kD:
+      case TraceField::kStatus:
+      case TraceField::kActive:
+      case TraceField::kZ:
+        break;
+    }
+  }
   return "1";  // d, status, active, and z (states of any unit: the model's).
 }
 
