@@ -151,5 +151,6 @@ TEST_CASE("Identification and replay config enums have one name table each", "[e
   CHECK(CheckTable(id::DelimiterNames()) == "auto,whitespace,comma,semicolon,tab");
   CHECK(CheckTable(id::RateNames()) == "backward,forward,central");
   CHECK(CheckTable(id::InitialNames()) == "rest,steady");
+  CHECK(CheckTable(id::ReplayModelKindNames()) == "paper,ideal,file");
 }
 #endif

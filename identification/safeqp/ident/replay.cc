@@ -565,10 +565,10 @@ bool BuildReplayModels(const ReplayConfig& c, std::vector<ReplayModel>* out,
   for (const ReplayModelSpec& m : c.models) {
     ReplayModel rm;
     rm.name = m.name;
-    if (m.kind == "ideal") {
+    if (m.kind == ReplayModelSpec::Kind::kIdeal) {
       rm.source = "ideal (v = v*)";
       rm.model = MakeIdealModel(n);
-    } else if (m.kind == "paper") {
+    } else if (m.kind == ReplayModelSpec::Kind::kPaper) {
       if (n != 2) {
         errors->push_back(
             At(c.config_file, m.place,

@@ -72,9 +72,10 @@ struct ReplayPhaseSpec {
 /// One actuation model to fly: the paper's (SPEC section 4), an ideal one
 /// (v = v*) or a linear model file (`identify` writes them).
 struct ReplayModelSpec {
+  enum class Kind { kPaper, kIdeal, kFile };
   std::string name;
-  std::string kind = "file";  ///< paper | ideal | file.
-  std::string file;           ///< kind file: resolved path.
+  Kind kind = Kind::kFile;
+  std::string file;  ///< kind file: resolved path.
   ConfigPlace place;
 };
 
@@ -107,6 +108,9 @@ struct ReplayConfig {
   int dim() const { return static_cast<int>(position.size()); }
 };
 
+/// "paper", "ideal", "file" (a model's `type` in replay configs).
+const EnumNames<ReplayModelSpec::Kind>& ReplayModelKindNames();
+const char* ToString(ReplayModelSpec::Kind k);
 /// "backward", "forward", "central" (as replay configs spell them).
 const EnumNames<ReplayConfig::Rate>& RateNames();
 /// "rest", "steady".

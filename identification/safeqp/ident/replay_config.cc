@@ -19,6 +19,15 @@ const EnumNames<ReplayConfig::Initial>& InitialNames() {
   return names;
 }
 
+const EnumNames<ReplayModelSpec::Kind>& ReplayModelKindNames() {
+  using K = ReplayModelSpec::Kind;
+  static const EnumNames<K> names = {
+      {"paper", K::kPaper}, {"ideal", K::kIdeal}, {"file", K::kFile}};
+  return names;
+}
+
+const char* ToString(ReplayModelSpec::Kind k) { return EnumToString(ReplayModelKindNames(), k); }
+
 const char* ToString(ReplayConfig::Rate r) { return EnumToString(RateNames(), r); }
 
 const char* ToString(ReplayConfig::Initial i) { return EnumToString(InitialNames(), i); }
@@ -205,9 +214,9 @@ bool ReadReplayConfig(const std::string& path, ReplayConfig* out,
         m.place = Place(it);
         if (const YamlValue* v = r.Required(f, it, "name")) r.String(*v, &m.name);
         if (const YamlValue* v = r.Required(f, it, "type"))
-          r.Enum(*v, {"paper", "ideal", "file"}, &m.kind);
+          r.EnumOf(*v, ReplayModelKindNames(), &m.kind);
         const YamlValue* fv = r.Find(f, "file");
-        if (m.kind == "file") {
+        if (m.kind == ReplayModelSpec::Kind::kFile) {
           if (!fv)
             r.Error(it.line, it.column, it.path, "type file needs 'file' (a linear model file)");
         } else if (fv) {
@@ -248,8 +257,9 @@ bool AddReplayModel(const std::string& spec, ReplayConfig* config, std::string* 
   ReplayModelSpec m;
   m.name = spec.substr(0, eq);
   const std::string rhs = spec.substr(eq + 1);
-  m.kind = rhs == "paper" || rhs == "ideal" ? rhs : "file";
-  if (m.kind == "file") m.file = rhs;
+  // NAME=paper, NAME=ideal; anything else names a model file.
+  if (!StringToEnum(ReplayModelKindNames(), rhs, &m.kind)) m.kind = ReplayModelSpec::Kind::kFile;
+  if (m.kind == ReplayModelSpec::Kind::kFile) m.file = rhs;
   m.place.path = "--model " + spec;
   for (const ReplayModelSpec& q : config->models) {
     if (q.name == m.name) {
