@@ -252,6 +252,57 @@ Config WithPosition(Config c, double x, double y) {
   return c;
 }
 
+/// Two positions on either side of margin = 0 by a hair (the numerical trap of
+/// SPEC section 3). A random configuration a with margin > 1e-10 and at least
+/// `min_m` neighbours, a random position b within D/2 of it, outside every
+/// neighbour's D disk, with margin < -1e-10; on the segment a-b, bisection
+/// for a margin in [lo, hi] (`empty`) and in [-hi, -lo] (`nonempty`). False
+/// when this draw gives no such pair.
+struct Straddle {
+  Config empty, nonempty;
+  double m_empty = 0.0, m_nonempty = 0.0;
+};
+
+bool DrawStraddle(ConfigGenerator* gen, const PaperSet& ps,
+                  double (*margin)(const PaperSet&, const Config&), int min_m, double lo, double hi,
+                  Straddle* out) {
+  const Config a = gen->Make(ps);
+  if (a.m() < min_m || !(margin(ps, a) > 1e-10)) return false;
+  const double r = gen->U(0.0, 0.5 * ps.D), th = gen->U(0, 2 * kPi);
+  const Config b = WithPosition(a, a.p[0] + r * std::cos(th), a.p[1] + r * std::sin(th));
+  bool outside = true;
+  for (int j = 0; j < b.m(); ++j) {
+    outside = outside && std::hypot(b.p[0] - b.nb[2 * j], b.p[1] - b.nb[2 * j + 1]) > ps.D;
+  }
+  if (!outside || !(margin(ps, b) < -1e-10)) return false;
+  auto at = [&](double t) {
+    return WithPosition(a, a.p[0] + t * (b.p[0] - a.p[0]), a.p[1] + t * (b.p[1] - a.p[1]));
+  };
+  // Bisect on t in [0, 1] for a margin in [w_lo, w_hi]; the margin is above
+  // the window at 0 and below it at 1.
+  auto find = [&](double w_lo, double w_hi, double* m) {
+    double t_lo = 0.0, t_hi = 1.0;
+    for (int it = 0; it < 200; ++it) {
+      const double t = 0.5 * (t_lo + t_hi);
+      *m = margin(ps, at(t));
+      if (*m > w_hi) {
+        t_lo = t;
+      } else if (*m < w_lo) {
+        t_hi = t;
+      } else {
+        return t;
+      }
+    }
+    return -1.0;
+  };
+  const double t_a = find(lo, hi, &out->m_empty);
+  const double t_b = find(-hi, -lo, &out->m_nonempty);
+  if (t_a < 0.0 || t_b < 0.0) return false;
+  out->empty = at(t_a);
+  out->nonempty = at(t_b);
+  return true;
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------------------
@@ -468,42 +519,11 @@ TEST_CASE("Rprf decides braking exactly where P_w is empty by a hair", "[filter]
       int segments = 0, attempts = 0;
       while (segments < 40 && attempts < 200000) {
         ++attempts;
-        // A random configuration and a nearby position with the other sign.
-        const Config a = gen.Make(*ps);
-        if (!(RelativeMargin(*ps, a) > 1e-10)) continue;
-        const double r = gen.U(0.0, 0.5 * ps->D), th = gen.U(0, 2 * kPi);
-        const Config b = WithPosition(a, a.p[0] + r * std::cos(th), a.p[1] + r * std::sin(th));
-        bool outside = true;
-        for (int j = 0; j < b.m(); ++j) {
-          outside = outside && std::hypot(b.p[0] - b.nb[2 * j], b.p[1] - b.nb[2 * j + 1]) > ps->D;
-        }
-        if (!outside || !(RelativeMargin(*ps, b) < -1e-10)) continue;
-        auto at = [&](double t) {
-          return WithPosition(a, a.p[0] + t * (b.p[0] - a.p[0]), a.p[1] + t * (b.p[1] - a.p[1]));
-        };
-        // Bisect on t in [lo, hi] for a margin in [w_lo, w_hi]; the margin is
-        // above the window at lo and below it at hi.
-        auto find = [&](double lo, double hi, double w_lo, double w_hi, double* margin) {
-          for (int it = 0; it < 200; ++it) {
-            const double t = 0.5 * (lo + hi);
-            const double mt = RelativeMargin(*ps, at(t));
-            *margin = mt;
-            if (mt > w_hi) {
-              lo = t;
-            } else if (mt < w_lo) {
-              hi = t;
-            } else {
-              return t;
-            }
-          }
-          return -1.0;
-        };
-        double m_a = 0.0, m_b = 0.0;
-        const double t_a = find(0.0, 1.0, 2e-11, 1e-10, &m_a);
-        const double t_b = find(0.0, 1.0, -1e-10, -2e-11, &m_b);
-        if (t_a < 0.0 || t_b < 0.0) continue;
+        Straddle st;
+        if (!DrawStraddle(&gen, *ps, RelativeMargin, 0, 2e-11, 1e-10, &st)) continue;
         ++segments;
-        const Config ca = at(t_a), cb = at(t_b);
+        const Config &ca = st.empty, &cb = st.nonempty;
+        const double m_a = st.m_empty, m_b = st.m_nonempty;
         const FilterResult ra = EvaluateFresh(*rprf, ca);
         const FilterResult rb = EvaluateFresh(*rprf, cb);
         INFO("empty side (margin " << m_a << "): " << Describe(ca) << "\n  status "
@@ -590,39 +610,11 @@ TEST_CASE("Rp decides the empty set exactly where P_w is empty by a hair", "[fil
       int segments = 0, attempts = 0;
       while (segments < 40 && attempts < 400000) {
         ++attempts;
-        const Config a = gen.Make(*ps);
-        if (a.m() < 3 || !(RpRelativeMargin(*ps, a) > 1e-10)) continue;
-        const double r = gen.U(0.0, 0.5 * ps->D), th = gen.U(0, 2 * kPi);
-        const Config b = WithPosition(a, a.p[0] + r * std::cos(th), a.p[1] + r * std::sin(th));
-        bool outside = true;
-        for (int j = 0; j < b.m(); ++j) {
-          outside = outside && std::hypot(b.p[0] - b.nb[2 * j], b.p[1] - b.nb[2 * j + 1]) > ps->D;
-        }
-        if (!outside || !(RpRelativeMargin(*ps, b) < -1e-10)) continue;
-        auto at = [&](double t) {
-          return WithPosition(a, a.p[0] + t * (b.p[0] - a.p[0]), a.p[1] + t * (b.p[1] - a.p[1]));
-        };
-        auto find = [&](double lo, double hi, double w_lo, double w_hi, double* margin) {
-          for (int it = 0; it < 200; ++it) {
-            const double t = 0.5 * (lo + hi);
-            const double mt = RpRelativeMargin(*ps, at(t));
-            *margin = mt;
-            if (mt > w_hi) {
-              lo = t;
-            } else if (mt < w_lo) {
-              hi = t;
-            } else {
-              return t;
-            }
-          }
-          return -1.0;
-        };
-        double m_a = 0.0, m_b = 0.0;
-        const double t_a = find(0.0, 1.0, 1e-10, 3e-10, &m_a);
-        const double t_b = find(0.0, 1.0, -3e-10, -1e-10, &m_b);
-        if (t_a < 0.0 || t_b < 0.0) continue;
+        Straddle st;
+        if (!DrawStraddle(&gen, *ps, RpRelativeMargin, 3, 1e-10, 3e-10, &st)) continue;
         ++segments;
-        const Config ca = at(t_a), cb = at(t_b);
+        const Config &ca = st.empty, &cb = st.nonempty;
+        const double m_a = st.m_empty, m_b = st.m_nonempty;
         const FilterResult ra = EvaluateFresh(*rp, ca);
         const FilterResult rb = EvaluateFresh(*rp, cb);
         const FilterResult ca_conv = EvaluateFresh(*conv, ca);
@@ -916,4 +908,106 @@ TEST_CASE("Evaluate and SolveQp perform no heap allocation", "[filter][alloc]") 
     qp_count = counter.count();
   }
   CHECK(qp_count == 0);
+}
+
+// --- One owner per parameter set: the basis built once, the barrier validated once.
+
+using safeqp::BasisType;
+using safeqp::PositiveBasis;
+using safeqp::RegularPolygonBasis;
+
+TEST_CASE("MakeBasis honours the position dimension", "[filter]") {
+  FilterParams p;
+  p.basis = BasisType::kPolygon;
+  p.n_p = 7;
+  const PositiveBasis poly = p.MakeBasis(2);
+  REQUIRE(poly.rows.rows() == 7);
+  REQUIRE(poly.rows.cols() == 2);
+  // The regular heptagon's outward normals, rows k = 1..7 at angles 2 pi k / 7.
+  for (int k = 0; k < 7; ++k) {
+    CHECK(poly.rows(k, 0) == Approx(std::cos(2 * kPi * (k + 1) / 7)).margin(1e-15));
+    CHECK(poly.rows(k, 1) == Approx(std::sin(2 * kPi * (k + 1) / 7)).margin(1e-15));
+  }
+  CHECK(poly.c_A == Approx(std::cos(2 * kPi / 7)));
+  CHECK(p.MakeBasis(3).rows.size() == 0);  // a polygon is 2-D
+  CHECK(p.MakeBasis(3).c_A == 0.0);
+
+  p.basis = BasisType::kFibonacci;
+  p.n_p = 13;
+  CHECK(p.MakeBasis(3).rows.rows() == 13);
+  CHECK(p.MakeBasis(3).rows.cols() == 3);
+  CHECK(p.MakeBasis(2).rows.size() == 0);  // a sphere lattice is 3-D
+
+  p.basis = BasisType::kExplicit;
+  p.basis_rows = Eigen::MatrixXd(3, 2);
+  p.basis_rows << 1, 0, -0.5, 0.8660254037844386, -0.5, -0.8660254037844386;
+  p.c_A = 0.4;
+  CHECK(p.MakeBasis(2).rows == p.basis_rows);
+  CHECK(p.MakeBasis(2).c_A == 0.4);
+  CHECK(p.MakeBasis(3).rows.size() == 0);  // rows of 2 entries
+}
+
+TEST_CASE("A basis is built and checked once per configuration, shared by its filters",
+          "[filter]") {
+  FilterParams p;
+  p.basis = BasisType::kPolygon;
+  p.n_p = 13;
+  const std::shared_ptr<const safeqp::CheckedBasis> a = p.CheckedBasisFor(2);
+  REQUIRE(a != nullptr);
+  CHECK(p.CheckedBasisFor(2) == a);
+  // Its check is CheckPositiveBasis of the rows MakeBasis builds (run here on its own).
+  const PositiveBasis built = p.MakeBasis(2);
+  const safeqp::BasisCheck direct = safeqp::CheckPositiveBasis(built.rows, built.c_A);
+  CHECK(a->basis.rows == built.rows);
+  CHECK(a->basis.c_A == built.c_A);
+  CHECK(a->check.ok == direct.ok);
+  CHECK(a->check.failures == direct.failures);
+  // Another n_p, or another explicit entry, is another configuration.
+  FilterParams q = p;
+  q.n_p = 15;
+  CHECK(q.CheckedBasisFor(2) != a);
+  CHECK(q.CheckedBasisFor(2)->basis.rows.rows() == 15);
+  FilterParams e;
+  e.basis = BasisType::kExplicit;
+  e.basis_rows = RegularPolygonBasis(9).rows;
+  e.c_A = 0.5;
+  FilterParams e2 = e;
+  e2.basis_rows(3, 1) = std::nextafter(e2.basis_rows(3, 1), 2.0);
+  CHECK(e.CheckedBasisFor(2) == e.CheckedBasisFor(2));
+  CHECK(e2.CheckedBasisFor(2) != e.CheckedBasisFor(2));
+  CHECK(e2.CheckedBasisFor(2)->basis.rows == e2.basis_rows);
+  // Filters of one configuration use that one object (built once).
+  auto f1 = safeqp::SafetyFilter::Create(p, 2);
+  auto f2 = safeqp::SafetyFilter::Create(p, 2);
+  REQUIRE(f1 != nullptr);
+  REQUIRE(f2 != nullptr);
+  CHECK(&f1->basis() == &a->basis);
+  CHECK(&f2->basis() == &a->basis);
+  // Other filters have no basis.
+  p.type = FilterType::kRp;
+  CHECK(safeqp::SafetyFilter::Create(p, 2)->basis().rows.size() == 0);
+}
+
+TEST_CASE("ValidateOwn is Validate without the barrier's problems", "[filter]") {
+  FilterParams p;
+  p.barrier.D = -1.0;
+  p.barrier.alpha_c = 0.0;
+  p.delta = 0.0;
+  p.c_P = -1.0;
+  p.c_K = 2.0;  // above 1/c_A of the default 11-gon: no warning
+  const safeqp::Problems all = p.Validate(2), own = p.ValidateOwn(2);
+  const safeqp::Problems barrier = p.barrier.Validate();
+  REQUIRE(barrier.size() == 2);  // D and alpha_V.c
+  REQUIRE(own.size() == 2);      // delta and c_P
+  REQUIRE(all.size() == 4);
+  CHECK(all[0].path == "D");
+  CHECK(all[1].path == "alpha_V.c");
+  CHECK(own[0].path == "delta");
+  CHECK(own[1].path == "c_P");
+  CHECK(all[2].path == own[0].path);
+  CHECK(all[3].path == own[1].path);
+  // A bad dimension is the one problem of both.
+  REQUIRE(p.Validate(4).size() == 1);
+  CHECK(p.Validate(4)[0].path.empty());
+  CHECK(p.ValidateOwn(4).size() == 1);
 }

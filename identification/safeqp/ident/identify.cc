@@ -35,12 +35,7 @@ void Score(OrderResult* o) {
   o->val_fit = o->eval.set[1].MeanFit(true);
 }
 
-std::string F(double v, int prec = 4) {
-  if (std::isnan(v)) return "-";
-  char buf[48];
-  std::snprintf(buf, sizeof buf, "%.*g", prec, v);
-  return buf;
-}
+std::string F(double v, int prec = 4) { return std::isnan(v) ? "-" : FormatNumber(v, prec); }
 
 std::string Fixed(double v, int decimals) {
   if (std::isnan(v)) return "-";
@@ -55,18 +50,6 @@ std::string Pad(const std::string& s, int w) {
 
 std::string LPad(const std::string& s, int w) {
   return s.size() >= static_cast<size_t>(w) ? s : std::string(w - s.size(), ' ') + s;
-}
-
-const char* SelectionName(ModelConfig::Selection s) {
-  switch (s) {
-    case ModelConfig::Selection::kBic:
-      return "bic";
-    case ModelConfig::Selection::kAic:
-      return "aic";
-    case ModelConfig::Selection::kValidation:
-      return "validation";
-  }
-  return "bic";
 }
 
 std::string ModelName(const std::string& file, const LinearModelFile& m) {
@@ -448,7 +431,7 @@ std::string IdentifyText(const IdentifyReport& r) {
      << (!c.data.output_unit.empty() ? (d.position ? "step-mean rate of the outputs" : "outputs")
          : d.position                ? "step-mean velocity"
                                      : "velocity")
-     << ", mean over outputs; selection by " << SelectionName(c.model.selection) << "):\n";
+     << ", mean over outputs; selection by " << ToString(c.model.selection) << "):\n";
   const bool delays = c.model.delay_max > 0;
   os << "  " << (c.model.structure == ModelConfig::Structure::kDiagonal ? Pad("axis", 10) : "")
      << (delays ? "delay  " : "")
@@ -578,9 +561,8 @@ std::string IdentifyJson(const IdentifyReport& r) {
                       });
   j["selected_order"] = b.order;
   j["selected_largest_offered"] = at_top;
-  j["structure"] =
-      r.config.model.structure == ModelConfig::Structure::kDiagonal ? "diagonal" : "coupled";
-  j["selection"] = SelectionName(r.config.model.selection);
+  j["structure"] = ToString(r.config.model.structure);
+  j["selection"] = ToString(r.config.model.selection);
   Json& model = j["model"];
   model["name"] = r.config.model.name;
   model["A"] = JsonMatrix(r.A_out);

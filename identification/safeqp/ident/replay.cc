@@ -8,6 +8,7 @@
 #include <sstream>
 #include <tuple>
 
+#include "safeqp/core/problem.h"
 #include "safeqp/ident/json.h"
 #include "safeqp/ident/model_file.h"
 #include "safeqp/io/h5_writer.h"
@@ -31,11 +32,7 @@ LoadMessage At(const std::string& file, const ConfigPlace& p, const std::string&
   return m;
 }
 
-std::string Num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof(buf), "%.6g", v);
-  return buf;
-}
+std::string Num(double v) { return FormatNumber(v, 6); }
 
 std::string PhaseLabel(const ReplayConfig& c, const ReplayPhaseSpec& p) {
   return "phase '" + p.name + "' (" + c.phase + " == " + Num(p.value) + ")";
@@ -568,10 +565,10 @@ bool BuildReplayModels(const ReplayConfig& c, std::vector<ReplayModel>* out,
   for (const ReplayModelSpec& m : c.models) {
     ReplayModel rm;
     rm.name = m.name;
-    if (m.kind == "ideal") {
+    if (m.kind == ReplayModelSpec::Kind::kIdeal) {
       rm.source = "ideal (v = v*)";
       rm.model = MakeIdealModel(n);
-    } else if (m.kind == "paper") {
+    } else if (m.kind == ReplayModelSpec::Kind::kPaper) {
       if (n != 2) {
         errors->push_back(
             At(c.config_file, m.place,
@@ -717,18 +714,6 @@ Json ClosedLoopJson(const ClosedLoop& c) {
           {"vstar_jump", PeaksJson(c.vstar_jump)}};
 }
 
-const char* RateName(ReplayConfig::Rate r) {
-  switch (r) {
-    case ReplayConfig::Rate::kForward:
-      return "forward";
-    case ReplayConfig::Rate::kCentral:
-      return "central";
-    case ReplayConfig::Rate::kBackward:
-      break;
-  }
-  return "backward";
-}
-
 }  // namespace
 
 std::string ReplayText(const ReplayConfig& c, const std::vector<PhaseReplay>& phases) {
@@ -736,7 +721,7 @@ std::string ReplayText(const ReplayConfig& c, const std::vector<PhaseReplay>& ph
   char buf[512];
   o << "replay of " << c.log_file << " (" << c.agents << " agents; v^c = -" << Num(c.gain)
     << (c.error_limit > 0 ? " sat_" + Num(c.error_limit) + "(p - p^r)" : std::string(" (p - p^r)"))
-    << " + dp^r/dt, " << RateName(c.reference_rate) << " difference)\n";
+    << " + dp^r/dt, " << ToString(c.reference_rate) << " difference)\n";
   for (const PhaseReplay& ph : phases) {
     const PhaseLog& log = *ph.log;
     std::snprintf(buf, sizeof(buf),
@@ -825,7 +810,7 @@ std::string ReplayJson(const ReplayConfig& c, const std::vector<PhaseReplay>& ph
   j["log"] = c.log_file;
   j["agents"] = c.agents;
   j["gain"] = c.gain;
-  j["reference_rate"] = RateName(c.reference_rate);
+  j["reference_rate"] = ToString(c.reference_rate);
   j["error_limit"] = c.error_limit;
   Json& phases_json = j["phases"] = Json::array();
   for (const PhaseReplay& ph : phases) {
@@ -891,7 +876,7 @@ bool WriteReplayH5(const std::string& path, const ReplayConfig& c,
   w.Attr("/", "log", c.log_file);
   w.Attr("/", "config", c.config_file);
   w.Attr("/", "gain", c.gain);
-  w.Attr("/", "reference_rate", std::string(RateName(c.reference_rate)));
+  w.Attr("/", "reference_rate", std::string(ToString(c.reference_rate)));
   w.Attr("/", "error_limit", c.error_limit);
   std::vector<std::string> names;
   for (const PhaseReplay& ph : phases) names.push_back(ph.log->spec.name);

@@ -72,9 +72,10 @@ struct ReplayPhaseSpec {
 /// One actuation model to fly: the paper's (SPEC section 4), an ideal one
 /// (v = v*) or a linear model file (`identify` writes them).
 struct ReplayModelSpec {
+  enum class Kind { kPaper, kIdeal, kFile };
   std::string name;
-  std::string kind = "file";  ///< paper | ideal | file.
-  std::string file;           ///< kind file: resolved path.
+  Kind kind = Kind::kFile;
+  std::string file;  ///< kind file: resolved path.
   ConfigPlace place;
 };
 
@@ -106,6 +107,16 @@ struct ReplayConfig {
   std::vector<double> search_D_s, search_alpha_V;  ///< Filter-check grid; empty: none.
   int dim() const { return static_cast<int>(position.size()); }
 };
+
+/// "paper", "ideal", "file" (a model's `type` in replay configs).
+const EnumNames<ReplayModelSpec::Kind>& ReplayModelKindNames();
+const char* ToString(ReplayModelSpec::Kind k);
+/// "backward", "forward", "central" (as replay configs spell them).
+const EnumNames<ReplayConfig::Rate>& RateNames();
+/// "rest", "steady".
+const EnumNames<ReplayConfig::Initial>& InitialNames();
+const char* ToString(ReplayConfig::Rate r);
+const char* ToString(ReplayConfig::Initial i);
 
 /// Reads a replay config; paths are relative to the config's directory.
 bool ReadReplayConfig(const std::string& path, ReplayConfig* out, std::vector<LoadMessage>* errors);

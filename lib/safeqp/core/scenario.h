@@ -50,8 +50,9 @@ struct MapConfig {
 /// stamps t are always recorded and have no entry here.
 enum class TraceField { kP, kV, kVStar, kVC, kD, kStatus, kActive, kZ, kMinDistance };
 constexpr int kNumTraceFields = 9;
-/// The dataset name: "p", "v", "v_star", "v_c", "d", "status", "active", "z",
-/// "min_distance" (the names `output.fields` accepts).
+/// The dataset names: "p", "v", "v_star", "v_c", "d", "status", "active", "z",
+/// "min_distance" (the names `output.fields` accepts), in enumerator order.
+const EnumNames<TraceField>& TraceFieldNames();
 const char* ToString(TraceField f);
 
 /// What a trace records (`output:` in a scenario). Default: every field of
@@ -83,7 +84,7 @@ struct Scenario {
   std::string source_path;  ///< File it was read from ("" for strings).
   std::string text;         ///< The scenario text as read.
   int dimension = 2;        ///< 2 or 3.
-  BarrierParams safety;     ///< Shared by every filter (copied into FilterParams::barrier).
+  BarrierParams safety;     ///< The one owner; the loader copies it into each filter.
   std::vector<ObstacleSpec> obstacles;
   std::vector<AgentSpec> agents;
   std::vector<FilterParams> filters;

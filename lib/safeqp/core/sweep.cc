@@ -7,8 +7,18 @@
 #include <random>
 
 #include "safeqp/core/actuation.h"
+#include "safeqp/core/problem.h"
 
 namespace safeqp {
+
+const EnumNames<RandomParam::Kind>& RandomKindNames() {
+  using K = RandomParam::Kind;
+  static const EnumNames<K> names = {
+      {"uniform", K::kUniform}, {"normal", K::kNormal}, {"log_uniform", K::kLogUniform}};
+  return names;
+}
+
+const char* ToString(RandomParam::Kind k) { return EnumToString(RandomKindNames(), k); }
 
 std::uint64_t Fnv1a(const std::string& s, std::uint64_t h) {
   for (unsigned char c : s) {
@@ -40,11 +50,7 @@ std::uint64_t PointSeed(std::uint64_t seed, long point) {
   return MixSeed(MixSeed(seed) ^ static_cast<std::uint64_t>(point)) & 0x7fffffffULL;
 }
 
-std::string SweepValueText(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
-}
+std::string SweepValueText(double v) { return FormatNumber(v, 17); }
 
 std::vector<std::string> SweepSpec::Overrides(long point) const {
   std::vector<std::string> out;
