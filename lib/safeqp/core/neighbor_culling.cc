@@ -42,9 +42,7 @@ inline void Append(const double* x, int n, std::vector<double>* v) {
 
 }  // namespace
 
-const char* ToString(CullingConfig::Mode m) {
-  return m == CullingConfig::Mode::kExact ? "exact" : "none";
-}
+const char* ToString(CullingConfig::Mode m) { return EnumToString(CullingModeNames(), m); }
 
 Problems CullingConfig::Validate(double D_s) const {
   Problems out;

@@ -167,13 +167,14 @@ struct CullingConfig {
   /// R for a barrier (the default when near_radius is 0).
   double Radius(const BarrierParams& b) const;
 };
-/// "exact", "none" (the names are ToString's).
-const char* ToString(CullingConfig::Mode m);
+/// The one name table of the culling modes ("exact", "none"), read by
+/// ToString and the scenario loader.
 inline const EnumNames<CullingConfig::Mode>& CullingModeNames() {
-  static const EnumNames<CullingConfig::Mode> names =
-      NamesFrom({CullingConfig::Mode::kExact, CullingConfig::Mode::kNone}, ToString);
+  static const EnumNames<CullingConfig::Mode> names = {{"exact", CullingConfig::Mode::kExact},
+                                                       {"none", CullingConfig::Mode::kNone}};
   return names;
 }
+const char* ToString(CullingConfig::Mode m);
 
 /// Per-thread scratch of NeighborCuller::Evaluate. Sized for a world once.
 struct CullingScratch {

@@ -251,7 +251,7 @@ TraceInfo Engine::Info() const {
 }
 
 // (a) Sense: the k-d tree over the snapshot (agents and obstacles).
-void Engine::Sense() { tree_.Build(pts_.data(), na_ + no_, n_); }
+void Engine::Sense() { tree_.Build(pts_.data(), na_ + no_, n_, &pool_); }
 
 // (b) Filter: every agent's command and v* from the same snapshot.
 void Engine::Filter(double t) {
@@ -278,7 +278,8 @@ void Engine::Filter(double t) {
                             config_.seed, i, &v_star_[i * n], &breaking_[i], &v_c_[i * n]);
       // The previous agent of the chunk (this thread evaluated it just now)
       // lends its maximisers as hints: neighbours by index are often
-      // neighbours in space. Cost only; chunks do not depend on the threads.
+      // neighbours in space. Hints change the cost only, never the answer, so
+      // chunk boundaries (which follow the thread count) do not matter.
       const size_t msize = culler_.memory_size();
       culler_.Evaluate(i, tree_, pts_.data(), &v_c_[i * n], &fstate_[i], &memory_[i * msize],
                        &ts.ws, &ts.scratch, &res, &ts.stats, certs_.empty() ? nullptr : &certs_[i],

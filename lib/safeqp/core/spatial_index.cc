@@ -5,9 +5,11 @@
 #include <cmath>
 #include <limits>
 
+#include "safeqp/core/thread_pool.h"
+
 namespace safeqp {
 
-void KdTree::Build(const double* points, int num, int dim) {
+void KdTree::Build(const double* points, int num, int dim, ThreadPool* pool) {
   assert(dim == 2 || dim == 3);
   dim_ = dim;
   num_ = num;
@@ -17,8 +19,42 @@ void KdTree::Build(const double* points, int num, int dim) {
   nodes_.clear();  // keeps capacity
   height_ = 0;
   if (num > 0) {
-    nodes_.reserve(4 * (num / kLeafSize + 1) + 1);  // a leaf holds >= kLeafSize / 2 points
-    BuildNode(0, num, 1);
+    const size_t capacity = 4 * (num / kLeafSize + 1) + 1;  // a leaf holds >= kLeafSize / 2 points
+    nodes_.reserve(capacity);
+    if (pool != nullptr && pool->threads() >= 2 && num >= kParallelBuild) {
+      // The root, then its subtrees on two threads: the left one into nodes_
+      // after the root, the right one into right_, appended after it. Serial
+      // BuildNode numbers the nodes the same way (root, left subtree, right
+      // subtree, each depth-first), so the tree is the same.
+      Node root = MakeNode(0, num);
+      const int mid = Split(root, 0, num);
+      nodes_.push_back(root);
+      right_.clear();
+      right_.reserve(capacity);
+      int heights[2] = {1, 1};
+      pool->ParallelFor(2, [&](int begin, int end, int) {
+        for (int side = begin; side < end; ++side) {
+          if (side == 0) {
+            BuildNode(0, mid, 2, &nodes_, &heights[0]);
+          } else {
+            BuildNode(mid, num, 2, &right_, &heights[1]);
+          }
+        }
+      });
+      const int offset = static_cast<int>(nodes_.size());
+      for (Node nd : right_) {
+        if (nd.left >= 0) {
+          nd.left += offset;
+          nd.right += offset;
+        }
+        nodes_.push_back(nd);
+      }
+      nodes_[0].left = 1;
+      nodes_[0].right = offset;
+      height_ = std::max(heights[0], heights[1]);
+    } else {
+      BuildNode(0, num, 1, &nodes_, &height_);
+    }
   }
   pts_.resize(static_cast<size_t>(num) * dim);
   for (int s = 0; s < num; ++s) {
@@ -28,11 +64,8 @@ void KdTree::Build(const double* points, int num, int dim) {
   src_ = nullptr;
 }
 
-int KdTree::BuildNode(int begin, int end, int depth) {
+KdTree::Node KdTree::MakeNode(int begin, int end) const {
   const int n = dim_;
-  height_ = std::max(height_, depth);
-  const int k = static_cast<int>(nodes_.size());
-  nodes_.push_back(Node{});
   Node nd;
   nd.begin = begin;
   nd.end = end;
@@ -70,24 +103,38 @@ int KdTree::BuildNode(int begin, int end, int depth) {
     }
   }
   if (n == 2 && end - begin >= 2) OrientBox(begin, end, &nd);
-  if (end - begin > kLeafSize) {
-    int axis = 0;
-    for (int a = 1; a < n; ++a) {
-      if (nd.hi[a] - nd.lo[a] > nd.hi[axis] - nd.lo[axis]) axis = a;
-    }
-    const int mid = begin + (end - begin) / 2;
-    const double* src = src_;
-    // (coordinate, id) order: a strict total order, so the split is the same
-    // whatever the library's nth_element does with ties.
-    std::nth_element(ids_.begin() + begin, ids_.begin() + mid, ids_.begin() + end,
-                     [src, n, axis](int i, int j) {
-                       const double xi = src[i * n + axis], xj = src[j * n + axis];
-                       return xi < xj || (xi == xj && i < j);
-                     });
-    nd.left = BuildNode(begin, mid, depth + 1);
-    nd.right = BuildNode(mid, end, depth + 1);
+  return nd;
+}
+
+int KdTree::Split(const Node& nd, int begin, int end) {
+  const int n = dim_;
+  int axis = 0;
+  for (int a = 1; a < n; ++a) {
+    if (nd.hi[a] - nd.lo[a] > nd.hi[axis] - nd.lo[axis]) axis = a;
   }
-  nodes_[k] = nd;
+  const int mid = begin + (end - begin) / 2;
+  const double* src = src_;
+  // (coordinate, id) order: a strict total order, so the split is the same
+  // whatever the library's nth_element does with ties.
+  std::nth_element(ids_.begin() + begin, ids_.begin() + mid, ids_.begin() + end,
+                   [src, n, axis](int i, int j) {
+                     const double xi = src[i * n + axis], xj = src[j * n + axis];
+                     return xi < xj || (xi == xj && i < j);
+                   });
+  return mid;
+}
+
+int KdTree::BuildNode(int begin, int end, int depth, std::vector<Node>* out, int* height) {
+  *height = std::max(*height, depth);
+  const int k = static_cast<int>(out->size());
+  out->push_back(Node{});
+  Node nd = MakeNode(begin, end);
+  if (end - begin > kLeafSize) {
+    const int mid = Split(nd, begin, end);
+    nd.left = BuildNode(begin, mid, depth + 1, out, height);
+    nd.right = BuildNode(mid, end, depth + 1, out, height);
+  }
+  (*out)[k] = nd;
   return k;
 }
 

@@ -28,6 +28,8 @@
 
 namespace safeqp {
 
+class ThreadPool;
+
 /// k-d tree over points of dimension 2 or 3 (see file comment).
 class KdTree {
  public:
@@ -49,7 +51,11 @@ class KdTree {
 
   /// Builds the tree over `num` points (num x dim, row-major), dim in {2, 3}.
   /// O(num log num); reuses its storage (no allocation when num does not grow).
-  void Build(const double* points, int num, int dim);
+  /// With a pool of two or more threads the root's two subtrees are built at
+  /// once (from kParallelBuild points); the tree is the same node for node.
+  void Build(const double* points, int num, int dim, ThreadPool* pool = nullptr);
+  /// Fewest points for which Build uses its pool.
+  static constexpr int kParallelBuild = 512;
 
   int dim() const { return dim_; }
   int size() const { return num_; }
@@ -145,7 +151,13 @@ class KdTree {
   double BoxFarDistance2(const Node& nd, const double* q) const;
 
  private:
-  int BuildNode(int begin, int end, int depth);
+  // Appends the subtree of slots [begin, end) to *out in depth-first order
+  // (its root first) and returns the root's index in *out; raises *height.
+  int BuildNode(int begin, int end, int depth, std::vector<Node>* out, int* height);
+  // The node of slots [begin, end) without children.
+  Node MakeNode(int begin, int end) const;
+  // Orders ids_[begin, end) about its median along nd's widest side; returns the median slot.
+  int Split(const Node& nd, int begin, int end);
   void OrientBox(int begin, int end, Node* nd) const;
 
   int dim_ = 2;
@@ -155,6 +167,7 @@ class KdTree {
   std::vector<double> pts_;
   std::vector<int> ids_;
   std::vector<Node> nodes_;
+  std::vector<Node> right_;  // the root's right subtree during a parallel Build
 };
 
 }  // namespace safeqp
