@@ -3,9 +3,10 @@
 # (-fsanitize=address,undefined -fno-sanitize-recover=all; any report fails
 # the test that triggers it), built in its own directory (build-asan/,
 # benchmarks and the Python module off: an ASan module cannot load into an
-# uninstrumented interpreter), then one short sweep killed part-way, resumed, run again
-# in two shards and merged: the tables must agree. .ci/run calls it after
-# tools/test.sh; it expects tools/setup.sh to have run.
+# uninstrumented interpreter), then one short sweep interrupted part-way
+# (with finished runs in its journal: tools/check_sweep_resume.sh), resumed,
+# run again in two shards and merged: the tables must agree. .ci/run calls it
+# after tools/test.sh; it expects tools/setup.sh to have run.
 #
 # Cases that only repeat sanitized code at a larger size are left out
 # (SAFEQP_SANITIZE_EXCLUDE, a ctest -E regex): the figure tools (Python
@@ -36,18 +37,12 @@ export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 ctest --test-dir "$build" -L fast -E "$exclude" --output-on-failure -j "$jobs"
 tested=$(date +%s)
 
-# Sweep: interrupted, resumed, and sharded + merged; the two tables agree.
+# Sweep: interrupted once its journal holds finished runs (the check fails
+# unless an unfinished run was left), resumed, and sharded + merged; the two
+# tables agree.
 bin="$build/apps/safeqp"
 [[ -x "$bin" ]] || bin="$(find "$build" -name safeqp -type f -perm -u+x | head -n 1)"
-tmp="$(mktemp -d)"
-trap 'rm -rf "$tmp"' EXIT
-sweep=tests/fixtures/sweep/resume.yaml
-timeout -s INT 5 "$bin" sweep "$sweep" -o "$tmp/full.h5" -j 2 >/dev/null 2>&1 || true
-"$bin" sweep "$sweep" -o "$tmp/full.h5" -j 2 >/dev/null
-"$bin" sweep "$sweep" -o "$tmp/s1.h5" --shard 1/2 >/dev/null
-"$bin" sweep "$sweep" -o "$tmp/s2.h5" --shard 2/2 >/dev/null
-"$bin" merge "$tmp/s1.h5" "$tmp/s2.h5" -o "$tmp/merged.h5" >/dev/null
-"$bin" compare "$tmp/full.h5" "$tmp/merged.h5" --abs 0 --rel 0
+bash tools/check_sweep_resume.sh "$bin"
 done_t=$(date +%s)
 echo "sanitized: build $((built - start)) s, fast suite $((tested - built)) s," \
   "sweep resume/merge $((done_t - tested)) s, load $(cut -d' ' -f1-3 /proc/loadavg)"
