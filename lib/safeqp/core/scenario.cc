@@ -50,7 +50,10 @@ std::vector<std::pair<std::size_t, std::size_t>> CandidatePairs(
     Cell c = {0, 0, 0};
     for (int a = 0; a < dim; ++a) {
       const double q = std::floor((*p[i])[a] / side);
-      if (!(std::fabs(q) <= 0x1p50)) huge = true;
+      if (!(std::fabs(q) <= 0x1p50)) {
+        huge = true;  // Not converted: beyond the int64 range the cast is undefined.
+        break;
+      }
       c[a] = static_cast<std::int64_t>(q);
     }
     cells[i] = {c, i};
