@@ -208,3 +208,40 @@ TEST_CASE("A duplicate position among 10^4 agents is reported at the later agent
                             ":29: agents[9999].position: coincides with agents[0].position "
                             "(two positions must differ)");
 }
+
+TEST_CASE("CPU time estimates print two digits in the largest fitting unit", "[scenario]") {
+  CHECK(safeqp::ApproxCpuTime(45.0) == "about 45 CPU-seconds");
+  CHECK(safeqp::ApproxCpuTime(0.5) == "about 0.5 CPU-seconds");
+  CHECK(safeqp::ApproxCpuTime(90.0) == "about 1.5 CPU-minutes");
+  CHECK(safeqp::ApproxCpuTime(13000.0) == "about 3.6 CPU-hours");  // 3.61 h
+  CHECK(safeqp::ApproxCpuTime(2.5 * 86400.0) == "about 2.5 CPU-days");
+  CHECK(safeqp::ApproxCpuTime(1234.0 * 86400.0) == "about 1.2e+03 CPU-days");
+}
+
+TEST_CASE("More agents than the limit are refused with estimates of memory and time",
+          "[scenario]") {
+  Scenario s;
+  s.dimension = 3;
+  s.simulation.dt = 1e-3;
+  s.simulation.dt_control = 2e-3;
+  s.simulation.duration = 60.0;  // 30,000 control updates
+  AgentSpec a;
+  a.position = Eigen::Vector3d(0, 0, 0);
+  s.agents.assign(safeqp::kMaxAgents + 1, a);
+  const Problems p = s.Validate();
+  REQUIRE(p.size() == 1);
+  CHECK(p[0].path == "agents");
+  INFO(p[0].message);
+  CHECK(p[0].message.find("has 10001 agents, more than the limit of 10000") == 0);
+  // 10001 * 10000 neighbour rows of 3 doubles: 2.40024 GB.
+  CHECK(p[0].message.find("about 2.40024 GB of positions per step") != std::string::npos);
+  // 10001 agents * 30,000 updates at 2e-5 CPU-s per agent-step: 6000.6 s = 1.67 h.
+  CHECK(p[0].message.find("; about 1.7 CPU-hours per filter for its 30000 control updates at "
+                          "about 5e4 agent-steps per CPU-second") != std::string::npos);
+  // Without a valid control period the time estimate is left out.
+  s.simulation.dt_control = 0.0;
+  const Problems q = s.Validate();
+  REQUIRE(q.size() == 1);
+  CHECK(q[0].message.find("CPU-") == std::string::npos);
+  CHECK(q[0].message.back() == ')');
+}

@@ -27,6 +27,29 @@ inline std::string ProblemNumber(double v) {
   return os.str();
 }
 
+/// A CPU time estimate as limit messages print it, two significant digits in
+/// the largest fitting unit: "about 45 CPU-seconds", "about 3.2 CPU-hours",
+/// "about 1.2e+03 CPU-days" (the unit in the text, so an estimate reads as such).
+inline std::string ApproxCpuTime(double seconds) {
+  static const struct {
+    double seconds;
+    const char* name;
+  } kUnits[] = {{86400.0, "CPU-days"}, {3600.0, "CPU-hours"}, {60.0, "CPU-minutes"}};
+  double v = seconds;
+  const char* unit = "CPU-seconds";
+  for (const auto& u : kUnits) {
+    if (seconds >= u.seconds) {
+      v = seconds / u.seconds;
+      unit = u.name;
+      break;
+    }
+  }
+  std::ostringstream os;
+  os.precision(2);
+  os << "about " << v << " " << unit;
+  return os.str();
+}
+
 /// True when `problems` holds at least one error (not only warnings).
 inline bool HasErrors(const Problems& problems) {
   for (const Problem& p : problems) {

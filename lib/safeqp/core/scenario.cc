@@ -131,7 +131,17 @@ Problems Scenario::Validate() const {
     os << "has " << agents.size() << " agents, more than the limit of " << kMaxAgents
        << " (each control update would solve " << agents.size() << " QPs over up to " << n * (n - 1)
        << " neighbour rows, about " << n * (n - 1) * 8 * dimension / 1e9
-       << " GB of positions per step)";
+       << " GB of positions per step";
+    // Control updates as the simulator counts steps (SimulationConfig::Steps).
+    const double steps = std::round(simulation.duration / simulation.dt_control);
+    if (std::isfinite(steps) && steps > 0.0) {
+      // Time at the rate measured near the limit (kApproxAgentStepCpuSeconds).
+      os << "; " << ApproxCpuTime(n * steps * kApproxAgentStepCpuSeconds) << " per filter for its "
+         << ProblemNumber(steps)
+         << " control updates at about 5e4 agent-steps per CPU-second, the rate measured at "
+            "8192 agents in bench/README.md";
+    }
+    os << ")";
     out.push_back({"agents", os.str()});
     return out;
   }

@@ -68,6 +68,13 @@ struct OutputConfig {
 /// Most agents of one scenario (10^4): each control update solves one QP per
 /// agent over its neighbours, so a step costs up to N (N - 1) rows.
 constexpr std::size_t kMaxAgents = 10000;
+/// Approximate CPU seconds per agent-step (one agent's filter and actuation
+/// over one control period) near the agent limit: 2e-5 s, i.e. 5e4
+/// agent-steps per CPU-second, the rate measured at 8192 agents on a circle
+/// (scale_circle8192 in bench/README.md, culling on). The basis of the time
+/// estimate in the refusal of a scenario beyond kMaxAgents; the cost grows
+/// with N and with the density of neighbours.
+constexpr double kApproxAgentStepCpuSeconds = 2e-5;
 /// Largest |coordinate| of a position (agents, obstacles, goals), m: far
 /// beyond any scene, and small enough that squared distances stay exact to
 /// well below D.

@@ -24,6 +24,15 @@ constexpr long kMaxSweepPoints = 100000;
 /// Most runs (points x filters) of one sweep.
 constexpr long kMaxSweepRuns = 400000;
 constexpr double kRecordBytes = 2048;
+/// Approximate CPU seconds of one run, the basis of the time estimate when a
+/// sweep has too many points (before its base scenario is read): 13 ms, the
+/// runs of the 5 x 5 Sec. VI-B sweep (sweep_sec6b_j1 in bench/baseline.json,
+/// 12.8 ms of CPU per run); longer or larger scenarios take more.
+constexpr double kApproxRunCpuSeconds = 0.013;
+/// Approximate CPU seconds per agent-step of a small scenario, the basis of
+/// the time estimate when a sweep has too many runs (its base scenario read):
+/// 4.1 us, the Sec. VI-B simulation (sim_sec6b in bench/baseline.json).
+constexpr double kApproxSmallAgentStepCpuSeconds = 4.1e-6;
 
 class SweepReader {
  public:
@@ -170,6 +179,19 @@ std::string Megabytes(double runs) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.0f MB", runs * kRecordBytes / 1e6);
   return buf;
+}
+
+// ", and about T" for `runs` runs of the base scenario at
+// kApproxSmallAgentStepCpuSeconds per agent-step ("" without a valid duration).
+std::string RunsTime(const Scenario& base, long runs) {
+  const double steps = std::round(base.simulation.duration / base.simulation.dt_control);
+  if (!std::isfinite(steps) || !(steps > 0.0)) return "";
+  const double agent_steps = steps * static_cast<double>(base.agents.size());
+  return ", and " +
+         ApproxCpuTime(static_cast<double>(runs) * agent_steps * kApproxSmallAgentStepCpuSeconds) +
+         " for " + ProblemNumber(agent_steps) +
+         " agent-steps per run of the base at 4.1 us each, the Sec. VI-B rate in "
+         "bench/baseline.json";
 }
 
 }  // namespace
@@ -366,7 +388,10 @@ SweepLoadResult LoadSweepFile(const std::string& path, const std::vector<std::st
                                                          : std::to_string(points)) +
              " points (" + sizes + "), more than the limit of " + std::to_string(kMaxSweepPoints) +
              " (its records alone would need about " + Megabytes(static_cast<double>(points)) +
-             " of memory and journal per filter); split it into several sweeps",
+             " of memory and journal per filter, and " +
+             ApproxCpuTime(static_cast<double>(points) * kApproxRunCpuSeconds) +
+             " per filter at 13 ms per run, the Sec. VI-B sweep's rate in "
+             "bench/baseline.json); split it into several sweeps",
          false});
     return out;
   }
@@ -400,14 +425,14 @@ SweepLoadResult LoadSweepFile(const std::string& path, const std::vector<std::st
   const long filters =
       static_cast<long>(spec.filters.empty() ? base.scenario.filters.size() : spec.filters.size());
   if (out.ok() && points * filters > kMaxSweepRuns) {
-    out.errors.push_back({path, 0, 0, "filters",
-                          "the sweep has " + std::to_string(points) + " points x " +
-                              std::to_string(filters) +
-                              " filters = " + std::to_string(points * filters) +
-                              " runs, more than the limit of " + std::to_string(kMaxSweepRuns) +
-                              " (about " + Megabytes(static_cast<double>(points * filters)) +
-                              " of records); split it into several sweeps",
-                          false});
+    out.errors.push_back(
+        {path, 0, 0, "filters",
+         "the sweep has " + std::to_string(points) + " points x " + std::to_string(filters) +
+             " filters = " + std::to_string(points * filters) + " runs, more than the limit of " +
+             std::to_string(kMaxSweepRuns) + " (about " +
+             Megabytes(static_cast<double>(points * filters)) + " of records" +
+             RunsTime(base.scenario, points * filters) + "); split it into several sweeps",
+         false});
   }
   if (out.ok()) {
     for (const std::string& f : spec.filters) {
