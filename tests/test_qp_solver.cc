@@ -965,13 +965,16 @@ TEST_CASE("ToString names every QpStatus", "[qp]") {
 namespace {
 
 // One instance of tests/fixtures/qp/*.txt: lines "n N", "G ...", "h ...",
-// "q ...", optional "expect optimal|infeasible|invalid_input" and "x ..." (the known
-// optimum); '#' starts a comment.
+// "q ...", optional "expect optimal|infeasible|invalid_input", "x ..." (the known
+// optimum) and "xtol T" (|x - x_ref| <= T max(1, |q|, |x_ref|), default 1e-12;
+// larger only where the file derives it from core/qp_solver.h's accuracy
+// statement); '#' starts a comment.
 struct QpFixture {
   std::string path;
   Instance in;
   std::string expect;
   std::vector<double> x;
+  double xtol = 1e-12;
 };
 
 QpFixture ReadQpFixture(const std::string& path) {
@@ -993,6 +996,8 @@ QpFixture ReadQpFixture(const std::string& path) {
       ls >> f.in.n;
     } else if (key == "expect") {
       ls >> f.expect;
+    } else if (key == "xtol") {
+      ls >> f.xtol;
     } else if (dst != nullptr) {
       std::string tok;
       while (ls >> tok) dst->push_back(std::strtod(tok.c_str(), nullptr));
@@ -1045,7 +1050,7 @@ TEST_CASE("SolveQp keeps its promises on every instance of tests/fixtures/qp", "
         REQUIRE(r.status == QpStatus::kOptimal);
         if (!f.x.empty()) {
           REQUIRE(static_cast<int>(f.x.size()) == in.n);
-          CHECK(SameX(in, "known optimum", r.x.data(), f.x.data(), 1e-12) == "");
+          CHECK(SameX(in, "known optimum", r.x.data(), f.x.data(), f.xtol) == "");
         }
       }
     }

@@ -52,6 +52,16 @@
 // After each added row x is recomputed as the projection of q onto the
 // active rows' intersection, so rounding errors do not accumulate over steps.
 //
+// Accuracy: the active rows fix x only to about eps xs / s, s the smallest
+// singular value of the optimum's active rows, each normalised (1 for
+// orthogonal rows, about the angle between two nearly parallel ones; rows
+// closer than kDependenceTol count as parallel), and rounding at that level
+// also decides which rows stay active. A returned optimum is within about
+// eps xs / s of the minimiser of the rows as they hold within the
+// tolerances above (1e-16 xs for well-separated rows; on the nearly parallel
+// rows of tests/fixtures/qp/fuzz_row7_dependent_rounding.txt, s = 2.3e-11,
+// it is 2.6e-7 off, within the 4.4e-5 this allows).
+//
 // Scale: every test above is invariant under scaling a row and its h_k by
 // c > 0. Rows whose largest entry is outside [2^-100, 2^101) are scaled by a
 // power of two into [1, 2) where they are used (entry by entry with
