@@ -50,7 +50,10 @@ std::vector<std::pair<std::size_t, std::size_t>> CandidatePairs(
     Cell c = {0, 0, 0};
     for (int a = 0; a < dim; ++a) {
       const double q = std::floor((*p[i])[a] / side);
-      if (!(std::fabs(q) <= 0x1p50)) huge = true;
+      if (!(std::fabs(q) <= 0x1p50)) {
+        huge = true;  // Not converted: beyond the int64 range the cast is undefined.
+        break;
+      }
       c[a] = static_cast<std::int64_t>(q);
     }
     cells[i] = {c, i};
@@ -115,7 +118,17 @@ Problems Scenario::Validate() const {
     os << "has " << agents.size() << " agents, more than the limit of " << kMaxAgents
        << " (each control update would solve " << agents.size() << " QPs over up to " << n * (n - 1)
        << " neighbour rows, about " << n * (n - 1) * 8 * dimension / 1e9
-       << " GB of positions per step)";
+       << " GB of positions per step";
+    // Control updates as the simulator counts steps (SimulationConfig::Steps).
+    const double steps = std::round(simulation.duration / simulation.dt_control);
+    if (std::isfinite(steps) && steps > 0.0) {
+      // Time at the rate measured near the limit (kApproxAgentStepCpuSeconds).
+      os << "; " << ApproxCpuTime(n * steps * kApproxAgentStepCpuSeconds) << " per filter for its "
+         << ProblemNumber(steps)
+         << " control updates at about 5e4 agent-steps per CPU-second, the rate measured at "
+            "8192 agents in bench/README.md";
+    }
+    os << ")";
     out.push_back({"agents", os.str()});
     return out;
   }
