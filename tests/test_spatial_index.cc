@@ -552,7 +552,11 @@ TEST_CASE("KdTree built with a thread pool is the serial tree node for node", "[
           safeqp::ThreadPool pool(threads);
           KdTree par;
           par.Build(pts.data(), num, dim, &pool);
-          par.Build(pts.data(), num, dim, &pool);  // again: reused storage
+          {
+            safeqp_test::ScopedAllocationCount counter;
+            par.Build(pts.data(), num, dim, &pool);  // again: reused storage
+            CHECK(counter.count() == 0);
+          }
           REQUIRE(par.height() == serial.height());
           for (int s = 0; s < num; ++s) REQUIRE(par.Id(s) == serial.Id(s));
           // Depth-first from the root: the same nodes at the same indices.

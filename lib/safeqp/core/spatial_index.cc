@@ -27,20 +27,24 @@ void KdTree::Build(const double* points, int num, int dim, ThreadPool* pool) {
       // BuildNode numbers the nodes the same way (root, left subtree, right
       // subtree, each depth-first), so the tree is the same.
       Node root = MakeNode(0, num);
-      const int mid = Split(root, 0, num);
+      struct Halves {
+        int mid, num;
+        int heights[2];
+      } job{Split(root, 0, num), num, {1, 1}};
       nodes_.push_back(root);
       right_.clear();
       right_.reserve(capacity);
-      int heights[2] = {1, 1};
-      pool->ParallelFor(2, [&](int begin, int end, int) {
+      // Two pointers captured: std::function keeps them without allocating.
+      pool->ParallelFor(2, [this, &job](int begin, int end, int) {
         for (int side = begin; side < end; ++side) {
           if (side == 0) {
-            BuildNode(0, mid, 2, &nodes_, &heights[0]);
+            BuildNode(0, job.mid, 2, &nodes_, &job.heights[0]);
           } else {
-            BuildNode(mid, num, 2, &right_, &heights[1]);
+            BuildNode(job.mid, job.num, 2, &right_, &job.heights[1]);
           }
         }
       });
+      const int* heights = job.heights;
       const int offset = static_cast<int>(nodes_.size());
       for (Node nd : right_) {
         if (nd.left >= 0) {
