@@ -460,7 +460,6 @@ class RprfFilter final : public SafetyFilter {
   void Evaluate(const double* p_i, const double* neighbors, int m, const double* v_c,
                 FilterState* state, FilterWorkspace* ws, FilterResult* out) const override {
     const int n = dim_;
-    const int nv = n + 1;
     const double delta = params_.delta;
     SetZero(n, out);
     if (state->braked) {
