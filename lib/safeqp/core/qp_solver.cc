@@ -531,6 +531,22 @@ void SolveImpl(int m, const double* G, const double* h, const double* q_in, cons
           shift = std::min(std::max(shift, -1022 - emin), 1023 - emax);
           for (int k = 0; k < cs.size; ++k) cs.weight[k] = std::ldexp(cs.weight[k], e[k] + shift);
         }
+        // The certificate as the caller reads it, on the rows as given, in
+        // long double: sum_k w_k h_k below 1e-12 sum_k w_k |h_k| (ConflictSet).
+        // With entries across the double range the scaled test above can
+        // leave that sign to rounding (tests/fixtures/qp/fuzz_certificate_
+        // tiny_h*): infeasibility is then not proven, and no optimum was found.
+        long double sum_wh = 0.0L, sum_wabs = 0.0L;
+        for (int k = 0; k < cs.size; ++k) {
+          const long double w = cs.weight[k], hk = h[cs.index[k]];
+          sum_wh += w * hk;
+          sum_wabs += w * std::fabs(hk);
+        }
+        if (!(sum_wh < 1e-12L * sum_wabs)) {
+          cs.size = 0;
+          finish(QpStatus::kMaxIterations);
+          return;
+        }
         finish(QpStatus::kInfeasible);
         return;
       }

@@ -127,6 +127,8 @@ struct ConflictSet {
   std::array<int, kMaxQpVars + 1> index{};
   /// Non-negative weights w with sum_k w_k g_k = 0 and sum_k w_k h_k < 0 (up to
   /// one power-of-two factor for rows of very different sizes, so they stay finite).
+  /// Checked on the rows as given before kInfeasible is returned: sum_k w_k h_k
+  /// below 1e-12 sum_k w_k |h_k| in long double, else the answer is kMaxIterations.
   std::array<double, kMaxQpVars + 1> weight{};
 };
 
