@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # The fast suite under AddressSanitizer and UndefinedBehaviorSanitizer
-# (-fsanitize=address,undefined -fno-sanitize-recover=all; any report fails
+# (-fsanitize=address,undefined plus float-cast-overflow, which GCC's
+# 'undefined' leaves out: a double too large for the integer it is cast to;
+# -fno-sanitize-recover=all; any report fails
 # the test that triggers it), built in its own directory (build-asan/,
 # benchmarks and the Python module off: an ASan module cannot load into an
 # uninstrumented interpreter), then one short sweep interrupted part-way
@@ -19,7 +21,7 @@ cd "$(dirname "$0")/.."
 build="${SAFEQP_ASAN_BUILD_DIR:-build-asan}"
 jobs="$(nproc)"
 exclude="${SAFEQP_SANITIZE_EXCLUDE:-^figures$|reproduce|1e5 random|1e6 random|15 to 24 rows|real log: the identified model beats|irregularly sampled positions|noiseless synthetic velocities}"
-flags="-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer"
+flags="-fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=all -fno-omit-frame-pointer"
 start=$(date +%s)
 # -O1: the sanitizers' checks need no more, and it compiles in about half the
 # time of -O3; only the targets the fast suite runs (the executable, the
@@ -27,7 +29,7 @@ start=$(date +%s)
 cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DSAFEQP_BUILD_BENCH=OFF -DSAFEQP_BUILD_PYTHON=OFF \
   -DCMAKE_CXX_FLAGS_RELEASE="-O1 -DNDEBUG" -DCMAKE_C_FLAGS_RELEASE="-O1 -DNDEBUG" \
   -DCMAKE_CXX_FLAGS="$flags" -DCMAKE_C_FLAGS="$flags" \
-  -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" >/dev/null
+  -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined,float-cast-overflow" >/dev/null
 targets=(safeqp safeqp_tests)
 command -v help2man >/dev/null && targets+=(safeqp_man)
 cmake --build "$build" -j "$jobs" --target "${targets[@]}"
