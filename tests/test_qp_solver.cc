@@ -22,6 +22,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <initializer_list>
 #include <limits>
 #include <random>
 #include <sstream>
@@ -902,6 +903,42 @@ TEST_CASE("SolveQp ignores warm-start indices outside 0 .. m-1", "[qp]") {
     SolveQp(2, 2, G, h, q, &warm, &r);
     REQUIRE(r.status == QpStatus::kOptimal);
     CHECK(r.x[0] == Approx(1.0));
+  }
+}
+
+TEST_CASE("SolveQp reaches the optimum from any warm set: adopted, continued, or refused", "[qp]") {
+  // x <= 1, y <= 1, x + y <= 1.5; q = (2, 2): the projection is (0.75, 0.75)
+  // with row 2 alone active (closed form: q - (q.g - 1.5) g / |g|^2, g = (1, 1)).
+  const double G[6] = {1.0, 0.0, 0.0, 1.0, 1.0, 1.0};
+  const double h[3] = {1.0, 1.0, 1.5};
+  const double q[2] = {2.0, 2.0};
+  struct Case {
+    const char* what;
+    ActiveSet warm;
+  };
+  auto set = [](std::initializer_list<int> rows) {
+    ActiveSet a;
+    for (int k : rows) a.index[a.size++] = k;
+    return a;
+  };
+  const Case cases[] = {
+      {"the optimal set (taken, nothing left to do)", set({2})},
+      {"rows 0 and 1: multipliers >= 0, row 2 then violated (continued, a row dropped)",
+       set({0, 1})},
+      {"rows 2 and 0: row 0's multiplier is negative (refused)", set({2, 0})},
+      {"a repeated row (refused)", set({0, 0})},
+      {"three rows in the plane: dependent (refused)", set({0, 1, 2})},
+  };
+  for (const Case& c : cases) {
+    INFO(c.what);
+    QpResult r;
+    SolveQp(2, 3, G, h, q, &c.warm, &r);
+    REQUIRE(r.status == QpStatus::kOptimal);
+    CHECK(r.x[0] == Approx(0.75).margin(1e-15));
+    CHECK(r.x[1] == Approx(0.75).margin(1e-15));
+    REQUIRE(r.active.size == 1);
+    CHECK(r.active.index[0] == 2);
+    CHECK(r.multiplier[0] == Approx(1.25).margin(1e-15));  // q - x = lambda (1, 1)
   }
 }
 

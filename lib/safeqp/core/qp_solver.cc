@@ -138,10 +138,31 @@ struct ActiveFactor {
     }
   }
 
+  // Multipliers lam of the active rows at that projection: x = q - N lam with
+  // N^T N lam = N^T q - h_A, i.e. R lam = Q^T q - R^{-T} h_A. False when one
+  // is negative or not finite.
+  bool Multipliers(int na, const double* ha, const double* q, double* lam) const {
+    if (na > N) return false;
+    double e[N];
+    for (int c = 0; c < na; ++c) {
+      double s = ha[c];
+      for (int j = 0; j < c; ++j) s -= R[j][c] * e[j];
+      e[c] = s / R[c][c];
+    }
+    for (int c = 0; c < na; ++c) e[c] = Dot<N>(Q[c], q) - e[c];
+    for (int c = na - 1; c >= 0; --c) {
+      double s = e[c];
+      for (int j = c + 1; j < na; ++j) s -= R[c][j] * lam[j];
+      lam[c] = s / R[c][c];
+      if (!(lam[c] >= 0.0 && lam[c] < std::numeric_limits<double>::infinity())) return false;
+    }
+    return true;
+  }
+
   // Rebuilds the factor of the rows ga[0..na) by modified Gram-Schmidt with
   // one re-orthogonalisation pass.
   void Rebuild(int na, const double (*ga)[N]) {
-    for (int c = 0; c < na; ++c) {
+    for (int c = 0; c < na && c < N; ++c) {
       double v[N];
       const double* g = ga[c];
       for (int i = 0; i < N; ++i) v[i] = g[i];
@@ -165,7 +186,7 @@ struct ActiveFactor {
 
 template <int N>
 void SolveImpl(int m, const double* G, const double* h, const double* q_in, const ActiveSet* warm,
-               QpResult* res, int max_iterations) {
+               QpResult* res, int max_iterations, bool adopt) {
   constexpr double kInf = std::numeric_limits<double>::infinity();
   res->iterations = 0;
   res->active.size = 0;
@@ -234,6 +255,7 @@ void SolveImpl(int m, const double* G, const double* h, const double* q_in, cons
   // The same for row k of G: v = g^T x - rhs(k) as computed, recomputed from
   // the scaled row when the row is out of range (v may then be inf or NaN).
   auto violated = [&](const double* g, double v, int k) {
+    if (!careful) return violated_scaled(g, v, rhs(k));  // every row in range: RowExp is 0
     const int ec = RowExp<N>(g);
     if (ec == 0) return violated_scaled(g, v, rhs(k));
     double gs[N];
@@ -290,6 +312,69 @@ void SolveImpl(int m, const double* G, const double* h, const double* q_in, cons
     }
     res->iterations = it;
   };
+
+  // Warm start by adoption: the previous active rows, when independent and
+  // with non-negative multipliers at the projection of q onto their
+  // intersection, are taken active at once. That point and those multipliers
+  // are a state of the method as it would be after adding the rows one by one
+  // (x the minimiser on the active rows' intersection, every multiplier >= 0),
+  // so the iteration continues from it to the same optimum; on a sequence of
+  // nearby problems it usually is the optimum, one scan of the rows away.
+  // Rows added one by one in the same order give the same factor and the same
+  // x bit for bit. Otherwise (a dependent or repeated row, a negative
+  // multiplier, rows or objective out of the unscaled range) the solve starts
+  // from q offering the warm rows first, as below. The adopted rows may fix x
+  // less accurately than rows added one by one only when they are violated
+  // (nearly antiparallel rows, which that order would not have taken): only
+  // an optimum reached from an adopted set is returned; any other outcome is
+  // decided again without adoption (SolveQp), so infeasibility certificates
+  // and failures are those of the method as it was.
+  if (adopt && warm != nullptr && warm->size > 0 && !careful && eo == 0) {
+    const int warm_size = warm->size;
+    bool adopted = warm_size <= N;
+    for (int c = 0; c < warm_size && adopted; ++c) {
+      const int k = warm->index[c];
+      if (k < 0 || k >= m || is_active(k)) {
+        adopted = false;
+        break;
+      }
+      const double* gk = G + static_cast<long>(k) * N;
+      double w[N];
+      double z[N];
+      for (int i = 0; i < N; ++i) z[i] = gk[i];
+      for (int j = 0; j < na; ++j) w[j] = 0.0;
+      for (int pass = 0; pass < 2; ++pass) {
+        for (int j = 0; j < na; ++j) {
+          const double s = Dot<N>(f.Q[j], z);
+          w[j] += s;
+          for (int i = 0; i < N; ++i) z[i] -= s * f.Q[j][i];
+        }
+      }
+      const double zz = Dot<N>(z, z);
+      if (!(zz > kDep2 * Dot<N>(gk, gk))) {
+        adopted = false;
+        break;
+      }
+      f.Append(na, w, z, std::sqrt(zz));
+      act[na] = k;
+      ea[na] = 0;
+      for (int i = 0; i < N; ++i) ga[na][i] = gk[i];
+      ha[na] = rhs(k);
+      ++na;
+    }
+    if (adopted) adopted = f.Multipliers(na, ha, q, lam);
+    if (adopted) {
+      f.Project(na, ha, q, x);
+      adopted = AllFinite(x, N);
+    }
+    if (adopted) {
+      warm_pos = warm->size;
+      it = na;  // one iteration per row taken, as when they are added one by one
+    } else {
+      na = 0;
+      for (int i = 0; i < N; ++i) x[i] = q[i];
+    }
+  }
 
   for (;;) {
     // Pick a violated row: previous active rows first, else the most violated.
@@ -619,23 +704,28 @@ void SolveQp(int n, int m, const double* G, const double* h, const double* q, co
     result->status = QpStatus::kInvalidInput;
     return;
   }
-  switch (n) {
-    case 1:
-      SolveImpl<1>(m, G, h, q, warm, result, max_iterations);
-      return;
-    case 2:
-      SolveImpl<2>(m, G, h, q, warm, result, max_iterations);
-      return;
-    case 3:
-      SolveImpl<3>(m, G, h, q, warm, result, max_iterations);
-      return;
-    case 4:
-      SolveImpl<4>(m, G, h, q, warm, result, max_iterations);
-      return;
-    default:
-      result->status = QpStatus::kInvalidInput;
-      return;
-  }
+  auto solve = [&](bool adopt) {
+    switch (n) {
+      case 1:
+        SolveImpl<1>(m, G, h, q, warm, result, max_iterations, adopt);
+        return;
+      case 2:
+        SolveImpl<2>(m, G, h, q, warm, result, max_iterations, adopt);
+        return;
+      case 3:
+        SolveImpl<3>(m, G, h, q, warm, result, max_iterations, adopt);
+        return;
+      case 4:
+        SolveImpl<4>(m, G, h, q, warm, result, max_iterations, adopt);
+        return;
+      default:
+        result->status = QpStatus::kInvalidInput;
+        return;
+    }
+  };
+  solve(warm != nullptr);
+  // Only an optimum is taken from an adopted warm set (see SolveImpl).
+  if (warm != nullptr && result->status != QpStatus::kOptimal) solve(false);
 }
 
 }  // namespace safeqp

@@ -19,10 +19,15 @@
 // certificate: a non-negative combination of their rows that is zero while the
 // same combination of right-hand sides is negative) are returned.
 //
-// Warm start: the constraints of a previous active set are offered first when
-// they are violated. This only reorders the choice of violated constraint, which
-// Goldfarb-Idnani leaves free, so the result is the same exact optimum; on a
-// sequence of nearby problems it skips the search for the active set.
+// Warm start: when the rows of a previous active set are independent and their
+// equality-constrained minimiser (the projection of q onto their intersection)
+// has multipliers >= 0, they are taken active at once: a state the method
+// reaches by adding rows, from which it goes on to the same optimum; on a
+// sequence of nearby problems it is usually the optimum, one scan of the rows
+// away. Only an optimum is returned from such a start; otherwise, and when the
+// set is not taken, the solve starts from q with the warm rows offered first
+// when they are violated. Either way only the path changes, which
+// Goldfarb-Idnani leaves free, never the optimum (up to the accuracy below).
 //
 // Tolerances (xs = max(1, |q|_inf, |x|_inf) at the current iterate x):
 //   a row is violated when
