@@ -593,3 +593,117 @@ TEST_CASE("KdTree built with a thread pool is the serial tree node for node", "[
     }
   }
 }
+
+namespace {
+
+// Node-for-node equality of two trees over the same slots.
+void RequireSameNodes(const KdTree& a, const KdTree& b) {
+  REQUIRE(a.size() == b.size());
+  REQUIRE(a.height() == b.height());
+  for (int s = 0; s < a.size(); ++s) REQUIRE(a.Id(s) == b.Id(s));
+  if (a.empty()) return;
+  std::vector<int> stack = {0};
+  while (!stack.empty()) {
+    const int k = stack.back();
+    stack.pop_back();
+    const KdTree::Node &x = a.node(k), &y = b.node(k);
+    REQUIRE(x.begin == y.begin);
+    REQUIRE(x.end == y.end);
+    REQUIRE(x.left == y.left);
+    REQUIRE(x.right == y.right);
+    REQUIRE(x.rad == y.rad);
+    for (int q = 0; q < 3; ++q) {
+      REQUIRE(x.lo[q] == y.lo[q]);
+      REQUIRE(x.hi[q] == y.hi[q]);
+      REQUIRE(x.c[q] == y.c[q]);
+    }
+    for (int q = 0; q < 2; ++q) {
+      REQUIRE(x.e[q] == y.e[q]);
+      REQUIRE(x.olo[q] == y.olo[q]);
+      REQUIRE(x.ohi[q] == y.ohi[q]);
+    }
+    if (x.left >= 0) {
+      stack.push_back(x.right);
+      stack.push_back(x.left);
+    }
+  }
+}
+
+}  // namespace
+
+TEST_CASE("KdTree refitted to the same points is its Build node for node", "[culling][kdtree]") {
+  std::mt19937_64 rng(29);
+  for (const int dim : {2, 3}) {
+    for (const Layout layout : {Layout::kUniform, Layout::kLattice, Layout::kClustered}) {
+      for (const int num : {1, 9, 1000}) {
+        INFO("dim " << dim << ", " << Name(layout) << ", " << num << " points");
+        const std::vector<double> pts = MakePoints(rng, num, dim, layout);
+        KdTree built, refitted;
+        built.Build(pts.data(), num, dim);
+        refitted.Build(pts.data(), num, dim);
+        refitted.Refit(pts.data());
+        RequireSameNodes(built, refitted);
+      }
+    }
+  }
+}
+
+TEST_CASE("KdTree refitted to moved points answers every query as brute force does",
+          "[culling][kdtree]") {
+  // The points move by small steps (the engine's case), by jumps to other
+  // layouts (the partition no longer matches: only pruning suffers) and onto
+  // one point; after each Refit the boxes are tight, the balls and oriented
+  // boxes hold every point, and radius and nearest queries equal brute force.
+  std::mt19937_64 rng(31);
+  std::normal_distribution<double> step(0.0, 0.05);
+  for (const int dim : {2, 3}) {
+    for (const int num : {1, 8, 9, 17, 600}) {
+      std::vector<double> pts = MakePoints(rng, num, dim, Layout::kUniform);
+      KdTree tree;
+      tree.Build(pts.data(), num, dim);
+      for (int round = 0; round < 6; ++round) {
+        INFO("dim " << dim << ", " << num << " points, round " << round);
+        if (round < 3) {
+          for (double& x : pts) x += step(rng);
+        } else if (round == 3) {
+          pts = MakePoints(rng, num, dim, Layout::kCollinear);
+        } else if (round == 4) {
+          pts = MakePoints(rng, num, dim, Layout::kClustered);
+        } else {
+          std::fill(pts.begin(), pts.end(), 1.25);
+        }
+        tree.Refit(pts.data());
+        CheckStructure(tree, pts, dim);
+        CheckQueries(tree, pts, dim, rng);
+      }
+    }
+  }
+}
+
+TEST_CASE("KdTree Refit on a thread pool is the serial refit node for node, and allocates nothing",
+          "[culling][kdtree]") {
+  std::mt19937_64 rng(37);
+  std::normal_distribution<double> step(0.0, 0.3);
+  for (const int dim : {2, 3}) {
+    for (const int num : {KdTree::kParallelBuild - 1, KdTree::kParallelBuild, 4099}) {
+      const std::vector<double> before = MakePoints(rng, num, dim, Layout::kUniform);
+      std::vector<double> after = before;
+      for (double& x : after) x += step(rng);
+      KdTree serial;
+      serial.Build(before.data(), num, dim);
+      serial.Refit(after.data());
+      for (const int threads : {2, 3}) {
+        INFO("dim " << dim << ", " << num << " points, " << threads << " threads");
+        safeqp::ThreadPool pool(threads);
+        KdTree par;
+        par.Build(before.data(), num, dim, &pool);
+        {
+          safeqp_test::ScopedAllocationCount counter;
+          par.Refit(after.data(), &pool);
+          CHECK(counter.count() == 0);
+        }
+        RequireSameNodes(serial, par);
+      }
+    }
+  }
+}

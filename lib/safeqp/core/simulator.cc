@@ -157,6 +157,9 @@ class Engine {
   std::vector<NearCache> near_cache_;      // per agent
   std::vector<double> disp2_;              // per agent: squared displacement of the last step
   double clock_ = 0.0;                     // sum over steps of the largest displacement, m
+  bool built_ = false;                     // tree_ holds a Build of this world
+  double build_clock_ = 0.0;               // clock_ at that Build
+  double refit_span_ = 0.0;                // clock advance over which tree_ is refitted
   std::vector<double> nearest_d2_;
   // Per agent, from its last filter evaluation (CullingScratch::near_nearest).
   std::vector<char> near_known_;
@@ -223,6 +226,11 @@ Engine::Engine(const SimWorld& world, const SafetyFilter& filter, const Simulati
     steppers_[i] = st;
   }
   std::copy(world.obstacles.begin(), world.obstacles.end(), pts_.begin() + na_ * n);
+  // A quarter of the near radius, the near caches' skin: on the 1000-agent
+  // random crossing (scenarios/more/crossing10000.yaml's generator at N = 1000)
+  // 7 % less CPU than a Build every step over 3 s of flight; a span of 2 R
+  // loses half of that to looser boxes.
+  refit_span_ = 0.25 * culler_.near_radius();
   const int T = pool_.threads();
   keep_right_ = config.deadlock_breaking.rule == DeadlockBreaking::Rule::kKeepRight;
   threads_.reserve(T);
@@ -251,7 +259,19 @@ TraceInfo Engine::Info() const {
 }
 
 // (a) Sense: the k-d tree over the snapshot (agents and obstacles).
-void Engine::Sense() { tree_.Build(pts_.data(), na_ + no_, n_, &pool_); }
+// Between Builds the tree is refitted to the moved points (same partition,
+// tight boxes: exact, cheaper) until the displacement clock has advanced by
+// refit_span_ since the Build; the schedule depends on the clock alone, so it
+// is the same for every thread count.
+void Engine::Sense() {
+  if (built_ && clock_ - build_clock_ <= refit_span_) {
+    tree_.Refit(pts_.data(), &pool_);
+    return;
+  }
+  tree_.Build(pts_.data(), na_ + no_, n_, &pool_);
+  built_ = true;
+  build_clock_ = clock_;
+}
 
 // (b) Filter: every agent's command and v* from the same snapshot.
 void Engine::Filter(double t) {

@@ -193,6 +193,106 @@ void KdTree::OrientBox(int begin, int end, Node* nd) const {
   nd->ohi[1] = hi1;
 }
 
+void KdTree::Refit(const double* points, ThreadPool* pool) {
+  const int n = dim_;
+  for (int s = 0; s < num_; ++s) {
+    for (int a = 0; a < n; ++a) pts_[static_cast<size_t>(s) * n + a] = points[ids_[s] * n + a];
+  }
+  const int count = static_cast<int>(nodes_.size());
+  if (count == 0) return;
+  const Node& root = nodes_[0];
+  if (pool != nullptr && pool->threads() >= 2 && num_ >= kParallelBuild && root.left >= 0) {
+    // The root's subtrees are the node ranges [1, right) and [right, count).
+    const int split = root.right;
+    pool->ParallelFor(2, [this, split, count](int begin, int end, int) {
+      for (int side = begin; side < end; ++side) {
+        if (side == 0) {
+          RefitNodes(1, split);
+        } else {
+          RefitNodes(split, count);
+        }
+      }
+    });
+    RefitNodes(0, 1);
+  } else {
+    RefitNodes(0, count);
+  }
+}
+
+void KdTree::RefitNodes(int first, int last) {
+  const int n = dim_;
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  for (int k = last - 1; k >= first; --k) {  // children are numbered after their parent
+    Node& nd = nodes_[k];
+    const double* x0 = pts_.data() + static_cast<size_t>(nd.begin) * n;
+    const double* x1 = pts_.data() + static_cast<size_t>(nd.end) * n;
+    if (nd.left < 0) {
+      for (int a = 0; a < n; ++a) {
+        nd.lo[a] = kInf;
+        nd.hi[a] = -kInf;
+      }
+      for (const double* x = x0; x < x1; x += n) {
+        for (int a = 0; a < n; ++a) {
+          nd.lo[a] = std::min(nd.lo[a], x[a]);
+          nd.hi[a] = std::max(nd.hi[a], x[a]);
+        }
+      }
+    } else {  // the union of the children's tight boxes is the tight box
+      const Node& l = nodes_[nd.left];
+      const Node& r = nodes_[nd.right];
+      for (int a = 0; a < n; ++a) {
+        nd.lo[a] = std::min(l.lo[a], r.lo[a]);
+        nd.hi[a] = std::max(l.hi[a], r.hi[a]);
+      }
+    }
+    for (int a = 0; a < n; ++a) nd.c[a] = 0.5 * (nd.lo[a] + nd.hi[a]);
+    // Ball and oriented box from the points, as MakeNode and OrientBox make them.
+    const bool oriented = n == 2 && !(nd.e[0] == 1.0 && nd.e[1] == 0.0);
+    const double e0 = nd.e[0], e1 = nd.e[1];
+    double r2 = 0.0;
+    double lo0 = kInf, hi0 = -kInf, lo1 = kInf, hi1 = -kInf;
+    for (const double* x = x0; x < x1; x += n) {
+      double d2 = 0.0;
+      for (int a = 0; a < n; ++a) d2 += (x[a] - nd.c[a]) * (x[a] - nd.c[a]);
+      r2 = std::max(r2, d2);
+      if (oriented) {
+        const double dx = x[0] - nd.c[0], dy = x[1] - nd.c[1];
+        const double u = dx * e0 + dy * e1, v = -dx * e1 + dy * e0;
+        lo0 = std::min(lo0, u);
+        hi0 = std::max(hi0, u);
+        lo1 = std::min(lo1, v);
+        hi1 = std::max(hi1, v);
+      }
+    }
+    nd.rad = std::sqrt(r2) * (1.0 + 1e-12) + 1e-300;
+    if (n != 2) continue;
+    const double ext_box = std::max(nd.hi[0] - nd.lo[0], nd.hi[1] - nd.lo[1]);
+    const double box = (nd.hi[0] - nd.lo[0]) * (nd.hi[1] - nd.lo[1]);
+    if (oriented) {
+      const double ext = std::max(std::max(hi0 - lo0, hi1 - lo1), 0.0);
+      const double pad = 1e-12 * ext + 1e-300;
+      lo0 -= pad;
+      lo1 -= pad;
+      hi0 += pad;
+      hi1 += pad;
+      if ((hi0 - lo0) * (hi1 - lo1) < box) {
+        nd.olo[0] = lo0;
+        nd.olo[1] = lo1;
+        nd.ohi[0] = hi0;
+        nd.ohi[1] = hi1;
+        continue;
+      }
+      nd.e[0] = 1.0;  // the box lo/hi is now the smaller
+      nd.e[1] = 0.0;
+    }
+    const double pad = 1e-12 * ext_box + 1e-300;
+    for (int a = 0; a < 2; ++a) {
+      nd.olo[a] = nd.lo[a] - nd.c[a] - pad;
+      nd.ohi[a] = nd.hi[a] - nd.c[a] + pad;
+    }
+  }
+}
+
 double KdTree::BoxFarDistance2(const Node& nd, const double* q) const {
   double d2 = 0.0;
   for (int a = 0; a < dim_; ++a) {

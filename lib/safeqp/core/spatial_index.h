@@ -18,7 +18,10 @@
 // along the points' principal axes. Splits are at the median of the widest
 // box side; leaves hold at most kLeafSize points.
 //
-// Thread safety: Build mutates; every query is const and may run from many
+// Between Builds the engine may Refit the tree to the points' new positions
+// (same partition, boxes recomputed): exact as ever, cheaper than a Build.
+//
+// Thread safety: Build and Refit mutate; every query is const and may run from many
 // threads at once.
 #ifndef SAFEQP_CORE_SPATIAL_INDEX_H_
 #define SAFEQP_CORE_SPATIAL_INDEX_H_
@@ -56,6 +59,17 @@ class KdTree {
   void Build(const double* points, int num, int dim, ThreadPool* pool = nullptr);
   /// Fewest points for which Build uses its pool.
   static constexpr int kParallelBuild = 512;
+
+  /// The tree of the last Build over the same points moved to `points` (same
+  /// num and dim): the same nodes, slots and splits, each node's boxes and
+  /// ball recomputed from its points (tight, as Build makes them), the
+  /// oriented box along its axes from the Build (or the box lo/hi, when that
+  /// is now the smaller). Every query answers as exactly as after a Build;
+  /// only pruning, and so the cost, degrades as the points move away from
+  /// the partition they were split by. O(num log num) without the sorting
+  /// and principal axes of a Build; allocates nothing. Requires a Build of
+  /// `num` points before.
+  void Refit(const double* points, ThreadPool* pool = nullptr);
 
   int dim() const { return dim_; }
   int size() const { return num_; }
@@ -159,6 +173,8 @@ class KdTree {
   // Orders ids_[begin, end) about its median along nd's widest side; returns the median slot.
   int Split(const Node& nd, int begin, int end);
   void OrientBox(int begin, int end, Node* nd) const;
+  // Refit of the nodes [first, last) (a subtree, numbered depth-first), last to first.
+  void RefitNodes(int first, int last);
 
   int dim_ = 2;
   int num_ = 0;
