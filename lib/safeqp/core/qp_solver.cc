@@ -41,18 +41,25 @@ inline bool AllFinite(const double* v, long n) {
 }
 
 // True when some non-zero |v[k]| lies outside [2^-100, 2^101): then a row
-// may be out of RowExp's range and the scan judges every row scaled.
-// Integer operations on the exponent bits, vectorised like AllFinite.
+// may be out of RowExp's range and the scan judges every row scaled. An inf
+// or NaN entry counts as outside (its exponent field is all ones), so false
+// also means every entry is finite. Integer adds, shifts and ORs on the
+// exponent bits e (biased, 0 .. 2047), which the compiler vectorises like
+// AllFinite (64-bit compares would need SSE4.2): e > 1123 carries e + 924
+// into bit 11, e < 923 wraps e - 923 into bit 63, and a != 0 (a = |v| as
+// bits, below 2^63) sets bit 63 of -a.
 inline bool AnyOutOfRange(const double* v, long n) {
   constexpr std::uint64_t kAbs = 0x7fffffffffffffffULL;
+  constexpr std::uint64_t kLo = 1023 - 100, kHi = 1023 + 100;
   std::uint64_t out = 0;
   for (long k = 0; k < n; ++k) {
     std::uint64_t b;
     std::memcpy(&b, v + k, sizeof b);
     const std::uint64_t a = b & kAbs;
     const std::uint64_t e = a >> 52;
-    out |= static_cast<std::uint64_t>(a != 0) &
-           static_cast<std::uint64_t>(e < 1023 - 100 || e > 1023 + 100);
+    const std::uint64_t nonzero = (std::uint64_t{0} - a) >> 63;
+    const std::uint64_t outside = ((e + (2047 - kHi)) >> 11) | ((e - kLo) >> 63);
+    out |= nonzero & outside;
   }
   return out != 0;
 }
@@ -192,7 +199,11 @@ void SolveImpl(int m, const double* G, const double* h, const double* q_in, cons
   res->active.size = 0;
   res->conflict.size = 0;
 
-  if (!AllFinite(q_in, N) || !AllFinite(h, m) || !AllFinite(G, static_cast<long>(m) * N)) {
+  // Rows with every non-zero entry in [2^-100, 2^101) (then all finite) are
+  // used as given; otherwise each row is judged scaled (see `careful` below).
+  const bool careful = AnyOutOfRange(G, static_cast<long>(m) * N);
+  if (!AllFinite(q_in, N) || !AllFinite(h, m) ||
+      (careful && !AllFinite(G, static_cast<long>(m) * N))) {
     res->status = QpStatus::kInvalidInput;
     return;
   }
@@ -212,8 +223,8 @@ void SolveImpl(int m, const double* G, const double* h, const double* q_in, cons
     if (e > kObjExp) eo = kObjExp - e;
     for (int i = 0; i < N; ++i) q[i] = ScaleExp(q_in[i], eo);
   }
-  // h_k of the scaled problem.
-  auto rhs = [&](int k) { return ScaledRhs(h[k], eo); };
+  // h_k of the scaled problem (h is finite: with eo = 0, h_k itself).
+  auto rhs = [&](int k) { return eo == 0 ? h[k] : ScaledRhs(h[k], eo); };
 
   double xscale = 1.0;
   for (int i = 0; i < N; ++i) {
@@ -225,8 +236,8 @@ void SolveImpl(int m, const double* G, const double* h, const double* q_in, cons
   // with |g_k|, |x| and |h_k|, and a test blind to them reads it as a
   // violation of rows through x (a feasible QP then looks infeasible, or a
   // duplicate of an active row is swapped in and out forever).
-  // Rows of any size are exact only when each is judged scaled (RowExp).
-  const bool careful = AnyOutOfRange(G, static_cast<long>(m) * N);
+  // Rows of any size are exact only when each is judged scaled (RowExp):
+  // `careful` above.
   double xs = xscale;
   double x[N];
   for (int i = 0; i < N; ++i) x[i] = q[i];

@@ -106,7 +106,12 @@ bool MemorySink::Record(const TraceFrame& f) {
 
 namespace {
 
-constexpr int kFilterChunk = 8;  // agents per chunk of the filter phase
+// Agents per chunk of the filter phase. Each agent but a chunk's first takes
+// its predecessor's maximisers as hints, so larger chunks leave fewer searches
+// without one: on the 1000-agent circle from rest, 32 costs 0.94x the
+// instructions of 8 (128: 0.93x); in flight, where memory serves, no change.
+// Two threads still share 1000 agents as 32 chunks.
+constexpr int kFilterChunk = 32;
 
 // One thread's state in the filter phase, on cache lines of its own: the
 // threads write theirs on every evaluation (counters, set sizes, results),
