@@ -88,6 +88,7 @@ Scenario Crowd(int dim, double D) {
   s.safety.D_s = 1.2 * D;
   safeqp::FilterParams f;
   f.type = safeqp::FilterType::kRp;
+  f.barrier = s.safety;
   s.filters.push_back(f);
   return s;
 }
@@ -244,4 +245,47 @@ TEST_CASE("More agents than the limit are refused with estimates of memory and t
   REQUIRE(q.size() == 1);
   CHECK(q[0].message.find("CPU-") == std::string::npos);
   CHECK(q[0].message.back() == ')');
+}
+
+TEST_CASE("Each filter's barrier is the scenario's safety; a copy that drifted is a problem",
+          "[scenario]") {
+  safeqp::LoadResult r =
+      safeqp::LoadScenarioFile(std::string(SAFEQP_SOURCE_DIR) + "/scenarios/paper/sec6b.yaml");
+  REQUIRE(r.ok());
+  Scenario s = r.scenario;
+  REQUIRE(s.filters.size() == 2);
+  auto errors = [](const Problems& all) {
+    Problems e;
+    for (const Problem& x : all) {
+      if (!x.warning) e.push_back(x);
+    }
+    return e;
+  };
+  CHECK(errors(s.Validate()).empty());
+  // Safety changed in code after loading, the filters' copies not.
+  s.safety.D_s += 0.01;
+  const Problems p = errors(s.Validate());
+  REQUIRE(p.size() == 2);
+  CHECK(p[0].path == "filters[0]");
+  CHECK(p[1].path == "filters[1]");
+  CHECK(p[0].message.find("its barrier differs from the scenario's safety") == 0);
+  for (safeqp::FilterParams& f : s.filters) f.barrier = s.safety;
+  CHECK(errors(s.Validate()).empty());
+  // SameAs compares every field; NaN equals NaN (a scenario without safety).
+  safeqp::BarrierParams a, b;
+  CHECK(a.SameAs(b));
+  b.alpha_c3 = 1e-9;
+  CHECK_FALSE(a.SameAs(b));
+  b = a;
+  b.mu = safeqp::MuFamily::kExponential;
+  CHECK_FALSE(a.SameAs(b));
+  b = a;
+  b.mu_k = 2.0;
+  CHECK_FALSE(a.SameAs(b));
+  b = a;
+  b.alpha = safeqp::AlphaFamily::kCubic;
+  CHECK_FALSE(a.SameAs(b));
+  a.D = b.D = std::nan("");
+  b.alpha = a.alpha;
+  CHECK(a.SameAs(b));
 }

@@ -25,6 +25,12 @@ namespace {
 bool Finite(double v) { return std::isfinite(v); }
 }  // namespace
 
+bool BarrierParams::SameAs(const BarrierParams& o) const {
+  auto same = [](double a, double b) { return a == b || (std::isnan(a) && std::isnan(b)); };
+  return same(D, o.D) && same(D_s, o.D_s) && mu == o.mu && same(mu_k, o.mu_k) && alpha == o.alpha &&
+         same(alpha_c, o.alpha_c) && same(alpha_c3, o.alpha_c3);
+}
+
 Problems BarrierParams::Validate() const {
   Problems out;
   if (!Finite(D) || D <= 0) {

@@ -46,6 +46,9 @@ struct BarrierParams {
   double Offset(double dist) const;
   /// Every problem with the parameters (paths: "D", "D_s", "mu.k", ...).
   Problems Validate() const;
+  /// Every field equal to `o`'s (NaN equal to NaN). A field added to this
+  /// struct must be added here.
+  bool SameAs(const BarrierParams& o) const;
 };
 
 /// Names of the families as scenario files spell them ("inverse", "linear", ...).

@@ -182,8 +182,14 @@ struct CheckedBasis {
 struct FilterParams {
   std::string name = "filter";  ///< Label in outputs.
   FilterType type = FilterType::kRprf;
-  /// In a scenario: a copy of its `safety` (the one owner, validated once by
-  /// Scenario::Validate), made by the loader.
+  /// In a scenario: a copy of its `safety`, the one owner, made by the
+  /// loader. A copy because FilterParams is complete on its own: filters are
+  /// built without a scenario (replay's onboard filter, bench, tests), and a
+  /// SafetyFilter keeps its parameters by value, outliving the scenario it was
+  /// made from (sweep runs, the Python module). Scenario::Validate checks the
+  /// barrier once, as `safety`, and that each filter's copy is the same
+  /// (ValidateOwn leaves it out); Create's Validate is the guard for parameters
+  /// that do not come from a validated scenario.
   BarrierParams barrier;
   double delta = 100.0;  ///< Upper bound of d_i (RP, RPRF); > 0.
   // RPRF only.

@@ -206,7 +206,13 @@ Problems Scenario::Validate() const {
   }
   if (filters.empty()) out.push_back({"filters", "needs at least one filter"});
   for (size_t i = 0; i < filters.size(); ++i) {
-    // The barrier is the scenario's safety, checked once above.
+    // The barrier is the scenario's safety, checked once above; the filter's
+    // copy must not have drifted from it (a scenario edited in code).
+    if (!filters[i].barrier.SameAs(safety)) {
+      out.push_back({"filters[" + std::to_string(i) + "]",
+                     "its barrier differs from the scenario's safety (a scenario's filters use "
+                     "safety's values: FilterParams::barrier = Scenario::safety)"});
+    }
     Problems own = filters[i].ValidateOwn(dimension);
     PrefixPaths("filters[" + std::to_string(i) + "]", &own);
     out.insert(out.end(), own.begin(), own.end());

@@ -91,7 +91,8 @@ struct Scenario {
   std::string source_path;  ///< File it was read from ("" for strings).
   std::string text;         ///< The scenario text as read.
   int dimension = 2;        ///< 2 or 3.
-  BarrierParams safety;     ///< The one owner; the loader copies it into each filter.
+  BarrierParams safety;     ///< The one owner; the loader copies it into each filter
+                            ///< (FilterParams::barrier says why), Validate checks the copies.
   std::vector<ObstacleSpec> obstacles;
   std::vector<AgentSpec> agents;
   std::vector<FilterParams> filters;
