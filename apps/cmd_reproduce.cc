@@ -9,12 +9,14 @@
 //                            Sec. VI-A (with the identification module): the actuation model
 //                            identified from the paper's flight log (coupled, per axis), its
 //                            reports, the validation fit beside the paper's model, and
-//                            *_sec6b_start.{sweep.yaml,h5}: the 25 Sec. VI-B start positions
-//                            flown with it
+//                            *_sec6b_start.{sweep.yaml,h5}: the Sec. VI-B start positions of
+//                            sweeps/sec6b_start_small.yaml flown with it
 //   *.png, *.gif             figures, drawn by tools/plot_map.py, plot_trace.py, plot_sweep.py;
 //                            sec6b.gif, sec6c.gif animations by tools/animate_trace.py;
 //                            *_figures.json: the numbers each figure draws (the tools' --json)
 //   summary.md               the table of numbers behind each claim, with a verdict
+//   claims.json              every claim: section, what, evidence, verdict, thresholds
+//                            (io/claims_json.h)
 // Exit code 0 when everything ran and every claim holds, 1 otherwise.
 #include <sys/stat.h>
 
@@ -33,12 +35,14 @@
 #include "common.h"
 #include "safeqp/core/paper_claims.h"
 #include "safeqp/core/version.h"
+#include "safeqp/io/claims_json.h"
 #include "safeqp/io/results_table.h"
 #include "safeqp/io/scenario_loader.h"
 #include "safeqp/io/sweep_engine.h"
 #include "safeqp/io/sweep_loader.h"
 #ifdef SAFEQP_WITH_IDENT
 #include "safeqp/ident/identify.h"
+#include "safeqp/ident/paper_claims.h"
 #include "safeqp/ident/replay.h"
 #endif
 
@@ -55,6 +59,18 @@ struct ReproduceOptions {
 };
 
 std::string Fmt(double v, int prec = 4) { return ClaimNumber(v, prec); }
+
+/// A count in words ("one".."ten", then digits).
+std::string CountWord(std::size_t n) {
+  const char* words[] = {"no",  "one",   "two",   "three", "four", "five",
+                         "six", "seven", "eight", "nine",  "ten"};
+  return n < sizeof words / sizeof words[0] ? words[n] : std::to_string(n);
+}
+
+/// "one quadrotor", "three quadrotors".
+std::string Count(std::size_t n, const std::string& noun) {
+  return CountWord(n) + " " + noun + (n == 1 ? "" : "s");
+}
 
 bool WriteFile(const std::string& path, const std::string& text) {
   std::ofstream f(path);
@@ -74,9 +90,11 @@ std::optional<RunSummary> RunOfType(const std::vector<const FilterParams*>& filt
 void PrintLine(const std::string& line) { std::cerr << line << "\n"; }
 
 /// Runs a sweep from scratch into `output` and counts collisions per filter
-/// from the engine's records (filter types from the sweep's base scenario).
+/// from the engine's records (filter types from the sweep's base scenario,
+/// whose safety parameters go to `safety`).
 bool RunCountingSweep(const std::string& sweep, const std::string& output,
-                      std::vector<SweepCount>* counts, SweepSpec* swept = nullptr) {
+                      std::vector<SweepCount>* counts, SweepSpec* swept = nullptr,
+                      BarrierParams* safety = nullptr) {
   const SweepLoadResult loaded = LoadSweepFile(sweep);
   for (const LoadMessage& e : loaded.errors) PrintLine(e.ToString());
   if (!loaded.ok()) return false;
@@ -91,6 +109,7 @@ bool RunCountingSweep(const std::string& sweep, const std::string& output,
   const SweepSpec& spec = loaded.spec;
   const LoadResult base =
       LoadScenarioText(spec.base_text, spec.base_path, spec.ScenarioOverrides(0));
+  if (safety != nullptr) *safety = base.scenario.safety;
   counts->assign(r.header.filters.size(), SweepCount{});
   for (std::size_t f = 0; f < r.header.filters.size(); ++f) {
     SweepCount& c = (*counts)[f];
@@ -168,282 +187,6 @@ bool SweepWithAxis(const std::string& sweep, const std::string& path, const std:
   return true;
 }
 
-#ifdef SAFEQP_WITH_IDENT
-std::string Fixed(double v, int decimals) {
-  if (!std::isfinite(v)) return "-";
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
-  return buf;
-}
-
-/// One identified model of Sec. VI-A and what was done with it.
-struct IdentifiedModel {
-  std::string label, stem, model_path;  ///< model_path: absolute.
-  ident::IdentifyReport report;
-  std::vector<SweepCount> sweep;
-};
-
-/// "x / y" of the step-mean velocity fit of a group.
-std::string FitXY(const ident::GroupFit& g) {
-  std::string s;
-  for (size_t c = 0; c < g.velocity.size(); ++c)
-    s += (c ? " / " : "") + Fixed(g.velocity[c].Fit(), 1);
-  return s;
-}
-
-/// The smallest (identified - compared) validation fit over records and axes;
-/// NaN when any of them is undefined.
-double SmallestMargin(const ident::Evaluation& a, const ident::Evaluation& b) {
-  double margin = INFINITY;
-  for (const auto& [record, fa] : a.record[1]) {
-    auto fb = b.record[1].find(record);
-    if (fb == b.record[1].end()) continue;
-    for (size_t c = 0; c < fa.velocity.size() && c < fb->second.velocity.size(); ++c) {
-      const double diff = fa.velocity[c].Fit() - fb->second.velocity[c].Fit();
-      if (!std::isfinite(diff)) return std::nan("");  // An undefined fit: no verdict.
-      margin = std::min(margin, diff);
-    }
-  }
-  return margin;
-}
-
-/// Identifies the model of `config_path`, writes DIR/STEM.{yaml,h5,json} and
-/// runs the 25 Sec. VI-B start positions with it (DIR/STEM_sec6b_start.h5).
-bool IdentifyAndFly(const ReproduceOptions& opt, const std::string& config_path, IdentifiedModel* m,
-                    std::string* why) {
-  ident::IdentConfig config;
-  std::vector<LoadMessage> errors, warnings;
-  const bool ok =
-      ident::ReadIdentConfig(config_path, &config, &errors, &warnings) &&
-      ident::Identify(config, &m->report, &errors) == ident::IdentifyOutcome::kIdentified;
-  for (const LoadMessage& w : warnings) std::cerr << w.ToString() << "\n";
-  for (const LoadMessage& w : m->report.warnings) std::cerr << w.ToString() << "\n";
-  if (!ok) {
-    for (const LoadMessage& e : errors) std::cerr << e.ToString() << "\n";
-    *why = config_path + ": bad input (see above)";
-    return false;
-  }
-  const std::string path = opt.out + "/" + m->stem + ".yaml";
-  if (!ident::WriteIdentifiedModel(path, m->report, why) ||
-      !ident::WriteIdentifyH5(opt.out + "/" + m->stem + ".h5", m->report, why)) {
-    return false;
-  }
-  if (!WriteFile(opt.out + "/" + m->stem + ".json", ident::IdentifyJson(m->report) + "\n")) {
-    *why = opt.out + "/" + m->stem + ".json: cannot write";
-    return false;
-  }
-  char resolved[PATH_MAX];
-  m->model_path = ::realpath(path.c_str(), resolved) ? resolved : path;
-  // The start-position sweep of the paper's model, with the identified one in its place.
-  const std::string sweep_path = opt.out + "/" + m->stem + "_sec6b_start.sweep.yaml";
-  std::string sweep_text;
-  if (!SweepWithAxis(opt.scenarios + "/sweeps/sec6b_start_small.yaml", "agents[0].actuation.model",
-                     DumpJson(Json(m->model_path)), &sweep_text, why)) {
-    return false;
-  }
-  if (!WriteFile(sweep_path, sweep_text)) {
-    *why = sweep_path + ": cannot write";
-    return false;
-  }
-  if (!RunCountingSweep(sweep_path, opt.out + "/" + m->stem + "_sec6b_start.h5", &m->sweep)) {
-    *why = sweep_path + ": the sweep failed (see above)";
-    return false;
-  }
-  return true;
-}
-
-// Sec. VI-C's real flight replayed against the simulation with the paper's
-// model and each identified one (a measurement: the paper makes no claim about
-// it). Writes DIR/sec6c_flight_replay.{h5,json} and a table; false on failure.
-bool ReproduceReplay(const ReproduceOptions& opt, std::ostream& md,
-                     const std::vector<std::string>& identified) {
-  const std::string path = opt.scenarios + "/replay/sec6c_flight.yaml";
-  ident::ReplayConfig config;
-  std::vector<LoadMessage> errors, warnings;
-  bool ok = ident::ReadReplayConfig(path, &config, &errors);
-  for (const std::string& stem : identified) {
-    std::string why;
-    ok = ok && ident::AddReplayModel(stem + "=" + opt.out + "/" + stem + ".yaml", &config, &why);
-  }
-  std::vector<ident::ReplayModel> models;
-  std::vector<ident::PhaseLog> logs;
-  ok = ok && ident::BuildReplayModels(config, &models, &errors) &&
-       ident::ReadReplayLog(config, &logs, &errors, &warnings);
-  if (!ok) {
-    for (const LoadMessage& e : errors) std::cerr << e.ToString() << "\n";
-    md << "## Sec. VI-C: the real flight replayed\n\nNot run: " << path
-       << " (see the errors on stderr).\n\n";
-    return false;
-  }
-  std::vector<ident::PhaseReplay> phases;
-  for (const ident::PhaseLog& log : logs) phases.push_back(ident::ReplayPhase(config, log, models));
-  std::string why;
-  if (!ident::WriteReplayH5(opt.out + "/sec6c_flight_replay.h5", config, phases, &why) ||
-      !WriteFile(opt.out + "/sec6c_flight_replay.json", ident::ReplayJson(config, phases) + "\n")) {
-    std::cerr << "reproduce: " << (why.empty() ? "sec6c_flight_replay.json: cannot write" : why)
-              << "\n";
-    return false;
-  }
-  md << "## Sec. VI-C: the real flight replayed (a measurement, not a claim of the paper)\n\n"
-     << "`safeqp replay " << path
-     << "`: each agent starts at its measured position at the start of each "
-        "segment and is flown by the logged references through the onboard controller, the phase's "
-        "filter "
-        "and a model; the open loop feeds the logged v* to the model; the filter check recomputes "
-        "v* from "
-        "the logged positions and commands. Filter parameters from the log (D_s, alpha_V), and the "
-        "pair of "
-        "the search grid closest to the onboard filter.\n\n"
-     << "| phase | model | closed loop rms / max (m) | min distance sim / measured (m) | closed "
-        "loop, best "
-        "(D_s, alpha_V): rms / max (m) | open-loop fit % x / y | filter check rms (m/s), within "
-        "tolerance | "
-        "best (D_s, alpha_V): rms (m/s), within |\n|---|---|---|---|---|---|---|---|\n";
-  for (const ident::PhaseReplay& ph : phases) {
-    for (const ident::ModelReplay& m : ph.models) {
-      md << "| " << ph.log->spec.name << " | " << m.name << " | " << Fixed(m.closed.rms, 3) << " / "
-         << Fixed(m.closed.max, 3) << " | " << Fixed(m.closed.min_distance.value, 3) << " / "
-         << Fixed(ph.min_distance_measured.value, 3) << " | "
-         << (m.has_matched ? Fixed(m.matched.rms, 3) + " / " + Fixed(m.matched.max, 3)
-                           : std::string("-"))
-         << " | " << Fixed(m.open.fit[0], 1) << " / " << Fixed(m.open.fit[1], 1) << " | "
-         << Fmt(ph.check.rms, 3) << ", " << Fixed(100 * ph.check.agree_fraction, 1) << " % | ";
-      if (ph.search.rms.empty()) {
-        md << "- |\n";
-      } else {
-        md << "(" << Fmt(ph.search.best_D_s) << ", " << Fmt(ph.search.best_alpha_V)
-           << "): " << Fmt(ph.search.best_rms, 3) << ", "
-           << Fixed(100 * ph.search.best_agree_fraction, 1) << " % |\n";
-      }
-    }
-  }
-  md << "\n";
-  return true;
-}
-
-// Sec. VI-A: identify the actuation model from the paper's flight log (fit on
-// the RP phase, validate on the RPRF phase) with both structures, set them
-// beside the paper's model, and fly Sec. VI-B from 25 start positions with
-// each. Returns false when something could not run.
-bool ReproduceIdentification(const ReproduceOptions& opt, std::ostream& md,
-                             std::vector<Claim>* claims, std::vector<std::string>* stems) {
-  std::vector<IdentifiedModel> models(2);
-  models[0].label = "identified, coupled";
-  models[0].stem = "crazyflie_identified";
-  models[1].label = "identified, per axis";
-  models[1].stem = "crazyflie_identified_diagonal";
-  const char* configs[2] = {"crazyflie_real.yaml", "crazyflie_real_diagonal.yaml"};
-  for (int k = 0; k < 2; ++k) {
-    std::string why;
-    const std::string config = opt.identification + "/data/" + configs[k];
-    if (!IdentifyAndFly(opt, config, &models[k], &why)) {
-      std::cerr << "reproduce: " << why << "\n";
-      claims->push_back(MakeClaim(
-          "Sec. VI-A: identification from the flight log ran (" + std::string(configs[k]) + ")",
-          why, false));
-      return false;
-    }
-    stems->push_back(models[k].stem);
-  }
-  const ident::Dataset& data = models[0].report.data;
-  const ident::Comparison* paper_model =
-      models[0].report.compared.empty() ? nullptr : &models[0].report.compared[0];
-  // The configs compare with scenarios/models/crazyflie.yaml, the paper's model.
-  const std::string paper_label = paper_model != nullptr && paper_model->name == "crazyflie"
-                                      ? "paper's model (SPEC section 4)"
-                                  : paper_model != nullptr ? "compared: " + paper_model->name
-                                                           : "";
-  md << "## Sec. VI-A: the actuation model, identified from the paper's flight log\n\n"
-     << "Configs `" << opt.identification << "/data/{" << configs[0] << ", " << configs[1]
-     << "}`: input v* (`ures`), output the measured positions (the model includes the integrator), "
-        "one model for the three Crazyflies, Assumption 1 imposed (C A^-1 B = -I), order by BIC. "
-        "Estimation on the RP phase (state 55), validation on the RPRF phase (state 56). Fit % of "
-        "the "
-        "step-mean velocity (x / y); initial states by least squares for every model.\n\n"
-     << "| model | states | set | all agents |";
-  const int records = static_cast<int>(data.record_keys.size());
-  for (int r = 0; r < records; ++r) md << " " << data.RecordName(r) << " |";
-  md << "\n|---|---|---|---|";
-  for (int r = 0; r < records; ++r) md << "---|";
-  md << "\n";
-  for (int set = 0; set < 2; ++set) {
-    auto row = [&](const std::string& name, int states, const ident::Evaluation& e) {
-      md << "| " << name << " | " << states << " | " << (set == 0 ? "estimation" : "**validation**")
-         << " | " << FitXY(e.set[set]) << " |";
-      for (int r = 0; r < records; ++r) {
-        auto it = e.record[set].find(r);
-        md << " " << (it == e.record[set].end() ? std::string("-") : FitXY(it->second)) << " |";
-      }
-      md << "\n";
-    };
-    for (const IdentifiedModel& m : models) {
-      row(m.label, static_cast<int>(m.report.best().fit.A.rows()), m.report.best().eval);
-    }
-    if (paper_model != nullptr)
-      row(paper_label, static_cast<int>(paper_model->A.rows()), paper_model->eval);
-  }
-  md << "\nVerification (`safeqp verify`) and Sec. VI-B flown with each model from the 25 start "
-        "positions "
-        "of the sweep above (`*_sec6b_start.h5`):\n\n"
-     << "| model | time (s) | max Re(lambda) (1/s) | \\|I + C A^-1 B\\| | Assumption 1 | "
-        "peak-to-peak gain (s) | "
-        "H-inf (s) | Lyapunov IOS gain (s) | RP collisions | RPRF collisions | RPRF smallest min "
-        "distance (m) |\n"
-     << "|---|---|---|---|---|---|---|---|---|---|---|\n";
-  auto verify_row = [&](const std::string& name, const std::string& seconds,
-                        const ident::VerifyReport& v, const std::vector<SweepCount>& sweep) {
-    md << "| " << name << " | " << seconds << " | " << Fmt(v.stability_margin, 3) << " | "
-       << Fmt(v.dc_residual, 3) << " | " << (v.passes() ? "holds" : "fails") << " | "
-       << Fmt(v.peak_to_peak.value, 4) << " | " << Fmt(v.hinf.value, 4) << " | "
-       << Fmt(v.headline().gain, 4) << (v.paper.valid ? " (P = I)" : " (Lyapunov-equation P)")
-       << " |";
-    std::string rp = "-", rprf = "-", worst = "-";
-    for (const SweepCount& c : sweep) {
-      const std::string n = std::to_string(c.collisions) + " of " + std::to_string(c.runs);
-      if (c.type == FilterType::kRp) rp = n;
-      if (c.type == FilterType::kRprf) rprf = n, worst = Fmt(c.worst);
-    }
-    md << " " << rp << " | " << rprf << " | " << worst << " |\n";
-  };
-  for (const IdentifiedModel& m : models) {
-    verify_row(m.label, Fmt(m.report.seconds_total, 3), m.report.verify, m.sweep);
-  }
-  if (paper_model != nullptr) {
-    std::vector<SweepCount> none;
-    verify_row("paper's model", "-", paper_model->verify, none);
-  }
-  md << "\nThe paper's margins (D_s - D = 0.05 m, alpha_V) were chosen for its model. Where an "
-        "identified "
-        "model's tracking is slower (a larger peak-to-peak gain from dv*/dt to v - v*), the same "
-        "margins "
-        "need not keep RPRF safe: the collision counts above are measurements, not claims of the "
-        "paper.\n\n";
-  if (paper_model != nullptr) {
-    claims->push_back(
-        MakeClaim("Sec. VI-A: the paper's model satisfies Assumption 1 (Hurwitz, unit DC gain)",
-                  "\\|I + C A^-1 B\\| = " + Fmt(paper_model->verify.dc_residual, 3) + ", margin " +
-                      Fmt(paper_model->verify.stability_margin, 3) + " 1/s",
-                  paper_model->verify.passes()));
-  }
-  for (const IdentifiedModel& m : models) {
-    const ident::Comparison* pm = m.report.compared.empty() ? nullptr : &m.report.compared[0];
-    if (pm != nullptr) {
-      const double margin = SmallestMargin(m.report.best().eval, pm->eval);
-      claims->push_back(MakeClaim(
-          "Sec. VI-A: the " + m.label +
-              " model beats the paper's on the validation phase, every agent and axis",
-          "all agents x / y: " + FitXY(m.report.best().eval.set[1]) + " vs " +
-              FitXY(pm->eval.set[1]) + " %; smallest margin " + Fmt(margin, 3) + " points",
-          std::isfinite(margin) && margin > 0.0, {{"smallest margin", 0.0, "1"}}));
-    }
-    claims->push_back(MakeClaim("Sec. VI-A: the " + m.label + " model satisfies Assumption 1",
-                                "\\|I + C A^-1 B\\| = " + Fmt(m.report.verify.dc_residual, 3),
-                                m.report.verify.passes()));
-  }
-  return true;
-}
-#endif
-
 /// How a section's computation ended.
 enum class SectionOutcome {
   kOk,        ///< Figures computed (claims may still fail).
@@ -451,8 +194,9 @@ enum class SectionOutcome {
   kFailed,    ///< A file could not be written: reproduce stops (exit 1).
 };
 
-// ---- Example 1: the conventional QP at p1 = 0.
+// ---- Example 1: the conventional QP at the agent's position.
 struct Example1Section {
+  double D_s = 0;  ///< The scenario's safety.D_s, m.
   Example1Figures figures;
   std::string conflict;  ///< Names of the conflicting rows, ", "-separated.
   std::vector<Claim> claims;
@@ -462,6 +206,10 @@ SectionOutcome ComputeExample1(const std::string& paper, Example1Section* out) {
   std::optional<Scenario> ex1 = LoadOrReport(paper + "example1.yaml");
   if (!ex1) return SectionOutcome::kBadInput;
   const Scenario& s = *ex1;
+  out->D_s = s.safety.D_s;
+  out->figures.agent = s.agents[0].name;
+  out->figures.position.assign(s.agents[0].position.data(),
+                               s.agents[0].position.data() + s.agents[0].position.size());
   std::unique_ptr<SafetyFilter> f = SafetyFilter::Create(s.filters[0], s.dimension);
   const std::vector<double> nb = s.NeighborsOf(0);
   const std::vector<std::string> names = NeighborNames(s, 0);
@@ -482,9 +230,10 @@ SectionOutcome ComputeExample1(const std::string& paper, Example1Section* out) {
 
 void WriteExample1(const ReproduceOptions& opt, const Example1Section& e, std::ostream& md) {
   const char* status = ToString(e.figures.status);
-  md << "## Example 1: conventional QP with the margin extended to D_s = 1\n\n"
-     << "At p1 = 0 the QP is **" << status
-     << "**; conflicting constraints: " << (e.conflict.empty() ? "none" : e.conflict) << ".\n\n";
+  md << "## Example 1: conventional QP with the margin extended to D_s = " << Fmt(e.D_s) << "\n\n"
+     << "At " << e.figures.agent << " = " << PositionText(e.figures.position) << " the QP is **"
+     << status << "**; conflicting constraints: " << (e.conflict.empty() ? "none" : e.conflict)
+     << ".\n\n";
   WriteFile(opt.out + "/example1.txt",
             std::string("status: ") + status + "\nconflicting constraints: " + e.conflict + "\n");
   WriteFile(opt.out + "/example1.json",
@@ -626,8 +375,9 @@ void WriteSimulation(const ReproduceOptions& opt, const SimulationSection& sim, 
   }
   WriteFile(opt.out + "/" + sim.name + ".json", DumpJson(json) + "\n");
   md << "## "
-     << (sim.name == "sec6b" ? "Sec. VI-B: one quadrotor, two obstacles"
-                             : "Sec. VI-C: three quadrotors swapping")
+     << (sim.name == "sec6b" ? "Sec. VI-B: " + Count(s.agents.size(), "quadrotor") + ", " +
+                                   Count(s.obstacles.size(), "obstacle")
+                             : "Sec. VI-C: " + Count(s.agents.size(), "quadrotor") + " swapping")
      << " (D = " << s.safety.D << ", dt = " << s.simulation.dt
      << " s, dt_control = " << s.simulation.dt_control << " s)\n\n"
      << "| filter | status | min distance (m) | collision | first collision (s) | max dv*/dt "
@@ -644,7 +394,7 @@ void WriteSimulation(const ReproduceOptions& opt, const SimulationSection& sim, 
   md << "\n";
 }
 
-// ---- Sec. VI-B from 25 start positions (5 x 5), RP vs RPRF.
+// ---- Sec. VI-B from a grid of start positions (sweeps/sec6b_start_small.yaml), RP vs RPRF.
 struct StartSweepSection {
   bool ran = false;
   SweepSpec spec;
@@ -689,6 +439,335 @@ void WriteStartSweep(const StartSweepSection& sweep, std::ostream& md) {
      << AxesExtent(sweep.spec) << ")\n\n";
   WriteCounts(sweep.counts, md);
 }
+
+#ifdef SAFEQP_WITH_IDENT
+std::string Fixed(double v, int decimals) {
+  if (!std::isfinite(v)) return "-";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
+  return buf;
+}
+
+// ---- Sec. VI-A: the actuation model identified from the paper's flight log
+// (fit on the RP phase, validated on the RPRF phase) with both structures,
+// beside the paper's model, and the start sweep flown with each.
+struct IdentificationSection {
+  struct Model {
+    std::string label, stem;  ///< "identified, coupled"; DIR/STEM.{yaml,h5,json}.
+    std::string config;       ///< The config's file name (in opt.identification/data).
+    bool identified = false;  ///< report is filled and STEM.{yaml,h5,json} written.
+    bool flown = false;       ///< The start sweep ran (sweep_spec, safety, sweep).
+    std::string why;          ///< What failed.
+    ident::IdentifyReport report;
+    SweepSpec sweep_spec;
+    BarrierParams safety;  ///< The sweep's base scenario's safety.
+    std::vector<SweepCount> sweep;
+  };
+  std::vector<Model> models;
+  std::vector<Claim> claims;
+  bool completed = true;  ///< Every identification and sweep ran.
+  /// Stems of the identified models' files.
+  std::vector<std::string> Stems() const {
+    std::vector<std::string> out;
+    for (const Model& m : models) {
+      if (m.identified) out.push_back(m.stem);
+    }
+    return out;
+  }
+};
+
+/// Identifies the model of `config_path` and writes DIR/STEM.{yaml,h5,json}.
+bool IdentifyModel(const ReproduceOptions& opt, const std::string& config_path,
+                   IdentificationSection::Model* m) {
+  ident::IdentConfig config;
+  std::vector<LoadMessage> errors, warnings;
+  const bool ok =
+      ident::ReadIdentConfig(config_path, &config, &errors, &warnings) &&
+      ident::Identify(config, &m->report, &errors) == ident::IdentifyOutcome::kIdentified;
+  for (const LoadMessage& w : warnings) std::cerr << w.ToString() << "\n";
+  for (const LoadMessage& w : m->report.warnings) std::cerr << w.ToString() << "\n";
+  if (!ok) {
+    for (const LoadMessage& e : errors) std::cerr << e.ToString() << "\n";
+    m->why = config_path + ": bad input (see above)";
+    return false;
+  }
+  const std::string path = opt.out + "/" + m->stem;
+  if (!ident::WriteIdentifiedModel(path + ".yaml", m->report, &m->why) ||
+      !ident::WriteIdentifyH5(path + ".h5", m->report, &m->why)) {
+    return false;
+  }
+  if (!WriteFile(path + ".json", ident::IdentifyJson(m->report) + "\n")) {
+    m->why = path + ".json: cannot write";
+    return false;
+  }
+  return true;
+}
+
+/// The start-position sweep of the paper's model with the identified one
+/// (DIR/STEM.yaml) in its place: DIR/STEM_sec6b_start.{sweep.yaml,h5}.
+bool FlyModel(const ReproduceOptions& opt, IdentificationSection::Model* m) {
+  const std::string model = opt.out + "/" + m->stem + ".yaml";
+  char resolved[PATH_MAX];
+  const std::string model_path = ::realpath(model.c_str(), resolved) ? resolved : model;
+  const std::string sweep_path = opt.out + "/" + m->stem + "_sec6b_start.sweep.yaml";
+  std::string sweep_text;
+  if (!SweepWithAxis(opt.scenarios + "/sweeps/sec6b_start_small.yaml", "agents[0].actuation.model",
+                     DumpJson(Json(model_path)), &sweep_text, &m->why)) {
+    return false;
+  }
+  if (!WriteFile(sweep_path, sweep_text)) {
+    m->why = sweep_path + ": cannot write";
+    return false;
+  }
+  if (!RunCountingSweep(sweep_path, opt.out + "/" + m->stem + "_sec6b_start.h5", &m->sweep,
+                        &m->sweep_spec, &m->safety)) {
+    m->why = sweep_path + ": the sweep failed (see above)";
+    return false;
+  }
+  return true;
+}
+
+/// The claims' view of a model.
+ident::ModelFigures FiguresOf(const std::string& name, const ident::Evaluation& eval, bool verified,
+                              const ident::VerifyReport& verify) {
+  return {name, ident::ValidationOf(eval), verified, verify};
+}
+
+IdentificationSection ComputeIdentification(const ReproduceOptions& opt) {
+  IdentificationSection out;
+  out.models.resize(2);
+  out.models[0].label = "identified, coupled";
+  out.models[0].stem = "crazyflie_identified";
+  out.models[0].config = "crazyflie_real.yaml";
+  out.models[1].label = "identified, per axis";
+  out.models[1].stem = "crazyflie_identified_diagonal";
+  out.models[1].config = "crazyflie_real_diagonal.yaml";
+  std::vector<ident::IdentifiedModelFigures> figures;
+  for (IdentificationSection::Model& m : out.models) {
+    m.identified = IdentifyModel(opt, opt.identification + "/data/" + m.config, &m);
+    m.flown = m.identified && FlyModel(opt, &m);
+    if (!m.flown) {
+      std::cerr << "reproduce: " << m.why << "\n";
+      out.completed = false;
+    }
+    ident::IdentifiedModelFigures f;
+    f.label = m.label;
+    f.config = m.config;
+    if (m.identified) {
+      const ident::OrderResult& best = m.report.best();
+      f.model = FiguresOf(m.stem, best.eval, m.report.verified, m.report.verify);
+      if (!m.report.compared.empty()) {
+        const ident::Comparison& c = m.report.compared[0];
+        f.compared = FiguresOf(c.name, c.eval, true, c.verify);
+      }
+    } else {
+      f.why = m.why;
+    }
+    figures.push_back(std::move(f));
+  }
+  out.claims = ident::IdentificationClaims(figures);
+  return out;
+}
+
+/// "state 55" for the filter "state == 55", else the filter as written.
+std::string PhaseText(const ident::RowFilter& f) {
+  using Op = ident::RowFilter::Cond::Op;
+  if (f.any_of.size() == 1 && f.any_of[0].size() == 1 && f.any_of[0][0].op == Op::kEq) {
+    return f.any_of[0][0].column + " " + Fmt(f.any_of[0][0].value);
+  }
+  return "`" + f.text + "`";
+}
+
+void WriteIdentification(const ReproduceOptions& opt, const IdentificationSection& sec,
+                         std::ostream& md) {
+  const IdentificationSection::Model* first = nullptr;  // The first identified model.
+  const IdentificationSection::Model* flown = nullptr;  // The first flown.
+  for (const IdentificationSection::Model& m : sec.models) {
+    if (m.identified && first == nullptr) first = &m;
+    if (m.flown && flown == nullptr) flown = &m;
+  }
+  md << "## Sec. VI-A: the actuation model, identified from the paper's flight log\n\n";
+  if (first == nullptr) {
+    md << "Not run: the identification failed (see the errors on stderr).\n\n";
+    return;
+  }
+  const ident::Dataset& data = first->report.data;
+  const ident::SplitConfig& split = first->report.config.split;
+  const ident::Comparison* paper_model =
+      first->report.compared.empty() ? nullptr : &first->report.compared[0];
+  // The configs compare with scenarios/models/crazyflie.yaml, the paper's model.
+  const std::string paper_label = paper_model != nullptr && paper_model->name == "crazyflie"
+                                      ? "paper's model (SPEC section 4)"
+                                  : paper_model != nullptr ? "compared: " + paper_model->name
+                                                           : "";
+  const int records = static_cast<int>(data.record_keys.size());
+  md << "Configs `" << opt.identification << "/data/{";
+  for (std::size_t k = 0; k < sec.models.size(); ++k) {
+    md << (k ? ", " : "") << sec.models[k].config;
+  }
+  md << "}`: input v* (`ures`), output the measured positions (the model includes the integrator), "
+        "one model for the "
+     << CountWord(records)
+     << " Crazyflies, Assumption 1 imposed (C A^-1 B = -I), order by BIC. "
+        "Estimation on the RP phase ("
+     << (split.by == ident::SplitConfig::By::kFilter ? PhaseText(split.estimation) : "-")
+     << "), validation on the RPRF phase ("
+     << (split.by == ident::SplitConfig::By::kFilter ? PhaseText(split.validation) : "-")
+     << "). Fit % of the step-mean velocity (x / y); initial states by least squares for every "
+        "model.\n\n"
+     << "| model | states | set | all agents |";
+  for (int r = 0; r < records; ++r) md << " " << data.RecordName(r) << " |";
+  md << "\n|---|---|---|---|";
+  for (int r = 0; r < records; ++r) md << "---|";
+  md << "\n";
+  for (int set = 0; set < 2; ++set) {
+    auto row = [&](const std::string& name, int states, const ident::Evaluation& e) {
+      md << "| " << name << " | " << states << " | " << (set == 0 ? "estimation" : "**validation**")
+         << " | " << ident::FitText(e.set[set]) << " |";
+      for (int r = 0; r < records; ++r) {
+        auto it = e.record[set].find(r);
+        md << " " << (it == e.record[set].end() ? std::string("-") : ident::FitText(it->second))
+           << " |";
+      }
+      md << "\n";
+    };
+    for (const IdentificationSection::Model& m : sec.models) {
+      if (!m.identified) continue;
+      row(m.label, static_cast<int>(m.report.best().fit.A.rows()), m.report.best().eval);
+    }
+    if (paper_model != nullptr)
+      row(paper_label, static_cast<int>(paper_model->A.rows()), paper_model->eval);
+  }
+  md << "\nVerification (`safeqp verify`) and Sec. VI-B flown with each model from the "
+     << (flown != nullptr ? std::to_string(flown->sweep_spec.NumPoints()) : std::string("-"))
+     << " start positions of the sweep above (`*_sec6b_start.h5`):\n\n"
+     << "| model | time (s) | max Re(lambda) (1/s) | \\|I + C A^-1 B\\| | Assumption 1 | "
+        "peak-to-peak gain (s) | "
+        "H-inf (s) | Lyapunov IOS gain (s) | RP collisions | RPRF collisions | RPRF smallest min "
+        "distance (m) |\n"
+     << "|---|---|---|---|---|---|---|---|---|---|---|\n";
+  auto verify_row = [&](const std::string& name, const std::string& seconds,
+                        const ident::VerifyReport& v, const std::vector<SweepCount>& sweep) {
+    md << "| " << name << " | " << seconds << " | " << Fmt(v.stability_margin, 3) << " | "
+       << Fmt(v.dc_residual, 3) << " | " << (v.passes() ? "holds" : "fails") << " | "
+       << Fmt(v.peak_to_peak.value, 4) << " | " << Fmt(v.hinf.value, 4) << " | "
+       << Fmt(v.headline().gain, 4) << (v.paper.valid ? " (P = I)" : " (Lyapunov-equation P)")
+       << " |";
+    std::string rp = "-", rprf = "-", worst = "-";
+    for (const SweepCount& c : sweep) {
+      const std::string n = std::to_string(c.collisions) + " of " + std::to_string(c.runs);
+      if (c.type == FilterType::kRp) rp = n;
+      if (c.type == FilterType::kRprf) rprf = n, worst = Fmt(c.worst);
+    }
+    md << " " << rp << " | " << rprf << " | " << worst << " |\n";
+  };
+  for (const IdentificationSection::Model& m : sec.models) {
+    if (!m.identified) continue;
+    verify_row(m.label, Fmt(m.report.seconds_total, 3), m.report.verify, m.sweep);
+  }
+  if (paper_model != nullptr) {
+    std::vector<SweepCount> none;
+    verify_row("paper's model", "-", paper_model->verify, none);
+  }
+  md << "\nThe paper's margins (D_s - D = "
+     << (flown != nullptr ? Fmt(flown->safety.D_s - flown->safety.D) : std::string("-"))
+     << " m, alpha_V) were chosen for its model. Where an identified "
+        "model's tracking is slower (a larger peak-to-peak gain from dv*/dt to v - v*), the same "
+        "margins "
+        "need not keep RPRF safe: the collision counts above are measurements, not claims of the "
+        "paper.\n\n";
+}
+
+// ---- Sec. VI-C's real flight replayed against the simulation with the
+// paper's model and each identified one (a measurement: the paper makes no
+// claim about it). Writes DIR/sec6c_flight_replay.{h5,json}.
+struct ReplaySection {
+  std::string path;  ///< The replay config.
+  bool ran = false;  ///< Replayed and its files written.
+  ident::ReplayConfig config;
+  std::vector<ident::PhaseLog> logs;
+  std::vector<ident::PhaseReplay> phases;  ///< Point into `logs`: the section stays in place.
+  ReplaySection() = default;
+  ReplaySection(const ReplaySection&) = delete;
+  ReplaySection& operator=(const ReplaySection&) = delete;
+};
+
+void ComputeReplay(const ReproduceOptions& opt, const std::vector<std::string>& identified,
+                   ReplaySection* out) {
+  out->path = opt.scenarios + "/replay/sec6c_flight.yaml";
+  std::vector<LoadMessage> errors, warnings;
+  bool ok = ident::ReadReplayConfig(out->path, &out->config, &errors);
+  for (const std::string& stem : identified) {
+    std::string why;
+    ok = ok &&
+         ident::AddReplayModel(stem + "=" + opt.out + "/" + stem + ".yaml", &out->config, &why);
+  }
+  std::vector<ident::ReplayModel> models;
+  ok = ok && ident::BuildReplayModels(out->config, &models, &errors) &&
+       ident::ReadReplayLog(out->config, &out->logs, &errors, &warnings);
+  if (!ok) {
+    for (const LoadMessage& e : errors) std::cerr << e.ToString() << "\n";
+    return;
+  }
+  for (const ident::PhaseLog& log : out->logs) {
+    out->phases.push_back(ident::ReplayPhase(out->config, log, models));
+  }
+  std::string why;
+  if (!ident::WriteReplayH5(opt.out + "/sec6c_flight_replay.h5", out->config, out->phases, &why) ||
+      !WriteFile(opt.out + "/sec6c_flight_replay.json",
+                 ident::ReplayJson(out->config, out->phases) + "\n")) {
+    std::cerr << "reproduce: " << (why.empty() ? "sec6c_flight_replay.json: cannot write" : why)
+              << "\n";
+    return;
+  }
+  out->ran = true;
+}
+
+void WriteReplay(const ReplaySection& rep, std::ostream& md) {
+  if (!rep.ran) {
+    // Files not written after a complete replay are reported on stderr only.
+    if (rep.phases.empty()) {
+      md << "## Sec. VI-C: the real flight replayed\n\nNot run: " << rep.path
+         << " (see the errors on stderr).\n\n";
+    }
+    return;
+  }
+  md << "## Sec. VI-C: the real flight replayed (a measurement, not a claim of the paper)\n\n"
+     << "`safeqp replay " << rep.path
+     << "`: each agent starts at its measured position at the start of each "
+        "segment and is flown by the logged references through the onboard controller, the phase's "
+        "filter "
+        "and a model; the open loop feeds the logged v* to the model; the filter check recomputes "
+        "v* from "
+        "the logged positions and commands. Filter parameters from the log (D_s, alpha_V), and the "
+        "pair of "
+        "the search grid closest to the onboard filter.\n\n"
+     << "| phase | model | closed loop rms / max (m) | min distance sim / measured (m) | closed "
+        "loop, best "
+        "(D_s, alpha_V): rms / max (m) | open-loop fit % x / y | filter check rms (m/s), within "
+        "tolerance | "
+        "best (D_s, alpha_V): rms (m/s), within |\n|---|---|---|---|---|---|---|---|\n";
+  for (const ident::PhaseReplay& ph : rep.phases) {
+    for (const ident::ModelReplay& m : ph.models) {
+      md << "| " << ph.log->spec.name << " | " << m.name << " | " << Fixed(m.closed.rms, 3) << " / "
+         << Fixed(m.closed.max, 3) << " | " << Fixed(m.closed.min_distance.value, 3) << " / "
+         << Fixed(ph.min_distance_measured.value, 3) << " | "
+         << (m.has_matched ? Fixed(m.matched.rms, 3) + " / " + Fixed(m.matched.max, 3)
+                           : std::string("-"))
+         << " | " << Fixed(m.open.fit[0], 1) << " / " << Fixed(m.open.fit[1], 1) << " | "
+         << Fmt(ph.check.rms, 3) << ", " << Fixed(100 * ph.check.agree_fraction, 1) << " % | ";
+      if (ph.search.rms.empty()) {
+        md << "- |\n";
+      } else {
+        md << "(" << Fmt(ph.search.best_D_s) << ", " << Fmt(ph.search.best_alpha_V)
+           << "): " << Fmt(ph.search.best_rms, 3) << ", "
+           << Fixed(100 * ph.search.best_agree_fraction, 1) << " % |\n";
+      }
+    }
+  }
+  md << "\n";
+}
+#endif
 
 void WriteClaims(const std::vector<Claim>& claims, std::ostream& md) {
   md << "## Claims\n\n| claim | evidence | holds |\n|---|---|---|\n";
@@ -766,9 +845,9 @@ int RunReproduce(const ReproduceOptions& opt) {
     return kExitRunFailed;
   }
   const std::string paper = opt.scenarios + "/paper/";
-  std::vector<Claim> claims;
-  auto add = [&claims](const std::vector<Claim>& more) {
-    claims.insert(claims.end(), more.begin(), more.end());
+  std::vector<SectionClaims> sections;  // Every claim, by section (DIR/claims.json).
+  auto add = [&sections](const std::string& section, const std::vector<Claim>& claims) {
+    sections.push_back({section, claims});
   };
   std::ostringstream md;
   md << "# safeqp " << kVersion << ": the paper's results\n\n"
@@ -781,14 +860,14 @@ int RunReproduce(const ReproduceOptions& opt) {
     return ExitCode(o);
   }
   WriteExample1(opt, ex1, md);
-  add(ex1.claims);
+  add("Example 1", ex1.claims);
 
   MapsSection maps;
   if (const SectionOutcome o = ComputeMaps(opt, paper, &maps); o != SectionOutcome::kOk) {
     return ExitCode(o);
   }
   WriteMapsSection(opt, maps, md);
-  add(maps.claims);
+  add("Examples 2 and 3", maps.claims);
 
   bool ok = true;  // Every run completed and every step ran (claims apart).
   for (const std::string sec : {"sec6b", "sec6c"}) {
@@ -798,18 +877,24 @@ int RunReproduce(const ReproduceOptions& opt) {
       return ExitCode(o);
     }
     WriteSimulation(opt, sim, md);
-    add(sim.claims);
+    add(sec == "sec6b" ? "Sec. VI-B" : "Sec. VI-C", sim.claims);
     ok = ok && sim.completed;
   }
 
   const StartSweepSection sweep = ComputeStartSweep(opt);
   WriteStartSweep(sweep, md);
-  add(sweep.claims);
+  add("Sec. VI-B sweep", sweep.claims);
 
 #ifdef SAFEQP_WITH_IDENT
-  std::vector<std::string> identified;  // Stems of the identified models' files.
-  ReproduceIdentification(opt, md, &claims, &identified);
-  const bool replayed = ReproduceReplay(opt, md, identified);
+  const IdentificationSection identification = ComputeIdentification(opt);
+  WriteIdentification(opt, identification, md);
+  add("Sec. VI-A", identification.claims);
+  ok = ok && identification.completed;
+  const std::vector<std::string> identified = identification.Stems();
+  ReplaySection replay;
+  ComputeReplay(opt, identified, &replay);
+  WriteReplay(replay, md);
+  const bool replayed = replay.ran;
   if (!replayed) ok = false;
 #else
   const std::vector<std::string> identified;
@@ -818,6 +903,13 @@ int RunReproduce(const ReproduceOptions& opt) {
         "module (-DSAFEQP_BUILD_IDENT=OFF).\n\n";
 #endif
 
+  std::vector<Claim> claims;
+  for (const SectionClaims& s : sections)
+    claims.insert(claims.end(), s.claims.begin(), s.claims.end());
+  if (!WriteFile(opt.out + "/claims.json", ClaimsJson(sections) + "\n")) {
+    std::cerr << opt.out << "/claims.json: cannot write\n";
+    ok = false;
+  }
   WriteClaims(claims, md);
   if (opt.plots && !DrawFigures(opt, identified, replayed, md)) ok = false;
   WriteFile(opt.out + "/summary.md", md.str());

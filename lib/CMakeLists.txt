@@ -32,6 +32,7 @@ add_library(safeqp_io
   safeqp/io/scenario_loader.cc
   safeqp/io/h5_reader.cc
   safeqp/io/h5_writer.cc
+  safeqp/io/claims_json.cc
   safeqp/io/json.cc
   safeqp/io/trace_writer.cc
   safeqp/io/map_writer.cc

@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <regex>
 #include <set>
 #include <sstream>
@@ -18,6 +19,7 @@
 
 #include "cli_sandbox.h"
 #include "safeqp/core/version.h"
+#include "safeqp/io/json.h"
 
 namespace {
 
@@ -375,6 +377,27 @@ TEST_CASE("reproduce: every claim of the paper holds and every result file is wr
   for (const char* f : {"example1.json", "example2.h5", "example3.h5", "sec6b.h5", "sec6c.h5",
                         "sec6b_start_small.h5"}) {
     CHECK(fs::exists(box.work() / "results" / f));
+  }
+  // claims.json: the same claims, each with its section, verdict and thresholds.
+  std::string error;
+  const std::optional<safeqp::Json> j =
+      safeqp::ParseJson(ReadText(box.work() / "results" / "claims.json"), &error);
+  INFO(error);
+  REQUIRE(j.has_value());
+  CHECK((*j)["all_hold"] == true);
+  REQUIRE((*j)["claims"].size() == static_cast<std::size_t>(rows));
+  for (const safeqp::Json& c : (*j)["claims"]) {
+    CHECK(c["verdict"] == "pass");
+    CHECK(c["missing"] == false);
+    CHECK_THAT(summary, Contains("| " + c["what"].get<std::string>() + " | " +
+                                 c["evidence"].get<std::string>() + " | yes |"));
+    CHECK_FALSE(c["section"].get<std::string>().empty());
+    REQUIRE(c["thresholds"].is_array());
+    for (const safeqp::Json& t : c["thresholds"]) {
+      CHECK(t.contains("name"));
+      CHECK(t.contains("value"));
+      CHECK(t.contains("unit"));
+    }
   }
 #ifdef SAFEQP_WITH_IDENT
   // The real flight is replayed with every model, as a measurement (no claim).

@@ -4,10 +4,13 @@
 // when its run is absent; evidence quotes the scenario's D, not a constant.
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "safeqp/core/paper_claims.h"
+#include "safeqp/io/claims_json.h"
+#include "safeqp/io/json.h"
 
 using namespace safeqp;
 
@@ -64,6 +67,13 @@ TEST_CASE("Example 1: infeasible with two conflicting rows", "[claims]") {
   CHECK(Verdicts(Example1Claims(f)) == std::vector<ClaimVerdict>{F});
   f.ran = false;
   CHECK(Verdicts(Example1Claims(f)) == std::vector<ClaimVerdict>{M});
+  // The statement names the scenario's agent and position.
+  f.agent = "p1";
+  f.position = {0.0, -0.0};
+  CHECK(Example1Claims(f)[0].what == "Example 1: conventional QP infeasible at p1 = 0");
+  f.agent = "q";
+  f.position = {0.5, -1.25};
+  CHECK(Example1Claims(f)[0].what == "Example 1: conventional QP infeasible at q = [0.5, -1.25]");
 }
 
 TEST_CASE("Examples 2 and 3: RP's finest figure above 5 x RPRF's, RPRF's growth below 1.5",
@@ -142,4 +152,48 @@ TEST_CASE("Start-position sweep: RPRF never collides, RP does, and no sweep: bot
   c = StartSweepClaims(counts);
   CHECK(Verdicts(c) == std::vector<ClaimVerdict>{H, M});
   CHECK(Verdicts(StartSweepClaims({})) == std::vector<ClaimVerdict>{M, M});
+}
+
+TEST_CASE("claims.json: every claim with its section, verdict and named thresholds", "[claims]") {
+  const std::vector<SectionClaims> sections = {
+      {"Example 1",
+       {MakeClaim("a \"quoted\" claim", "status infeasible", true,
+                  {{"conflicting constraints", 2, "1"}})}},
+      {"Sec. VI-B",
+       {MakeClaim("b", "min distance 0.4 < D = 0.6", false, {{"D", 0.6, "m"}}),
+        MissingClaim("c", "no run of an RPRF filter", {{"undefined", std::nan(""), "m"}})}},
+      {"empty", {}}};
+  std::string error;
+  const std::optional<Json> j = ParseJson(ClaimsJson(sections), &error);
+  REQUIRE(j.has_value());
+  CHECK(error.empty());
+  CHECK((*j)["all_hold"] == false);
+  const Json& c = (*j)["claims"];
+  REQUIRE(c.size() == 3);
+  const char* section[] = {"Example 1", "Sec. VI-B", "Sec. VI-B"};
+  const char* what[] = {"a \"quoted\" claim", "b", "c"};
+  const char* verdict[] = {"pass", "fail", "fail"};
+  const bool missing[] = {false, false, true};
+  for (int k = 0; k < 3; ++k) {
+    INFO("claim " << k);
+    CHECK(c[k]["section"] == section[k]);
+    CHECK(c[k]["what"] == what[k]);
+    CHECK(c[k]["verdict"] == verdict[k]);
+    CHECK(c[k]["missing"] == missing[k]);
+    REQUIRE(c[k]["thresholds"].size() == 1);
+  }
+  CHECK(c[0]["evidence"] == "status infeasible");
+  CHECK(c[0]["thresholds"][0]["name"] == "conflicting constraints");
+  CHECK(JsonDouble(c[0]["thresholds"][0]["value"]) == 2.0);
+  CHECK(c[0]["thresholds"][0]["unit"] == "1");
+  CHECK(JsonDouble(c[1]["thresholds"][0]["value"]) == 0.6);
+  CHECK(c[1]["thresholds"][0]["unit"] == "m");
+  CHECK(c[2]["thresholds"][0]["value"].is_null());  // NaN is written as null.
+  // Every claim holding: all_hold is true; no claims at all hold vacuously.
+  const std::optional<Json> ok = ParseJson(ClaimsJson({{"x", {MakeClaim("a", "", true)}}}));
+  REQUIRE(ok.has_value());
+  CHECK((*ok)["all_hold"] == true);
+  const std::optional<Json> none = ParseJson(ClaimsJson({}));
+  REQUIRE(none.has_value());
+  CHECK((*none)["claims"].empty());
 }

@@ -55,8 +55,18 @@ double At(const std::vector<double>& v, std::size_t k) {
 
 }  // namespace
 
+std::string PositionText(const std::vector<double>& p) {
+  bool zero = true;
+  for (const double x : p) zero = zero && x == 0.0;
+  if (zero) return "0";
+  std::string text = "[";
+  for (std::size_t k = 0; k < p.size(); ++k) text += (k ? ", " : "") + Num(p[k]);
+  return text + "]";
+}
+
 std::vector<Claim> Example1Claims(const Example1Figures& f) {
-  const std::string what = "Example 1: conventional QP infeasible at p1 = 0";
+  const std::string what =
+      "Example 1: conventional QP infeasible at " + f.agent + " = " + PositionText(f.position);
   std::vector<ClaimThreshold> t = {{"conflicting constraints", 2, "1"}};
   if (!f.ran) return {MissingClaim(what, "the QP was not evaluated", t)};
   return {MakeClaim(what, std::string("status ") + ToString(f.status),

@@ -59,11 +59,16 @@ bool AllHold(const std::vector<Claim>& claims);
 
 // ---- Example 1: the conventional QP at the agent's position.
 struct Example1Figures {
+  std::string agent;             ///< The agent's name ("p1").
+  std::vector<double> position;  ///< Its position, where the QP is evaluated.
   bool ran = false;
   FilterStatus status = FilterStatus::kOk;
   int conflicting_rows = 0;  ///< Rows of the conflict the solver reports.
 };
-/// "conventional QP infeasible": status infeasible with 2 conflicting rows.
+/// "0" when every coordinate is zero, else "[x, y]" (ClaimNumber, 4 digits).
+std::string PositionText(const std::vector<double>& p);
+/// "conventional QP infeasible at p1 = 0" (the agent's name and position):
+/// status infeasible with 2 conflicting rows.
 std::vector<Claim> Example1Claims(const Example1Figures& f);
 
 // ---- Examples 2 and 3: the Lipschitz figure of a map, coarsest and finest grid.
