@@ -769,10 +769,17 @@ void WriteReplay(const ReplaySection& rep, std::ostream& md) {
 }
 #endif
 
+/// `text` as a markdown table cell: '|' escaped.
+std::string Cell(const std::string& text) {
+  std::string out;
+  for (const char c : text) out += c == '|' ? std::string("\\|") : std::string(1, c);
+  return out;
+}
+
 void WriteClaims(const std::vector<Claim>& claims, std::ostream& md) {
   md << "## Claims\n\n| claim | evidence | holds |\n|---|---|---|\n";
   for (const Claim& c : claims) {
-    md << "| " << c.what << " | " << c.evidence << " | "
+    md << "| " << Cell(c.what) << " | " << Cell(c.evidence) << " | "
        << (c.holds()                             ? "yes"
            : c.verdict == ClaimVerdict::kMissing ? "**NO** (missing)"
                                                  : "**NO**")

@@ -389,8 +389,14 @@ TEST_CASE("reproduce: every claim of the paper holds and every result file is wr
   for (const safeqp::Json& c : (*j)["claims"]) {
     CHECK(c["verdict"] == "pass");
     CHECK(c["missing"] == false);
-    CHECK_THAT(summary, Contains("| " + c["what"].get<std::string>() + " | " +
-                                 c["evidence"].get<std::string>() + " | yes |"));
+    // The summary's row: the same texts with '|' escaped for markdown.
+    auto cell = [](std::string text) {
+      for (std::size_t at = text.find('|'); at != std::string::npos; at = text.find('|', at + 2))
+        text.replace(at, 1, "\\|");
+      return text;
+    };
+    CHECK_THAT(summary, Contains("| " + cell(c["what"].get<std::string>()) + " | " +
+                                 cell(c["evidence"].get<std::string>()) + " | yes |"));
     CHECK_FALSE(c["section"].get<std::string>().empty());
     REQUIRE(c["thresholds"].is_array());
     for (const safeqp::Json& t : c["thresholds"]) {

@@ -112,7 +112,7 @@ TEST_CASE("Sec. VI-A claims: pass, fail and undefined fits", "[ident]") {
   CHECK(c[3].evidence ==
         "all agents x / y: 80.0 / 70.0 vs 60.0 / 65.0 %; smallest margin -0.5 points");
   CHECK(c[4].what == "Sec. VI-A: the per axis model satisfies Assumption 1");
-  CHECK(c[4].evidence == "\\|I + C A^-1 B\\| = 0.2");
+  CHECK(c[4].evidence == "|I + C A^-1 B| = 0.2");
   CHECK(c[1].thresholds.at(0).value == 0.0);
   REQUIRE(c[2].thresholds.size() == 2);
   CHECK(c[2].thresholds[1].value == 5e-3);  // The tolerance the model was verified with.
@@ -132,7 +132,7 @@ TEST_CASE("Sec. VI-A claims: pass, fail and undefined fits", "[ident]") {
   const std::vector<Claim> u =
       IdentificationClaims({Identified("coupled", Model("a", {{80, 70}}), unstable)});
   CHECK(Verdicts(u) == std::vector<ClaimVerdict>{F, H, H});
-  CHECK(u[0].evidence == "\\|I + C A^-1 B\\| = 0.0001, margin 0.3 1/s");
+  CHECK(u[0].evidence == "|I + C A^-1 B| = 0.0001, margin 0.3 1/s");
 }
 
 TEST_CASE("Sec. VI-A claims: a missing model or comparison is a failed claim", "[ident]") {

@@ -63,8 +63,8 @@ std::vector<Claim> IdentificationClaims(const std::vector<IdentifiedModelFigures
                                AssumptionThresholds(VerifyOptions().dc_gain_tolerance)));
   } else {
     out.push_back(MakeClaim(paper_what,
-                            "\\|I + C A^-1 B\\| = " + Num(paper->verify.dc_residual, 3) +
-                                ", margin " + Num(paper->verify.stability_margin, 3) + " 1/s",
+                            "|I + C A^-1 B| = " + Num(paper->verify.dc_residual, 3) + ", margin " +
+                                Num(paper->verify.stability_margin, 3) + " 1/s",
                             paper->verify.passes(),
                             AssumptionThresholds(paper->verify.dc_tolerance)));
   }
@@ -95,7 +95,7 @@ std::vector<Claim> IdentificationClaims(const std::vector<IdentifiedModelFigures
     }
     const ModelFigures& f = *m.model;
     if (f.verified) {
-      out.push_back(MakeClaim(assumption, "\\|I + C A^-1 B\\| = " + Num(f.verify.dc_residual, 3),
+      out.push_back(MakeClaim(assumption, "|I + C A^-1 B| = " + Num(f.verify.dc_residual, 3),
                               f.verify.passes(), AssumptionThresholds(f.verify.dc_tolerance)));
     } else {
       out.push_back(MissingClaim(
