@@ -46,31 +46,73 @@ class IdealModel final : public ActuationModel {
 class LinearStepper final : public ActuationStepper {
  public:
   LinearStepper(const RowMatrix& phi, int n, int nz)
-      : n_(n), nz_(nz), width_(nz + n), rows_(phi.block(0, n, n + nz, nz + n)) {
+      : n_(n), nz_(nz), height_(n + nz), cols_(phi.block(0, n, n + nz, nz + n)) {
     assert(nz <= kMaxState && "ValidateLinear limits models to 64 states");
+    assert(n <= kMaxDimension);
   }
+  // Row i of [dp; z'] = sum_c M_ic x_c over x = (z, v*), c ascending: every
+  // row sums its terms in that order (as a dot product per row would), and
+  // the rows advance together, one column at a time, which the compiler
+  // vectorises across rows.
   void Step(double* p, double* z, const double* v_star) const override {
-    double znew[kMaxState];
-    const double* r = rows_.data();
-    for (int i = 0; i < n_; ++i, r += width_) {
-      double s = 0.0;
-      for (int c = 0; c < nz_; ++c) s += r[c] * z[c];
-      for (int c = 0; c < n_; ++c) s += r[nz_ + c] * v_star[c];
-      p[i] += s;
-    }
-    for (int i = 0; i < nz_; ++i, r += width_) {
-      double s = 0.0;
-      for (int c = 0; c < nz_; ++c) s += r[c] * z[c];
-      for (int c = 0; c < n_; ++c) s += r[nz_ + c] * v_star[c];
-      znew[i] = s;
-    }
-    for (int i = 0; i < nz_; ++i) z[i] = znew[i];
+    double s[kMaxState + kMaxDimension];
+    accumulate_(cols_.data(), height_, nz_, n_, z, v_star, s);
+    for (int i = 0; i < n_; ++i) p[i] += s[i];
+    for (int i = 0; i < nz_; ++i) z[i] = s[n_ + i];
   }
   static constexpr int kMaxState = 64;
+  static constexpr int kMaxDimension = 3;
 
  private:
-  int n_, nz_, width_;
-  RowMatrix rows_;  // (n + nz) x (nz + n): columns of z and v*.
+  // s = M (z, v*) column by column; H > 0: the height h fixed at compile
+  // time (unrolled across rows), H = 0: any height.
+  using Accumulate = void (*)(const double* col, int h, int nz, int n, const double* z,
+                              const double* v_star, double* s);
+  template <int H>
+  static void AccumulateColumns(const double* col, int h, int nz, int n, const double* z,
+                                const double* v_star, double* out) {
+    const int rows = H > 0 ? H : h;
+    double s[H > 0 ? H : kMaxState + kMaxDimension];  // local: no aliasing with col
+    for (int i = 0; i < rows; ++i) s[i] = 0.0;
+    for (int c = 0; c < nz; ++c, col += rows) {
+      const double x = z[c];
+      for (int i = 0; i < rows; ++i) s[i] += col[i] * x;
+    }
+    for (int c = 0; c < n; ++c, col += rows) {
+      const double x = v_star[c];
+      for (int i = 0; i < rows; ++i) s[i] += col[i] * x;
+    }
+    for (int i = 0; i < rows; ++i) out[i] = s[i];
+  }
+  static Accumulate AccumulateFor(int h) {
+    switch (h) {
+      case 2:
+        return AccumulateColumns<2>;
+      case 3:
+        return AccumulateColumns<3>;
+      case 4:
+        return AccumulateColumns<4>;
+      case 5:
+        return AccumulateColumns<5>;
+      case 6:
+        return AccumulateColumns<6>;
+      case 8:
+        return AccumulateColumns<8>;
+      case 10:
+        return AccumulateColumns<10>;
+      case 11:
+        return AccumulateColumns<11>;
+      case 12:
+        return AccumulateColumns<12>;
+      default:
+        return AccumulateColumns<0>;
+    }
+  }
+
+  int n_, nz_, height_;
+  Accumulate accumulate_ = AccumulateFor(height_);
+  // (n + nz) x (nz + n), column-major: column c multiplies z_c (c < nz) or v*_(c - nz).
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor> cols_;
 };
 
 class LinearModel final : public ActuationModel {
