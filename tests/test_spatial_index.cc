@@ -539,73 +539,21 @@ TEST_CASE("KdTree is deterministic: the same points give the same tree", "[culli
   }
 }
 
-TEST_CASE("KdTree built with a thread pool is the serial tree node for node", "[culling][kdtree]") {
-  std::mt19937_64 rng(17);
-  for (const int dim : {2, 3}) {
-    for (const int num : {KdTree::kParallelBuild - 1, KdTree::kParallelBuild, 1000, 4099}) {
-      for (const Layout layout : {Layout::kLattice, Layout::kUniform}) {
-        const std::vector<double> pts = MakePoints(rng, num, dim, layout);
-        KdTree serial;
-        serial.Build(pts.data(), num, dim);
-        for (const int threads : {2, 3}) {
-          INFO("dim " << dim << ", " << num << " points, " << threads << " threads");
-          safeqp::ThreadPool pool(threads);
-          KdTree par;
-          par.Build(pts.data(), num, dim, &pool);
-          {
-            safeqp_test::ScopedAllocationCount counter;
-            par.Build(pts.data(), num, dim, &pool);  // again: reused storage
-            CHECK(counter.count() == 0);
-          }
-          REQUIRE(par.height() == serial.height());
-          for (int s = 0; s < num; ++s) REQUIRE(par.Id(s) == serial.Id(s));
-          // Depth-first from the root: the same nodes at the same indices.
-          std::vector<int> stack = {0};
-          int visited = 0;
-          while (!stack.empty()) {
-            const int k = stack.back();
-            stack.pop_back();
-            ++visited;
-            const KdTree::Node &a = serial.node(k), &b = par.node(k);
-            REQUIRE(a.begin == b.begin);
-            REQUIRE(a.end == b.end);
-            REQUIRE(a.left == b.left);
-            REQUIRE(a.right == b.right);
-            REQUIRE(a.rad == b.rad);
-            for (int q = 0; q < 3; ++q) {
-              REQUIRE(a.lo[q] == b.lo[q]);
-              REQUIRE(a.hi[q] == b.hi[q]);
-              REQUIRE(a.c[q] == b.c[q]);
-            }
-            for (int q = 0; q < 2; ++q) {
-              REQUIRE(a.e[q] == b.e[q]);
-              REQUIRE(a.olo[q] == b.olo[q]);
-              REQUIRE(a.ohi[q] == b.ohi[q]);
-            }
-            if (a.left >= 0) {
-              stack.push_back(a.right);
-              stack.push_back(a.left);
-            }
-          }
-          CHECK(visited >= 2 * (num / KdTree::kLeafSize) - 1);
-        }
-      }
-    }
-  }
-}
-
 namespace {
 
-// Node-for-node equality of two trees over the same slots.
-void RequireSameNodes(const KdTree& a, const KdTree& b) {
+// Node-for-node equality of two trees over the same slots, depth-first from
+// the root; returns the number of nodes compared.
+int RequireSameNodes(const KdTree& a, const KdTree& b) {
   REQUIRE(a.size() == b.size());
   REQUIRE(a.height() == b.height());
   for (int s = 0; s < a.size(); ++s) REQUIRE(a.Id(s) == b.Id(s));
-  if (a.empty()) return;
+  if (a.empty()) return 0;
   std::vector<int> stack = {0};
+  int visited = 0;
   while (!stack.empty()) {
     const int k = stack.back();
     stack.pop_back();
+    ++visited;
     const KdTree::Node &x = a.node(k), &y = b.node(k);
     REQUIRE(x.begin == y.begin);
     REQUIRE(x.end == y.end);
@@ -627,9 +575,36 @@ void RequireSameNodes(const KdTree& a, const KdTree& b) {
       stack.push_back(x.left);
     }
   }
+  return visited;
 }
 
 }  // namespace
+
+TEST_CASE("KdTree built with a thread pool is the serial tree node for node", "[culling][kdtree]") {
+  std::mt19937_64 rng(17);
+  for (const int dim : {2, 3}) {
+    for (const int num : {KdTree::kParallelBuild - 1, KdTree::kParallelBuild, 1000, 4099}) {
+      for (const Layout layout : {Layout::kLattice, Layout::kUniform}) {
+        const std::vector<double> pts = MakePoints(rng, num, dim, layout);
+        KdTree serial;
+        serial.Build(pts.data(), num, dim);
+        for (const int threads : {2, 3}) {
+          INFO("dim " << dim << ", " << num << " points, " << threads << " threads");
+          safeqp::ThreadPool pool(threads);
+          KdTree par;
+          par.Build(pts.data(), num, dim, &pool);
+          {
+            safeqp_test::ScopedAllocationCount counter;
+            par.Build(pts.data(), num, dim, &pool);  // again: reused storage
+            CHECK(counter.count() == 0);
+          }
+          // Depth-first from the root: the same nodes at the same indices.
+          CHECK(RequireSameNodes(serial, par) >= 2 * (num / KdTree::kLeafSize) - 1);
+        }
+      }
+    }
+  }
+}
 
 TEST_CASE("KdTree refitted to the same points is its Build node for node", "[culling][kdtree]") {
   std::mt19937_64 rng(29);

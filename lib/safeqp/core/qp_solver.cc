@@ -120,7 +120,21 @@ struct ActiveFactor {
   double Q[N][N];
   double R[N][N];
 
-  // Appends column g given w = Q^T g and z = g - Q w (already computed).
+  // w = Q^T g and z = g - Q w over the first na columns, twice (for
+  // orthogonality to working accuracy).
+  void Split(int na, const double* g, double* w, double* z) const {
+    for (int i = 0; i < N; ++i) z[i] = g[i];
+    for (int c = 0; c < na; ++c) w[c] = 0.0;
+    for (int pass = 0; pass < 2; ++pass) {
+      for (int c = 0; c < na; ++c) {
+        const double s = Dot<N>(Q[c], z);
+        w[c] += s;
+        for (int i = 0; i < N; ++i) z[i] -= s * Q[c][i];
+      }
+    }
+  }
+
+  // Appends column g given w = Q^T g and z = g - Q w (Split).
   void Append(int na, const double* w, const double* z, double znorm) {
     if (na >= N) return;  // Unreachable: a full active set makes every row dependent.
     for (int r = 0; r < na; ++r) R[r][na] = w[r];
@@ -278,12 +292,12 @@ void SolveImpl(int m, const double* G, const double* h, const double* q_in, cons
   constexpr double kDep2 = kDependenceTol * kDependenceTol;
 
   int act[N] = {};
-  double lam[N] = {};  // multipliers of the scaled active rows
-  int ea[N] = {};      // RowExp of each active row
-  double ga[N][N];     // the scaled active rows
-  double ha[N] = {};   // their scaled right-hand sides
+  double lam[N] = {};    // multipliers of the scaled active rows
+  int ea[N] = {};        // RowExp of each active row
+  double ga[N][N] = {};  // the scaled active rows
+  double ha[N] = {};     // their scaled right-hand sides
   int na = 0;
-  ActiveFactor<N> f;
+  ActiveFactor<N> f{};  // zeroed: only the first na rows are read, which the compiler cannot see
   int warm_pos = 0;
   int it = 0;
   const int max_it = max_iterations > 0 ? max_iterations : 4 * (m + N) + 8;
@@ -352,15 +366,7 @@ void SolveImpl(int m, const double* G, const double* h, const double* q_in, cons
       const double* gk = G + static_cast<long>(k) * N;
       double w[N];
       double z[N];
-      for (int i = 0; i < N; ++i) z[i] = gk[i];
-      for (int j = 0; j < na; ++j) w[j] = 0.0;
-      for (int pass = 0; pass < 2; ++pass) {
-        for (int j = 0; j < na; ++j) {
-          const double s = Dot<N>(f.Q[j], z);
-          w[j] += s;
-          for (int i = 0; i < N; ++i) z[i] -= s * f.Q[j][i];
-        }
-      }
+      f.Split(na, gk, w, z);
       const double zz = Dot<N>(z, z);
       if (!(zz > kDep2 * Dot<N>(gk, gk))) {
         adopted = false;
@@ -456,18 +462,12 @@ void SolveImpl(int m, const double* G, const double* h, const double* q_in, cons
         finish(QpStatus::kMaxIterations);
         return;
       }
-      // w = Q^T g, z = g - Q w (twice, for orthogonality to working accuracy).
+      // At most N rows are ever active (they are independent); the clamp,
+      // a no-op, lets the compiler see the bound of the loops below.
+      na = na < N ? na : N;
       double w[N];
       double z[N];
-      for (int i = 0; i < N; ++i) z[i] = g[i];
-      for (int c = 0; c < na; ++c) w[c] = 0.0;
-      for (int pass = 0; pass < 2; ++pass) {
-        for (int c = 0; c < na; ++c) {
-          const double s = Dot<N>(f.Q[c], z);
-          w[c] += s;
-          for (int i = 0; i < N; ++i) z[i] -= s * f.Q[c][i];
-        }
-      }
+      f.Split(na, g, w, z);
       const double zz = Dot<N>(z, z);
       const bool dependent = na == N || zz <= kDep2 * gg;
       // r = R^{-1} w: change of the active multipliers per unit of lam_p.

@@ -9,6 +9,22 @@
 
 namespace safeqp {
 
+namespace {
+
+// Widens an oriented box's extents [lo0, hi0] x [lo1, hi1] by far more than
+// the rounding of the projections (relative to the extent, as every quantity
+// there is a difference from the node's centre).
+void Widen(double* lo0, double* hi0, double* lo1, double* hi1) {
+  const double ext = std::max(std::max(*hi0 - *lo0, *hi1 - *lo1), 0.0);
+  const double pad = 1e-12 * ext + 1e-300;
+  *lo0 -= pad;
+  *lo1 -= pad;
+  *hi0 += pad;
+  *hi1 += pad;
+}
+
+}  // namespace
+
 void KdTree::Build(const double* points, int num, int dim, ThreadPool* pool) {
   assert(dim == 2 || dim == 3);
   dim_ = dim;
@@ -174,14 +190,7 @@ void KdTree::OrientBox(int begin, int end, Node* nd) const {
     lo1 = std::min(lo1, v);
     hi1 = std::max(hi1, v);
   }
-  // Widened by far more than the rounding of the projections (relative to
-  // the extent, as every quantity here is a difference from c).
-  const double ext = std::max(std::max(hi0 - lo0, hi1 - lo1), 0.0);
-  const double pad = 1e-12 * ext + 1e-300;
-  lo0 -= pad;
-  lo1 -= pad;
-  hi0 += pad;
-  hi1 += pad;
+  Widen(&lo0, &hi0, &lo1, &hi1);
   const double area = (hi0 - lo0) * (hi1 - lo1);
   const double box = (nd->hi[0] - nd->lo[0]) * (nd->hi[1] - nd->lo[1]);
   if (!(area < box)) return;  // keep lo/hi
@@ -269,12 +278,7 @@ void KdTree::RefitNodes(int first, int last) {
     const double ext_box = std::max(nd.hi[0] - nd.lo[0], nd.hi[1] - nd.lo[1]);
     const double box = (nd.hi[0] - nd.lo[0]) * (nd.hi[1] - nd.lo[1]);
     if (oriented) {
-      const double ext = std::max(std::max(hi0 - lo0, hi1 - lo1), 0.0);
-      const double pad = 1e-12 * ext + 1e-300;
-      lo0 -= pad;
-      lo1 -= pad;
-      hi0 += pad;
-      hi1 += pad;
+      Widen(&lo0, &hi0, &lo1, &hi1);
       if ((hi0 - lo0) * (hi1 - lo1) < box) {
         nd.olo[0] = lo0;
         nd.olo[1] = lo1;
