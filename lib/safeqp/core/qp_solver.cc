@@ -348,12 +348,12 @@ void SolveImpl(int m, const double* G, const double* h, const double* q_in, cons
   // Rows added one by one in the same order give the same factor and the same
   // x bit for bit. Otherwise (a dependent or repeated row, a negative
   // multiplier, rows or objective out of the unscaled range) the solve starts
-  // from q offering the warm rows first, as below. The adopted rows may fix x
-  // less accurately than rows added one by one only when they are violated
-  // (nearly antiparallel rows, which that order would not have taken): only
-  // an optimum reached from an adopted set is returned; any other outcome is
-  // decided again without adoption (SolveQp), so infeasibility certificates
-  // and failures are those of the method as it was.
+  // from q offering the warm rows first, as below. The method takes a row
+  // only when it is violated; adopted rows are taken as they are, and a
+  // nearly antiparallel pair it would not have taken fixes x less accurately.
+  // So only an optimum reached from an adopted set is returned; any other
+  // outcome is decided again without adoption (SolveQp), and infeasibility
+  // certificates and failures are those of the method as it was.
   if (adopt && warm != nullptr && warm->size > 0 && !careful && eo == 0) {
     const int warm_size = warm->size;
     bool adopted = warm_size <= N;
