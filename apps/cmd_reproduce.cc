@@ -19,6 +19,7 @@
 //                            (io/claims_json.h)
 // Exit code 0 when everything ran and every claim holds, 1 otherwise.
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <climits>
 #include <cmath>
@@ -451,6 +452,10 @@ std::string Fixed(double v, int decimals) {
 // ---- Sec. VI-A: the actuation model identified from the paper's flight log
 // (fit on the RP phase, validated on the RPRF phase) with both structures,
 // beside the paper's model, and the start sweep flown with each.
+// The two configs of Sec. VI-A, in the identification folder's data/.
+constexpr const char* kIdentificationConfigs[2] = {"crazyflie_real.yaml",
+                                                   "crazyflie_real_diagonal.yaml"};
+
 struct IdentificationSection {
   struct Model {
     std::string label, stem;  ///< "identified, coupled"; DIR/STEM.{yaml,h5,json}.
@@ -458,6 +463,7 @@ struct IdentificationSection {
     bool identified = false;  ///< report is filled and STEM.{yaml,h5,json} written.
     bool flown = false;       ///< The start sweep ran (sweep_spec, safety, sweep).
     std::string why;          ///< What failed.
+    bool bad_input = false;   ///< The config or its log did not load (exit 2 at the end).
     ident::IdentifyReport report;
     SweepSpec sweep_spec;
     BarrierParams safety;  ///< The sweep's base scenario's safety.
@@ -466,6 +472,13 @@ struct IdentificationSection {
   std::vector<Model> models;
   std::vector<Claim> claims;
   bool completed = true;  ///< Every identification and sweep ran.
+  /// Some config or flight log did not load: bad input.
+  bool BadInput() const {
+    for (const Model& m : models) {
+      if (m.bad_input) return true;
+    }
+    return false;
+  }
   /// Stems of the identified models' files.
   std::vector<std::string> Stems() const {
     std::vector<std::string> out;
@@ -489,6 +502,7 @@ bool IdentifyModel(const ReproduceOptions& opt, const std::string& config_path,
   if (!ok) {
     for (const LoadMessage& e : errors) std::cerr << e.ToString() << "\n";
     m->why = config_path + ": bad input (see above)";
+    m->bad_input = true;
     return false;
   }
   const std::string path = opt.out + "/" + m->stem;
@@ -538,10 +552,10 @@ IdentificationSection ComputeIdentification(const ReproduceOptions& opt) {
   out.models.resize(2);
   out.models[0].label = "identified, coupled";
   out.models[0].stem = "crazyflie_identified";
-  out.models[0].config = "crazyflie_real.yaml";
+  out.models[0].config = kIdentificationConfigs[0];
   out.models[1].label = "identified, per axis";
   out.models[1].stem = "crazyflie_identified_diagonal";
-  out.models[1].config = "crazyflie_real_diagonal.yaml";
+  out.models[1].config = kIdentificationConfigs[1];
   std::vector<ident::IdentifiedModelFigures> figures;
   for (IdentificationSection::Model& m : out.models) {
     m.identified = IdentifyModel(opt, opt.identification + "/data/" + m.config, &m);
@@ -846,7 +860,44 @@ int ExitCode(SectionOutcome o) {
   return o == SectionOutcome::kBadInput ? kExitBadInput : kExitRunFailed;
 }
 
+// The input files reproduce reads, checked before any work (and before the
+// output folder is made): a wrong --scenarios or --identification is bad
+// input (exit 2), not a failure found minutes later.
+bool InputsPresent(const ReproduceOptions& opt) {
+  struct Need {
+    const char* flag;
+    const std::string& dir;
+    std::string file;
+    const char* holds;
+  };
+  const char* scenario_folder = "paper/, sweeps/ and replay/ as the repository's scenarios/ does";
+  std::vector<Need> needs;
+  for (const char* f :
+       {"paper/example1.yaml", "paper/example2.yaml", "paper/example3.yaml", "paper/sec6b.yaml",
+        "paper/sec6c.yaml", "sweeps/sec6b_start_small.yaml", "replay/sec6c_flight.yaml"}) {
+    needs.push_back({"--scenarios", opt.scenarios, f, scenario_folder});
+  }
+#ifdef SAFEQP_WITH_IDENT
+  for (const char* f : kIdentificationConfigs) {
+    needs.push_back({"--identification", opt.identification, std::string("data/") + f,
+                     "data/crazyflie_real.yaml, data/crazyflie_real_diagonal.yaml and the flight "
+                     "log they name, as the repository's identification/ does"});
+  }
+#endif
+  for (const Need& n : needs) {
+    const std::string path = n.dir + "/" + n.file;
+    struct stat st;
+    if (::stat(path.c_str(), &st) != 0 || !S_ISREG(st.st_mode) || ::access(path.c_str(), R_OK)) {
+      std::cerr << "reproduce: " << n.flag << " " << n.dir << ": " << path
+                << " does not exist or cannot be read (the folder must hold " << n.holds << ")\n";
+      return false;
+    }
+  }
+  return true;
+}
+
 int RunReproduce(const ReproduceOptions& opt) {
+  if (!InputsPresent(opt)) return kExitBadInput;
   if (::mkdir(opt.out.c_str(), 0777) != 0 && errno != EEXIST) {
     std::cerr << opt.out << ": cannot create the output directory\n";
     return kExitRunFailed;
@@ -897,6 +948,7 @@ int RunReproduce(const ReproduceOptions& opt) {
   WriteIdentification(opt, identification, md);
   add("Sec. VI-A", identification.claims);
   ok = ok && identification.completed;
+  const bool bad_input = identification.BadInput();
   const std::vector<std::string> identified = identification.Stems();
   ReplaySection replay;
   ComputeReplay(opt, identified, &replay);
@@ -905,6 +957,7 @@ int RunReproduce(const ReproduceOptions& opt) {
   if (!replayed) ok = false;
 #else
   const std::vector<std::string> identified;
+  const bool bad_input = false;
   const bool replayed = false;
   md << "## Sec. VI-A: identification\n\nNot run: this safeqp was built without the identification "
         "module (-DSAFEQP_BUILD_IDENT=OFF).\n\n";
@@ -921,6 +974,8 @@ int RunReproduce(const ReproduceOptions& opt) {
   if (opt.plots && !DrawFigures(opt, identified, replayed, md)) ok = false;
   WriteFile(opt.out + "/summary.md", md.str());
   std::cout << md.str();
+  // Everything that could run is written; a config that did not load is bad input.
+  if (bad_input) return kExitBadInput;
   return ok && AllHold(claims) ? kExitOk : kExitRunFailed;
 }
 
