@@ -106,12 +106,9 @@ bool MemorySink::Record(const TraceFrame& f) {
 
 namespace {
 
-// Agents per chunk of the filter phase. Each agent but a chunk's first takes
-// its predecessor's maximisers as hints, so larger chunks leave fewer searches
-// without one: on the 1000-agent circle from rest, 32 costs 0.94x the
-// instructions of 8 (128: 0.93x); in flight, where memory serves, no change.
-// Two threads still share 1000 agents as 32 chunks.
-constexpr int kFilterChunk = 32;
+// Agents per chunk of the filter phase (the unit a thread takes from its own
+// block or steals from another's).
+constexpr int kFilterChunk = 8;
 
 // One thread's state in the filter phase, on cache lines of its own: the
 // threads write theirs on every evaluation (counters, set sizes, results),
@@ -124,6 +121,7 @@ struct alignas(64) ThreadState {
   FilterResult res;
   CullingStats stats;
   std::vector<int> sensed;  // neighbours within keep_right's range
+  int last = -1;            // the agent this thread evaluated last in this filter phase
 };
 
 // One run: the state it mutates, allocated once, and the phases of a step.
@@ -282,6 +280,7 @@ void Engine::Sense() {
 void Engine::Filter(double t) {
   const int n = n_;
   near_fresh_ = true;
+  for (ThreadState& ts : threads_) ts.last = -1;
   // Chunks of agents, each thread's own block first and the others' leftovers
   // after: an evaluation's cost varies (a certification search or none), so
   // fixed blocks would leave a thread idle, while a shared queue would move
@@ -301,14 +300,18 @@ void Engine::Filter(double t) {
       }
       ApplyDeadlockBreaking(config_.deadlock_breaking, n, config_.ControlStride() * config_.dt,
                             config_.seed, i, &v_star_[i * n], &breaking_[i], &v_c_[i * n]);
-      // The previous agent of the chunk (this thread evaluated it just now)
+      // The previous agent, when this thread evaluated it in this phase (just
+      // now: the same chunk, or the chunk before when this one follows it),
       // lends its maximisers as hints: neighbours by index are often
-      // neighbours in space. Hints change the cost only, never the answer, so
-      // chunk boundaries (which follow the thread count) do not matter.
+      // neighbours in space. Only this thread wrote that memory in this phase,
+      // so reading it races with nothing. Hints change the cost only, never
+      // the answer, so which thread took which chunk does not matter.
       const size_t msize = culler_.memory_size();
+      const bool hinted = i > 0 && ts.last == i - 1;
       culler_.Evaluate(i, tree_, pts_.data(), &v_c_[i * n], &fstate_[i], &memory_[i * msize],
                        &ts.ws, &ts.scratch, &res, &ts.stats, certs_.empty() ? nullptr : &certs_[i],
-                       clock_, i > begin ? &memory_[(i - 1) * msize] : nullptr, &near_cache_[i]);
+                       clock_, hinted ? &memory_[(i - 1) * msize] : nullptr, &near_cache_[i]);
+      ts.last = i;
       const CullingScratch& cs = ts.scratch;
       near_known_[i] = cs.near_known;
       near_id_[i] = cs.near_nearest;
