@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "claim_verdicts.h"
 #include "safeqp/ident/paper_claims.h"
 
 using namespace safeqp;
@@ -61,13 +62,10 @@ IdentifiedModelFigures Identified(const std::string& label, std::optional<ModelF
   return f;
 }
 
-std::vector<ClaimVerdict> Verdicts(const std::vector<Claim>& claims) {
-  std::vector<ClaimVerdict> v;
-  for (const Claim& c : claims) v.push_back(c.verdict);
-  return v;
-}
-
-const ClaimVerdict H = ClaimVerdict::kHolds, F = ClaimVerdict::kFails, M = ClaimVerdict::kMissing;
+using safeqp_test::F;
+using safeqp_test::H;
+using safeqp_test::M;
+using safeqp_test::Verdicts;
 
 const std::vector<std::vector<double>> kPaper = {{60, 65}, {70, 85}, {50, 40}};
 

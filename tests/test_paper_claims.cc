@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "claim_verdicts.h"
 #include "safeqp/core/paper_claims.h"
 #include "safeqp/io/claims_json.h"
 #include "safeqp/io/json.h"
@@ -27,13 +28,10 @@ RunSummary Run(double min_distance, bool collision, double vstar_rate = 1.0,
   return r;
 }
 
-std::vector<ClaimVerdict> Verdicts(const std::vector<Claim>& claims) {
-  std::vector<ClaimVerdict> v;
-  for (const Claim& c : claims) v.push_back(c.verdict);
-  return v;
-}
-
-const ClaimVerdict H = ClaimVerdict::kHolds, F = ClaimVerdict::kFails, M = ClaimVerdict::kMissing;
+using safeqp_test::F;
+using safeqp_test::H;
+using safeqp_test::M;
+using safeqp_test::Verdicts;
 
 }  // namespace
 
