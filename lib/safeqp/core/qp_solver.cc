@@ -206,8 +206,9 @@ struct ActiveFactor {
 };
 
 template <int N>
+// adopted_out: null (no adoption tried), or set to whether the warm set was adopted.
 void SolveImpl(int m, const double* G, const double* h, const double* q_in, const ActiveSet* warm,
-               QpResult* res, int max_iterations, bool adopt) {
+               QpResult* res, int max_iterations, bool* adopted_out) {
   constexpr double kInf = std::numeric_limits<double>::infinity();
   res->iterations = 0;
   res->active.size = 0;
@@ -354,7 +355,7 @@ void SolveImpl(int m, const double* G, const double* h, const double* q_in, cons
   // So only an optimum reached from an adopted set is returned; any other
   // outcome is decided again without adoption (SolveQp), and infeasibility
   // certificates and failures are those of the method as it was.
-  if (adopt && warm != nullptr && warm->size > 0 && !careful && eo == 0) {
+  if (adopted_out != nullptr && warm != nullptr && warm->size > 0 && !careful && eo == 0) {
     const int warm_size = warm->size;
     bool adopted = warm_size <= N;
     for (int c = 0; c < warm_size && adopted; ++c) {
@@ -384,6 +385,7 @@ void SolveImpl(int m, const double* G, const double* h, const double* q_in, cons
       f.Project(na, ha, q, x);
       adopted = AllFinite(x, N);
     }
+    *adopted_out = adopted;
     if (adopted) {
       warm_pos = warm->size;
       it = na;  // one iteration per row taken, as when they are added one by one
@@ -715,28 +717,30 @@ void SolveQp(int n, int m, const double* G, const double* h, const double* q, co
     result->status = QpStatus::kInvalidInput;
     return;
   }
-  auto solve = [&](bool adopt) {
+  auto solve = [&](bool* adopted) {
     switch (n) {
       case 1:
-        SolveImpl<1>(m, G, h, q, warm, result, max_iterations, adopt);
+        SolveImpl<1>(m, G, h, q, warm, result, max_iterations, adopted);
         return;
       case 2:
-        SolveImpl<2>(m, G, h, q, warm, result, max_iterations, adopt);
+        SolveImpl<2>(m, G, h, q, warm, result, max_iterations, adopted);
         return;
       case 3:
-        SolveImpl<3>(m, G, h, q, warm, result, max_iterations, adopt);
+        SolveImpl<3>(m, G, h, q, warm, result, max_iterations, adopted);
         return;
       case 4:
-        SolveImpl<4>(m, G, h, q, warm, result, max_iterations, adopt);
+        SolveImpl<4>(m, G, h, q, warm, result, max_iterations, adopted);
         return;
       default:
         result->status = QpStatus::kInvalidInput;
         return;
     }
   };
-  solve(warm != nullptr);
-  // Only an optimum is taken from an adopted warm set (see SolveImpl).
-  if (warm != nullptr && result->status != QpStatus::kOptimal) solve(false);
+  bool adopted = false;
+  solve(warm != nullptr ? &adopted : nullptr);
+  // Only an optimum is taken from an adopted warm set (see SolveImpl); a solve
+  // that did not adopt one is already the method's answer.
+  if (adopted && result->status != QpStatus::kOptimal) solve(nullptr);
 }
 
 }  // namespace safeqp
