@@ -23,6 +23,22 @@ void Widen(double* lo0, double* hi0, double* lo1, double* hi1) {
   *hi1 += pad;
 }
 
+// Rounded up by far more than the few rounding errors of |x - c|.
+double BallRadius(double r2) { return std::sqrt(r2) * (1.0 + 1e-12) + 1e-300; }
+
+// The node's box lo/hi as its oriented box (axes (1, 0), (0, 1)); lo - c and
+// hi - c are rounded, so widened like Widen. 3-D nodes carry none (zeros).
+void AxisBox(int n, KdTree::Node* nd) {
+  nd->e[0] = 1.0;
+  nd->e[1] = 0.0;
+  const double ext = n == 2 ? std::max(nd->hi[0] - nd->lo[0], nd->hi[1] - nd->lo[1]) : 0.0;
+  const double pad = 1e-12 * ext + 1e-300;
+  for (int a = 0; a < 2; ++a) {
+    nd->olo[a] = n == 2 ? nd->lo[a] - nd->c[a] - pad : 0.0;
+    nd->ohi[a] = n == 2 ? nd->hi[a] - nd->c[a] + pad : 0.0;
+  }
+}
+
 }  // namespace
 
 void KdTree::Build(const double* points, int num, int dim, ThreadPool* pool) {
@@ -109,19 +125,8 @@ KdTree::Node KdTree::MakeNode(int begin, int end) const {
     for (int a = 0; a < n; ++a) d2 += (x[a] - nd.c[a]) * (x[a] - nd.c[a]);
     r2 = std::max(r2, d2);
   }
-  // Rounded up by far more than the few rounding errors of |x - c|.
-  nd.rad = std::sqrt(r2) * (1.0 + 1e-12) + 1e-300;
-  nd.e[0] = 1.0;
-  nd.e[1] = 0.0;
-  {
-    // lo - c and hi - c are rounded: widened like the oriented box below.
-    const double ext = n == 2 ? std::max(nd.hi[0] - nd.lo[0], nd.hi[1] - nd.lo[1]) : 0.0;
-    const double pad = 1e-12 * ext + 1e-300;
-    for (int a = 0; a < 2; ++a) {
-      nd.olo[a] = n == 2 ? nd.lo[a] - nd.c[a] - pad : 0.0;
-      nd.ohi[a] = n == 2 ? nd.hi[a] - nd.c[a] + pad : 0.0;
-    }
-  }
+  nd.rad = BallRadius(r2);
+  AxisBox(n, &nd);
   if (n == 2 && end - begin >= 2) OrientBox(begin, end, &nd);
   return nd;
 }
@@ -273,27 +278,19 @@ void KdTree::RefitNodes(int first, int last) {
         hi1 = std::max(hi1, v);
       }
     }
-    nd.rad = std::sqrt(r2) * (1.0 + 1e-12) + 1e-300;
+    nd.rad = BallRadius(r2);
     if (n != 2) continue;
-    const double ext_box = std::max(nd.hi[0] - nd.lo[0], nd.hi[1] - nd.lo[1]);
-    const double box = (nd.hi[0] - nd.lo[0]) * (nd.hi[1] - nd.lo[1]);
     if (oriented) {
       Widen(&lo0, &hi0, &lo1, &hi1);
-      if ((hi0 - lo0) * (hi1 - lo1) < box) {
+      if ((hi0 - lo0) * (hi1 - lo1) < (nd.hi[0] - nd.lo[0]) * (nd.hi[1] - nd.lo[1])) {
         nd.olo[0] = lo0;
         nd.olo[1] = lo1;
         nd.ohi[0] = hi0;
         nd.ohi[1] = hi1;
         continue;
       }
-      nd.e[0] = 1.0;  // the box lo/hi is now the smaller
-      nd.e[1] = 0.0;
     }
-    const double pad = 1e-12 * ext_box + 1e-300;
-    for (int a = 0; a < 2; ++a) {
-      nd.olo[a] = nd.lo[a] - nd.c[a] - pad;
-      nd.ohi[a] = nd.hi[a] - nd.c[a] + pad;
-    }
+    AxisBox(n, &nd);  // axis-aligned, or the box lo/hi is now the smaller
   }
 }
 
