@@ -378,6 +378,93 @@ TEST_CASE("RunMetrics: control figures follow SPEC section 6", "[engine][metrics
   CHECK(sum.stall_time[0] == 0.0);
 }
 
+TEST_CASE("RunMetrics: per-agent parts split over partials in any order equal OnControl/OnStep",
+          "[engine][metrics]") {
+  // The engine runs ControlAgent / StepAgent on its threads, each into its own
+  // partial, in whatever order the chunks were taken; the summary must be
+  // bitwise that of the serial calls. Pair distances come from a coarse grid
+  // so that ties (equal distances, and both ends of one pair) are frequent.
+  const int na = 40, n = 2, no = 2;
+  SimWorld w = Crowd(na, no, n, 1.0, 3u, false);
+  const double dtc = 0.01;
+  RunSummary serial, split;
+  safeqp::RunMetrics ms(w, dtc, &serial), mp(w, dtc, &split);
+  std::mt19937 rng(11);
+  std::uniform_int_distribution<int> grid(-6, 6), pick(0, na + no - 1), parts(1, 4);
+  std::uniform_real_distribution<double> U(-2.0, 2.0);
+  std::vector<double> p(na * n), v(na * n), vs(na * n), vc(na * n), d2(na);
+  std::vector<int> nearest(na), it(na), order(na);
+  std::vector<std::int8_t> st(na);
+  for (int k = 0; k < na; ++k) order[k] = k;
+  int tied_steps = 0;  // steps whose minimum is reached by two different pairs
+  for (int step = 0; step < 300; ++step) {
+    const double t = step * dtc;
+    const bool control = step % 3 != 2;
+    for (int i = 0; i < na * n; ++i) {
+      p[i] = 0.25 * grid(rng);
+      v[i] = U(rng);
+      vs[i] = step % 5 == 0 ? 0.0 : U(rng);
+      vc[i] = U(rng);
+    }
+    for (int i = 0; i < na; ++i) {
+      const int j = pick(rng);
+      nearest[i] = j == i || step % 11 == 0 ? -1 : j;
+      // Few values, scaled down every step: each step sets a new minimum, so
+      // its pair (ties broken by pair order) is the one reported.
+      d2[i] = (1.0 - step / 400.0) * (1 + std::abs(grid(rng) * grid(rng)) % 4);
+      it[i] = grid(rng) + 6;
+      st[i] = static_cast<std::int8_t>((grid(rng) + 6) % safeqp::kNumFilterStatuses);
+    }
+    double low = std::numeric_limits<double>::infinity();
+    for (int i = 0; i < na; ++i) {
+      if (nearest[i] >= 0) low = std::min(low, d2[i]);
+    }
+    std::vector<std::pair<int, int>> at_low;
+    for (int i = 0; i < na; ++i) {
+      if (nearest[i] >= 0 && d2[i] == low) {
+        at_low.emplace_back(std::min(i, nearest[i]), std::max(i, nearest[i]));
+      }
+    }
+    std::sort(at_low.begin(), at_low.end());
+    tied_steps += std::unique(at_low.begin(), at_low.end()) - at_low.begin() > 1;
+    if (control) ms.OnControl(t, vs.data(), vc.data(), st.data(), it.data());
+    const double want = ms.OnStep(t, p.data(), v.data(), vs.data(), d2.data(), nearest.data());
+    std::shuffle(order.begin(), order.end(), rng);
+    std::vector<safeqp::RunMetrics::StepPartial> part(parts(rng));
+    if (control) mp.BeginControl(t);
+    for (int k = 0; k < na; ++k) {
+      const int i = order[k];
+      safeqp::RunMetrics::StepPartial* q = &part[k % part.size()];
+      if (control) mp.ControlAgent(i, &vs[i * n], &vc[i * n], st[i], it[i], q);
+      mp.StepAgent(i, t, &p[i * n], &v[i * n], &vs[i * n], d2[i], nearest[i], q);
+    }
+    const int count = static_cast<int>(part.size());
+    if (control) mp.EndControl(part.data(), count);
+    const double got = mp.EndStep(t, part.data(), count);
+    CHECK((got == want || (std::isnan(got) && std::isnan(want))));
+    CHECK(split.min_distance_pair == serial.min_distance_pair);
+  }
+  ms.Finish(p.data());
+  mp.Finish(p.data());
+  CHECK(split.min_distance == serial.min_distance);
+  CHECK(split.min_distance_time == serial.min_distance_time);
+  CHECK(split.min_distance_pair == serial.min_distance_pair);
+  CHECK(split.collision == serial.collision);
+  CHECK(split.collision_pair == serial.collision_pair);
+  CHECK(split.max_tracking_error == serial.max_tracking_error);
+  CHECK(split.mean_command_deviation == serial.mean_command_deviation);
+  CHECK(split.qp_evaluations == serial.qp_evaluations);
+  CHECK(split.qp_mean_iterations == serial.qp_mean_iterations);
+  CHECK(split.qp_max_iterations == serial.qp_max_iterations);
+  CHECK(split.status_counts == serial.status_counts);
+  CHECK(split.agent_max_vstar_rate == serial.agent_max_vstar_rate);
+  CHECK(split.vstar_total_variation == serial.vstar_total_variation);
+  CHECK(split.stall_time == serial.stall_time);
+  CHECK(split.max_vstar_rate == serial.max_vstar_rate);
+  CHECK(serial.qp_evaluations == 200L * na);
+  CHECK(tied_steps > 50);  // the order of ties was exercised
+}
+
 TEST_CASE("BuildWorld shares a model between agents with equal deterministic specs only",
           "[engine]") {
   safeqp::Scenario sc;

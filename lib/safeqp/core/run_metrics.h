@@ -29,7 +29,19 @@
 // agents whose deadlock lasts to the last update. Braked agents (v* = 0 by the
 // braking rule) are counted apart, in braked_agents.
 //
-// Thread safety: none (one observer per run, driven by one thread).
+// Per-agent parts. OnControl and OnStep are each a loop over the agents
+// (ControlAgent / StepAgent, which touch agent i's state only) followed by a
+// reduction (EndControl / EndStep). An engine may run the per-agent parts
+// itself, concurrently for distinct agents, each thread into its own
+// StepPartial: a StepPartial holds only reductions that are exact under any
+// grouping (minima with their index order, maxima, integer sums), and the one
+// floating-point sum (the command deviation) is kept per agent and added in
+// agent order by EndControl, so the figures are bitwise those of OnControl and
+// OnStep whatever the split.
+//
+// Thread safety: OnControl, OnStep, BeginControl, EndControl, EndStep and
+// Finish from one thread; ControlAgent and StepAgent concurrently for distinct
+// agents between BeginControl (or a step without control) and EndStep.
 #ifndef SAFEQP_CORE_RUN_METRICS_H_
 #define SAFEQP_CORE_RUN_METRICS_H_
 
@@ -70,6 +82,32 @@ class RunMetrics {
   /// Finishes the summary: means, maxima, final positions.
   void Finish(const double* p);
 
+  /// One thread's share of a step's reductions (see file comment).
+  struct StepPartial {
+    double best2;  // smallest nearest_d2 and its pair (a < b), first in (a, b) order
+    int pi, pj;
+    double max_tracking_error;
+    long evaluations, iterations_sum;
+    int max_iterations;
+    long status_counts[kNumFilterStatuses];
+    StepPartial() { Reset(); }
+    void Reset();
+  };
+  /// A control update at t begins (before its ControlAgent calls).
+  void BeginControl(double t);
+  /// Agent i's part of OnControl: v_star, v_c its dim entries.
+  void ControlAgent(int i, const double* v_star, const double* v_c, std::int8_t status,
+                    int iterations, StepPartial* part);
+  /// Ends the control update begun by BeginControl; parts[0..count) are the partials
+  /// its ControlAgent calls wrote.
+  void EndControl(const StepPartial* parts, int count);
+  /// Agent i's part of OnStep: p, v, v_star its dim entries, its nearest point.
+  void StepAgent(int i, double t, const double* p, const double* v, const double* v_star,
+                 double nearest_d2, int nearest, StepPartial* part);
+  /// Ends step t (after EndControl when the step had a control update); returns the
+  /// step's smallest pair distance (NaN when none), as OnStep.
+  double EndStep(double t, const StepPartial* parts, int count);
+
  private:
   std::string PairName(int i, int j) const;
 
@@ -87,6 +125,7 @@ class RunMetrics {
   std::vector<char> stuck_;          // per agent: stuck by v*, v^c, status at t_k
   std::vector<long> stuck_run_;      // per agent: consecutive stuck updates
   std::vector<double> stuck_since_;  // per agent: t of the stretch's first update
+  std::vector<double> deviation_;    // per agent: |v* - v^c| at the current update
 };
 
 }  // namespace safeqp

@@ -120,8 +120,11 @@ struct alignas(64) ThreadState {
   CullingScratch scratch;
   FilterResult res;
   CullingStats stats;
-  std::vector<int> sensed;  // neighbours within keep_right's range
-  int last = -1;            // the agent this thread evaluated last in this filter phase
+  std::vector<int> sensed;          // neighbours within keep_right's range
+  int last = -1;                    // the agent this thread evaluated last in this pass
+  RunMetrics::StepPartial metrics;  // this pass's reductions (exact under any split)
+  double max_disp2 = 0.0;           // largest squared displacement of its agents' steps
+  int first_bad = -1;               // smallest agent whose next state is not finite
 };
 
 // One run: the state it mutates, allocated once, and the phases of a step.
@@ -130,12 +133,14 @@ class Engine {
   Engine(const SimWorld& world, const SafetyFilter& filter, const SimulationConfig& config,
          const ExecutionOptions& exec, RunSummary* summary);
   TraceInfo Info() const;
-  // The phases of step k at t (simulator.h's pseudocode).
+  // Step k at t (simulator.h's pseudocode): Sense, then one Pass over the
+  // agents, then Commit once the step is recorded and not stopped.
   void Sense();
-  void Filter(double t);
-  void Observe(double threshold);
-  double Measure(double t, bool control);
-  bool Integrate();
+  // Returns the step's smallest pair distance (NaN: none).
+  double Pass(double t, bool control, bool recorded, bool integrate);
+  // Makes the states Pass computed for t_{k+1} current; false when one is not
+  // finite (first_non_finite() names the first such agent).
+  bool Commit();
   TraceFrame Frame(double t, double step_min) const;
   int first_non_finite() const { return bad_; }
   const double* p() const { return pts_.data(); }
@@ -152,23 +157,18 @@ class Engine {
   KdTree tree_;
   RunMetrics metrics_;
   RunSummary* sum_;
-  // pts_ = agents' positions (the state p) followed by the obstacles.
-  std::vector<double> pts_, z_, v_, v_star_, v_c_, d_;
-  std::vector<int> zoff_, iterations_, nearest_, bad_flag_;
-  std::vector<int> memory_;                // per agent: culler_.memory_size() neighbour ids
-  std::vector<CullingCertificate> certs_;  // per agent (RPRF)
-  std::vector<NearCache> near_cache_;      // per agent
-  std::vector<double> disp2_;              // per agent: squared displacement of the last step
-  double clock_ = 0.0;                     // sum over steps of the largest displacement, m
-  bool built_ = false;                     // tree_ holds a Build of this world
-  double build_clock_ = 0.0;               // clock_ at that Build
-  double refit_span_ = 0.0;                // clock advance over which tree_ is refitted
-  std::vector<double> nearest_d2_;
-  // Per agent, from its last filter evaluation (CullingScratch::near_nearest).
-  std::vector<char> near_known_;
-  std::vector<int> near_id_;
-  std::vector<double> near_d2_;
-  bool near_fresh_ = false;  // the filter ran on the current snapshot
+  // pts_ = agents' positions (the state p) followed by the obstacles; next_pts_
+  // and next_z_ receive the step to t_{k+1} while pts_ and z_ are the snapshot.
+  std::vector<double> pts_, z_, next_pts_, next_z_, v_, v_star_, v_c_, d_;
+  std::vector<int> zoff_;
+  std::vector<int> memory_;                        // per agent: culler_.memory_size() neighbour ids
+  std::vector<CullingCertificate> certs_;          // per agent (RPRF)
+  std::vector<NearCache> near_cache_;              // per agent
+  double clock_ = 0.0;                             // sum over steps of the largest displacement, m
+  bool built_ = false;                             // tree_ holds a Build of this world
+  double build_clock_ = 0.0;                       // clock_ at that Build
+  double refit_span_ = 0.0;                        // clock advance over which tree_ is refitted
+  std::vector<RunMetrics::StepPartial> partials_;  // per thread, for EndControl / EndStep
   std::vector<std::int8_t> status_;
   std::vector<std::int32_t> active_;
   std::vector<FilterState> fstate_;
@@ -203,13 +203,6 @@ Engine::Engine(const SimWorld& world, const SafetyFilter& filter, const Simulati
   v_star_.assign(static_cast<size_t>(na_) * n, 0.0);
   v_c_.assign(static_cast<size_t>(na_) * n, 0.0);
   d_.assign(na_, 0.0);
-  iterations_.assign(na_, 0);
-  nearest_.assign(na_, -1);
-  nearest_d2_.assign(na_, 0.0);
-  near_known_.assign(na_, 0);
-  near_id_.assign(na_, -1);
-  near_d2_.assign(na_, 0.0);
-  bad_flag_.assign(na_, 0);
   status_.assign(na_, 0);
   active_.assign(static_cast<size_t>(na_) * kMaxQpVars, -1);
   fstate_.assign(na_, FilterState());
@@ -217,7 +210,6 @@ Engine::Engine(const SimWorld& world, const SafetyFilter& filter, const Simulati
   memory_.assign(static_cast<size_t>(na_) * culler_.memory_size(), -1);
   if (filter.params().type == FilterType::kRprf) certs_.assign(na_, CullingCertificate(n_p));
   near_cache_.resize(na_);
-  disp2_.assign(na_, 0.0);
   steppers_.resize(na_);
   std::unordered_map<const ActuationModel*, std::shared_ptr<const ActuationStepper>> discretised;
   for (int i = 0; i < na_; ++i) {
@@ -229,6 +221,8 @@ Engine::Engine(const SimWorld& world, const SafetyFilter& filter, const Simulati
     steppers_[i] = st;
   }
   std::copy(world.obstacles.begin(), world.obstacles.end(), pts_.begin() + na_ * n);
+  next_pts_ = pts_;
+  next_z_ = z_;
   // A quarter of the near radius, the near caches' skin: on the 1000-agent
   // random crossing (scenarios/more/crossing10000.yaml's generator at N = 1000)
   // 7 % less CPU than a Build every step over 3 s of flight; a span of 2 R
@@ -241,6 +235,7 @@ Engine::Engine(const SimWorld& world, const SafetyFilter& filter, const Simulati
     threads_.emplace_back(std::max(m, 0), n_p, na_ + no_, n);
     if (keep_right_) threads_.back().sensed.reserve(static_cast<size_t>(na_ + no_));
   }
+  partials_.resize(T);
 }
 
 TraceInfo Engine::Info() const {
@@ -276,116 +271,125 @@ void Engine::Sense() {
   build_clock_ = clock_;
 }
 
-// (b) Filter: every agent's command and v* from the same snapshot.
-void Engine::Filter(double t) {
+// One pass over the agents at t_k, each agent's part of the pseudocode in its
+// order: (b) the filter when `control`, the output v = g(z, v*) and the
+// nearest point within the metrics' threshold, the metrics' per-agent part,
+// and when `integrate` (c) the step to t_{k+1} into next_pts_ / next_z_, so
+// every agent reads the same snapshot pts_ until Commit. Chunks of agents,
+// each thread's own block first and the others' leftovers after: an
+// evaluation's cost varies (a certification search or none), so fixed blocks
+// would leave a thread idle, while a shared queue would move agents (their
+// certificates and memory) between cores from step to step. Every per-agent
+// result depends on the snapshot and that agent's state only, and the
+// reductions (RunMetrics::StepPartial, the largest displacement, the first
+// non-finite agent) are exact under any split, so which thread took which
+// chunk changes no bit.
+double Engine::Pass(double t, bool control, bool recorded, bool integrate) {
   const int n = n_;
-  near_fresh_ = true;
-  for (ThreadState& ts : threads_) ts.last = -1;
-  // Chunks of agents, each thread's own block first and the others' leftovers
-  // after: an evaluation's cost varies (a certification search or none), so
-  // fixed blocks would leave a thread idle, while a shared queue would move
-  // agents (their certificates and memory) between cores from step to step.
+  const double threshold = metrics_.Threshold(recorded);
+  const double bound2 = threshold * threshold;
+  // The nearest point from the filter's near set of this snapshot
+  // (CullingScratch::near_nearest) when that holds every point within the
+  // threshold, or holds a point at all (every point within R is in it, so its
+  // nearest is the nearest of all), else from a query.
+  const double R = culler_.near_radius();
+  const bool from_near = bound2 <= R * R;
+  const double dtc = config_.ControlStride() * config_.dt;
+  if (control) metrics_.BeginControl(t);
+  for (ThreadState& ts : threads_) {
+    ts.last = -1;
+    ts.metrics.Reset();
+    ts.max_disp2 = 0.0;
+    ts.first_bad = -1;
+  }
   pool_.ParallelForDynamic(na_, kFilterChunk, [&](int begin, int end, int b) {
     ThreadState& ts = threads_[b];
     FilterResult& res = ts.res;
+    const CullingScratch& cs = ts.scratch;
     for (int i = begin; i < end; ++i) {
-      world_.agents[i].command.Evaluate(t, &pts_[i * n], &v_c_[i * n]);
-      if (keep_right_) {
-        std::vector<int>& ids = ts.sensed;
-        ids.clear();
-        const double range = config_.deadlock_breaking.range;
-        tree_.RadiusQuery(&pts_[i * n], range * range, i, &ids);
-        ApplyKeepRightBias(config_.deadlock_breaking, n, i, pts_.data(), ids.data(),
-                           static_cast<int>(ids.size()), &v_c_[i * n]);
+      double* p = &pts_[i * n];
+      double* v_star = &v_star_[i * n];
+      double* v_c = &v_c_[i * n];
+      bool near_known = false;
+      if (control) {
+        world_.agents[i].command.Evaluate(t, p, v_c);
+        if (keep_right_) {
+          std::vector<int>& ids = ts.sensed;
+          ids.clear();
+          const double range = config_.deadlock_breaking.range;
+          tree_.RadiusQuery(p, range * range, i, &ids);
+          ApplyKeepRightBias(config_.deadlock_breaking, n, i, pts_.data(), ids.data(),
+                             static_cast<int>(ids.size()), v_c);
+        }
+        ApplyDeadlockBreaking(config_.deadlock_breaking, n, dtc, config_.seed, i, v_star,
+                              &breaking_[i], v_c);
+        // The previous agent, when this thread evaluated it in this pass (just
+        // now: the same chunk, or the chunk before when this one follows it),
+        // lends its maximisers as hints: neighbours by index are often
+        // neighbours in space. Only this thread wrote that memory in this pass,
+        // so reading it races with nothing. Hints change the cost only, never
+        // the answer, so which thread took which chunk does not matter.
+        const size_t msize = culler_.memory_size();
+        const bool hinted = i > 0 && ts.last == i - 1;
+        culler_.Evaluate(i, tree_, pts_.data(), v_c, &fstate_[i], &memory_[i * msize], &ts.ws,
+                         &ts.scratch, &res, &ts.stats, certs_.empty() ? nullptr : &certs_[i],
+                         clock_, hinted ? &memory_[(i - 1) * msize] : nullptr, &near_cache_[i]);
+        ts.last = i;
+        near_known = cs.near_known;
+        status_[i] = static_cast<std::int8_t>(res.status);
+        d_[i] = res.d;
+        for (int a = 0; a < n; ++a) v_star[a] = res.v_star[a];
+        for (int q = 0; q < kMaxQpVars; ++q) {
+          active_[i * kMaxQpVars + q] = q < res.active.size ? res.active.index[q] : -1;
+        }
+        metrics_.ControlAgent(i, v_star, v_c, status_[i], res.iterations, &ts.metrics);
       }
-      ApplyDeadlockBreaking(config_.deadlock_breaking, n, config_.ControlStride() * config_.dt,
-                            config_.seed, i, &v_star_[i * n], &breaking_[i], &v_c_[i * n]);
-      // The previous agent, when this thread evaluated it in this phase (just
-      // now: the same chunk, or the chunk before when this one follows it),
-      // lends its maximisers as hints: neighbours by index are often
-      // neighbours in space. Only this thread wrote that memory in this phase,
-      // so reading it races with nothing. Hints change the cost only, never
-      // the answer, so which thread took which chunk does not matter.
-      const size_t msize = culler_.memory_size();
-      const bool hinted = i > 0 && ts.last == i - 1;
-      culler_.Evaluate(i, tree_, pts_.data(), &v_c_[i * n], &fstate_[i], &memory_[i * msize],
-                       &ts.ws, &ts.scratch, &res, &ts.stats, certs_.empty() ? nullptr : &certs_[i],
-                       clock_, hinted ? &memory_[(i - 1) * msize] : nullptr, &near_cache_[i]);
-      ts.last = i;
-      const CullingScratch& cs = ts.scratch;
-      near_known_[i] = cs.near_known;
-      near_id_[i] = cs.near_nearest;
-      near_d2_[i] = cs.near_nearest_d2;
-      status_[i] = static_cast<std::int8_t>(res.status);
-      d_[i] = res.d;
-      iterations_[i] = res.iterations;
-      for (int a = 0; a < n; ++a) v_star_[i * n + a] = res.v_star[a];
-      for (int q = 0; q < kMaxQpVars; ++q) {
-        active_[i * kMaxQpVars + q] = q < res.active.size ? res.active.index[q] : -1;
-      }
-    }
-  });
-}
-
-// Outputs v = g(z, v*) at t and each agent's nearest point within `threshold`:
-// from the filter's near set of this snapshot (CullingScratch::near_nearest)
-// when that holds every point within the threshold, or holds a point at all
-// (every point within R is in it, so its nearest is the nearest of all), else
-// from a query.
-// (z_.data() + offset: z_ is empty, data() may be null, when no model has a state.)
-void Engine::Observe(double threshold) {
-  const int n = n_;
-  const double bound2 = threshold * threshold;
-  const double R = culler_.near_radius();
-  const bool from_near = near_fresh_ && bound2 <= R * R;
-  pool_.ParallelFor(na_, [&](int begin, int end, int) {
-    for (int i = begin; i < end; ++i) {
-      world_.agents[i].model->Output(z_.data() + zoff_[i], &v_star_[i * n], &v_[i * n]);
-      if (near_fresh_ && near_known_[i] && (from_near || near_id_[i] >= 0)) {
-        const bool hit = near_id_[i] >= 0 && near_d2_[i] < bound2;
-        nearest_[i] = hit ? near_id_[i] : -1;
-        if (hit) nearest_d2_[i] = near_d2_[i];
+      // Outputs and the nearest point (z_.data() + offset: z_ is empty, data()
+      // may be null, when no model has a state).
+      world_.agents[i].model->Output(z_.data() + zoff_[i], v_star, &v_[i * n]);
+      int nearest;
+      double nearest_d2 = 0.0;
+      if (near_known && (from_near || cs.near_nearest >= 0)) {
+        const bool hit = cs.near_nearest >= 0 && cs.near_nearest_d2 < bound2;
+        nearest = hit ? cs.near_nearest : -1;
+        if (hit) nearest_d2 = cs.near_nearest_d2;
       } else {
-        nearest_[i] = tree_.Nearest(&pts_[i * n], i, bound2, &nearest_d2_[i]);
+        nearest = tree_.Nearest(p, i, bound2, &nearest_d2);
       }
-    }
-  });
-}
-
-// (d) Metrics at t; returns the step's smallest pair distance (NaN: none).
-double Engine::Measure(double t, bool control) {
-  if (control) {
-    metrics_.OnControl(t, v_star_.data(), v_c_.data(), status_.data(), iterations_.data());
-  }
-  return metrics_.OnStep(t, pts_.data(), v_.data(), v_star_.data(), nearest_d2_.data(),
-                         nearest_.data());
-}
-
-// (c) Integrate: one step dt of every agent with v* held; false when a state
-// became non-finite (first_non_finite() names the first such agent).
-bool Engine::Integrate() {
-  const int n = n_;
-  near_fresh_ = false;  // the near sets were of the snapshot before this step
-  pool_.ParallelFor(na_, [&](int begin, int end, int) {
-    for (int i = begin; i < end; ++i) {
-      double before[kMaxDim];
-      for (int a = 0; a < n; ++a) before[a] = pts_[i * n + a];
-      steppers_[i]->Step(&pts_[i * n], z_.data() + zoff_[i], &v_star_[i * n]);
+      metrics_.StepAgent(i, t, p, &v_[i * n], v_star, nearest_d2, nearest, &ts.metrics);
+      if (!integrate) continue;
+      double* np = &next_pts_[i * n];
+      double* nz = next_z_.data() + zoff_[i];
+      for (int a = 0; a < n; ++a) np[a] = p[a];
+      std::copy(z_.data() + zoff_[i], z_.data() + zoff_[i + 1], nz);
+      steppers_[i]->Step(np, nz, v_star);
       double d2 = 0.0;
-      for (int a = 0; a < n; ++a)
-        d2 += (pts_[i * n + a] - before[a]) * (pts_[i * n + a] - before[a]);
-      disp2_[i] = d2;
       double s = 0.0;  // NaN or inf in any entry makes s non-zero
-      for (int a = 0; a < n; ++a) s += pts_[i * n + a] * 0.0;
-      for (int q = zoff_[i]; q < zoff_[i + 1]; ++q) s += z_[q] * 0.0;
-      bad_flag_[i] = s != 0.0;
+      for (int a = 0; a < n; ++a) {
+        d2 += (np[a] - p[a]) * (np[a] - p[a]);
+        s += np[a] * 0.0;
+      }
+      for (int q = zoff_[i]; q < zoff_[i + 1]; ++q) s += next_z_[q] * 0.0;
+      ts.max_disp2 = std::max(ts.max_disp2, d2);
+      if (s != 0.0 && (ts.first_bad < 0 || i < ts.first_bad)) ts.first_bad = i;
     }
   });
+  const int T = static_cast<int>(threads_.size());
+  for (int b = 0; b < T; ++b) partials_[b] = threads_[b].metrics;
+  if (control) metrics_.EndControl(partials_.data(), T);
+  return metrics_.EndStep(t, partials_.data(), T);
+}
+
+// (c) The states of t_{k+1} become current; the clock advances by the
+// largest displacement.
+bool Engine::Commit() {
+  pts_.swap(next_pts_);  // both hold the obstacles, which never move
+  z_.swap(next_z_);
   bad_ = -1;
   double max2 = 0.0;
-  for (int i = 0; i < na_; ++i) {
-    if (bad_flag_[i] && bad_ < 0) bad_ = i;
-    max2 = std::max(max2, disp2_[i]);
+  for (const ThreadState& ts : threads_) {
+    if (ts.first_bad >= 0 && (bad_ < 0 || ts.first_bad < bad_)) bad_ = ts.first_bad;
+    max2 = std::max(max2, ts.max_disp2);
   }
   clock_ += std::sqrt(max2);
   return bad_ < 0;
@@ -434,9 +438,7 @@ RunSummary Simulate(const SimWorld& world, const SafetyFilter& filter,
     const bool recorded = sink && (k % config.record_every == 0 || k == N);
     const bool control = k % stride == 0 && k < N;
     engine.Sense();
-    if (control) engine.Filter(t);
-    engine.Observe(engine.metrics().Threshold(recorded));
-    const double step_min = engine.Measure(t, control);
+    const double step_min = engine.Pass(t, control, recorded, k < N);
     sum.end_time = t;
     sum.steps = k;
     if (recorded && !sink->Record(engine.Frame(t, step_min))) {
@@ -450,7 +452,7 @@ RunSummary Simulate(const SimWorld& world, const SafetyFilter& filter,
       sum.message = "interrupted at t = " + std::to_string(t) + " s";
       break;
     }
-    if (!engine.Integrate()) {
+    if (!engine.Commit()) {
       sum.status = RunStatus::kNonFinite;
       sum.message = "state of agent " + world.agents[engine.first_non_finite()].name +
                     " became non-finite at t = " + std::to_string((k + 1) * dt) + " s";

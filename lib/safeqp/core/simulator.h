@@ -23,13 +23,20 @@
 //                    (v* held, ZOH; exact for linear models, RK4 otherwise)
 //     if any p_i or z_i is not finite: stop with status non_finite (first such agent, t_{k+1})
 //
-// Parallel phases split the agents into fixed blocks (core/thread_pool.h); every
-// agent's result depends only on the snapshot and its own state, and every
-// reduction runs in agent order, so results are bitwise the same for every
-// thread count. v* is held between control updates. A run never throws:
-// outcomes (collision, braking, infeasible QP, non-finite state, interruption)
-// are in RunSummary. After the first step a run allocates only when a metric's
-// pair name changes or the trace sink does.
+// The engine runs this as two parallel phases per step: (a), then one pass in
+// which each agent does its own part of (b), the outputs, (d) and (c) in that
+// order, (c) into next-state buffers that become the state after (e) and the
+// stop test (so every agent reads the same snapshot, and a stopped run keeps
+// t_k's state). Two phases instead of five keep the threads busy: each phase
+// ends at a barrier, and a serial section between phases is where a waiting
+// worker would fall asleep. Every agent's result depends only on the snapshot
+// and its own state, and every reduction is exact under any split (minima with
+// an index order, maxima, integer sums; the one floating-point sum, of the
+// command deviation, is added in agent order: core/run_metrics.h), so results
+// are bitwise the same for every thread count. v* is held between control updates. A run never
+// throws: outcomes (collision, braking, infeasible QP, non-finite state, interruption) are in
+// RunSummary. After the first step a run allocates only when a metric's pair name changes or the
+// trace sink does.
 #ifndef SAFEQP_CORE_SIMULATOR_H_
 #define SAFEQP_CORE_SIMULATOR_H_
 
