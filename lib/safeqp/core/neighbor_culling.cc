@@ -812,6 +812,7 @@ void NeighborCuller::EvaluateRprf(int i, const KdTree& tree, const double* all, 
   const FilterParams& fp = filter_.params();
   const BarrierParams& b = fp.barrier;
   const int n_p = static_cast<int>(filter_.basis().rows.rows());
+  if (cert != nullptr) cert->Prepare(n_p);
   const double* rows = filter_.rows_major();
   const double c_A = filter_.basis().c_A, c_K = fp.c_K, cp = fp.c_P / fp.delta;
   const double inv_scale = 1.0 / fp.delta;

@@ -214,23 +214,38 @@ constexpr int kMaxKeep = 64;
 constexpr int kCertificateLife = 3;
 
 /// Per-agent RPRF certificate kept between evaluations (file comment,
-/// "Certificates"). Capacity reserved once; never reallocates.
+/// "Certificates"). Its storage is allocated once, by Prepare, and never
+/// reallocates. A default-constructed one holds none yet: the culler prepares
+/// it at the agent's first evaluation, so an engine's per-agent certificates
+/// are allocated in its parallel pass rather than one by one before the run.
 struct CullingCertificate {
-  explicit CullingCertificate(int basis_rows = 0) : bound(basis_rows, 0.0) {
+  /// basis_rows > 0 prepares the storage at once.
+  explicit CullingCertificate(int basis_rows = 0) {
+    if (basis_rows > 0) Prepare(basis_rows);
+  }
+  /// Sizes the storage for a basis of `basis_rows` rows (no-op when it is).
+  void Prepare(int basis_rows) {
+    if (static_cast<int>(bound.size()) == basis_rows) return;
+    bound.assign(basis_rows, 0.0);
     keep.reserve(kMaxKeep);
     keep_rows.reserve(kMaxKeep);
   }
-  // Copies keep the reserved capacity (a vector copy would not).
+  // Copies of a prepared certificate keep the reserved capacity (a vector
+  // copy would not).
   CullingCertificate(const CullingCertificate& o)
       : bound(o.bound), clock(o.clock), rho(o.rho), seen(o.seen), valid(o.valid) {
-    keep.reserve(kMaxKeep);
-    keep_rows.reserve(kMaxKeep);
+    if (!bound.empty()) {
+      keep.reserve(kMaxKeep);
+      keep_rows.reserve(kMaxKeep);
+    }
     keep = o.keep;
     keep_rows = o.keep_rows;
   }
   CullingCertificate& operator=(const CullingCertificate& o) {
-    keep.reserve(kMaxKeep);
-    keep_rows.reserve(kMaxKeep);
+    if (!o.bound.empty()) {
+      keep.reserve(kMaxKeep);
+      keep_rows.reserve(kMaxKeep);
+    }
     keep = o.keep;
     keep_rows = o.keep_rows;
     bound = o.bound;

@@ -173,8 +173,10 @@ class Engine {
   std::vector<std::int32_t> active_;
   std::vector<FilterState> fstate_;
   std::vector<BreakingState> breaking_;
-  // Per agent; agents sharing a model object share its discretisation.
-  std::vector<std::shared_ptr<const ActuationStepper>> steppers_;
+  // Per agent (owned by owned_steppers_); agents sharing a model object share
+  // its discretisation.
+  std::vector<const ActuationStepper*> steppers_;
+  std::vector<std::shared_ptr<const ActuationStepper>> owned_steppers_;
   std::vector<ThreadState> threads_;  // per thread
   bool keep_right_ = false;
   int bad_ = -1;
@@ -208,17 +210,26 @@ Engine::Engine(const SimWorld& world, const SafetyFilter& filter, const Simulati
   fstate_.assign(na_, FilterState());
   breaking_.assign(na_, BreakingState());
   memory_.assign(static_cast<size_t>(na_) * culler_.memory_size(), -1);
-  if (filter.params().type == FilterType::kRprf) certs_.assign(na_, CullingCertificate(n_p));
+  if (filter.params().type == FilterType::kRprf) certs_.resize(na_);  // prepared when first used
   near_cache_.resize(na_);
   steppers_.resize(na_);
-  std::unordered_map<const ActuationModel*, std::shared_ptr<const ActuationStepper>> discretised;
+  std::unordered_map<const ActuationModel*, const ActuationStepper*> discretised;
+  const ActuationModel* last_model = nullptr;  // agents sharing a model are usually adjacent
+  const ActuationStepper* last_stepper = nullptr;
   for (int i = 0; i < na_; ++i) {
     const SimAgent& a = world.agents[i];
     for (int k = 0; k < n; ++k) pts_[i * n + k] = a.p0[k];
-    for (int k = 0; k < a.model->state_dim(); ++k) z_[zoff_[i] + k] = a.z0[k];
-    std::shared_ptr<const ActuationStepper>& st = discretised[a.model.get()];
-    if (!st) st = a.model->Discretize(config.dt);
-    steppers_[i] = st;
+    std::copy(a.z0.data(), a.z0.data() + (zoff_[i + 1] - zoff_[i]), z_.data() + zoff_[i]);
+    if (a.model.get() != last_model) {
+      const ActuationStepper*& st = discretised[a.model.get()];
+      if (st == nullptr) {
+        owned_steppers_.push_back(a.model->Discretize(config.dt));
+        st = owned_steppers_.back().get();
+      }
+      last_model = a.model.get();
+      last_stepper = st;
+    }
+    steppers_[i] = last_stepper;
   }
   std::copy(world.obstacles.begin(), world.obstacles.end(), pts_.begin() + na_ * n);
   next_pts_ = pts_;
