@@ -208,28 +208,42 @@ void KdTree::OrientBox(int begin, int end, Node* nd) const {
 }
 
 void KdTree::Refit(const double* points, ThreadPool* pool) {
-  const int n = dim_;
-  for (int s = 0; s < num_; ++s) {
-    for (int a = 0; a < n; ++a) pts_[static_cast<size_t>(s) * n + a] = points[ids_[s] * n + a];
-  }
   const int count = static_cast<int>(nodes_.size());
-  if (count == 0) return;
+  if (count == 0) {
+    GatherSlots(points, 0, num_);
+    return;
+  }
   const Node& root = nodes_[0];
   if (pool != nullptr && pool->threads() >= 2 && num_ >= kParallelBuild && root.left >= 0) {
-    // The root's subtrees are the node ranges [1, right) and [right, count).
-    const int split = root.right;
-    pool->ParallelFor(2, [this, split, count](int begin, int end, int) {
+    // The root's subtrees are the node ranges [1, right) and [right, count),
+    // holding the slots [0, mid) and [mid, num_). (One reference captured:
+    // the closure fits std::function's buffer, so nothing is allocated.)
+    struct {
+      const double* points;
+      int split, count, mid;
+    } a{points, root.right, count, nodes_[root.right].begin};
+    pool->ParallelFor(2, [this, &a](int begin, int end, int) {
       for (int side = begin; side < end; ++side) {
         if (side == 0) {
-          RefitNodes(1, split);
+          GatherSlots(a.points, 0, a.mid);
+          RefitNodes(1, a.split);
         } else {
-          RefitNodes(split, count);
+          GatherSlots(a.points, a.mid, num_);
+          RefitNodes(a.split, a.count);
         }
       }
     });
     RefitNodes(0, 1);
   } else {
+    GatherSlots(points, 0, num_);
     RefitNodes(0, count);
+  }
+}
+
+void KdTree::GatherSlots(const double* points, int first, int last) {
+  const int n = dim_;
+  for (int s = first; s < last; ++s) {
+    for (int a = 0; a < n; ++a) pts_[static_cast<size_t>(s) * n + a] = points[ids_[s] * n + a];
   }
 }
 

@@ -174,6 +174,8 @@ class KdTree {
   int Split(const Node& nd, int begin, int end);
   void OrientBox(int begin, int end, Node* nd) const;
   // Refit of the nodes [first, last) (a subtree, numbered depth-first), last to first.
+  // Copies the points of slots [first, last) from `points` (by id).
+  void GatherSlots(const double* points, int first, int last);
   void RefitNodes(int first, int last);
 
   int dim_ = 2;
