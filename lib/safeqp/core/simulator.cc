@@ -313,16 +313,24 @@ double Engine::Pass(double t, bool control, bool recorded, bool integrate) {
     ts.max_disp2 = 0.0;
     ts.first_bad = -1;
   }
+  // Within a chunk the filter runs for all its agents first, then the rest
+  // for all of them: agent by agent (the filter's code and the rest's
+  // alternating) one thread took 6-7 % more CPU at N = 1000 than separate
+  // phases (bench scale_circle1000, two runs of 8 rounds); chunk by chunk it
+  // takes the same.
   pool_.ParallelForDynamic(na_, kFilterChunk, [&](int begin, int end, int b) {
     ThreadState& ts = threads_[b];
     FilterResult& res = ts.res;
     const CullingScratch& cs = ts.scratch;
-    for (int i = begin; i < end; ++i) {
-      double* p = &pts_[i * n];
-      double* v_star = &v_star_[i * n];
-      double* v_c = &v_c_[i * n];
-      bool near_known = false;
-      if (control) {
+    // Per agent of the chunk: the nearest point from its near set (when known).
+    bool near_known[kFilterChunk] = {};
+    int near_id[kFilterChunk];
+    double near_d2[kFilterChunk];
+    if (control) {
+      for (int i = begin; i < end; ++i) {
+        const double* p = &pts_[i * n];
+        double* v_star = &v_star_[i * n];
+        double* v_c = &v_c_[i * n];
         world_.agents[i].command.Evaluate(t, p, v_c);
         if (keep_right_) {
           std::vector<int>& ids = ts.sensed;
@@ -346,7 +354,9 @@ double Engine::Pass(double t, bool control, bool recorded, bool integrate) {
                          &ts.scratch, &res, &ts.stats, certs_.empty() ? nullptr : &certs_[i],
                          clock_, hinted ? &memory_[(i - 1) * msize] : nullptr, &near_cache_[i]);
         ts.last = i;
-        near_known = cs.near_known;
+        near_known[i - begin] = cs.near_known;
+        near_id[i - begin] = cs.near_nearest;
+        near_d2[i - begin] = cs.near_nearest_d2;
         status_[i] = static_cast<std::int8_t>(res.status);
         d_[i] = res.d;
         for (int a = 0; a < n; ++a) v_star[a] = res.v_star[a];
@@ -355,15 +365,20 @@ double Engine::Pass(double t, bool control, bool recorded, bool integrate) {
         }
         metrics_.ControlAgent(i, v_star, v_c, status_[i], res.iterations, &ts.metrics);
       }
+    }
+    for (int i = begin; i < end; ++i) {
+      const double* p = &pts_[i * n];
+      const double* v_star = &v_star_[i * n];
       // Outputs and the nearest point (z_.data() + offset: z_ is empty, data()
       // may be null, when no model has a state).
       world_.agents[i].model->Output(z_.data() + zoff_[i], v_star, &v_[i * n]);
+      const int c = i - begin;
       int nearest;
       double nearest_d2 = 0.0;
-      if (near_known && (from_near || cs.near_nearest >= 0)) {
-        const bool hit = cs.near_nearest >= 0 && cs.near_nearest_d2 < bound2;
-        nearest = hit ? cs.near_nearest : -1;
-        if (hit) nearest_d2 = cs.near_nearest_d2;
+      if (near_known[c] && (from_near || near_id[c] >= 0)) {
+        const bool hit = near_id[c] >= 0 && near_d2[c] < bound2;
+        nearest = hit ? near_id[c] : -1;
+        if (hit) nearest_d2 = near_d2[c];
       } else {
         nearest = tree_.Nearest(p, i, bound2, &nearest_d2);
       }
