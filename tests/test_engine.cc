@@ -13,11 +13,13 @@
 #include <string>
 #include <vector>
 
+#include "alloc_counter.h"
 #include "safeqp/core/actuation.h"
 #include "safeqp/core/run_metrics.h"
 #include "safeqp/core/safety_filter.h"
 #include "safeqp/core/scenario.h"
 #include "safeqp/core/simulator.h"
+#include "safeqp/core/spatial_index.h"
 #include "safeqp/core/thread_pool.h"
 
 namespace {
@@ -203,6 +205,49 @@ TEST_CASE("Simulate gives bitwise the same trace and metrics for 1, 2 and 3 thre
         Simulate(w, *f, c, &other, nullptr, ExecutionOptions{threads});
         RequireSameTrace(one, other);
       }
+    }
+  }
+}
+
+TEST_CASE("Simulate is bitwise the same for 1 and 2 threads where the tree is built in parallel",
+          "[engine]") {
+  // From KdTree::kParallelBuild points the tree's Build and Refit split their
+  // halves over the pool's threads.
+  const int na = safeqp::KdTree::kParallelBuild + 88;
+  const SimWorld w = Crowd(na, 3, 2, 1.0, 21u, /*lag=*/true);
+  const auto f = SafetyFilter::Create(Filter(FilterType::kRprf, 2), 2);
+  REQUIRE(f);
+  const SimulationConfig c = Config(0.3, CullingConfig::Mode::kExact);
+  MemorySink one, two;
+  Simulate(w, *f, c, &one, nullptr, ExecutionOptions{1});
+  Simulate(w, *f, c, &two, nullptr, ExecutionOptions{2});
+  RequireSameTrace(one, two);
+}
+
+TEST_CASE("Simulate allocates nothing per step once its first steps are done", "[engine]") {
+  // A run of 40 steps against one of 8: the 32 steps between them (control
+  // updates, tree refits and rebuilds, the metrics) allocate only where
+  // simulator.h allows it: a near cache refilled with more points than it
+  // held before, and a new pair name longer than the string's inline buffer
+  // (a few times here). A per-step allocation (the pass's closure on the heap,
+  // as before it was made to fit std::function's buffer) adds at least 32.
+  const int na = safeqp::KdTree::kParallelBuild + 88;
+  const SimWorld w = Crowd(na, 3, 2, 1.0, 23u, /*lag=*/true);
+  for (FilterType type : {FilterType::kRp, FilterType::kRprf}) {
+    const auto f = SafetyFilter::Create(Filter(type, 2), 2);
+    REQUIRE(f);
+    for (int threads : {1, 2}) {
+      INFO("filter " << f->params().name << ", threads " << threads);
+      long counts[2];
+      int k = 0;
+      for (double duration : {0.08, 0.4}) {
+        SimulationConfig c = Config(duration, CullingConfig::Mode::kExact);
+        safeqp_test::ScopedAllocationCount counter;
+        const RunSummary sum = Simulate(w, *f, c, nullptr, nullptr, ExecutionOptions{threads});
+        counts[k++] = counter.count();
+        REQUIRE(sum.status == safeqp::RunStatus::kCompleted);
+      }
+      CHECK(counts[1] - counts[0] < 32);
     }
   }
 }

@@ -148,6 +148,15 @@ class Engine {
   void FinishCulling();
 
  private:
+  struct PassArgs {
+    double t;
+    bool control, integrate;
+    double bound2;   // the metrics' threshold, squared
+    bool from_near;  // bound2 <= R^2: a known near set holds the nearest point
+    double dtc;      // control period, s
+  };
+  void PassChunk(const PassArgs& args, int begin, int end, int b);
+
   const SimWorld& world_;
   const SafetyFilter& filter_;
   const SimulationConfig& config_;
@@ -296,7 +305,6 @@ void Engine::Sense() {
 // non-finite agent) are exact under any split, so which thread took which
 // chunk changes no bit.
 double Engine::Pass(double t, bool control, bool recorded, bool integrate) {
-  const int n = n_;
   const double threshold = metrics_.Threshold(recorded);
   const double bound2 = threshold * threshold;
   // The nearest point from the filter's near set of this snapshot
@@ -313,97 +321,108 @@ double Engine::Pass(double t, bool control, bool recorded, bool integrate) {
     ts.max_disp2 = 0.0;
     ts.first_bad = -1;
   }
-  // Within a chunk the filter runs for all its agents first, then the rest
-  // for all of them: agent by agent (the filter's code and the rest's
-  // alternating) one thread took 6-7 % more CPU at N = 1000 than separate
-  // phases (bench scale_circle1000, two runs of 8 rounds); chunk by chunk it
-  // takes the same.
-  pool_.ParallelForDynamic(na_, kFilterChunk, [&](int begin, int end, int b) {
-    ThreadState& ts = threads_[b];
-    FilterResult& res = ts.res;
-    const CullingScratch& cs = ts.scratch;
-    // Per agent of the chunk: the nearest point from its near set (when known).
-    bool near_known[kFilterChunk] = {};
-    int near_id[kFilterChunk];
-    double near_d2[kFilterChunk];
-    if (control) {
-      for (int i = begin; i < end; ++i) {
-        const double* p = &pts_[i * n];
-        double* v_star = &v_star_[i * n];
-        double* v_c = &v_c_[i * n];
-        world_.agents[i].command.Evaluate(t, p, v_c);
-        if (keep_right_) {
-          std::vector<int>& ids = ts.sensed;
-          ids.clear();
-          const double range = config_.deadlock_breaking.range;
-          tree_.RadiusQuery(p, range * range, i, &ids);
-          ApplyKeepRightBias(config_.deadlock_breaking, n, i, pts_.data(), ids.data(),
-                             static_cast<int>(ids.size()), v_c);
-        }
-        ApplyDeadlockBreaking(config_.deadlock_breaking, n, dtc, config_.seed, i, v_star,
-                              &breaking_[i], v_c);
-        // The previous agent, when this thread evaluated it in this pass (just
-        // now: the same chunk, or the chunk before when this one follows it),
-        // lends its maximisers as hints: neighbours by index are often
-        // neighbours in space. Only this thread wrote that memory in this pass,
-        // so reading it races with nothing. Hints change the cost only, never
-        // the answer, so which thread took which chunk does not matter.
-        const size_t msize = culler_.memory_size();
-        const bool hinted = i > 0 && ts.last == i - 1;
-        culler_.Evaluate(i, tree_, pts_.data(), v_c, &fstate_[i], &memory_[i * msize], &ts.ws,
-                         &ts.scratch, &res, &ts.stats, certs_.empty() ? nullptr : &certs_[i],
-                         clock_, hinted ? &memory_[(i - 1) * msize] : nullptr, &near_cache_[i]);
-        ts.last = i;
-        near_known[i - begin] = cs.near_known;
-        near_id[i - begin] = cs.near_nearest;
-        near_d2[i - begin] = cs.near_nearest_d2;
-        status_[i] = static_cast<std::int8_t>(res.status);
-        d_[i] = res.d;
-        for (int a = 0; a < n; ++a) v_star[a] = res.v_star[a];
-        for (int q = 0; q < kMaxQpVars; ++q) {
-          active_[i * kMaxQpVars + q] = q < res.active.size ? res.active.index[q] : -1;
-        }
-        metrics_.ControlAgent(i, v_star, v_c, status_[i], res.iterations, &ts.metrics);
-      }
-    }
-    for (int i = begin; i < end; ++i) {
-      const double* p = &pts_[i * n];
-      const double* v_star = &v_star_[i * n];
-      // Outputs and the nearest point (z_.data() + offset: z_ is empty, data()
-      // may be null, when no model has a state).
-      world_.agents[i].model->Output(z_.data() + zoff_[i], v_star, &v_[i * n]);
-      const int c = i - begin;
-      int nearest;
-      double nearest_d2 = 0.0;
-      if (near_known[c] && (from_near || near_id[c] >= 0)) {
-        const bool hit = near_id[c] >= 0 && near_d2[c] < bound2;
-        nearest = hit ? near_id[c] : -1;
-        if (hit) nearest_d2 = near_d2[c];
-      } else {
-        nearest = tree_.Nearest(p, i, bound2, &nearest_d2);
-      }
-      metrics_.StepAgent(i, t, p, &v_[i * n], v_star, nearest_d2, nearest, &ts.metrics);
-      if (!integrate) continue;
-      double* np = &next_pts_[i * n];
-      double* nz = next_z_.data() + zoff_[i];
-      for (int a = 0; a < n; ++a) np[a] = p[a];
-      std::copy(z_.data() + zoff_[i], z_.data() + zoff_[i + 1], nz);
-      steppers_[i]->Step(np, nz, v_star);
-      double d2 = 0.0;
-      double s = 0.0;  // NaN or inf in any entry makes s non-zero
-      for (int a = 0; a < n; ++a) {
-        d2 += (np[a] - p[a]) * (np[a] - p[a]);
-        s += np[a] * 0.0;
-      }
-      for (int q = zoff_[i]; q < zoff_[i + 1]; ++q) s += next_z_[q] * 0.0;
-      ts.max_disp2 = std::max(ts.max_disp2, d2);
-      if (s != 0.0 && (ts.first_bad < 0 || i < ts.first_bad)) ts.first_bad = i;
-    }
+  const PassArgs args{t, control, integrate, bound2, from_near, dtc};
+  // (One reference captured: the closure fits std::function's buffer, so the
+  // pass allocates nothing.)
+  pool_.ParallelForDynamic(na_, kFilterChunk, [this, &args](int begin, int end, int b) {
+    PassChunk(args, begin, end, b);
   });
   const int T = static_cast<int>(threads_.size());
   for (int b = 0; b < T; ++b) partials_[b] = threads_[b].metrics;
   if (control) metrics_.EndControl(partials_.data(), T);
   return metrics_.EndStep(t, partials_.data(), T);
+}
+
+// Agents [begin, end) of the pass on thread b.
+// Within a chunk the filter runs for all its agents first, then the rest
+// for all of them: agent by agent (the filter's code and the rest's
+// alternating) one thread took 6-7 % more CPU at N = 1000 than separate
+// phases (bench scale_circle1000, two runs of 8 rounds); chunk by chunk it
+// takes the same.
+void Engine::PassChunk(const PassArgs& args, int begin, int end, int b) {
+  const int n = n_;
+  const double t = args.t, bound2 = args.bound2, dtc = args.dtc;
+  const bool control = args.control, integrate = args.integrate, from_near = args.from_near;
+  ThreadState& ts = threads_[b];
+  FilterResult& res = ts.res;
+  const CullingScratch& cs = ts.scratch;
+  // Per agent of the chunk: the nearest point from its near set (when known).
+  bool near_known[kFilterChunk] = {};
+  int near_id[kFilterChunk];
+  double near_d2[kFilterChunk];
+  if (control) {
+    for (int i = begin; i < end; ++i) {
+      const double* p = &pts_[i * n];
+      double* v_star = &v_star_[i * n];
+      double* v_c = &v_c_[i * n];
+      world_.agents[i].command.Evaluate(t, p, v_c);
+      if (keep_right_) {
+        std::vector<int>& ids = ts.sensed;
+        ids.clear();
+        const double range = config_.deadlock_breaking.range;
+        tree_.RadiusQuery(p, range * range, i, &ids);
+        ApplyKeepRightBias(config_.deadlock_breaking, n, i, pts_.data(), ids.data(),
+                           static_cast<int>(ids.size()), v_c);
+      }
+      ApplyDeadlockBreaking(config_.deadlock_breaking, n, dtc, config_.seed, i, v_star,
+                            &breaking_[i], v_c);
+      // The previous agent, when this thread evaluated it in this pass (just
+      // now: the same chunk, or the chunk before when this one follows it),
+      // lends its maximisers as hints: neighbours by index are often
+      // neighbours in space. Only this thread wrote that memory in this pass,
+      // so reading it races with nothing. Hints change the cost only, never
+      // the answer, so which thread took which chunk does not matter.
+      const size_t msize = culler_.memory_size();
+      const bool hinted = i > 0 && ts.last == i - 1;
+      culler_.Evaluate(i, tree_, pts_.data(), v_c, &fstate_[i], &memory_[i * msize], &ts.ws,
+                       &ts.scratch, &res, &ts.stats, certs_.empty() ? nullptr : &certs_[i], clock_,
+                       hinted ? &memory_[(i - 1) * msize] : nullptr, &near_cache_[i]);
+      ts.last = i;
+      near_known[i - begin] = cs.near_known;
+      near_id[i - begin] = cs.near_nearest;
+      near_d2[i - begin] = cs.near_nearest_d2;
+      status_[i] = static_cast<std::int8_t>(res.status);
+      d_[i] = res.d;
+      for (int a = 0; a < n; ++a) v_star[a] = res.v_star[a];
+      for (int q = 0; q < kMaxQpVars; ++q) {
+        active_[i * kMaxQpVars + q] = q < res.active.size ? res.active.index[q] : -1;
+      }
+      metrics_.ControlAgent(i, v_star, v_c, status_[i], res.iterations, &ts.metrics);
+    }
+  }
+  for (int i = begin; i < end; ++i) {
+    const double* p = &pts_[i * n];
+    const double* v_star = &v_star_[i * n];
+    // Outputs and the nearest point (z_.data() + offset: z_ is empty, data()
+    // may be null, when no model has a state).
+    world_.agents[i].model->Output(z_.data() + zoff_[i], v_star, &v_[i * n]);
+    const int c = i - begin;
+    int nearest;
+    double nearest_d2 = 0.0;
+    if (near_known[c] && (from_near || near_id[c] >= 0)) {
+      const bool hit = near_id[c] >= 0 && near_d2[c] < bound2;
+      nearest = hit ? near_id[c] : -1;
+      if (hit) nearest_d2 = near_d2[c];
+    } else {
+      nearest = tree_.Nearest(p, i, bound2, &nearest_d2);
+    }
+    metrics_.StepAgent(i, t, p, &v_[i * n], v_star, nearest_d2, nearest, &ts.metrics);
+    if (!integrate) continue;
+    double* np = &next_pts_[i * n];
+    double* nz = next_z_.data() + zoff_[i];
+    for (int a = 0; a < n; ++a) np[a] = p[a];
+    std::copy(z_.data() + zoff_[i], z_.data() + zoff_[i + 1], nz);
+    steppers_[i]->Step(np, nz, v_star);
+    double d2 = 0.0;
+    double s = 0.0;  // NaN or inf in any entry makes s non-zero
+    for (int a = 0; a < n; ++a) {
+      d2 += (np[a] - p[a]) * (np[a] - p[a]);
+      s += np[a] * 0.0;
+    }
+    for (int q = zoff_[i]; q < zoff_[i + 1]; ++q) s += next_z_[q] * 0.0;
+    ts.max_disp2 = std::max(ts.max_disp2, d2);
+    if (s != 0.0 && (ts.first_bad < 0 || i < ts.first_bad)) ts.first_bad = i;
+  }
 }
 
 // (c) The states of t_{k+1} become current; the clock advances by the

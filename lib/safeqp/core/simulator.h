@@ -35,8 +35,9 @@
 // command deviation, is added in agent order: core/run_metrics.h), so results
 // are bitwise the same for every thread count. v* is held between control updates. A run never
 // throws: outcomes (collision, braking, infeasible QP, non-finite state, interruption) are in
-// RunSummary. After the first step a run allocates only when a metric's pair name changes or the
-// trace sink does.
+// RunSummary. After the first step a run allocates only when a metric's pair name changes (beyond
+// std::string's inline buffer), a near cache is refilled with more points than it ever held,
+// or the trace sink does.
 #ifndef SAFEQP_CORE_SIMULATOR_H_
 #define SAFEQP_CORE_SIMULATOR_H_
 
