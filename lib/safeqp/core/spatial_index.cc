@@ -248,7 +248,20 @@ void KdTree::GatherSlots(const double* points, int first, int last) {
 }
 
 void KdTree::RefitNodes(int first, int last) {
-  const int n = dim_;
+  // The dimension as a constant where it is one (the loops over points then
+  // unroll); the same operations in the same order either way.
+  if (dim_ == 2) {
+    RefitNodesOf<2>(first, last);
+  } else if (dim_ == 3) {
+    RefitNodesOf<3>(first, last);
+  } else {
+    RefitNodesOf<0>(first, last);
+  }
+}
+
+template <int N>
+void KdTree::RefitNodesOf(int first, int last) {
+  const int n = N > 0 ? N : dim_;
   constexpr double kInf = std::numeric_limits<double>::infinity();
   for (int k = last - 1; k >= first; --k) {  // children are numbered after their parent
     Node& nd = nodes_[k];

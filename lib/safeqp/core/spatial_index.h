@@ -177,6 +177,8 @@ class KdTree {
   // Copies the points of slots [first, last) from `points` (by id).
   void GatherSlots(const double* points, int first, int last);
   void RefitNodes(int first, int last);
+  template <int N>  // N = dim_, or 0: read dim_
+  void RefitNodesOf(int first, int last);
 
   int dim_ = 2;
   int num_ = 0;
