@@ -350,6 +350,7 @@ void Engine::PassChunk(const PassArgs& args, int begin, int end, int b) {
   bool near_known[kFilterChunk] = {};
   int near_id[kFilterChunk];
   double near_d2[kFilterChunk];
+  int iterations[kFilterChunk];  // QP iterations of its evaluation
   if (control) {
     for (int i = begin; i < end; ++i) {
       const double* p = &pts_[i * n];
@@ -387,16 +388,19 @@ void Engine::PassChunk(const PassArgs& args, int begin, int end, int b) {
       for (int q = 0; q < kMaxQpVars; ++q) {
         active_[i * kMaxQpVars + q] = q < res.active.size ? res.active.index[q] : -1;
       }
-      metrics_.ControlAgent(i, v_star, v_c, status_[i], res.iterations, &ts.metrics);
+      iterations[i - begin] = res.iterations;
     }
   }
   for (int i = begin; i < end; ++i) {
     const double* p = &pts_[i * n];
     const double* v_star = &v_star_[i * n];
+    const int c = i - begin;
+    if (control) {
+      metrics_.ControlAgent(i, v_star, &v_c_[i * n], status_[i], iterations[c], &ts.metrics);
+    }
     // Outputs and the nearest point (z_.data() + offset: z_ is empty, data()
     // may be null, when no model has a state).
     world_.agents[i].model->Output(z_.data() + zoff_[i], v_star, &v_[i * n]);
-    const int c = i - begin;
     int nearest;
     double nearest_d2 = 0.0;
     if (near_known[c] && (from_near || near_id[c] >= 0)) {
