@@ -213,15 +213,33 @@ TEST_CASE("Simulate is bitwise the same for 1 and 2 threads where the tree is bu
           "[engine]") {
   // From KdTree::kParallelBuild points the tree's Build and Refit split their
   // halves over the pool's threads.
+  // Also with steps between control updates (the pass then only observes and
+  // integrates, its nearest points from tree queries), decimated recording and
+  // keep_right (a radius query per evaluation).
   const int na = safeqp::KdTree::kParallelBuild + 88;
   const SimWorld w = Crowd(na, 3, 2, 1.0, 21u, /*lag=*/true);
-  const auto f = SafetyFilter::Create(Filter(FilterType::kRprf, 2), 2);
-  REQUIRE(f);
-  const SimulationConfig c = Config(0.3, CullingConfig::Mode::kExact);
-  MemorySink one, two;
-  Simulate(w, *f, c, &one, nullptr, ExecutionOptions{1});
-  Simulate(w, *f, c, &two, nullptr, ExecutionOptions{2});
-  RequireSameTrace(one, two);
+  for (FilterType type : {FilterType::kRp, FilterType::kRprf}) {
+    const auto f = SafetyFilter::Create(Filter(type, 2), 2);
+    REQUIRE(f);
+    for (int variant = 0; variant < 2; ++variant) {
+      INFO("filter " << f->params().name << ", variant " << variant);
+      SimulationConfig c = Config(0.3, CullingConfig::Mode::kExact);
+      if (variant == 1) {
+        c.dt = 0.005;
+        c.dt_control = 0.015;
+        c.record_every = 2;
+        c.deadlock_breaking.rule = safeqp::DeadlockBreaking::Rule::kKeepRight;
+        c.deadlock_breaking.angle = 0.3;
+        c.deadlock_breaking.range = 2.0;
+        REQUIRE(c.Validate().empty());
+      }
+      MemorySink one, two;
+      Simulate(w, *f, c, &one, nullptr, ExecutionOptions{1});
+      Simulate(w, *f, c, &two, nullptr, ExecutionOptions{2});
+      REQUIRE(one.summary_.status == safeqp::RunStatus::kCompleted);
+      RequireSameTrace(one, two);
+    }
+  }
 }
 
 TEST_CASE("Simulate allocates nothing per step once its first steps are done", "[engine]") {
