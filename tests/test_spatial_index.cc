@@ -606,6 +606,35 @@ TEST_CASE("KdTree built with a thread pool is the serial tree node for node", "[
   }
 }
 
+TEST_CASE("KdTree SlotOf inverts Id, and Refit keeps the slots", "[culling][kdtree]") {
+  // The culling's search asks whether a node holds a point by its slot.
+  std::mt19937_64 rng(23);
+  for (const int dim : {2, 3}) {
+    for (const int num : {1, 9, 1000}) {
+      INFO("dim " << dim << ", " << num << " points");
+      std::vector<double> pts = MakePoints(rng, num, dim, Layout::kUniform);
+      safeqp::ThreadPool pool(2);
+      KdTree tree;
+      tree.Build(pts.data(), num, dim, &pool);
+      for (int round = 0; round < 2; ++round) {
+        std::vector<int> seen(num, 0);
+        for (int id = 0; id < num; ++id) {
+          const int slot = tree.SlotOf(id);
+          REQUIRE(slot >= 0);
+          REQUIRE(slot < num);
+          REQUIRE(tree.Id(slot) == id);
+          ++seen[slot];
+          // The slot's point is the point itself.
+          for (int a = 0; a < dim; ++a) REQUIRE(tree.Point(slot)[a] == pts[id * dim + a]);
+        }
+        for (int slot = 0; slot < num; ++slot) REQUIRE(seen[slot] == 1);
+        for (double& x : pts) x += 0.5;
+        tree.Refit(pts.data(), &pool);
+      }
+    }
+  }
+}
+
 TEST_CASE("KdTree refitted to the same points is its Build node for node", "[culling][kdtree]") {
   std::mt19937_64 rng(29);
   for (const int dim : {2, 3}) {

@@ -90,6 +90,7 @@ NeighborCuller::NeighborCuller(const SafetyFilter& filter, const CullingConfig& 
     const double mu0 = 1.0 / b.D_s;
     // Culled neighbours: a in (alpha_V(-mu_0), O(R)] / delta.
     phi_bar_ = PhiUpperBound(-1.0, 1.0, b.Alpha(-mu0) / delta, b.Offset(radius_) / delta);
+    phi_neg_ = PhiUpperBound(-1.0, 0.0, b.Alpha(-mu0) / delta, b.Alpha(-mu0) / delta);
     memory_size_ = static_cast<int>(filter.basis().rows.rows());
     c_A_ = filter.basis().c_A;
     c_K_ = filter.params().c_K;
@@ -361,9 +362,30 @@ struct RprfCertifier {
   bool overflow = false;
   bool pruned_full = false;  // a prune of the full keep list freed little
 
-  // Writes the rows of `open` the node cannot prune to `still_open`.
+  // Writes the rows of `open` the node cannot prune to `still_open`. A row
+  // whose running maximiser the node holds stays open untested: the node's
+  // bound is at least that point's phi, which is at least the row's target
+  // (T_k <= best_k). Keeping a row open never loses exactness; it only spares
+  // the bound on the path to each maximiser.
   int Visit(const KdTree::Node& nd, const int* open, int n_open, int* still_open) const {
-    return n == 2 ? Visit2(nd, open, n_open, still_open) : VisitBox(nd, open, n_open, still_open);
+    int n_test = 0;
+    for (int q = 0; q < n_open; ++q) {
+      if (!Holds(nd, open[q])) still_open[n_test++] = open[q];
+    }
+    int count = n == 2 ? Visit2(nd, still_open, n_test, still_open)
+                       : VisitBox(nd, still_open, n_test, still_open);
+    if (count < 0) return 0;  // every point of the node is near
+    for (int q = 0; q < n_open && count < n_open; ++q) {
+      if (Holds(nd, open[q])) still_open[count++] = open[q];
+    }
+    return count;
+  }
+  // Whether the node holds row k's running maximiser.
+  bool Holds(const KdTree::Node& nd, int k) const {
+    const int id = s->argmax[k];
+    if (id < 0) return false;
+    const int slot = tree.SlotOf(id);
+    return slot >= nd.begin && slot < nd.end;
   }
 
   // The a range of a node's points (r in [r_lo, r_hi]) and what the row
@@ -377,14 +399,48 @@ struct RprfCertifier {
   // and changes K by at most rho / (r_lo - rho) (|grad K| <= 1 / r).
   Ranges MakeRanges(double r_lo, double r_hi) const {
     Ranges g;
-    g.a_hi = barrier.Offset(r_lo - rho) * inv_scale;
-    g.a_lo = barrier.Offset(r_hi + rho) * inv_scale;
-    // r - rho > R - 2 rho > D_s: every culled a is negative (the fast bound's premise).
-    g.negative = g.a_hi < 0.0;
-    g.peak_hi = g.negative ? culler.PhiPeak(g.a_hi) : 0.0;
-    g.peak_lo = g.negative ? culler.PhiPeak(g.a_lo) : 0.0;
-    g.dK = rho > 0.0 ? rho / (r_lo - rho) : 0.0;
+    NearRanges(r_lo, &g);
+    FarRanges(r_lo, r_hi, &g);
     return g;
+  }
+  // The part of the ranges that depends on r_lo only (a_hi, peak_hi, negative).
+  void NearRanges(double r_lo, Ranges* g) const {
+    g->a_hi = barrier.Offset(r_lo - rho) * inv_scale;
+    // r - rho > R - 2 rho > D_s: every culled a is negative (the fast bound's premise).
+    g->negative = g->a_hi < 0.0;
+    g->peak_hi = g->negative ? culler.PhiPeak(g->a_hi) : 0.0;
+  }
+  // The rest (after NearRanges of the same r_lo).
+  void FarRanges(double r_lo, double r_hi, Ranges* g) const {
+    g->a_lo = barrier.Offset(r_hi + rho) * inv_scale;
+    g->peak_lo = g->negative ? culler.PhiPeak(g->a_lo) : 0.0;
+    g->dK = rho > 0.0 ? rho / (r_lo - rho) : 0.0;
+  }
+  // The distance test of a node whose points have r >= r_lo over the lifetime
+  // (before any direction is computed): writes to `out` the rows of `open` that
+  // may reach their target whatever the directions, and fills g's NearRanges.
+  // For a < 0, phi grows with a where K >= 0 and falls where K < 0, so over
+  // every direction and every a in (O_inf, a_hi] / delta
+  //   phi <= max(sup_{K in [0, 1]} phi(K, a_hi), sup_{K in [-1, 0]} phi(K, O_inf / delta)),
+  // the first term at the point of [0, 1] nearest to PhiPeak(a_hi), the second
+  // a constant of the culler (NeighborCuller::phi_neg_bound). It bounds what Open
+  // computes for any K range, so a row it closes Open closes too: the search
+  // visits the same nodes and points, only without the corners of the far ones.
+  int DistanceOpen(double r_lo, const int* open, int n_open, int* out, Ranges* g) const {
+    NearRanges(r_lo, g);
+    if (!g->negative) {
+      if (out != open) std::copy(open, open + n_open, out);
+      return n_open;
+    }
+    const double K = std::min(std::max(g->peak_hi, 0.0), 1.0);
+    const double sup = std::max(ReshapingTerm(K, g->a_hi, c_A, c_K, cp), culler.phi_neg_bound());
+    int count = 0;
+    for (int q = 0; q < n_open; ++q) {
+      const int k = open[q];
+      const double target = s->target[k];
+      if (sup + kPhiMargin * (std::fabs(target) + cp) > target) out[count++] = k;
+    }
+    return count;
   }
   // Whether row k may still reach its target over K in [K_lo, K_hi] (widened
   // by the lifetime's dK).
@@ -398,10 +454,12 @@ struct RprfCertifier {
     return bound + kPhiMargin * (std::fabs(target) + cp) > target;
   }
 
-  // Any dimension: the axis-aligned box lo/hi.
+  // Any dimension: the axis-aligned box lo/hi. `open` and `still_open` may be
+  // the same array (compacted in place); -1: every point of the node is near.
   int VisitBox(const KdTree::Node& nd, const int* open, int n_open, int* still_open) const {
     const double far2 = tree.BoxFarDistance2(nd, p);
-    if (far2 <= R2) return 0;
+    if (far2 <= R2) return -1;
+    if (n_open == 0) return 0;
     // The ball |x - c| <= rad around the box centre: every direction from p
     // to the node is within beta (sin beta = rad / D) of w = c - p.
     double w[kMaxDim], D2 = 0.0;
@@ -411,14 +469,17 @@ struct RprfCertifier {
     }
     const double D = std::sqrt(D2);
     const double r_lo = std::max(std::max(std::sqrt(tree.BoxDistance2(nd, p)), R), D - nd.rad);
+    Ranges g;
+    const int n_near = DistanceOpen(r_lo, open, n_open, still_open, &g);
+    if (n_near == 0) return 0;
     const double r_hi = std::min(std::sqrt(far2), D + nd.rad);
     const bool cone = D > 2.0 * nd.rad;
     const double sb = cone ? nd.rad / D : 1.0, cb = std::sqrt(1.0 - sb * sb);
     const double invD = cone ? 1.0 / D : 0.0;
-    const Ranges g = MakeRanges(r_lo, r_hi);
-    int count = 0;
-    for (int q = 0; q < n_open; ++q) {
-      const int k = open[q];
+    FarRanges(r_lo, r_hi, &g);
+    int count = 0;  // still_open is compacted in place (count <= q)
+    for (int q = 0; q < n_near; ++q) {
+      const int k = still_open[q];
       const double* ak = rows + k * n;
       double c = 0.0, e = 0.0;
       for (int a = 0; a < n; ++a) {
@@ -448,6 +509,7 @@ struct RprfCertifier {
   // t <= 0: -1). Every quantity is a difference from c or p, so rounding is
   // relative to the distances; K is widened past it (a wider bound only
   // prunes less).
+  // `open` and `still_open` may be the same array; -1: every point is near.
   int Visit2(const KdTree::Node& nd, const int* open, int n_open, int* still_open) const {
     const double e0 = nd.e[0], e1 = nd.e[1];
     const double dx = p[0] - nd.c[0], dy = p[1] - nd.c[1];
@@ -463,17 +525,23 @@ struct RprfCertifier {
         far2 += f * f;
       }
     }
-    if (far2 <= R2) return 0;
-    const double r_lo = std::max(std::sqrt(near2), R);
-    const double r_hi = std::sqrt(far2);
-    const Ranges g = MakeRanges(r_lo, r_hi);
-    int count = 0;
-    if (!(near2 > 0.0)) {  // p may be inside: no direction is excluded
-      for (int q = 0; q < n_open; ++q) {
-        if (Open(open[q], -1.0, 1.0, g)) still_open[count++] = open[q];
-      }
-      return count;
+    if (far2 <= R2) return -1;
+    if (!(near2 > 0.0)) {
+      // p may be inside: no direction is excluded, and r_lo = R. The bound then
+      // is that of every culled neighbour at R, which reaches phi_bar (or comes
+      // within rounding of it), and rows below phi_bar are the open ones: every
+      // row stays open untested (never less exact; at most a node more).
+      if (still_open != open) std::copy(open, open + n_open, still_open);
+      return n_open;
     }
+    if (n_open == 0) return 0;
+    const double r_lo = std::max(std::sqrt(near2), R);
+    Ranges g;
+    const int n_near = DistanceOpen(r_lo, open, n_open, still_open, &g);
+    if (n_near == 0) return 0;
+    const double r_hi = std::sqrt(far2);
+    FarRanges(r_lo, r_hi, &g);
+    int count = 0;    // still_open is compacted in place (count <= q)
     double cu[4][2];  // unit vectors from p to the corners, box frame
     double closest = kInf;
     for (int c = 0; c < 4; ++c) {
@@ -486,8 +554,8 @@ struct RprfCertifier {
       cu[c][1] = y * inv;
     }
     if (!(closest > 0.0 && closest < kInf)) {  // a corner at p (or underflow): no exclusion
-      for (int q = 0; q < n_open; ++q) {
-        if (Open(open[q], -1.0, 1.0, g)) still_open[count++] = open[q];
+      for (int q = 0; q < n_near; ++q) {
+        if (Open(still_open[q], -1.0, 1.0, g)) still_open[count++] = still_open[q];
       }
       return count;
     }
@@ -495,8 +563,8 @@ struct RprfCertifier {
     // over that corner's distance; K is widened by a generous multiple of it.
     const double ext = std::max(nd.ohi[0] - nd.olo[0], nd.ohi[1] - nd.olo[1]);
     const double widen = 1e-14 * (1.0 + (std::fabs(qx) + std::fabs(qy) + ext) / closest);
-    for (int q = 0; q < n_open; ++q) {
-      const int k = open[q];
+    for (int q = 0; q < n_near; ++q) {
+      const int k = still_open[q];
       const double* ak = rows + k * 2;
       const double ax = ak[0] * e0 + ak[1] * e1, ay = -ak[0] * e1 + ak[1] * e0;
       double kmax = -1.0, kmin = 1.0;

@@ -332,6 +332,9 @@ class NeighborCuller {
   double near_skin() const { return skin_; }
   /// Sup of phi over every culled neighbour (RPRF; see file comment).
   double global_phi_bound() const { return phi_bar_; }
+  /// Sup of phi over K in [-1, 0] at a = O_inf / delta: for a < 0 phi falls
+  /// with a where K < 0, so it bounds phi there for every culled neighbour (RPRF).
+  double phi_neg_bound() const { return phi_neg_; }
   /// Supremum of phi over [K_lo, K_hi] x [a_lo, a_hi] (file comment).
   double PhiUpperBound(double K_lo, double K_hi, double a_lo, double a_hi) const;
   /// For a < 0, phi(., a) is constant (-c_P / delta) below c_A - 1 / c_K and
@@ -382,7 +385,7 @@ class NeighborCuller {
   CullingConfig config_;
   int na_, no_, dim_;
   double radius_ = 0.0, radius2_ = 0.0, skin_ = 0.0;
-  double phi_bar_ = 0.0;
+  double phi_bar_ = 0.0, phi_neg_ = 0.0;
   double c_A_ = 0.0, c_K_ = 1.0, cp_ = 0.0;
   double rho_ = 0.0, rho_max_ = 0.0, phi_dk_ = 0.0, alpha_slope_ = 0.0;
   int memory_size_ = kMaxQpVars;

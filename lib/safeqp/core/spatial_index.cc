@@ -93,9 +93,11 @@ void KdTree::Build(const double* points, int num, int dim, ThreadPool* pool) {
     }
   }
   pts_.resize(static_cast<size_t>(num) * dim);
+  slots_.resize(num);
   for (int s = 0; s < num; ++s) {
     for (int a = 0; a < dim; ++a)
       pts_[static_cast<size_t>(s) * dim + a] = points[ids_[s] * dim + a];
+    slots_[ids_[s]] = s;
   }
   src_ = nullptr;
 }

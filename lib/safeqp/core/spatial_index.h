@@ -77,6 +77,9 @@ class KdTree {
   const Node& node(int k) const { return nodes_[k]; }
   const double* Point(int slot) const { return &pts_[static_cast<std::size_t>(slot) * dim_]; }
   int Id(int slot) const { return ids_[slot]; }
+  /// The slot of point `id` (Id(SlotOf(id)) == id); a node holds the point
+  /// when its [begin, end) holds the slot. Refit keeps the slots.
+  int SlotOf(int id) const { return slots_[id]; }
 
   /// Appends to `out`, in increasing id order, the ids of the points with
   /// |x - q|^2 <= r2, except `exclude` (pass -1 for none).
@@ -186,6 +189,7 @@ class KdTree {
   const double* src_ = nullptr;  // valid during Build only
   std::vector<double> pts_;
   std::vector<int> ids_;
+  std::vector<int> slots_;  // inverse of ids_
   std::vector<Node> nodes_;
   std::vector<Node> right_;  // the root's right subtree during a parallel Build
 };
