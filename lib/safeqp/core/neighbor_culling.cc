@@ -541,17 +541,31 @@ struct RprfCertifier {
     if (n_near == 0) return 0;
     const double r_hi = std::sqrt(far2);
     FarRanges(r_lo, r_hi, &g);
-    int count = 0;    // still_open is compacted in place (count <= q)
-    double cu[4][2];  // unit vectors from p to the corners, box frame
+    int count = 0;  // still_open is compacted in place (count <= q)
+    // The directions from p to the box (p outside it) form an angle interval
+    // narrower than pi whose ends are two corners. p lies beyond the box along
+    // an axis s of its frame (the one whose gap made near2 > 0); every corner
+    // is then on one side (sigma s > 0, s relative to p) and its direction is
+    // ordered by the slope t / (sigma s), t the other axis. The smallest slope
+    // is on the edge t = tlo, at the near s when tlo < 0 and the far s when not;
+    // the largest on t = thi, at the near s when thi > 0.
+    const double q2[2] = {qx, qy};
+    const int sa = (nd.olo[0] - qx > 0.0 || nd.ohi[0] - qx < 0.0) ? 0 : 1, ta = 1 - sa;
+    const double slo = nd.olo[sa] - q2[sa], shi = nd.ohi[sa] - q2[sa];
+    const bool ahead = slo > 0.0;  // the box lies toward +s
+    const double s_near = ahead ? slo : shi, s_far = ahead ? shi : slo;
+    const double tlo = nd.olo[ta] - q2[ta], thi = nd.ohi[ta] - q2[ta];
+    double cu[2][2];  // unit vectors from p to the two end corners, world frame
     double closest = kInf;
-    for (int c = 0; c < 4; ++c) {
-      const double x = (c & 1 ? nd.ohi[0] : nd.olo[0]) - qx;
-      const double y = (c & 2 ? nd.ohi[1] : nd.olo[1]) - qy;
+    for (int c = 0; c < 2; ++c) {
+      const double t = c == 0 ? tlo : thi;
+      const double sc = (c == 0 ? tlo < 0.0 : thi > 0.0) ? s_near : s_far;
+      const double x = sa == 0 ? sc : t, y = sa == 0 ? t : sc;  // box frame
       const double d = std::sqrt(x * x + y * y);
       closest = std::min(closest, d);
       const double inv = 1.0 / d;
-      cu[c][0] = x * inv;
-      cu[c][1] = y * inv;
+      cu[c][0] = (x * e0 - y * e1) * inv;
+      cu[c][1] = (x * e1 + y * e0) * inv;
     }
     if (!(closest > 0.0 && closest < kInf)) {  // a corner at p (or underflow): no exclusion
       for (int q = 0; q < n_near; ++q) {
@@ -563,31 +577,22 @@ struct RprfCertifier {
     // over that corner's distance; K is widened by a generous multiple of it.
     const double ext = std::max(nd.ohi[0] - nd.olo[0], nd.ohi[1] - nd.olo[1]);
     const double widen = 1e-14 * (1.0 + (std::fabs(qx) + std::fabs(qy) + ext) / closest);
+    // A = a u_0 + b u_1 with a, b >= 0 (the line p + t A meets the box at some
+    // t >= 0, K reaches 1) when both crosses below have the sign of
+    // cross(u_0, u_1); with the opposite sign -A does (K reaches -1); otherwise
+    // K over the box lies between the ends' values. cross(u_0, u_1) = 0 (a
+    // box seen edge-on) takes both: K in [-1, 1].
+    const double turn = cu[0][0] * cu[1][1] - cu[0][1] * cu[1][0];
+    const double sgn = turn > 0.0 ? 1.0 : (turn < 0.0 ? -1.0 : 0.0);
     for (int q = 0; q < n_near; ++q) {
       const int k = still_open[q];
       const double* ak = rows + k * 2;
-      const double ax = ak[0] * e0 + ak[1] * e1, ay = -ak[0] * e1 + ak[1] * e0;
-      double kmax = -1.0, kmin = 1.0;
-      for (int c = 0; c < 4; ++c) {
-        const double kc = ax * cu[c][0] + ay * cu[c][1];
-        kmax = std::max(kmax, kc);
-        kmin = std::min(kmin, kc);
-      }
-      // Slab test of the line qx + t A' against the box: t in [t0, t1].
-      double t0 = -kInf, t1 = kInf;
-      const double a2[2] = {ax, ay}, q2[2] = {qx, qy};
-      for (int a = 0; a < 2; ++a) {
-        if (a2[a] != 0.0) {
-          const double u = (nd.olo[a] - q2[a]) / a2[a], v = (nd.ohi[a] - q2[a]) / a2[a];
-          t0 = std::max(t0, std::min(u, v));
-          t1 = std::min(t1, std::max(u, v));
-        } else if (q2[a] < nd.olo[a] || q2[a] > nd.ohi[a]) {
-          t0 = kInf;
-        }
-      }
-      const bool meets = t0 <= t1;
-      const double K_hi = meets && t1 >= 0.0 ? 1.0 : std::min(1.0, kmax + widen);
-      const double K_lo = meets && t0 <= 0.0 ? -1.0 : std::max(-1.0, kmin - widen);
+      const double k0 = ak[0] * cu[0][0] + ak[1] * cu[0][1];
+      const double k1 = ak[0] * cu[1][0] + ak[1] * cu[1][1];
+      const double c0 = sgn * (cu[0][0] * ak[1] - cu[0][1] * ak[0]);  // cross(u_0, A)
+      const double c1 = sgn * (ak[0] * cu[1][1] - ak[1] * cu[1][0]);  // cross(A, u_1)
+      const double K_hi = c0 >= 0.0 && c1 >= 0.0 ? 1.0 : std::min(1.0, std::max(k0, k1) + widen);
+      const double K_lo = c0 <= 0.0 && c1 <= 0.0 ? -1.0 : std::max(-1.0, std::min(k0, k1) - widen);
       if (Open(k, K_lo, K_hi, g)) still_open[count++] = k;
     }
     return count;
