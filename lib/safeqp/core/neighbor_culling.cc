@@ -160,27 +160,6 @@ double NeighborCuller::PhiLipschitz(double r) const {
   return phi_dk_ / r + alpha_slope_ * mu_slope / filter_.params().delta;
 }
 
-double NeighborCuller::PhiPeak(double a) const {
-  // Vertex of the concave quadratic piece, clamped to that piece.
-  const double k1 = c_A_ - 1.0 / c_K_;
-  const double kv = -(a - c_K_ * c_A_ * a + c_K_ * cp_) / (2.0 * c_K_ * a);
-  return std::min(std::max(kv, std::max(k1, -1.0)), c_A_);
-}
-
-double NeighborCuller::PhiUpperBoundNegative(double K_lo, double K_hi, double a_lo, double a_hi,
-                                             double peak_lo, double peak_hi) const {
-  double best = -kInf;
-  if (K_hi >= 0.0) {
-    const double K = std::min(std::max(peak_hi, std::max(K_lo, 0.0)), K_hi);
-    best = ReshapingTerm(K, a_hi, c_A_, c_K_, cp_);
-  }
-  if (K_lo < 0.0) {
-    const double K = std::min(std::max(peak_lo, K_lo), std::min(K_hi, 0.0));
-    best = std::max(best, ReshapingTerm(K, a_lo, c_A_, c_K_, cp_));
-  }
-  return best;
-}
-
 void NeighborCuller::Evaluate(int i, const KdTree& tree, const double* all, const double* v_c,
                               FilterState* state, int* memory, FilterWorkspace* ws,
                               CullingScratch* scratch, FilterResult* out, CullingStats* stats,

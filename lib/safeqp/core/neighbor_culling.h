@@ -138,6 +138,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <limits>
 #include <utility>
 #include <vector>
 
@@ -390,6 +391,28 @@ class NeighborCuller {
   double rho_ = 0.0, rho_max_ = 0.0, phi_dk_ = 0.0, alpha_slope_ = 0.0;
   int memory_size_ = kMaxQpVars;
 };
+
+// Inline: the culling search evaluates these at every node it visits.
+inline double NeighborCuller::PhiPeak(double a) const {
+  // Vertex of the concave quadratic piece, clamped to that piece.
+  const double k1 = c_A_ - 1.0 / c_K_;
+  const double kv = -(a - c_K_ * c_A_ * a + c_K_ * cp_) / (2.0 * c_K_ * a);
+  return std::min(std::max(kv, std::max(k1, -1.0)), c_A_);
+}
+inline double NeighborCuller::PhiUpperBoundNegative(double K_lo, double K_hi, double a_lo,
+                                                    double a_hi, double peak_lo,
+                                                    double peak_hi) const {
+  double best = -std::numeric_limits<double>::infinity();
+  if (K_hi >= 0.0) {
+    const double K = std::min(std::max(peak_hi, std::max(K_lo, 0.0)), K_hi);
+    best = ReshapingTerm(K, a_hi, c_A_, c_K_, cp_);
+  }
+  if (K_lo < 0.0) {
+    const double K = std::min(std::max(peak_lo, K_lo), std::min(K_hi, 0.0));
+    best = std::max(best, ReshapingTerm(K, a_lo, c_A_, c_K_, cp_));
+  }
+  return best;
+}
 
 }  // namespace safeqp
 
