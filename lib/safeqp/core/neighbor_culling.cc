@@ -150,16 +150,6 @@ double NeighborCuller::PhiLowerBound(double K_lo, double K_hi, double a_lo, doub
   return PhiExtremum<false>(K_lo, K_hi, a_lo, a_hi, c_A_, c_K_, cp_);
 }
 
-double NeighborCuller::PhiLipschitz(double r) const {
-  const BarrierParams& b = filter_.params().barrier;
-  // |grad K| <= 1 / r; |d a / d r| = alpha_V' |mu'(r - D_s)| / delta, both
-  // largest at the smallest r (mu' and alpha_V' are monotone on the range).
-  const double s = r - b.D_s;
-  const double mu_slope =
-      b.mu == MuFamily::kInverse ? 1.0 / (r * r) : b.mu_k * std::exp(-b.mu_k * s) / b.D_s;
-  return phi_dk_ / r + alpha_slope_ * mu_slope / filter_.params().delta;
-}
-
 void NeighborCuller::Evaluate(int i, const KdTree& tree, const double* all, const double* v_c,
                               FilterState* state, int* memory, FilterWorkspace* ws,
                               CullingScratch* scratch, FilterResult* out, CullingStats* stats,

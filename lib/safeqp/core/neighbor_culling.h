@@ -72,6 +72,15 @@
 //      (|x - c| <= rad, sin beta = rad / |c - p|): K in [cos(theta + beta),
 //      cos(theta - beta)] with theta the angle between A^r_k and c - p. K is
 //      widened past the rounding of these expressions.
+//      Three shortcuts, each never less exact (a row kept open only costs a
+//      visit): a node holding row k's running maximiser keeps row k open
+//      untested (its bound is at least that point's phi >= best_k >= T_k); a
+//      node holding p keeps every row open (r_lo = R there, and the open rows
+//      are those below phi_bar); and before any direction, a distance test
+//      closes the rows whose target exceeds sup over every K of phi at r_lo:
+//      for a < 0, phi grows with a where K >= 0 and falls where K < 0, so
+//      that sup is max(phi(clamp(PhiPeak(a_hi), 0, 1), a_hi), phi_neg_bound)
+//      with phi_neg_bound = sup over K in [-1, 0] at a = O_inf / delta.
 // The filter then evaluates a^r over S with its own code, so a^r, the QP and
 // the result are bitwise those of the unculled evaluation (the maximum does
 // not depend on the order, and phi is computed by the same function).
@@ -137,6 +146,7 @@
 #define SAFEQP_CORE_NEIGHBOR_CULLING_H_
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <limits>
 #include <utility>
@@ -392,7 +402,16 @@ class NeighborCuller {
   int memory_size_ = kMaxQpVars;
 };
 
-// Inline: the culling search evaluates these at every node it visits.
+// Inline: the culling search evaluates these at every node or point it visits.
+inline double NeighborCuller::PhiLipschitz(double r) const {
+  const BarrierParams& b = filter_.params().barrier;
+  // |grad K| <= 1 / r; |d a / d r| = alpha_V' |mu'(r - D_s)| / delta, both
+  // largest at the smallest r (mu' and alpha_V' are monotone on the range).
+  const double s = r - b.D_s;
+  const double mu_slope =
+      b.mu == MuFamily::kInverse ? 1.0 / (r * r) : b.mu_k * std::exp(-b.mu_k * s) / b.D_s;
+  return phi_dk_ / r + alpha_slope_ * mu_slope / filter_.params().delta;
+}
 inline double NeighborCuller::PhiPeak(double a) const {
   // Vertex of the concave quadratic piece, clamped to that piece.
   const double k1 = c_A_ - 1.0 / c_K_;
