@@ -375,7 +375,7 @@ void CheckRectangle(const NeighborCuller& culler, double c_A, double c_K, double
 // ---------------------------------------------------------------------------
 // 2. Snapshots.
 
-enum class Layout { kUniform, kClustered, kCrowdAndStragglers, kRing };
+enum class Layout { kUniform, kClustered, kCrowdAndStragglers, kRing, kLines };
 
 const char* Name(Layout l) {
   switch (l) {
@@ -387,6 +387,8 @@ const char* Name(Layout l) {
       return "crowd + stragglers";
     case Layout::kRing:
       return "ring far from the origin";
+    case Layout::kLines:
+      return "agents on straight lines";
   }
   return "?";
 }
@@ -433,8 +435,28 @@ World MakeWorld(std::mt19937_64& rng, int dim, int na, int no, Layout layout, do
       if (dim == 3) x[2] = centre[2] + 0.3 * spacing * g(rng);
       continue;  // obstacles: anywhere in the ring's square
     }
+    if (layout == Layout::kLines && !obstacle) {
+      // Rows and columns of agents `spacing` apart with exactly equal
+      // coordinates across each line (every third line a diagonal): nodes of
+      // zero thickness, seen edge-on by the agents on the same line.
+      const int lines = 1 + na / 25;
+      const int line = id % lines, k = id / lines;
+      const double offset = 3.5 * spacing * line;
+      if (line % 3 == 0) {
+        x[0] = k * spacing;
+        x[1] = offset;
+      } else if (line % 3 == 1) {
+        x[0] = offset;
+        x[1] = k * spacing;
+      } else {
+        x[0] = 0.6 * spacing * k;
+        x[1] = offset + 0.8 * spacing * k;
+      }
+      if (dim == 3) x[2] = line % 2 == 0 ? 0.0 : offset;
+      continue;
+    }
     Layout l = obstacle ? Layout::kUniform : layout;
-    if (l == Layout::kRing) l = Layout::kUniform;
+    if (l == Layout::kRing || l == Layout::kLines) l = Layout::kUniform;
     if (l == Layout::kCrowdAndStragglers) l = u(rng) < 0.85 ? Layout::kClustered : Layout::kUniform;
     if (l == Layout::kUniform) {
       for (int a = 0; a < dim; ++a)
@@ -831,6 +853,7 @@ struct OracleRun {
   int worlds_per_combo;
   std::vector<int> sizes;  // agent counts to draw from
   unsigned seed;
+  int layout = -1;  // a Layout for every world (-1: drawn at random among the first four)
 };
 
 Tally RunOracle(const OracleRun& run) {
@@ -852,7 +875,8 @@ Tally RunOracle(const OracleRun& run) {
         auto f = Make(fp, run.dim);
         const int na = run.sizes[static_cast<size_t>(run.sizes.size() * u(rng)) % run.sizes.size()];
         const int no = u(rng) < 0.3 ? 0 : static_cast<int>(12 * u(rng));
-        const Layout layout = static_cast<Layout>(static_cast<int>(4 * u(rng)) % 4);
+        const Layout drawn = static_cast<Layout>(static_cast<int>(4 * u(rng)) % 4);
+        const Layout layout = run.layout >= 0 ? static_cast<Layout>(run.layout) : drawn;
         const World w = MakeWorld(rng, run.dim, na, no, layout, D_s);
         REQUIRE_FALSE(safeqp::HasErrors(
             CullingConfig{CullingConfig::Mode::kExact, near_radius}.Validate(D_s)));
@@ -1078,6 +1102,25 @@ TEST_CASE("Exact culling equals every-neighbour evaluation bitwise: RPRF 2-D", "
   CHECK(t.status[static_cast<int>(FilterStatus::kBraking)] > 0);
   CHECK(t.stats.fallbacks > 0);
   CHECK(t.stats.added > 0);
+}
+
+TEST_CASE("Exact culling equals every-neighbour evaluation: agents on straight lines",
+          "[culling]") {
+  // Tree nodes of zero thickness seen edge-on (the 2-D search's end corners
+  // coincide) and agents exactly in line with them.
+  for (const FilterType type : {FilterType::kRp, FilterType::kRprf}) {
+    for (const int dim : {2, 3}) {
+      Tally t = RunOracle({type,
+                           dim,
+                           1,
+                           {8, 40, 150},
+                           503u + static_cast<unsigned>(dim),
+                           static_cast<int>(Layout::kLines)});
+      WARN(ToString(type) << " " << dim << "-D on lines: " << t.Summary());
+      CHECK(t.status[static_cast<int>(FilterStatus::kOk)] > 0);
+      if (type == FilterType::kRprf) CHECK(t.stats.fallbacks > 0);
+    }
+  }
 }
 
 TEST_CASE("Exact culling equals every-neighbour evaluation bitwise: RPRF 3-D fibonacci",
