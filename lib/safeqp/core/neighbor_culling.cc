@@ -393,8 +393,9 @@ struct RprfCertifier {
   //   phi <= max(sup_{K in [0, 1]} phi(K, a_hi), sup_{K in [-1, 0]} phi(K, O_inf / delta)),
   // the first term at the point of [0, 1] nearest to PhiPeak(a_hi), the second
   // a constant of the culler (NeighborCuller::phi_neg_bound). It bounds what Open
-  // computes for any K range, so a row it closes Open closes too: the search
-  // visits the same nodes and points, only without the corners of the far ones.
+  // computes for any K range (up to rounding, which the margin covers), so a row
+  // it closes Open closes too: the search visits the same nodes and points, only
+  // without the corners of the far ones.
   int DistanceOpen(double r_lo, const int* open, int n_open, int* out, Ranges* g) const {
     NearRanges(r_lo, g);
     if (!g->negative) {
@@ -496,10 +497,10 @@ struct RprfCertifier {
     }
     if (far2 <= R2) return -1;
     if (!(near2 > 0.0)) {
-      // p may be inside: no direction is excluded, and r_lo = R. The bound then
-      // is that of every culled neighbour at R, which reaches phi_bar (or comes
-      // within rounding of it), and rows below phi_bar are the open ones: every
-      // row stays open untested (never less exact; at most a node more).
+      // p may be inside: no direction is excluded and r_lo = R, so the bound
+      // is phi's supremum over nearly every culled value, while the open rows
+      // are those phi_bar does not certify; such a row hardly ever closes here.
+      // Every row stays open untested (never less exact; at most a visit more).
       if (still_open != open) std::copy(open, open + n_open, still_open);
       return n_open;
     }
