@@ -69,7 +69,8 @@ CullingScratch::CullingScratch(int num_points, int dim, int basis_rows) {
   kept.assign(num_points, 0u);
   rowmask.reserve(num_points);
   slot.assign(num_points, 0);
-  row_bits.assign(std::max(basis_rows, 0), 0);
+  row_bits.assign(std::max(basis_rows, 0), ~std::uint64_t{0});  // every row (k >= 64)
+  for (int k = 0; k < basis_rows && k < 64; ++k) row_bits[k] = std::uint64_t{1} << k;
   violated.reserve(num_points);
   open.reserve(std::max(basis_rows, 0));
   // KdTree::PoolSize: median splits give a height of at most log2(num) + 2.
@@ -863,15 +864,13 @@ void NeighborCuller::EvaluateRprf(int i, const KdTree& tree, const double* all, 
   StartSet(all, n, s);
   const int near = static_cast<int>(s->ids.size());
   NoteNearest(p, near, n, s);
-  // Per-row S (rows_of[k]: remembered maximiser of row k, kept neighbours on
+  // Per-row S (row_bits[k]: remembered maximiser of row k, kept neighbours on
   // the rows they were kept for) needs the certificate: every neighbour
   // beyond R is then either evaluated on row k or bounded by U_k (a culled
   // one, or one in S for other rows only), and a search revisits S. Without
   // one the search skips S, so S is evaluated on every row.
   const bool per_row = cert != nullptr && n_p <= 64;
-  std::uint64_t* rows_of = s->row_bits.data();
-  for (int k = 0; k < memory_size_; ++k) rows_of[k] = per_row ? std::uint64_t{1} << k : kAllRows;
-  AddMemory(i, memory, rows_of, memory_size_, na_ + no_, all, n, s);
+  AddMemory(i, memory, per_row ? s->row_bits.data() : nullptr, memory_size_, na_ + no_, all, n, s);
   if (cert != nullptr && cert->valid) {
     AddMemory(i, cert->keep.data(), per_row ? cert->keep_rows.data() : nullptr,
               static_cast<int>(cert->keep.size()), na_ + no_, all, n, s);

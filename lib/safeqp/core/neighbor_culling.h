@@ -206,8 +206,9 @@ struct CullingScratch {
   /// Per entry of S: the rows of A^r it is evaluated on (bit k; all bits:
   /// every row). RPRF with a certificate and n_p <= 64 only; see EvaluateRprf.
   std::vector<std::uint64_t> rowmask;
-  std::vector<int> slot;                         ///< slot[id]: position of id in S (when stamped).
-  std::vector<std::uint64_t> row_bits;           ///< Rows of each remembered maximiser (RPRF).
+  std::vector<int> slot;  ///< slot[id]: position of id in S (when stamped).
+  /// Bit k for row k (k < 64): the rows of each remembered maximiser (RPRF).
+  std::vector<std::uint64_t> row_bits;
   std::vector<std::pair<double, int>> violated;  ///< Culled rows violated (RP).
   /// After Evaluate, when near_known: the point of the near set nearest to the
   /// agent (ties: the smallest id; -1 when the near set is empty) and its squared
