@@ -403,8 +403,10 @@ struct RprfCertifier {
       if (out != open) std::copy(open, open + n_open, out);
       return n_open;
     }
-    const double K = std::min(std::max(g->peak_hi, 0.0), 1.0);
-    const double sup = std::max(ReshapingTerm(K, g->a_hi, c_A, c_K, cp), culler.phi_neg_bound());
+    // K in [0, 1] at a_hi (K_lo = 0: PhiUpperBoundNegative's K < 0 part is not taken).
+    const double sup =
+        std::max(culler.PhiUpperBoundNegative(0.0, 1.0, g->a_hi, g->a_hi, g->peak_hi, g->peak_hi),
+                 culler.phi_neg_bound());
     int count = 0;
     for (int q = 0; q < n_open; ++q) {
       const int k = open[q];
